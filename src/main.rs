@@ -1,0 +1,80 @@
+//! The `filament` command line: parses arguments and calls the library.
+
+use filament::cli;
+use std::process::ExitCode;
+
+const USAGE: &str = "\
+usage:
+  filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
+  filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
+                                 small-amplitude linear theory as JSON
+  filament bench [--quick]       benchmark table: cost per step and time to a converged answer";
+
+fn flag_value<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .map(String::as_str)
+}
+
+fn parse_theory(args: &[String]) -> Result<cli::TheoryArgs, String> {
+    let known = [
+        "--drive",
+        "--sp",
+        "--amplitude",
+        "--max-angle-deg",
+        "--drag-ratio",
+    ];
+    let mut i = 0;
+    while i < args.len() {
+        if !known.contains(&args[i].as_str()) {
+            return Err(format!("unknown argument {}", args[i]));
+        }
+        i += 2;
+    }
+    let num = |name: &str| -> Result<Option<f64>, String> {
+        flag_value(args, name)
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| format!("{name}: not a number: {v}"))
+            })
+            .transpose()
+    };
+    Ok(cli::TheoryArgs {
+        drive: flag_value(args, "--drive")
+            .ok_or("--drive: required (heave or torque)")?
+            .to_string(),
+        sp: num("--sp")?.ok_or("--sp: required")?,
+        amplitude: num("--amplitude")?,
+        max_angle_deg: num("--max-angle-deg")?,
+        drag_ratio: num("--drag-ratio")?,
+    })
+}
+
+fn dispatch(args: &[String]) -> Result<String, String> {
+    match args.first().map(String::as_str) {
+        Some("run") => match args.get(1) {
+            Some(path) if args.len() == 2 => cli::run_spec(path),
+            _ => Err("run: expected exactly one SPEC (a path or -)".into()),
+        },
+        Some("theory") => cli::theory(&parse_theory(&args[1..])?),
+        Some("bench") => cli::bench(args.iter().any(|a| a == "--quick")),
+        Some("-h" | "--help" | "help") => Ok(USAGE.to_string()),
+        Some(other) => Err(format!("unknown command {other}\n{USAGE}")),
+        None => Err(USAGE.to_string()),
+    }
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match dispatch(&args) {
+        Ok(out) => {
+            println!("{out}");
+            ExitCode::SUCCESS
+        }
+        Err(msg) => {
+            eprintln!("{}", msg.replace('\n', " ").trim());
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,404 @@
+//! The default integrator: linearly implicit BDF2 with exact link constraints.
+//!
+//! Each step solves, for the new positions r, link tensions lambda and (heave)
+//! the drive force mu,
+//!
+//!   Z* (a0 r + a1 r^n + a2 r^{n-1}) / dt = -K r + F_T(t) r + G(r)^T lambda + e_y0 mu
+//!   g_l(r) = (|r_{l+1} - r_l|^2 - dl^2) / (2 dl) = 0      for every link l
+//!   y_0 = h0 sin(omega t)                                  (heave only)
+//!
+//! with BDF2 coefficients (a0, a1, a2) = (3/2, -2, 1/2) (BDF1 on the first
+//! step). K is the constant bending stiffness of the quadratic form that
+//! equals the paper's energy on the constraint manifold (DESIGN.md section
+//! 3), F_T the torque couple, which is linear in r on the manifold
+//! (`forces::add_torque_couple`). The only frozen nonlinearity is the drag
+//! tensor Z*, taken at the extrapolated state 2 r^n - r^{n-1}: a second-order
+//! IMEX split, so the scheme is second order in dt, and it is A-stable with
+//! stiff decay for the bending modes, so the step is set by accuracy alone.
+//!
+//! The nonlinear system is solved by Newton's method with the Jacobian
+//! factorised once per step at the predictor (refactorised if the
+//! iteration stalls). Unknowns are interleaved bead by bead,
+//! `[mu,] x_0, y_0, lambda_0, x_1, y_1, lambda_1, ..., x_{n-1}, y_{n-1}`, so
+//! the saddle-point Jacobian is banded with kl = ku = 6 and one step costs
+//! O(n). Newton stops when the correction is below 1e-12 L, so every link
+//! length holds to round-off.
+
+use crate::sim::banded::{BandLu, BandMatrix};
+use crate::sim::error::SimError;
+use crate::sim::filament::wrap_angle;
+use crate::sim::filament::{bead_count, link};
+use crate::sim::forces::{
+    add_quadratic_bending_force, add_torque_couple, apply_drag, drag_tensor,
+    for_each_bending_entry, Drag,
+};
+use crate::sim::integrate::{check_state, Forcing, Integrator};
+
+/// Half-bandwidth of the interleaved saddle-point Jacobian.
+const BAND: usize = 6;
+/// Newton stops when the largest position correction is below this (units of L).
+const NEWTON_TOL: f64 = 1e-12;
+const MAX_NEWTON: usize = 16;
+/// A step whose Newton iteration fails is halved at most this many times.
+const MAX_SPLITS: usize = 8;
+/// Iterations with one factorisation before the Jacobian is refreshed.
+const REFACTOR_AFTER: usize = 4;
+
+/// Physical parameters of the discrete filament that an integrator needs.
+#[derive(Debug, Clone, Copy)]
+pub struct Params {
+    pub beads: usize,
+    pub dl: f64,
+    /// Per-bead drag coefficients.
+    pub zeta_par: f64,
+    pub zeta_perp: f64,
+    /// Bending constant A of the paper's energy.
+    pub bending: f64,
+    pub dt: f64,
+}
+
+pub struct Implicit {
+    p: Params,
+    forcing: Forcing,
+    /// Offset of bead 0's x in the unknown vector (1 when mu is present).
+    off: usize,
+    r: Vec<f64>,
+    r_prev: Vec<f64>,
+    /// Length of the last accepted step (None before the first).
+    h_prev: Option<f64>,
+    /// Length of the step being attempted and its BDF coefficients.
+    h: f64,
+    coef: (f64, f64, f64),
+    lambda: Vec<f64>,
+    mu: f64,
+    step_index: u64,
+    /// Time of the current state (between steps while a step is split).
+    t_now: f64,
+    /// Constant part of the Jacobian: bending stiffness and heave rows.
+    base: BandMatrix,
+    jac: BandMatrix,
+    lu: BandLu,
+    drag: Vec<Drag>,
+    /// a1 r^n + a2 r^{n-1}.
+    history: Vec<f64>,
+    z: Vec<f64>,
+    resid: Vec<f64>,
+    r_new: Vec<f64>,
+    /// Bending and couple forces at `r_new`.
+    force: Vec<f64>,
+    newton_iterations: u64,
+}
+
+impl Implicit {
+    pub fn new(p: Params, forcing: Forcing, r0: Vec<f64>) -> Self {
+        let n = p.beads;
+        let off = usize::from(forcing.is_heave());
+        let size = off + 3 * n - 1;
+        let mut base = BandMatrix::zeros(size, BAND, BAND);
+        let scale = p.bending / (p.dl * p.dl);
+        for_each_bending_entry(n, scale, |i, j, v| {
+            base.add(off + 3 * i, off + 3 * j, v);
+            base.add(off + 3 * i + 1, off + 3 * j + 1, v);
+        });
+        if off == 1 {
+            // mu enters bead 0's y equation as a force; its row pins y_0.
+            base.add(2, 0, -1.0);
+            base.add(0, 2, 1.0);
+        }
+        Implicit {
+            p,
+            forcing,
+            off,
+            r_prev: r0.clone(),
+            r: r0,
+            h_prev: None,
+            h: p.dt,
+            coef: (1.0, -1.0, 0.0),
+            lambda: vec![0.0; n - 1],
+            mu: 0.0,
+            step_index: 0,
+            t_now: 0.0,
+            jac: base.clone(),
+            base,
+            lu: BandLu::new(size, BAND, BAND),
+            drag: vec![[0.0; 3]; n],
+            history: vec![0.0; 2 * n],
+            z: vec![0.0; size],
+            resid: vec![0.0; size],
+            r_new: vec![0.0; 2 * n],
+            force: vec![0.0; 2 * n],
+            newton_iterations: 0,
+        }
+    }
+
+    /// Total Newton iterations so far (a cost diagnostic).
+    pub fn newton_iterations(&self) -> u64 {
+        self.newton_iterations
+    }
+
+    #[inline]
+    fn ix(&self, bead: usize) -> usize {
+        self.off + 3 * bead
+    }
+
+    /// Variable-step BDF2 coefficients for a step h after a step h_prev
+    /// (ratio w = h / h_prev): ((1 + 2w) / (1 + w), -(1 + w), w^2 / (1 + w)),
+    /// which are (3/2, -2, 1/2) at w = 1; BDF1 on the first step.
+    fn set_step(&mut self, h: f64) {
+        self.h = h;
+        self.coef = match self.h_prev {
+            Some(hp) => {
+                let w = h / hp;
+                ((1.0 + 2.0 * w) / (1.0 + w), -(1.0 + w), w * w / (1.0 + w))
+            }
+            None => (1.0, -1.0, 0.0),
+        };
+    }
+
+    /// Positions of the unknown vector into `r_new`.
+    fn gather_positions(&mut self) {
+        for i in 0..self.p.beads {
+            let k = self.off + 3 * i;
+            self.r_new[2 * i] = self.z[k];
+            self.r_new[2 * i + 1] = self.z[k + 1];
+        }
+    }
+
+    /// Sets up the step: predictor, frozen drag, history, initial guess.
+    fn prepare(&mut self) {
+        let n = self.p.beads;
+        let (_, a1, a2) = self.coef;
+        let w = self.h_prev.map_or(0.0, |hp| self.h / hp);
+        for k in 0..2 * n {
+            // Linear extrapolation: second-order predictor for the frozen drag.
+            let pred = self.r[k] + w * (self.r[k] - self.r_prev[k]);
+            self.r_new[k] = pred;
+            self.history[k] = a1 * self.r[k] + a2 * self.r_prev[k];
+        }
+        for i in 0..n {
+            self.drag[i] = drag_tensor(&self.r_new, i, self.p.zeta_par, self.p.zeta_perp);
+            let k = self.ix(i);
+            self.z[k] = self.r_new[2 * i];
+            self.z[k + 1] = self.r_new[2 * i + 1];
+            if i + 1 < n {
+                self.z[k + 2] = self.lambda[i];
+            }
+        }
+        if self.off == 1 {
+            self.z[0] = self.mu;
+        }
+    }
+
+    /// Jacobian of the residual at the current unknowns, factorised.
+    fn factor_jacobian(&mut self, t: f64) -> Result<(), SimError> {
+        let n = self.p.beads;
+        let c = self.coef.0 / self.h;
+        self.jac.copy_from(&self.base);
+        for i in 0..n {
+            let (k, z) = (self.ix(i), self.drag[i]);
+            self.jac.add(k, k, c * z[0]);
+            self.jac.add(k, k + 1, c * z[1]);
+            self.jac.add(k + 1, k, c * z[1]);
+            self.jac.add(k + 1, k + 1, c * z[2]);
+        }
+        for l in 0..n - 1 {
+            let (k, kn) = (self.ix(l), self.ix(l + 1));
+            let d = link(&self.r_new, l);
+            let lam = self.z[k + 2] / self.p.dl;
+            for (a, da) in d.iter().enumerate() {
+                // -lambda_l H_l, H_l = (1/dl) [[I, -I], [-I, I]].
+                self.jac.add(k + a, k + a, -lam);
+                self.jac.add(k + a, kn + a, lam);
+                self.jac.add(kn + a, k + a, lam);
+                self.jac.add(kn + a, kn + a, -lam);
+                let g = da / self.p.dl;
+                // Force rows: -G^T; constraint row: G.
+                self.jac.add(k + a, k + 2, g);
+                self.jac.add(kn + a, k + 2, -g);
+                self.jac.add(k + 2, k + a, -g);
+                self.jac.add(k + 2, kn + a, g);
+            }
+        }
+        if let Forcing::Torque { .. } = self.forcing {
+            let ct = self.forcing.torque(t) / (self.p.dl * self.p.dl);
+            let (k0, k1) = (self.ix(0), self.ix(1));
+            // The couple force is F_T r with blocks [[cJ, -cJ], [-cJ, cJ]],
+            // J = [[0, -1], [1, 0]]; the residual carries -F_T r.
+            for (row, col, sign) in [(k0, k0, 1.0), (k0, k1, -1.0), (k1, k0, -1.0), (k1, k1, 1.0)] {
+                self.jac.add(row, col + 1, sign * ct);
+                self.jac.add(row + 1, col, -sign * ct);
+            }
+        }
+        self.lu
+            .factor(&self.jac)
+            .map_err(|_| SimError::Singular { t })
+    }
+
+    /// Residual of the step equations at the current unknowns.
+    fn residual(&mut self, t: f64) {
+        self.gather_positions();
+        let (n, off, dl) = (self.p.beads, self.off, self.p.dl);
+        let a0 = self.coef.0;
+        let inv_dt = 1.0 / self.h;
+        let f = &mut self.force;
+        f.iter_mut().for_each(|v| *v = 0.0);
+        add_quadratic_bending_force(&self.r_new, self.p.bending / (dl * dl), f);
+        if let Forcing::Torque { .. } = self.forcing {
+            add_torque_couple(&self.r_new, self.forcing.torque(t), dl, f);
+        }
+        let (r, z, res) = (&self.r_new, &self.z, &mut self.resid);
+        for i in 0..n {
+            let k = off + 3 * i;
+            let v = [
+                (a0 * r[2 * i] + self.history[2 * i]) * inv_dt,
+                (a0 * r[2 * i + 1] + self.history[2 * i + 1]) * inv_dt,
+            ];
+            let zv = apply_drag(&self.drag[i], v);
+            res[k] = zv[0] - f[2 * i];
+            res[k + 1] = zv[1] - f[2 * i + 1];
+        }
+        for l in 0..n - 1 {
+            let k = off + 3 * l;
+            let d = link(r, l);
+            let lam = z[k + 2] / dl;
+            // -(G^T lambda): grad_{r_l} g_l = -d / dl, grad_{r_{l+1}} g_l = d / dl.
+            res[k] += lam * d[0];
+            res[k + 1] += lam * d[1];
+            res[k + 3] -= lam * d[0];
+            res[k + 4] -= lam * d[1];
+            res[k + 2] = (d[0] * d[0] + d[1] * d[1] - dl * dl) / (2.0 * dl);
+        }
+        if off == 1 {
+            res[2] -= z[0];
+            res[0] = z[2] - self.forcing.heave_y(t);
+        }
+    }
+
+    /// Newton's method for the step's unknowns; returns the iterations used.
+    fn solve(&mut self, t: f64) -> Result<(), SimError> {
+        self.factor_jacobian(t)?;
+        let mut last = f64::INFINITY;
+        for iter in 1..=MAX_NEWTON {
+            self.residual(t);
+            let mut delta = std::mem::take(&mut self.resid);
+            delta.iter_mut().for_each(|v| *v = -*v);
+            self.lu.solve_in_place(&mut delta);
+            let mut step = 0.0f64;
+            for (i, (zi, di)) in self.z.iter_mut().zip(&delta).enumerate() {
+                *zi += di;
+                if i >= self.off && (i - self.off) % 3 != 2 {
+                    step = step.max(di.abs());
+                }
+            }
+            self.resid = delta;
+            self.newton_iterations += 1;
+            if !step.is_finite() {
+                return Err(SimError::NonFinite { t, bead: 0 });
+            }
+            if step < NEWTON_TOL {
+                self.gather_positions();
+                return Ok(());
+            }
+            // A stalled chord iteration gets a fresh Jacobian.
+            if iter % REFACTOR_AFTER == 0 || step > 0.5 * last {
+                self.gather_positions();
+                self.factor_jacobian(t)?;
+            }
+            last = step;
+        }
+        Err(SimError::NoConvergence {
+            t,
+            iterations: MAX_NEWTON,
+            residual: last,
+        })
+    }
+
+    /// The drive's generalised coordinate: y_0 (heave) or the first link's angle.
+    fn drive_coordinate(&self, r: &[f64]) -> f64 {
+        match self.forcing {
+            Forcing::Heave { .. } => r[1],
+            Forcing::Torque { .. } => {
+                let d = link(r, 0);
+                d[1].atan2(d[0])
+            }
+        }
+    }
+}
+
+impl Implicit {
+    /// One attempt at a step of length h ending at t; on success the state
+    /// moves on and the drive's work over the step is returned.
+    fn attempt(&mut self, t: f64, h: f64) -> Result<f64, SimError> {
+        let force_before = self.drive_force_now();
+        let q_before = self.drive_coordinate(&self.r);
+        self.set_step(h);
+        self.prepare();
+        self.solve(t)?;
+        check_state(&self.r_new, self.p.dl, t)?;
+        std::mem::swap(&mut self.r_prev, &mut self.r);
+        std::mem::swap(&mut self.r, &mut self.r_new);
+        self.h_prev = Some(h);
+        for l in 0..bead_count(&self.r) - 1 {
+            self.lambda[l] = self.z[self.ix(l) + 2];
+        }
+        if self.off == 1 {
+            self.mu = self.z[0];
+        }
+        self.t_now = t;
+        let mut dq = self.drive_coordinate(&self.r) - q_before;
+        if !self.forcing.is_heave() {
+            dq = wrap_angle(dq);
+        }
+        // Trapezoidal work, second order like the step itself.
+        Ok(0.5 * (force_before + self.drive_force_now()) * dq)
+    }
+
+    /// Advances from the current time to t1; a step whose Newton iteration
+    /// fails is split in two (variable-step BDF2 keeps second order).
+    fn advance(&mut self, t1: f64, depth: usize) -> Result<f64, SimError> {
+        let t0 = self.t_now;
+        match self.attempt(t1, t1 - t0) {
+            Err(SimError::NoConvergence { .. } | SimError::Singular { .. })
+                if depth < MAX_SPLITS =>
+            {
+                let mid = 0.5 * (t0 + t1);
+                let w = self.advance(mid, depth + 1)?;
+                Ok(w + self.advance(t1, depth + 1)?)
+            }
+            other => other,
+        }
+    }
+
+    fn drive_force_now(&self) -> f64 {
+        match self.forcing {
+            Forcing::Heave { .. } => self.mu,
+            Forcing::Torque { .. } => self.forcing.torque(self.t_now),
+        }
+    }
+}
+
+impl Integrator for Implicit {
+    fn step(&mut self) -> Result<f64, SimError> {
+        let t1 = (self.step_index + 1) as f64 * self.p.dt;
+        let work = self.advance(t1, 0)?;
+        self.step_index += 1;
+        self.t_now = t1;
+        Ok(work)
+    }
+
+    fn positions(&self) -> &[f64] {
+        &self.r
+    }
+
+    fn time(&self) -> f64 {
+        self.step_index as f64 * self.p.dt
+    }
+
+    fn drive_force(&self) -> f64 {
+        self.drive_force_now()
+    }
+
+    fn set_forcing(&mut self, forcing: Forcing) {
+        self.forcing = forcing;
+    }
+}

@@ -1,0 +1,18 @@
+//! The simulator core: the paper's bead-rod filament, its integrators, the
+//! observables and the exact linear theory. Knows nothing of HTTP, storage
+//! or async runtimes; `service` depends on it, never the reverse.
+
+pub mod banded;
+pub mod constraint;
+pub mod error;
+pub mod filament;
+pub mod forces;
+pub mod integrate;
+pub mod model;
+pub mod observe;
+pub mod run;
+pub mod theory;
+
+pub use error::SimError;
+pub use model::{Scene, SpecError, SpecInput};
+pub use run::{run, run_many, run_with, RunResult};

@@ -1,0 +1,429 @@
+//! Scene parameters, units and validation.
+//!
+//! Units follow DESIGN.md section 2: filament length L = 1, bending
+//! stiffness k = 1 and transverse drag per unit length xi_perp = 1, so the
+//! angular frequency is omega = Sp^4 and the period T = 2 pi / Sp^4.
+//!
+//! A [`SpecInput`] is what a user writes (JSON, every field but `drive` and
+//! `sp` optional, unknown fields rejected). [`Scene::from_input`] validates
+//! it once and fills in the defaults; a [`Scene`] is valid by construction
+//! and nothing downstream re-checks it. A scene serialises back to the spec
+//! "as run", with every default written out.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use thiserror::Error;
+
+/// Largest number of beads a scene may ask for.
+pub const MAX_BEADS: usize = 2000;
+/// Largest number of cycles a scene may ask for.
+pub const MAX_CYCLES: usize = 100_000;
+/// Largest number of waveform snapshots.
+pub const MAX_SNAPSHOTS: usize = 1000;
+/// Largest number of time-series samples per cycle.
+pub const MAX_SAMPLES_PER_CYCLE: usize = 10_000;
+/// Largest number of time-series samples in one result.
+pub const MAX_TOTAL_SAMPLES: usize = 1_000_000;
+
+/// A spec field that failed validation: the field's path and the rule.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field}: {message}")]
+pub struct SpecError {
+    /// Dotted path of the field, e.g. `drive.amplitude`.
+    pub field: String,
+    /// The rule it broke and the value it had.
+    pub message: String,
+}
+
+impl SpecError {
+    pub fn new(field: &str, message: impl Into<String>) -> Self {
+        SpecError {
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// How the filament is driven at s = 0 (DESIGN.md section 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DriveInput {
+    /// Prescribed transverse position of the first bead, y_1 = h0 sin(omega t).
+    Heave {
+        /// h0 / L.
+        amplitude: f64,
+    },
+    /// A couple T = B sin(omega t) on the first two beads.
+    Torque {
+        /// B L / k; give this or `max_angle_deg`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        amplitude: Option<f64>,
+        /// Amplitude of the tangent angle at s = 0 in the periodic state, degrees.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_angle_deg: Option<f64>,
+    },
+}
+
+/// Which time integrator advances the filament.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorKind {
+    /// Linearly implicit BDF2 with exact constraints: step set by accuracy only.
+    #[default]
+    Implicit,
+    /// The paper's damped Newton dynamics with a small mass (explicit, stiff).
+    Paper,
+}
+
+/// The initial shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Start {
+    /// Straight along the x axis, at rest.
+    #[default]
+    Straight,
+    /// The periodic shape of the linear theory at t = 0.
+    Linear,
+}
+
+/// Stroboscopic snapshots over the last cycle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaveformRequest {
+    pub snapshots: usize,
+}
+
+/// Sampled time series over the whole run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSeriesRequest {
+    pub samples_per_cycle: usize,
+}
+
+/// Optional outputs; each is computed only when asked for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsRequest {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waveform: Option<WaveformRequest>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_series: Option<TimeSeriesRequest>,
+}
+
+/// A job spec as a user writes it: only `drive` and `sp` are required.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecInput {
+    pub drive: DriveInput,
+    pub sp: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_ratio: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beads: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<IntegratorKind>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps_per_cycle: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cycles: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<Start>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outputs: Option<OutputsRequest>,
+}
+
+/// The drive of a validated scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drive {
+    Heave {
+        amplitude: f64,
+    },
+    /// Torque amplitude B given directly.
+    Torque {
+        amplitude: f64,
+    },
+    /// Torque whose B is found so that the end angle has this amplitude.
+    TorqueAngle {
+        max_angle_deg: f64,
+    },
+}
+
+/// A validated scene: every field within range, every default filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub drive: Drive,
+    /// Sperm number, Sp = L (omega xi_perp / k)^(1/4).
+    pub sp: f64,
+    /// xi_perp / xi_par.
+    pub drag_ratio: f64,
+    /// Number of beads n (n - 1 links of length L / (n - 1)).
+    pub beads: usize,
+    pub integrator: IntegratorKind,
+    /// Time steps per drive period.
+    pub steps_per_cycle: usize,
+    /// Largest number of cycles to run.
+    pub cycles: usize,
+    /// Relative change of the cycle averages at which the run stops.
+    pub tolerance: f64,
+    pub start: Start,
+    /// Total mass of the filament for the paper's integrator (ignored by the
+    /// implicit one); `None` picks the mass that critically damps the
+    /// stiffest bending mode (see `integrate::paper`).
+    pub mass: Option<f64>,
+    pub outputs: OutputsRequest,
+}
+
+/// Default number of beads: enough that velocity and efficiency are within
+/// 1 % of the continuum for Sp <= 20 and amplitude <= 0.6 (the damping
+/// length L / Sp must span several links).
+pub fn default_beads(sp: f64) -> usize {
+    let by_sp = (3.0 * sp).ceil() as usize;
+    by_sp.clamp(40, 400)
+}
+
+/// Default steps per cycle for the implicit integrator.
+pub const DEFAULT_STEPS_PER_CYCLE: usize = 200;
+/// Default maximum number of cycles.
+pub const DEFAULT_CYCLES: usize = 400;
+/// Default tolerance on the cycle-to-cycle change.
+pub const DEFAULT_TOLERANCE: f64 = 1e-4;
+/// Default drag ratio, the paper's choice.
+pub const DEFAULT_DRAG_RATIO: f64 = 1.5;
+
+fn check_positive(field: &str, v: f64) -> Result<f64, SpecError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SpecError::new(
+            field,
+            format!("must be a finite number > 0; got {v}"),
+        ))
+    }
+}
+
+fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, SpecError> {
+    if v.is_finite() && v > lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(SpecError::new(
+            field,
+            format!("must be > {lo} and <= {hi}{unit}; got {v}"),
+        ))
+    }
+}
+
+fn check_count(field: &str, v: usize, lo: usize, hi: usize) -> Result<usize, SpecError> {
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(SpecError::new(
+            field,
+            format!("must be between {lo} and {hi}; got {v}"),
+        ))
+    }
+}
+
+fn validate_drive(d: &DriveInput) -> Result<Drive, SpecError> {
+    match d {
+        DriveInput::Heave { amplitude } => Ok(Drive::Heave {
+            amplitude: check_range(
+                "drive.amplitude",
+                *amplitude,
+                0.0,
+                1.0,
+                " (lengths of the filament)",
+            )?,
+        }),
+        DriveInput::Torque {
+            amplitude: Some(_),
+            max_angle_deg: Some(_),
+        } => Err(SpecError::new(
+            "drive",
+            "give either amplitude or max_angle_deg for a torque drive, not both",
+        )),
+        DriveInput::Torque {
+            amplitude: Some(b),
+            max_angle_deg: None,
+        } => Ok(Drive::Torque {
+            amplitude: check_range("drive.amplitude", *b, 0.0, 1e4, " (units of k / L)")?,
+        }),
+        DriveInput::Torque {
+            amplitude: None,
+            max_angle_deg: Some(a),
+        } => Ok(Drive::TorqueAngle {
+            max_angle_deg: check_range("drive.max_angle_deg", *a, 0.0, 120.0, " degrees")?,
+        }),
+        DriveInput::Torque {
+            amplitude: None,
+            max_angle_deg: None,
+        } => Err(SpecError::new(
+            "drive",
+            "a torque drive needs amplitude or max_angle_deg",
+        )),
+    }
+}
+
+fn validate_outputs(o: &OutputsRequest, spc: usize) -> Result<(), SpecError> {
+    if let Some(w) = &o.waveform {
+        check_count("outputs.waveform.snapshots", w.snapshots, 1, MAX_SNAPSHOTS)?;
+        if w.snapshots > spc {
+            return Err(SpecError::new(
+                "outputs.waveform.snapshots",
+                format!(
+                    "must not exceed steps_per_cycle ({spc}); got {}",
+                    w.snapshots
+                ),
+            ));
+        }
+    }
+    if let Some(ts) = &o.time_series {
+        check_count(
+            "outputs.time_series.samples_per_cycle",
+            ts.samples_per_cycle,
+            1,
+            MAX_SAMPLES_PER_CYCLE.min(spc),
+        )?;
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// Validates a user spec and fills in the defaults.
+    pub fn from_input(input: &SpecInput) -> Result<Scene, SpecError> {
+        let sp = check_range("sp", input.sp, 0.0, 1000.0, "")?;
+        let drive = validate_drive(&input.drive)?;
+        let drag_ratio = check_range(
+            "drag_ratio",
+            input.drag_ratio.unwrap_or(DEFAULT_DRAG_RATIO),
+            0.0,
+            100.0,
+            "",
+        )?;
+        let beads = check_count(
+            "beads",
+            input.beads.unwrap_or_else(|| default_beads(sp)),
+            3,
+            MAX_BEADS,
+        )?;
+        let integrator = input.integrator.unwrap_or_default();
+        let mass = input.mass.map(|m| check_positive("mass", m)).transpose()?;
+        let steps_per_cycle = match (input.steps_per_cycle, integrator) {
+            (Some(s), _) => s,
+            (None, IntegratorKind::Implicit) => DEFAULT_STEPS_PER_CYCLE,
+            (None, IntegratorKind::Paper) => {
+                crate::sim::integrate::paper::default_steps_per_cycle(sp, drag_ratio, beads, mass)
+            }
+        };
+        let steps_per_cycle = check_count("steps_per_cycle", steps_per_cycle, 4, 1_000_000_000)?;
+        let cycles = check_count(
+            "cycles",
+            input.cycles.unwrap_or(DEFAULT_CYCLES),
+            1,
+            MAX_CYCLES,
+        )?;
+        let tolerance = check_range(
+            "tolerance",
+            input.tolerance.unwrap_or(DEFAULT_TOLERANCE),
+            0.0,
+            1.0,
+            "",
+        )?;
+        let outputs = input.outputs.clone().unwrap_or_default();
+        validate_outputs(&outputs, steps_per_cycle)?;
+        if let Some(ts) = &outputs.time_series {
+            let total = ts.samples_per_cycle.saturating_mul(cycles);
+            if total > MAX_TOTAL_SAMPLES {
+                return Err(SpecError::new(
+                    "outputs.time_series.samples_per_cycle",
+                    format!(
+                        "samples_per_cycle x cycles must be <= {MAX_TOTAL_SAMPLES}; got {total}"
+                    ),
+                ));
+            }
+        }
+        Ok(Scene {
+            drive,
+            sp,
+            drag_ratio,
+            beads,
+            integrator,
+            steps_per_cycle,
+            cycles,
+            tolerance,
+            start: input.start.unwrap_or_default(),
+            mass,
+            outputs,
+        })
+    }
+
+    /// Parses and validates a spec from JSON text; unknown fields and
+    /// malformed JSON are errors naming the place.
+    pub fn from_json(text: &str) -> Result<Scene, SpecError> {
+        let input: SpecInput =
+            serde_json::from_str(text).map_err(|e| SpecError::new("spec", e.to_string()))?;
+        Scene::from_input(&input)
+    }
+
+    /// The spec as run, every default written out.
+    pub fn to_input(&self) -> SpecInput {
+        let drive = match self.drive {
+            Drive::Heave { amplitude } => DriveInput::Heave { amplitude },
+            Drive::Torque { amplitude } => DriveInput::Torque {
+                amplitude: Some(amplitude),
+                max_angle_deg: None,
+            },
+            Drive::TorqueAngle { max_angle_deg } => DriveInput::Torque {
+                amplitude: None,
+                max_angle_deg: Some(max_angle_deg),
+            },
+        };
+        SpecInput {
+            drive,
+            sp: self.sp,
+            drag_ratio: Some(self.drag_ratio),
+            beads: Some(self.beads),
+            integrator: Some(self.integrator),
+            steps_per_cycle: Some(self.steps_per_cycle),
+            cycles: Some(self.cycles),
+            tolerance: Some(self.tolerance),
+            start: Some(self.start),
+            mass: self.mass,
+            outputs: Some(self.outputs.clone()),
+        }
+    }
+
+    /// Angular frequency omega = Sp^4 (units of DESIGN.md section 2).
+    pub fn omega(&self) -> f64 {
+        self.sp.powi(4)
+    }
+
+    /// Drive period T = 2 pi / omega.
+    pub fn period(&self) -> f64 {
+        2.0 * PI / self.omega()
+    }
+
+    /// Time step.
+    pub fn dt(&self) -> f64 {
+        self.period() / self.steps_per_cycle as f64
+    }
+
+    /// Link length dl = L / (n - 1).
+    pub fn link_length(&self) -> f64 {
+        1.0 / (self.beads - 1) as f64
+    }
+
+    /// Bending constant A = (n - 1/2) k / L (the paper's choice).
+    pub fn bending_constant(&self) -> f64 {
+        self.beads as f64 - 0.5
+    }
+
+    /// Per-bead drag coefficients (parallel, perpendicular): xi L / n.
+    pub fn bead_drag(&self) -> (f64, f64) {
+        let n = self.beads as f64;
+        (1.0 / self.drag_ratio / n, 1.0 / n)
+    }
+}

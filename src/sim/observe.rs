@@ -1,0 +1,317 @@
+//! Cycle averages, the convergence rule and the optional outputs.
+//!
+//! Definitions (DESIGN.md section 2): the velocity is the x-displacement of
+//! the bead centroid over one period in filament lengths (lengths per
+//! cycle), negative towards the driven end; the power is the drive's work
+//! over the cycle divided by the period; the efficiency is
+//! eta = xi_par L U^2 / <P> with U = velocity * L / T in absolute units.
+
+use crate::sim::filament::{axis_angle, centroid, end_angle, wrap_angle};
+use serde::Serialize;
+
+/// Averages over one drive period.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CycleAverage {
+    /// Centroid x-displacement per cycle, lengths per cycle.
+    pub velocity: f64,
+    /// Centroid y-displacement per cycle, lengths per cycle.
+    pub velocity_y: f64,
+    /// Mean drive power.
+    pub power: f64,
+    pub efficiency: f64,
+}
+
+/// eta = xi_par L U^2 / P with xi_par = 1 / drag_ratio (units of DESIGN.md section 2).
+pub fn efficiency(velocity_per_cycle: f64, power: f64, drag_ratio: f64, period: f64) -> f64 {
+    let u = velocity_per_cycle / period;
+    if power > 0.0 {
+        u * u / (drag_ratio * power)
+    } else {
+        0.0
+    }
+}
+
+/// Accumulates one cycle: centroid displacement, work, axis and end angle.
+#[derive(Debug, Clone)]
+pub struct CycleMeter {
+    start: [f64; 2],
+    work: f64,
+    axis_sum: f64,
+    axis_ref: f64,
+    steps: usize,
+    angle: PeakTracker,
+}
+
+impl CycleMeter {
+    pub fn begin(r: &[f64]) -> Self {
+        CycleMeter {
+            start: centroid(r),
+            work: 0.0,
+            axis_sum: 0.0,
+            axis_ref: axis_angle(r),
+            steps: 0,
+            angle: PeakTracker::default(),
+        }
+    }
+
+    /// Records the state after one step and the work done during it.
+    pub fn record(&mut self, r: &[f64], work: f64) {
+        self.work += work;
+        self.axis_sum += wrap_angle(axis_angle(r) - self.axis_ref);
+        self.steps += 1;
+        self.angle.push(end_angle(r));
+    }
+
+    /// The cycle's averages and its angle diagnostics.
+    pub fn finish(&self, r: &[f64], period: f64, drag_ratio: f64) -> (CycleAverage, CycleAngles) {
+        let c = centroid(r);
+        let velocity = c[0] - self.start[0];
+        let power = self.work / period;
+        let avg = CycleAverage {
+            velocity,
+            velocity_y: c[1] - self.start[1],
+            power,
+            efficiency: efficiency(velocity, power, drag_ratio, period),
+        };
+        let angles = CycleAngles {
+            axis: self.axis_ref + self.axis_sum / self.steps.max(1) as f64,
+            end_amplitude: self.angle.amplitude(),
+        };
+        (avg, angles)
+    }
+}
+
+/// Angle diagnostics of one cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleAngles {
+    /// Mean angle of the filament's principal axis, radians.
+    pub axis: f64,
+    /// Half the peak-to-peak swing of the tangent angle at s = 0, radians.
+    pub end_amplitude: f64,
+}
+
+/// Running maximum and minimum of a sampled smooth signal, each refined by
+/// a parabola through the sample at the extremum and its two neighbours
+/// (the error drops from O(dt^2) to O(dt^3) relative).
+#[derive(Debug, Clone, Default)]
+pub struct PeakTracker {
+    last: [f64; 2],
+    count: usize,
+    max: f64,
+    min: f64,
+}
+
+impl PeakTracker {
+    pub fn push(&mut self, v: f64) {
+        if self.count == 0 {
+            self.max = v;
+            self.min = v;
+        } else {
+            self.max = self.max.max(v);
+            self.min = self.min.min(v);
+        }
+        if self.count >= 2 {
+            let [a, b] = self.last;
+            if (b >= a && b >= v) || (b <= a && b <= v) {
+                let curv = a - 2.0 * b + v;
+                if curv != 0.0 {
+                    let x = 0.5 * (a - v) / curv;
+                    let peak = b - 0.25 * (a - v) * x;
+                    self.max = self.max.max(peak);
+                    self.min = self.min.min(peak);
+                }
+            }
+        }
+        self.last = [self.last[1], v];
+        self.count += 1;
+    }
+
+    pub fn amplitude(&self) -> f64 {
+        0.5 * (self.max - self.min)
+    }
+}
+
+/// Whether the cycle averages have settled (DESIGN.md section 4): the last
+/// change of velocity and power is below `tol` (relative) and so is the
+/// change still to come, estimated from the geometric decay of successive
+/// differences, d_k r / (1 - r) with r = d_k / d_{k-1}. A change far below
+/// tolerance (1e-3 tol) counts as settled whatever its ratio, since round-off
+/// makes the ratio meaningless there.
+pub fn settled(history: &[CycleAverage], tol: f64) -> bool {
+    remaining_change(history).is_some_and(|(v, p)| v <= tol && p <= tol)
+}
+
+/// Estimated relative change still to come in (velocity, power), or None
+/// with fewer than three cycles.
+pub fn remaining_change(history: &[CycleAverage]) -> Option<(f64, f64)> {
+    let k = history.len();
+    if k < 3 {
+        return None;
+    }
+    let est = |q: fn(&CycleAverage) -> f64, floor: f64| {
+        let (a, b, c) = (q(&history[k - 3]), q(&history[k - 2]), q(&history[k - 1]));
+        let scale = c.abs().max(floor);
+        let (d0, d1) = ((b - a).abs(), (c - b).abs());
+        if d1 <= 1e-14 * scale {
+            return 0.0;
+        }
+        let ratio = if d0 > 0.0 { d1 / d0 } else { 1.0 };
+        let tail = if ratio < 0.95 {
+            d1 * ratio / (1.0 - ratio)
+        } else {
+            // No visible decay: assume it takes as long as 20 more changes.
+            20.0 * d1
+        };
+        d1.max(tail) / scale
+    };
+    Some((est(|c| c.velocity, 1e-12), est(|c| c.power, 1e-300)))
+}
+
+/// Stroboscopic snapshots over one cycle, at steps round(m N / k).
+#[derive(Debug, Clone, Serialize)]
+pub struct Waveform {
+    /// Snapshot times, from the start of the cycle, in periods.
+    pub phase: Vec<f64>,
+    /// Absolute snapshot times.
+    pub t: Vec<f64>,
+    /// Bead x of each snapshot.
+    pub x: Vec<Vec<f64>>,
+    /// Bead y of each snapshot.
+    pub y: Vec<Vec<f64>>,
+}
+
+/// Records a [`Waveform`] each cycle; keeps the last complete one.
+#[derive(Debug, Clone)]
+pub struct WaveformRecorder {
+    steps: Vec<usize>,
+    current: Waveform,
+    last: Option<Waveform>,
+}
+
+impl WaveformRecorder {
+    pub fn new(snapshots: usize, steps_per_cycle: usize) -> Self {
+        let steps = (0..snapshots)
+            .map(|m| (m * steps_per_cycle + snapshots / 2) / snapshots)
+            .collect();
+        WaveformRecorder {
+            steps,
+            current: Self::empty(),
+            last: None,
+        }
+    }
+
+    fn empty() -> Waveform {
+        Waveform {
+            phase: vec![],
+            t: vec![],
+            x: vec![],
+            y: vec![],
+        }
+    }
+
+    /// Called at step `j` of the cycle (0 = the cycle's start state).
+    pub fn record(&mut self, j: usize, steps_per_cycle: usize, t: f64, r: &[f64]) {
+        if self.steps.binary_search(&j).is_ok() {
+            self.current.phase.push(j as f64 / steps_per_cycle as f64);
+            self.current.t.push(t);
+            self.current.x.push(r.iter().step_by(2).copied().collect());
+            self.current
+                .y
+                .push(r.iter().skip(1).step_by(2).copied().collect());
+        }
+    }
+
+    pub fn end_cycle(&mut self) {
+        self.last = Some(std::mem::replace(&mut self.current, Self::empty()));
+    }
+
+    pub fn into_last(self) -> Option<Waveform> {
+        self.last
+    }
+}
+
+/// Sampled time series over the run.
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct TimeSeries {
+    pub t: Vec<f64>,
+    pub centroid_x: Vec<f64>,
+    pub centroid_y: Vec<f64>,
+    pub driven_x: Vec<f64>,
+    pub driven_y: Vec<f64>,
+    /// Drive force on bead 0 in y (heave) or torque (torque drive).
+    pub drive: Vec<f64>,
+    /// Instantaneous drive power (work over the last step / dt).
+    pub power: Vec<f64>,
+}
+
+impl TimeSeries {
+    pub fn push(&mut self, t: f64, r: &[f64], drive: f64, power: f64) {
+        let c = centroid(r);
+        self.t.push(t);
+        self.centroid_x.push(c[0]);
+        self.centroid_y.push(c[1]);
+        self.driven_x.push(r[0]);
+        self.driven_y.push(r[1]);
+        self.drive.push(drive);
+        self.power.push(power);
+    }
+}
+
+/// Whether step j (1-based within the cycle) is a sample step for S
+/// samples per cycle of N steps: exactly S of them per cycle.
+pub fn is_sample_step(j: usize, samples: usize, steps: usize) -> bool {
+    (j * samples) / steps != ((j - 1) * samples) / steps
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn avg(v: f64, p: f64) -> CycleAverage {
+        CycleAverage {
+            velocity: v,
+            velocity_y: 0.0,
+            power: p,
+            efficiency: 0.0,
+        }
+    }
+
+    #[test]
+    fn settled_needs_small_change_and_small_remaining_tail() {
+        // Geometric approach with ratio 0.5: the tail equals the last change.
+        let h: Vec<_> = (0..6).map(|k| avg(1.0 - 0.5f64.powi(k), 2.0)).collect();
+        let (v, _) = remaining_change(&h).unwrap();
+        assert!((v - 0.03125 / 0.984375).abs() < 1e-12, "{v}");
+        assert!(!settled(&h, 1e-2));
+        assert!(settled(&h, 0.05));
+        // Slow decay (ratio 0.99): a small last change is not enough.
+        let slow: Vec<_> = (0..4)
+            .map(|k| avg(1.0 - 1e-3 * 0.99f64.powi(k), 1.0))
+            .collect();
+        assert!(!settled(&slow, 1e-4), "{:?}", remaining_change(&slow));
+        assert!(remaining_change(&h[..2]).is_none());
+    }
+
+    #[test]
+    fn peak_tracker_refines_a_sampled_sine() {
+        let mut p = PeakTracker::default();
+        for k in 0..=20 {
+            p.push(0.3 * (2.0 * std::f64::consts::PI * (k as f64 + 0.37) / 20.0).sin());
+        }
+        assert!((p.amplitude() - 0.3).abs() < 3e-4, "{}", p.amplitude());
+    }
+
+    #[test]
+    fn sample_steps_are_exactly_s_per_cycle() {
+        let n = (1..=200).filter(|&j| is_sample_step(j, 7, 200)).count();
+        assert_eq!(n, 7);
+        assert_eq!((1..=10).filter(|&j| is_sample_step(j, 10, 10)).count(), 10);
+    }
+
+    #[test]
+    fn efficiency_matches_definition() {
+        // U = 0.1 / 0.5 = 0.2, xi_par = 1 / 2: eta = 0.5 * 0.04 / 0.01.
+        assert!((efficiency(0.1, 0.01, 2.0, 0.5) - 2.0).abs() < 1e-12);
+        assert_eq!(efficiency(0.1, 0.0, 2.0, 0.5), 0.0);
+    }
+}

@@ -1,0 +1,364 @@
+//! The loop that drives an integrator cycle after cycle, and its result.
+//!
+//! A run steps whole periods, measures each cycle's averages
+//! (`observe::CycleMeter`), and stops when they have settled
+//! (`observe::settled`) or `cycles` is reached. For a torque drive given
+//! by `max_angle_deg` the torque amplitude B is found on the way: start
+//! from the linear theory's B, run until settled, measure the end angle's
+//! amplitude, correct B by a secant step and go on from the current state,
+//! until the angle matches to `tolerance`.
+//!
+//! [`run_many`] runs scenes on the rayon pool. Each scene runs on one
+//! thread with no shared state, so its result does not depend on the
+//! pool's size, bit for bit.
+
+use crate::sim::error::SimError;
+use crate::sim::filament::{from_link_angles, max_link_error, straight};
+use crate::sim::integrate::implicit::{Implicit, Params};
+use crate::sim::integrate::paper::{self, Paper};
+use crate::sim::integrate::{Forcing, Integrator};
+use crate::sim::model::{Drive, IntegratorKind, Scene, SpecInput, Start};
+use crate::sim::observe::{
+    is_sample_step, settled, CycleAngles, CycleAverage, CycleMeter, TimeSeries, Waveform,
+    WaveformRecorder,
+};
+use crate::sim::theory::{torque_for_angle, DriveKind, LinearShape};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Most secant corrections of the torque amplitude.
+const MAX_ANGLE_ITERATIONS: usize = 12;
+
+/// The drive as run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DriveReport {
+    pub kind: DriveKind,
+    /// h0 / L (heave) or B L / k (torque), the value used.
+    pub amplitude: f64,
+    /// Measured amplitude of the tangent angle at s = 0 over the last cycle, degrees.
+    pub max_angle_deg: f64,
+    /// Torque given by angle: corrections of B made, and whether the angle matched.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle_iterations: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle_matched: Option<bool>,
+}
+
+/// Averages of the last cycle, and how the run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleAverages {
+    pub velocity: f64,
+    pub velocity_y: f64,
+    pub power: f64,
+    pub efficiency: f64,
+    pub cycles_run: usize,
+    pub converged: bool,
+    /// Mean angle of the filament's principal axis over the last cycle, radians.
+    pub axis_angle: f64,
+    /// Mean velocity along that axis, lengths per cycle.
+    pub velocity_axis: f64,
+}
+
+/// How the answer was computed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Numerics {
+    pub integrator: IntegratorKind,
+    pub beads: usize,
+    pub dt: f64,
+    pub steps_per_cycle: usize,
+    pub steps: u64,
+    pub run_time_s: f64,
+    /// Largest relative link-length error at the start and the end of every cycle
+    /// (every step is checked against 1e-9 and fails beyond it).
+    pub max_link_error: f64,
+    /// Paper integrator: bead mass and the stability bound on dt.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bead_mass: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability_bound: Option<f64>,
+}
+
+/// Everything a run returns. Optional outputs are absent unless asked for.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunResult {
+    pub spec: SpecInput,
+    pub drive: DriveReport,
+    pub cycle_averages: CycleAverages,
+    /// Every cycle's averages, in order.
+    pub cycles: Vec<CycleAverage>,
+    pub numerics: Numerics,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub waveform: Option<Waveform>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_series: Option<TimeSeries>,
+}
+
+/// Progress after each cycle, for a caller that shows or cancels.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub cycles_done: usize,
+    pub max_cycles: usize,
+    pub last: CycleAverage,
+}
+
+/// Runs a scene to its settled cycle averages.
+pub fn run(scene: &Scene) -> Result<RunResult, SimError> {
+    run_with(scene, &mut |_| true)
+}
+
+/// Runs many scenes in parallel on the current rayon pool, results in order.
+pub fn run_many(scenes: &[Scene]) -> Vec<Result<RunResult, SimError>> {
+    scenes.par_iter().map(run).collect()
+}
+
+fn params(scene: &Scene) -> Params {
+    let (zeta_par, zeta_perp) = scene.bead_drag();
+    Params {
+        beads: scene.beads,
+        dl: scene.link_length(),
+        zeta_par,
+        zeta_perp,
+        bending: scene.bending_constant(),
+        dt: scene.dt(),
+    }
+}
+
+/// The drive's theory kind and its first amplitude (B from the linear
+/// theory when the torque is given by angle).
+fn initial_forcing(scene: &Scene) -> Result<Forcing, SimError> {
+    let omega = scene.omega();
+    Ok(match scene.drive {
+        Drive::Heave { amplitude } => Forcing::Heave {
+            h0: amplitude,
+            omega,
+        },
+        Drive::Torque { amplitude } => Forcing::Torque {
+            b: amplitude,
+            omega,
+        },
+        Drive::TorqueAngle { max_angle_deg } => Forcing::Torque {
+            b: torque_for_angle(scene.sp, max_angle_deg)?,
+            omega,
+        },
+    })
+}
+
+/// Initial bead positions.
+fn initial_shape(scene: &Scene, forcing: Forcing) -> Result<Vec<f64>, SimError> {
+    match scene.start {
+        Start::Straight => Ok(straight(scene.beads)),
+        Start::Linear => {
+            let (kind, amp) = match forcing {
+                Forcing::Heave { h0, .. } => (DriveKind::Heave, h0),
+                Forcing::Torque { b, .. } => (DriveKind::Torque, b),
+            };
+            let shape = LinearShape::new(kind, scene.sp, amp)?;
+            let dl = scene.link_length();
+            // Link angles from the slope at the link midpoints at t = 0;
+            // the first bead sits where the drive puts it.
+            let angles: Vec<f64> = (0..scene.beads - 1)
+                .map(|l| shape.derivative((l as f64 + 0.5) * dl, 1).re.atan())
+                .collect();
+            Ok(from_link_angles(
+                [0.0, shape.displacement(0.0, 0.0)],
+                &angles,
+            ))
+        }
+    }
+}
+
+fn integrator(
+    scene: &Scene,
+    forcing: Forcing,
+    r0: Vec<f64>,
+) -> Result<Box<dyn Integrator>, SimError> {
+    let p = params(scene);
+    Ok(match scene.integrator {
+        IntegratorKind::Implicit => Box::new(Implicit::new(p, forcing, r0)),
+        IntegratorKind::Paper => Box::new(Paper::new(p, forcing, r0, scene.mass, scene.period())?),
+    })
+}
+
+/// Secant search for the torque amplitude that gives the requested angle.
+struct AngleSearch {
+    target: f64,
+    tol: f64,
+    prev: Option<(f64, f64)>,
+    iterations: usize,
+    matched: bool,
+}
+
+impl AngleSearch {
+    /// Next B, or None when the measured angle matches (or we gave up).
+    fn next(&mut self, b: f64, measured: f64) -> Option<f64> {
+        if (measured - self.target).abs() <= self.tol * self.target {
+            self.matched = true;
+            return None;
+        }
+        if self.iterations >= MAX_ANGLE_ITERATIONS || measured <= 0.0 {
+            return None;
+        }
+        self.iterations += 1;
+        let proportional = b * self.target / measured;
+        let next = match self.prev {
+            Some((b0, a0)) if (measured - a0).abs() > 1e-14 => {
+                let s = b + (self.target - measured) * (b - b0) / (measured - a0);
+                if s > 0.0 && s.is_finite() {
+                    s
+                } else {
+                    proportional
+                }
+            }
+            _ => proportional,
+        };
+        self.prev = Some((b, measured));
+        Some(next)
+    }
+}
+
+/// Runs a scene, calling `monitor` after every cycle; the run stops with
+/// `SimError::Cancelled` when the monitor returns false.
+pub fn run_with(
+    scene: &Scene,
+    monitor: &mut dyn FnMut(&Progress) -> bool,
+) -> Result<RunResult, SimError> {
+    let started = Instant::now();
+    let mut forcing = initial_forcing(scene)?;
+    let r0 = initial_shape(scene, forcing)?;
+    let mut max_link = max_link_error(&r0, scene.link_length());
+    let mut integ = integrator(scene, forcing, r0)?;
+    let mut search = match scene.drive {
+        Drive::TorqueAngle { max_angle_deg } => Some(AngleSearch {
+            target: max_angle_deg.to_radians(),
+            tol: scene.tolerance,
+            prev: None,
+            iterations: 0,
+            matched: false,
+        }),
+        _ => None,
+    };
+    let nsteps = scene.steps_per_cycle;
+    let (period, dt) = (scene.period(), scene.dt());
+    let mut waveform = scene
+        .outputs
+        .waveform
+        .as_ref()
+        .map(|w| WaveformRecorder::new(w.snapshots, nsteps));
+    let samples = scene
+        .outputs
+        .time_series
+        .as_ref()
+        .map(|t| t.samples_per_cycle);
+    let mut series = samples.map(|_| TimeSeries::default());
+    let mut history: Vec<CycleAverage> = Vec::new();
+    let mut settling_from = 0;
+    let mut converged = false;
+    let mut last_angles = CycleAngles {
+        axis: 0.0,
+        end_amplitude: 0.0,
+    };
+    for cycle in 0..scene.cycles {
+        let mut meter = CycleMeter::begin(integ.positions());
+        if let Some(w) = waveform.as_mut() {
+            w.record(0, nsteps, integ.time(), integ.positions());
+        }
+        for j in 1..=nsteps {
+            let work = integ.step()?;
+            let r = integ.positions();
+            meter.record(r, work);
+            if let Some(w) = waveform.as_mut() {
+                w.record(j, nsteps, integ.time(), r);
+            }
+            if let (Some(ts), Some(s)) = (series.as_mut(), samples) {
+                if is_sample_step(j, s, nsteps) {
+                    ts.push(integ.time(), r, integ.drive_force(), work / dt);
+                }
+            }
+        }
+        max_link = max_link.max(max_link_error(integ.positions(), scene.link_length()));
+        if let Some(w) = waveform.as_mut() {
+            w.end_cycle();
+        }
+        let (avg, angles) = meter.finish(integ.positions(), period, scene.drag_ratio);
+        history.push(avg);
+        last_angles = angles;
+        let progress = Progress {
+            cycles_done: cycle + 1,
+            max_cycles: scene.cycles,
+            last: avg,
+        };
+        if !monitor(&progress) {
+            return Err(SimError::Cancelled { cycles: cycle + 1 });
+        }
+        if !settled(&history[settling_from..], scene.tolerance) {
+            continue;
+        }
+        let next_b = match (search.as_mut(), forcing) {
+            (Some(s), Forcing::Torque { b, omega }) => {
+                s.next(b, angles.end_amplitude).map(|nb| (nb, omega))
+            }
+            _ => None,
+        };
+        match next_b {
+            Some((b, omega)) => {
+                forcing = Forcing::Torque { b, omega };
+                integ.set_forcing(forcing);
+                settling_from = history.len();
+            }
+            None => {
+                converged = search.as_ref().is_none_or(|s| s.matched);
+                break;
+            }
+        }
+    }
+    let last = *history.last().ok_or(SimError::Cancelled { cycles: 0 })?;
+    let (kind, amplitude) = match forcing {
+        Forcing::Heave { h0, .. } => (DriveKind::Heave, h0),
+        Forcing::Torque { b, .. } => (DriveKind::Torque, b),
+    };
+    let (bead_mass, stability_bound) = match scene.integrator {
+        IntegratorKind::Paper => {
+            let p = params(scene);
+            let m = paper::bead_mass(&p, scene.mass);
+            (Some(m), Some(paper::stability_bound(&p, m)))
+        }
+        IntegratorKind::Implicit => (None, None),
+    };
+    let steps = (history.len() * nsteps) as u64;
+    Ok(RunResult {
+        spec: scene.to_input(),
+        drive: DriveReport {
+            kind,
+            amplitude,
+            max_angle_deg: last_angles.end_amplitude.to_degrees(),
+            angle_iterations: search.as_ref().map(|s| s.iterations),
+            angle_matched: search.as_ref().map(|s| s.matched),
+        },
+        cycle_averages: CycleAverages {
+            velocity: last.velocity,
+            velocity_y: last.velocity_y,
+            power: last.power,
+            efficiency: last.efficiency,
+            cycles_run: history.len(),
+            converged,
+            axis_angle: last_angles.axis,
+            velocity_axis: last.velocity * last_angles.axis.cos()
+                + last.velocity_y * last_angles.axis.sin(),
+        },
+        cycles: history,
+        numerics: Numerics {
+            integrator: scene.integrator,
+            beads: scene.beads,
+            dt,
+            steps_per_cycle: nsteps,
+            steps,
+            run_time_s: started.elapsed().as_secs_f64(),
+            max_link_error: max_link,
+            bead_mass,
+            stability_bound,
+        },
+        waveform: waveform.and_then(WaveformRecorder::into_last),
+        time_series: series,
+    })
+}
