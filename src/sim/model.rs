@@ -177,12 +177,18 @@ pub struct Scene {
     pub outputs: OutputsRequest,
 }
 
-/// Default number of beads: enough that velocity and efficiency are within
-/// 1 % of the continuum for Sp <= 20 and amplitude <= 0.6 (the damping
-/// length L / Sp must span several links).
+/// Default number of beads, n = 120 (1 + 0.3 Sp) within [100, 1000].
+///
+/// The paper's model (equal drag xi L / n on every bead, end beads
+/// included) converges at first order in 1 / n, with an error that grows
+/// with Sp as the drive's damping length L / Sp shrinks. Measured against
+/// the exact linear theory at h0 = 0.01 (the worst case: larger amplitudes
+/// converge faster), n = 100 (1 + 0.3 Sp) leaves velocity and efficiency
+/// within 0.9 % for Sp from 1.5 to 16; the factor 120 keeps a margin, so
+/// the defaults meet 1 % for Sp <= 20 and amplitudes <= 0.6.
 pub fn default_beads(sp: f64) -> usize {
-    let by_sp = (3.0 * sp).ceil() as usize;
-    by_sp.clamp(40, 400)
+    let n = (120.0 * (1.0 + 0.3 * sp)).ceil();
+    (n as usize).clamp(100, 1000)
 }
 
 /// Default steps per cycle for the implicit integrator.

@@ -320,7 +320,7 @@ pub fn run_with(
     let (bead_mass, stability_bound) = match scene.integrator {
         IntegratorKind::Paper => {
             let p = params(scene);
-            let m = paper::bead_mass(&p, scene.mass);
+            let m = paper::bead_mass(&p, scene.mass, scene.omega());
             (Some(m), Some(paper::stability_bound(&p, m)))
         }
         IntegratorKind::Implicit => (None, None),

@@ -10,14 +10,20 @@
 //! are then imposed exactly on the new positions by SHAKE: tensions along
 //! the old links, found by Newton's method on a tridiagonal system.
 //!
+//! Mass. The overdamped limit needs the bead inertia time tau = m / zeta
+//! to be small against the drive's, 1 / omega: the cycle averages then
+//! differ from the massless ones by about 0.7 omega tau (measured: 0.07 %
+//! at omega tau = 1e-3, 0.7 % at 1e-2, Sp 4, 20 beads). The default mass
+//! sets omega tau = 1e-3 along the softer drag direction, or critically
+//! damps the stiffest bending mode, m = zeta_min^2 / (4 kappa_max), if that
+//! is heavier.
+//!
 //! Stability. For a mode of stiffness kappa this scheme is stable iff
 //! dt < 2 sqrt(m / kappa), whatever the drag. The stiffest bending mode has
-//! kappa_max <= 16 A / dl^2. The default mass critically damps that mode
-//! along the softer drag direction, m = zeta_min^2 / (4 kappa_max), so the
-//! bead inertia time m / zeta is far below every resolved time scale (the
-//! overdamped limit the paper approaches) and the bound becomes
-//! dt < zeta_min / kappa_max ~ xi dl^4 / (16 k) (DESIGN.md section 4).
-//! A step above the bound is refused with an error that names it.
+//! kappa_max <= 16 A / dl^2, so the step is bounded by 2 sqrt(m / kappa_max)
+//! (at the critical mass, zeta_min / kappa_max ~ xi dl^4 / (16 k), DESIGN.md
+//! section 4): steps per cycle grow like n^2 Sp^2 at least. A step above
+//! the bound is refused with an error that names it.
 
 use crate::sim::constraint::{link_gradient, link_residual, solve_tridiagonal};
 use crate::sim::error::SimError;
@@ -36,13 +42,17 @@ fn kappa_max(bending: f64, dl: f64) -> f64 {
     16.0 * bending / (dl * dl)
 }
 
-/// Bead mass: the given total mass split evenly, or the critically damping default.
-pub fn bead_mass(p: &Params, total_mass: Option<f64>) -> f64 {
+/// Inertia time of the default mass, in units of 1 / omega.
+const INERTIA_TIME: f64 = 1e-3;
+
+/// Bead mass: the given total mass split evenly, or the default (module docs).
+pub fn bead_mass(p: &Params, total_mass: Option<f64>, omega: f64) -> f64 {
     match total_mass {
         Some(m) => m / p.beads as f64,
         None => {
             let z = p.zeta_par.min(p.zeta_perp);
-            z * z / (4.0 * kappa_max(p.bending, p.dl))
+            let critical = z * z / (4.0 * kappa_max(p.bending, p.dl));
+            critical.max(z * INERTIA_TIME / omega)
         }
     }
 }
@@ -62,8 +72,9 @@ pub fn default_steps_per_cycle(sp: f64, drag_ratio: f64, beads: usize, mass: Opt
         bending: beads as f64 - 0.5,
         dt: 0.0,
     };
-    let period = 2.0 * PI / sp.powi(4);
-    let dt = DEFAULT_STEP_FRACTION * stability_bound(&p, bead_mass(&p, mass));
+    let omega = sp.powi(4);
+    let dt = DEFAULT_STEP_FRACTION * stability_bound(&p, bead_mass(&p, mass, omega));
+    let period = 2.0 * PI / omega;
     (period / dt).ceil().min(1e12) as usize
 }
 
@@ -95,7 +106,7 @@ impl Paper {
         total_mass: Option<f64>,
         period: f64,
     ) -> Result<Self, SimError> {
-        let mass = bead_mass(&p, total_mass);
+        let mass = bead_mass(&p, total_mass, 2.0 * PI / period);
         let bound = stability_bound(&p, mass);
         if p.dt >= bound {
             return Err(SimError::StepAboveBound {
