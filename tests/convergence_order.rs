@@ -1,0 +1,78 @@
+//! Convergence in resolution. In time, the implicit integrator's cycle
+//! averages converge at second order (halving dt cuts the error about 4x).
+//! In space, the paper's bead model (equal drag xi L / n on every bead)
+//! converges at first order in 1/n towards the linear theory's continuum
+//! limit; Richardson extrapolation from n and 2n removes that term.
+
+mod common;
+use common::{heave_theory, run_ok};
+use filament::sim::run::CycleAverages;
+use serde_json::json;
+
+fn averages(beads: usize, steps: usize) -> CycleAverages {
+    run_ok(json!({
+        "drive": {"kind": "heave", "amplitude": 0.01}, "sp": 4.0, "beads": beads,
+        "steps_per_cycle": steps, "tolerance": 1e-9, "start": "linear", "cycles": 60
+    }))
+    .cycle_averages
+}
+
+/// Observed order from three resolutions refined by 2.
+fn order(a: f64, b: f64, c: f64) -> f64 {
+    ((a - b) / (b - c)).log2()
+}
+
+#[test]
+fn cycle_averages_converge_at_second_order_in_dt() {
+    let runs: Vec<_> = [100, 200, 400, 800]
+        .iter()
+        .map(|&s| averages(40, s))
+        .collect();
+    for (name, q) in [
+        (
+            "velocity",
+            runs.iter().map(|c| c.velocity).collect::<Vec<_>>(),
+        ),
+        ("power", runs.iter().map(|c| c.power).collect()),
+        ("efficiency", runs.iter().map(|c| c.efficiency).collect()),
+    ] {
+        let p = order(q[1], q[2], q[3]);
+        eprintln!(
+            "{name}: steps 200/400/800 -> order {p:.3} (100/200/400: {:.3})",
+            order(q[0], q[1], q[2])
+        );
+        assert!(
+            (1.7..2.3).contains(&p),
+            "{name}: order in dt {p:.3}, expected about 2"
+        );
+    }
+}
+
+#[test]
+fn cycle_averages_converge_at_first_order_in_beads() {
+    let runs: Vec<_> = [80, 160, 320].iter().map(|&n| averages(n, 200)).collect();
+    for (name, q) in [
+        (
+            "velocity",
+            runs.iter().map(|c| c.velocity).collect::<Vec<_>>(),
+        ),
+        ("power", runs.iter().map(|c| c.power).collect()),
+        ("efficiency", runs.iter().map(|c| c.efficiency).collect()),
+    ] {
+        let p = order(q[0], q[1], q[2]);
+        eprintln!("{name}: beads 80/160/320 -> order {p:.3}");
+        assert!(
+            (0.8..1.3).contains(&p),
+            "{name}: order in n {p:.3}, expected about 1"
+        );
+    }
+    let th = heave_theory(4.0, 0.01, 1.5).velocity;
+    let (v160, v320) = (runs[1].velocity, runs[2].velocity);
+    let extrapolated = 2.0 * v320 - v160;
+    let (e_raw, e_ext) = ((v320 / th - 1.0).abs(), (extrapolated / th - 1.0).abs());
+    eprintln!("velocity error: n = 320 {e_raw:.2e}, Richardson (160, 320) {e_ext:.2e}");
+    assert!(
+        e_ext < 0.5 * e_raw && e_ext < 2e-3,
+        "extrapolation error {e_ext:.2e} vs raw {e_raw:.2e}"
+    );
+}

@@ -1,0 +1,56 @@
+//! Conservation: with equal drags (drag ratio 1) the filament cannot swim
+//! (the paper's appendix), so the simulated velocity is zero to round-off;
+//! with the drags swapped (drag ratio 1 / 1.5) it swims the other way, with
+//! the (gamma - 1) scaling of the linear theory at small amplitude.
+
+mod common;
+use common::run_ok;
+use serde_json::{json, Value};
+
+fn spec(drive: Value, gamma: f64) -> Value {
+    json!({"drive": drive, "sp": 4.0, "drag_ratio": gamma, "beads": 40,
+           "steps_per_cycle": 200, "tolerance": 1e-6, "cycles": 40})
+}
+
+#[test]
+fn equal_drags_give_no_swimming_for_both_drives() {
+    for drive in [
+        json!({"kind": "heave", "amplitude": 0.1}),
+        json!({"kind": "heave", "amplitude": 0.01}),
+        json!({"kind": "torque", "amplitude": 2.0}),
+    ] {
+        let base = run_ok(spec(drive.clone(), 1.5)).cycle_averages.velocity;
+        let eq = run_ok(spec(drive.clone(), 1.0)).cycle_averages;
+        let ratio = eq.velocity.abs() / base.abs();
+        eprintln!(
+            "{drive}: velocity at drag ratio 1: {:.3e} (x {ratio:.2e} of the 1.5 value {base:.3e})",
+            eq.velocity
+        );
+        assert!(
+            ratio < 1e-4,
+            "{drive}: |v(1)| = {:.3e} is not below 1e-4 |v(1.5)| = {:.3e}",
+            eq.velocity.abs(),
+            base.abs()
+        );
+        assert!(eq.power > 0.0);
+    }
+}
+
+#[test]
+fn swapped_drags_reverse_the_swimming_direction() {
+    let drive = json!({"kind": "heave", "amplitude": 0.01});
+    let fwd = run_ok(spec(drive.clone(), 1.5)).cycle_averages.velocity;
+    let rev = run_ok(spec(drive, 1.0 / 1.5)).cycle_averages.velocity;
+    // Linear theory: v proportional to (gamma - 1): 0.5 against -1/3.
+    let expected = -1.0 / 3.0 / 0.5;
+    eprintln!(
+        "v(1.5) = {fwd:.4e}, v(1/1.5) = {rev:.4e}, ratio {:.4} (theory {expected:.4})",
+        rev / fwd
+    );
+    assert!(fwd < 0.0 && rev > 0.0, "no reversal: {fwd} then {rev}");
+    assert!(
+        (rev / fwd / expected - 1.0).abs() < 0.05,
+        "ratio {} vs {expected}",
+        rev / fwd
+    );
+}
