@@ -1,4 +1,258 @@
-//! Benchmarks printed as a table by `filament bench`.
-pub fn table(_quick: bool) -> Result<String, String> {
-    Err("bench: not built yet".into())
+//! `filament bench`: the speed table, measured side by side in one run.
+//!
+//! 1. Cost per step against n for both integrators (median of repeats).
+//! 2. Wall time to a converged cycle average (tolerance 1e-4) at Sp 4,
+//!    heave h0 = 0.1, for both integrators on the same 40-bead model, each
+//!    with its error against a fine reference of that model, so the ratio
+//!    is quoted at equal accuracy.
+//! 3. The whole `filament run` process for a 1 %-accurate answer (against
+//!    the continuum) on the same scene.
+//!
+//! Speed is never asserted in tests (machines here are noisy); this table
+//! is where it is measured.
+
+use crate::sim::integrate::implicit::Implicit;
+use crate::sim::integrate::paper::Paper;
+use crate::sim::integrate::{Forcing, Integrator};
+use crate::sim::{run, Scene};
+use std::fmt::Write;
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn scene(json: &str) -> Result<Scene, String> {
+    Scene::from_json(json).map_err(|e| e.to_string())
+}
+
+fn heave_scene(
+    beads: usize,
+    integrator: &str,
+    steps: Option<usize>,
+    tol: f64,
+) -> Result<Scene, String> {
+    let steps = steps.map_or(String::new(), |s| format!(r#", "steps_per_cycle": {s}"#));
+    scene(&format!(
+        r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4.0, "beads": {beads},
+            "integrator": "{integrator}", "tolerance": {tol:e}, "cycles": 200{steps}}}"#
+    ))
+}
+
+/// Median seconds per step of `steps` steps, over `repeats` fresh starts.
+fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f64, String> {
+    let kind = if paper { "paper" } else { "implicit" };
+    let s = heave_scene(beads, kind, None, 1e-4)?;
+    let p = crate::sim::run::params_for(&s);
+    let forcing = Forcing::Heave {
+        h0: 0.1,
+        omega: s.omega(),
+    };
+    let mut times = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let r0 = crate::sim::filament::straight(beads);
+        let mut integ: Box<dyn Integrator> = if paper {
+            Box::new(Paper::new(p, forcing, r0, None, s.period()).map_err(|e| e.to_string())?)
+        } else {
+            Box::new(Implicit::new(p, forcing, r0))
+        };
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            integ.step().map_err(|e| e.to_string())?;
+        }
+        times.push(t0.elapsed().as_secs_f64() / steps as f64);
+    }
+    Ok(median(times))
+}
+
+fn cost_table(out: &mut String, quick: bool) -> Result<(), String> {
+    let ns: &[usize] = if quick {
+        &[20, 40, 80]
+    } else {
+        &[20, 40, 80, 160, 320, 640]
+    };
+    writeln!(out, "## Cost per step (median of 5 runs)\n").ok();
+    writeln!(
+        out,
+        "| beads | implicit (us/step) | paper (us/step) | ratio |"
+    )
+    .ok();
+    writeln!(out, "|---:|---:|---:|---:|").ok();
+    for &n in ns {
+        let imp = per_step(n, false, 400, 5)?;
+        let pap = per_step(n, true, 4000, 5)?;
+        writeln!(
+            out,
+            "| {n} | {:.2} | {:.2} | {:.1} |",
+            imp * 1e6,
+            pap * 1e6,
+            imp / pap
+        )
+        .ok();
+    }
+    Ok(())
+}
+
+struct Timed {
+    seconds: f64,
+    velocity: f64,
+    power: f64,
+    cycles: usize,
+    steps_per_cycle: usize,
+}
+
+fn timed_run(s: &Scene, repeats: usize) -> Result<Timed, String> {
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let r = run(s).map_err(|e| e.to_string())?;
+        times.push(t0.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    let r = last.ok_or("no run")?;
+    Ok(Timed {
+        seconds: median(times),
+        velocity: r.cycle_averages.velocity,
+        power: r.cycle_averages.power,
+        cycles: r.cycle_averages.cycles_run,
+        steps_per_cycle: r.numerics.steps_per_cycle,
+    })
+}
+
+fn converged_table(out: &mut String, quick: bool) -> Result<(), String> {
+    let reference = timed_run(&heave_scene(40, "implicit", Some(6400), 1e-9)?, 1)?;
+    let err = |t: &Timed| {
+        (t.velocity / reference.velocity - 1.0)
+            .abs()
+            .max((t.power / reference.power - 1.0).abs())
+    };
+    writeln!(
+        out,
+        "\n## Time to a converged cycle average: Sp 4, heave h0 = 0.1, 40 beads, tolerance 1e-4\n"
+    )
+    .ok();
+    writeln!(out, "Error: largest relative error of velocity and power against the same model at 6400 steps/cycle, tolerance 1e-9.\n").ok();
+    writeln!(
+        out,
+        "| integrator | steps/cycle | cycles | wall time (s, median) | error |"
+    )
+    .ok();
+    writeln!(out, "|---|---:|---:|---:|---:|").ok();
+    let mut implicit_at = Vec::new();
+    for steps in [200, 800] {
+        let t = timed_run(&heave_scene(40, "implicit", Some(steps), 1e-4)?, 7)?;
+        writeln!(
+            out,
+            "| implicit | {} | {} | {:.4} | {:.1e} |",
+            t.steps_per_cycle,
+            t.cycles,
+            t.seconds,
+            err(&t)
+        )
+        .ok();
+        implicit_at.push(t);
+    }
+    let paper = timed_run(
+        &heave_scene(40, "paper", None, 1e-4)?,
+        if quick { 1 } else { 3 },
+    )?;
+    writeln!(
+        out,
+        "| paper | {} | {} | {:.3} | {:.1e} |",
+        paper.steps_per_cycle,
+        paper.cycles,
+        paper.seconds,
+        err(&paper)
+    )
+    .ok();
+    // Equal accuracy: the cheapest implicit run at least as accurate as the paper's.
+    let matched = implicit_at
+        .iter()
+        .find(|t| err(t) <= err(&paper))
+        .unwrap_or(&implicit_at[implicit_at.len() - 1]);
+    writeln!(
+        out,
+        "\nPaper / implicit wall time at equal or better accuracy (implicit at {} steps/cycle): {:.0}x",
+        matched.steps_per_cycle,
+        paper.seconds / matched.seconds
+    )
+    .ok();
+    Ok(())
+}
+
+fn process_table(out: &mut String) -> Result<(), String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 100, "steps_per_cycle": 100, "tolerance": 1e-3, "start": "linear"}"#;
+    let path = std::env::temp_dir().join(format!("filament-bench-{}.json", std::process::id()));
+    std::fs::write(&path, spec).map_err(|e| e.to_string())?;
+    let mut times = Vec::new();
+    let mut answer = String::new();
+    for _ in 0..7 {
+        let t0 = Instant::now();
+        let o = std::process::Command::new(&exe)
+            .arg("run")
+            .arg(&path)
+            .output()
+            .map_err(|e| e.to_string())?;
+        times.push(t0.elapsed().as_secs_f64());
+        if !o.status.success() {
+            return Err(String::from_utf8_lossy(&o.stderr).into_owned());
+        }
+        answer = String::from_utf8_lossy(&o.stdout).into_owned();
+    }
+    let _ = std::fs::remove_file(&path);
+    let wall = median(times);
+    let v: serde_json::Value = serde_json::from_str(&answer).map_err(|e| e.to_string())?;
+    let fine = timed_run(
+        &scene(
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 800, "steps_per_cycle": 400, "tolerance": 1e-7, "start": "linear"}"#,
+        )?,
+        1,
+    )?;
+    let coarse = timed_run(
+        &scene(
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 400, "tolerance": 1e-7, "start": "linear"}"#,
+        )?,
+        1,
+    )?;
+    // Continuum estimate: Richardson in n (first order) from 400 and 800 beads.
+    let continuum = 2.0 * fine.velocity - coarse.velocity;
+    let got = v["cycle_averages"]["velocity"].as_f64().unwrap_or(f64::NAN);
+    writeln!(
+        out,
+        "\n## Whole process: `filament run` for a 1 %-accurate velocity (Sp 4, heave h0 = 0.1)\n"
+    )
+    .ok();
+    writeln!(out, "Spec: `{spec}`\n").ok();
+    writeln!(
+        out,
+        "Median wall time of 7 processes: {:.4} s; velocity {got:.6e} against the continuum estimate {continuum:.6e} (Richardson from 400 and 800 beads): error {:.2} %.",
+        wall,
+        100.0 * (got / continuum - 1.0).abs()
+    )
+    .ok();
+    writeln!(
+        out,
+        "For scale, the issue quotes about 5 s for PyElastica 1.0.0 on this scene at 1 %: {:.0}x.",
+        5.0 / wall
+    )
+    .ok();
+    Ok(())
+}
+
+/// The whole table, as Markdown.
+pub fn table(quick: bool) -> Result<String, String> {
+    let mut out = String::new();
+    writeln!(
+        out,
+        "# filament bench{}\n",
+        if quick { " --quick" } else { "" }
+    )
+    .ok();
+    cost_table(&mut out, quick)?;
+    converged_table(&mut out, quick)?;
+    process_table(&mut out)?;
+    Ok(out)
 }

@@ -1,6 +1,7 @@
 //! The `filament` command line: parses arguments and calls the library.
 
 use filament::cli;
+use std::io::Write;
 use std::process::ExitCode;
 
 const USAGE: &str = "\
@@ -69,7 +70,8 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match dispatch(&args) {
         Ok(out) => {
-            println!("{out}");
+            // A reader that closed the pipe early (`| head`) is not an error.
+            let _ = writeln!(std::io::stdout().lock(), "{out}");
             ExitCode::SUCCESS
         }
         Err(msg) => {

@@ -717,29 +717,4 @@ mod tests {
     fn solve_before_factor_panics() {
         BandLu::new(3, 1, 1).solve_in_place(&mut [1.0, 2.0, 3.0]);
     }
-
-    /// Rough timing, not an assertion. Run with
-    /// `cargo test --release timing -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing only; run in release with --nocapture"]
-    fn timing_factor_and_solve() {
-        use std::hint::black_box;
-        use std::time::Instant;
-        let mut rng = Rng::new(9);
-        for n in [120, 1200] {
-            let a = random_band(n, 7, 7, &mut rng);
-            let b = rng.vector(n);
-            let mut lu = BandLu::new(n, 7, 7);
-            let mut x = b.clone();
-            let reps = 200_000 / n;
-            let start = Instant::now();
-            for _ in 0..reps {
-                lu.factor(black_box(&a)).unwrap();
-                x.copy_from_slice(&b);
-                lu.solve_in_place(black_box(&mut x));
-            }
-            let per = start.elapsed().as_secs_f64() / reps as f64;
-            eprintln!("n = {n}, kl = ku = 7: factor + 1 solve {:.1} us", per * 1e6);
-        }
-    }
 }

@@ -281,7 +281,7 @@ mod tests {
         // Geometric approach with ratio 0.5: the tail equals the last change.
         let h: Vec<_> = (0..6).map(|k| avg(1.0 - 0.5f64.powi(k), 2.0)).collect();
         let (v, _) = remaining_change(&h).unwrap();
-        assert!((v - 0.03125 / 0.984375).abs() < 1e-12, "{v}");
+        assert!((v - 0.03125 / 0.96875).abs() < 1e-12, "{v}");
         assert!(!settled(&h, 1e-2));
         assert!(settled(&h, 0.05));
         // Slow decay (ratio 0.99): a small last change is not enough.

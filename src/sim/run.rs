@@ -112,7 +112,8 @@ pub fn run_many(scenes: &[Scene]) -> Vec<Result<RunResult, SimError>> {
     scenes.par_iter().map(run).collect()
 }
 
-fn params(scene: &Scene) -> Params {
+/// The integrator parameters of a scene.
+pub fn params_for(scene: &Scene) -> Params {
     let (zeta_par, zeta_perp) = scene.bead_drag();
     Params {
         beads: scene.beads,
@@ -173,7 +174,7 @@ fn integrator(
     forcing: Forcing,
     r0: Vec<f64>,
 ) -> Result<Box<dyn Integrator>, SimError> {
-    let p = params(scene);
+    let p = params_for(scene);
     Ok(match scene.integrator {
         IntegratorKind::Implicit => Box::new(Implicit::new(p, forcing, r0)),
         IntegratorKind::Paper => Box::new(Paper::new(p, forcing, r0, scene.mass, scene.period())?),
@@ -319,7 +320,7 @@ pub fn run_with(
     };
     let (bead_mass, stability_bound) = match scene.integrator {
         IntegratorKind::Paper => {
-            let p = params(scene);
+            let p = params_for(scene);
             let m = paper::bead_mass(&p, scene.mass, scene.omega());
             (Some(m), Some(paper::stability_bound(&p, m)))
         }

@@ -16,13 +16,13 @@
 //! IMEX split, so the scheme is second order in dt, and it is A-stable with
 //! stiff decay for the bending modes, so the step is set by accuracy alone.
 //!
-//! The nonlinear system is solved by Newton's method with the Jacobian
-//! factorised once per step at the predictor (refactorised if the
-//! iteration stalls). Unknowns are interleaved bead by bead,
+//! The nonlinear system is solved by simplified Newton, the factorised
+//! Jacobian being reused across steps while it contracts fast (see
+//! `solve`); a step whose iteration fails is split in two. Unknowns are interleaved bead by bead,
 //! `[mu,] x_0, y_0, lambda_0, x_1, y_1, lambda_1, ..., x_{n-1}, y_{n-1}`, so
 //! the saddle-point Jacobian is banded with kl = ku = 6 and one step costs
-//! O(n). Newton stops when the correction is below 1e-12 L, so every link
-//! length holds to round-off.
+//! O(n). Newton stops when the remaining error is below 1e-11 dl, so every link
+//! length holds to ~1e-11 relative.
 
 use crate::sim::banded::{BandLu, BandMatrix};
 use crate::sim::error::SimError;
@@ -36,13 +36,12 @@ use crate::sim::integrate::{check_state, Forcing, Integrator};
 
 /// Half-bandwidth of the interleaved saddle-point Jacobian.
 const BAND: usize = 6;
-/// Newton stops when the largest position correction is below this (units of L).
-const NEWTON_TOL: f64 = 1e-12;
+/// Newton stops when the remaining position error is below this fraction
+/// of dl, so link lengths hold to ~1e-11 relative.
+const NEWTON_TOL: f64 = 1e-11;
 const MAX_NEWTON: usize = 16;
 /// A step whose Newton iteration fails is halved at most this many times.
 const MAX_SPLITS: usize = 8;
-/// Iterations with one factorisation before the Jacobian is refreshed.
-const REFACTOR_AFTER: usize = 4;
 
 /// Physical parameters of the discrete filament that an integrator needs.
 #[derive(Debug, Clone, Copy)]
@@ -87,6 +86,11 @@ pub struct Implicit {
     /// Bending and couple forces at `r_new`.
     force: Vec<f64>,
     newton_iterations: u64,
+    factorizations: u64,
+    /// a0 / h of the factorised Jacobian; None when it must be refreshed.
+    factored_for: Option<f64>,
+    /// End time of the step being solved.
+    t_target: f64,
 }
 
 impl Implicit {
@@ -128,12 +132,20 @@ impl Implicit {
             r_new: vec![0.0; 2 * n],
             force: vec![0.0; 2 * n],
             newton_iterations: 0,
+            factorizations: 0,
+            factored_for: None,
+            t_target: 0.0,
         }
     }
 
     /// Total Newton iterations so far (a cost diagnostic).
     pub fn newton_iterations(&self) -> u64 {
         self.newton_iterations
+    }
+
+    /// Total Jacobian factorisations so far (a cost diagnostic).
+    pub fn factorizations(&self) -> u64 {
+        self.factorizations
     }
 
     #[inline]
@@ -229,6 +241,7 @@ impl Implicit {
                 self.jac.add(row + 1, col, -sign * ct);
             }
         }
+        self.factorizations += 1;
         self.lu
             .factor(&self.jac)
             .map_err(|_| SimError::Singular { t })
@@ -274,43 +287,75 @@ impl Implicit {
         }
     }
 
-    /// Newton's method for the step's unknowns; returns the iterations used.
+    /// Simplified Newton for the step's unknowns. The factorised Jacobian
+    /// is kept across steps while it still contracts fast (as stiff ODE
+    /// codes do): it is refreshed when the step's coefficient a0 / h
+    /// changes, when the contraction factor theta = |d_k| / |d_{k-1}|
+    /// exceeds 0.2, or after four iterations. The iteration stops when the
+    /// estimated remaining error theta / (1 - theta) |d_k| (Hairer and
+    /// Wanner's criterion) or the correction itself is below tolerance.
     fn solve(&mut self, t: f64) -> Result<(), SimError> {
-        self.factor_jacobian(t)?;
+        let c = self.coef.0 / self.h;
+        let mut fresh = false;
+        if self.factored_for != Some(c) {
+            self.factor_jacobian(t)?;
+            self.factored_for = Some(c);
+            fresh = true;
+        }
+        let tol = NEWTON_TOL * self.p.dl;
         let mut last = f64::INFINITY;
-        for iter in 1..=MAX_NEWTON {
-            self.residual(t);
-            let mut delta = std::mem::take(&mut self.resid);
-            delta.iter_mut().for_each(|v| *v = -*v);
-            self.lu.solve_in_place(&mut delta);
-            let mut step = 0.0f64;
-            for (i, (zi, di)) in self.z.iter_mut().zip(&delta).enumerate() {
-                *zi += di;
-                if i >= self.off && (i - self.off) % 3 != 2 {
-                    step = step.max(di.abs());
-                }
-            }
-            self.resid = delta;
+        let mut since_factor = 0;
+        for _ in 1..=MAX_NEWTON {
+            let step = self.newton_update();
             self.newton_iterations += 1;
+            since_factor += 1;
             if !step.is_finite() {
+                self.factored_for = None;
                 return Err(SimError::NonFinite { t, bead: 0 });
             }
-            if step < NEWTON_TOL {
+            // theta is unknown after the first correction: assume 1 (keep going).
+            let theta = if last.is_finite() { step / last } else { 1.0 };
+            if step < tol || (theta < 1.0 && theta / (1.0 - theta) * step < tol) {
                 self.gather_positions();
                 return Ok(());
             }
-            // A stalled chord iteration gets a fresh Jacobian.
-            if iter % REFACTOR_AFTER == 0 || step > 0.5 * last {
+            if (last.is_finite() && theta > 0.2) || since_factor >= 4 {
+                if fresh && since_factor == 1 && theta > 1.0 {
+                    // A fresh Jacobian that diverges at once: give up on this step.
+                    break;
+                }
                 self.gather_positions();
                 self.factor_jacobian(t)?;
+                fresh = true;
+                since_factor = 0;
             }
             last = step;
         }
+        self.factored_for = None;
         Err(SimError::NoConvergence {
             t,
             iterations: MAX_NEWTON,
             residual: last,
         })
+    }
+
+    /// One Newton correction with the current factors; returns the largest
+    /// position correction.
+    fn newton_update(&mut self) -> f64 {
+        let t = self.t_target;
+        self.residual(t);
+        let mut delta = std::mem::take(&mut self.resid);
+        delta.iter_mut().for_each(|v| *v = -*v);
+        self.lu.solve_in_place(&mut delta);
+        let mut step = 0.0f64;
+        for (i, (zi, di)) in self.z.iter_mut().zip(&delta).enumerate() {
+            *zi += di;
+            if i >= self.off && (i - self.off) % 3 != 2 {
+                step = step.max(di.abs());
+            }
+        }
+        self.resid = delta;
+        step
     }
 
     /// The drive's generalised coordinate: y_0 (heave) or the first link's angle.
@@ -333,6 +378,7 @@ impl Implicit {
         let q_before = self.drive_coordinate(&self.r);
         self.set_step(h);
         self.prepare();
+        self.t_target = t;
         self.solve(t)?;
         check_state(&self.r_new, self.p.dl, t)?;
         std::mem::swap(&mut self.r_prev, &mut self.r);

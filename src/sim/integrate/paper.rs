@@ -32,6 +32,8 @@ use crate::sim::integrate::implicit::Params;
 use crate::sim::integrate::{check_state, Forcing, Integrator};
 use std::f64::consts::PI;
 
+/// SHAKE stops when every link's relative length error is below this, or
+/// below the round-off floor of coordinates of order L (16 eps / dl).
 const SHAKE_TOL: f64 = 1e-13;
 const MAX_SHAKE: usize = 50;
 /// The default step is this fraction of the stability bound.
@@ -203,6 +205,7 @@ impl Paper {
         let n = self.p.beads;
         let h = usize::from(self.forcing.is_heave());
         let dl = self.p.dl;
+        let tol = SHAKE_TOL.max(16.0 * f64::EPSILON / dl);
         for iter in 1..=MAX_SHAKE {
             self.apply_constraint_forces();
             let mut worst: f64 = 0.0;
@@ -215,7 +218,7 @@ impl Paper {
                 rhs[h + l] = -link_residual(&self.r_new, l, dl);
                 worst = worst.max(rhs[h + l].abs() / dl);
             }
-            if worst < SHAKE_TOL {
+            if worst < tol {
                 return Ok(());
             }
             if iter == MAX_SHAKE {

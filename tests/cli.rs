@@ -1,0 +1,602 @@
+//! The command-line contract of the `filament` binary.
+//!
+//! Expectation checked: `filament run SPEC` (a file or `-` for stdin) exits 0
+//! and prints one JSON result with the spec as run (defaults filled in), the
+//! drive as run, the cycle averages and the numerics, no JSON null anywhere
+//! and optional outputs only when asked for; the same spec read from stdin
+//! gives bit-identical cycle averages; waveform and time-series outputs have
+//! the requested sizes; a torque given by `max_angle_deg` reaches that angle
+//! to the spec's tolerance; `filament theory` prints the linear theory as
+//! JSON. Every bad input (invalid field, malformed JSON, missing file, bad
+//! flag, a paper-integrator step above its stability bound) exits non-zero
+//! with nothing on stdout and exactly one stderr line naming the field or
+//! the cause.
+
+use serde_json::Value;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+const BIN: &str = env!("CARGO_BIN_EXE_filament");
+
+/// The heave scene most tests use: small and quick (converges in a few cycles).
+const HEAVE_SPEC: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "steps_per_cycle": 100, "cycles": 20}"#;
+
+static FILE_COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+/// Writes `text` to a fresh, uniquely named file in the temp directory
+/// (the caller removes it).
+fn spec_file(tag: &str, text: &str) -> PathBuf {
+    let n = FILE_COUNTER.fetch_add(1, Ordering::SeqCst);
+    let path = std::env::temp_dir().join(format!(
+        "filament-cli-test-{}-{tag}-{n}.json",
+        std::process::id()
+    ));
+    std::fs::write(&path, text).expect("write spec file");
+    path
+}
+
+fn run_args(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("spawn filament")
+}
+
+fn run_file(tag: &str, spec: &str) -> Output {
+    let path = spec_file(tag, spec);
+    let out = run_args(&["run", path.to_str().expect("utf-8 temp path")]);
+    let _ = std::fs::remove_file(&path);
+    out
+}
+
+fn run_stdin(spec: &str) -> Output {
+    let mut child = Command::new(BIN)
+        .args(["run", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn filament");
+    child
+        .stdin
+        .take()
+        .expect("child stdin")
+        .write_all(spec.as_bytes())
+        .expect("write spec to stdin");
+    child.wait_with_output().expect("wait for filament")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Asserts success and parses stdout as JSON.
+fn success_json(what: &str, out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "{what}: expected exit 0, got {:?}; stderr: {}",
+        out.status.code(),
+        text(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{what}: stdout is not JSON ({e}); stdout was: {}",
+            text(&out.stdout)
+        )
+    })
+}
+
+/// Asserts a failure: non-zero exit, empty stdout, exactly one stderr line;
+/// returns that line.
+fn failure_line(what: &str, out: &Output) -> String {
+    assert!(
+        !out.status.success(),
+        "{what}: expected a non-zero exit, got {:?}; stdout: {}",
+        out.status.code(),
+        text(&out.stdout)
+    );
+    assert!(
+        out.stdout.is_empty(),
+        "{what}: expected empty stdout, got {} bytes: {}",
+        out.stdout.len(),
+        text(&out.stdout)
+    );
+    let err = text(&out.stderr);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "{what}: expected exactly one stderr line, got {}: {err:?}",
+        lines.len()
+    );
+    assert!(
+        !lines[0].trim().is_empty(),
+        "{what}: the stderr line is blank"
+    );
+    lines[0].to_string()
+}
+
+/// Whether `msg` contains `field` as a whole word (identifier characters,
+/// dots inside a dotted path kept), so that "sp" is not matched by "spec".
+fn names_field(msg: &str, field: &str) -> bool {
+    msg.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.' || c == '-'))
+        .map(|tok| tok.trim_matches(|c| c == '.' || c == '-'))
+        .any(|tok| tok == field)
+}
+
+/// Paths of every JSON null in a tree.
+fn nulls(v: &Value, path: &str, found: &mut Vec<String>) {
+    match v {
+        Value::Null => found.push(path.to_string()),
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                nulls(x, &format!("{path}[{i}]"), found);
+            }
+        }
+        Value::Object(o) => {
+            for (k, x) in o {
+                nulls(x, &format!("{path}.{k}"), found);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn field<'a>(v: &'a Value, path: &str) -> &'a Value {
+    path.split('.').fold(v, |cur, key| {
+        cur.get(key)
+            .unwrap_or_else(|| panic!("missing field {path} (at {key}) in {cur}"))
+    })
+}
+
+fn num(v: &Value, path: &str) -> f64 {
+    let x = field(v, path);
+    x.as_f64()
+        .unwrap_or_else(|| panic!("field {path} is not a number: {x}"))
+}
+
+#[test]
+fn run_spec_file_gives_the_full_result() {
+    let out = run_file("heave", HEAVE_SPEC);
+    let v = success_json("run heave spec", &out);
+
+    // The spec as run, with the defaults written out.
+    assert_eq!(
+        num(&v, "spec.drag_ratio"),
+        1.5,
+        "spec.drag_ratio default: measured vs expected 1.5"
+    );
+    assert_eq!(
+        field(&v, "spec.integrator"),
+        "implicit",
+        "spec.integrator default: measured vs expected \"implicit\""
+    );
+    assert_eq!(
+        field(&v, "spec.start"),
+        "straight",
+        "spec.start default: measured vs expected \"straight\""
+    );
+    let tol = num(&v, "spec.tolerance");
+    assert!(
+        tol > 0.0 && tol < 1.0,
+        "spec.tolerance: measured {tol}, expected a default in (0, 1)"
+    );
+    assert_eq!(num(&v, "spec.sp"), 4.0, "spec.sp echoed");
+    assert_eq!(field(&v, "spec.beads"), 30, "spec.beads echoed");
+    assert_eq!(field(&v, "drive.kind"), "heave", "drive.kind");
+
+    // Cycle averages.
+    let velocity = num(&v, "cycle_averages.velocity");
+    let power = num(&v, "cycle_averages.power");
+    num(&v, "cycle_averages.velocity_y");
+    num(&v, "cycle_averages.efficiency");
+    let cycles_run = field(&v, "cycle_averages.cycles_run")
+        .as_u64()
+        .expect("cycles_run is an integer");
+    assert!(
+        field(&v, "cycle_averages.converged").is_boolean(),
+        "cycle_averages.converged should be a boolean: {}",
+        field(&v, "cycle_averages.converged")
+    );
+    assert!(
+        velocity < 0.0,
+        "velocity: measured {velocity}, expected < 0 (towards the driven end)"
+    );
+    assert!(power > 0.0, "power: measured {power}, expected > 0");
+    assert!(
+        (1..=20).contains(&cycles_run),
+        "cycles_run: measured {cycles_run}, expected 1..=20"
+    );
+
+    // Numerics.
+    assert_eq!(
+        field(&v, "numerics.integrator"),
+        "implicit",
+        "numerics.integrator"
+    );
+    assert_eq!(field(&v, "numerics.beads"), 30, "numerics.beads");
+    let dt = num(&v, "numerics.dt");
+    let expected_dt = 2.0 * std::f64::consts::PI / 4f64.powi(4) / 100.0;
+    assert!(
+        (dt - expected_dt).abs() <= 1e-12 * expected_dt,
+        "numerics.dt: measured {dt}, expected 2 pi / Sp^4 / 100 = {expected_dt}"
+    );
+    let steps = field(&v, "numerics.steps")
+        .as_u64()
+        .expect("numerics.steps is an integer");
+    assert_eq!(
+        steps,
+        cycles_run * 100,
+        "numerics.steps: measured {steps}, expected cycles_run x 100"
+    );
+    let run_time = num(&v, "numerics.run_time_s");
+    assert!(
+        run_time >= 0.0 && run_time.is_finite(),
+        "numerics.run_time_s: measured {run_time}, expected finite >= 0"
+    );
+    let link = num(&v, "numerics.max_link_error");
+    assert!(
+        (0.0..1e-9).contains(&link),
+        "numerics.max_link_error: measured {link:e}, expected < 1e-9"
+    );
+
+    // Optional outputs absent; no nulls anywhere.
+    for key in ["waveform", "time_series"] {
+        assert!(
+            v.get(key).is_none(),
+            "{key} present although not asked for: {}",
+            v[key]
+        );
+    }
+    let mut found = Vec::new();
+    nulls(&v, "$", &mut found);
+    assert!(
+        found.is_empty(),
+        "JSON nulls in the output at: {found:?}, expected none"
+    );
+}
+
+#[test]
+fn stdin_spec_gives_bit_identical_cycle_averages() {
+    let from_file = success_json("run FILE", &run_file("same", HEAVE_SPEC));
+    let from_stdin = success_json("run -", &run_stdin(HEAVE_SPEC));
+    let a = field(&from_file, "cycle_averages")
+        .as_object()
+        .expect("object");
+    let b = field(&from_stdin, "cycle_averages")
+        .as_object()
+        .expect("object");
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "cycle_averages keys differ between file and stdin"
+    );
+    for (k, x) in a {
+        let y = &b[k];
+        match (x.as_f64(), y.as_f64()) {
+            (Some(x), Some(y)) => assert_eq!(
+                x.to_bits(),
+                y.to_bits(),
+                "cycle_averages.{k}: file {x:e} vs stdin {y:e}, expected bit-identical"
+            ),
+            _ => assert_eq!(x, y, "cycle_averages.{k}: file {x} vs stdin {y}"),
+        }
+    }
+    assert_eq!(
+        from_file["spec"], from_stdin["spec"],
+        "spec as run differs between file and stdin"
+    );
+}
+
+#[test]
+fn waveform_and_time_series_have_the_requested_sizes() {
+    let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30,
+        "steps_per_cycle": 100, "cycles": 20,
+        "outputs": {"waveform": {"snapshots": 12}, "time_series": {"samples_per_cycle": 50}}}"#;
+    let v = success_json("run with outputs", &run_file("outputs", spec));
+    let cycles_run = field(&v, "cycle_averages.cycles_run")
+        .as_u64()
+        .expect("cycles_run is an integer") as usize;
+
+    let w = field(&v, "waveform");
+    for key in ["x", "y"] {
+        let snaps = w[key]
+            .as_array()
+            .unwrap_or_else(|| panic!("waveform.{key} is not an array: {}", w[key]));
+        assert_eq!(
+            snaps.len(),
+            12,
+            "waveform.{key}: measured {} snapshots, expected 12",
+            snaps.len()
+        );
+        for (i, s) in snaps.iter().enumerate() {
+            let len = s.as_array().map_or(0, Vec::len);
+            assert_eq!(
+                len, 30,
+                "waveform.{key}[{i}]: measured {len} values, expected 30 (one per bead)"
+            );
+        }
+    }
+    for key in ["phase", "t"] {
+        if let Some(a) = w.get(key) {
+            let len = a.as_array().map_or(0, Vec::len);
+            assert_eq!(len, 12, "waveform.{key}: measured {len}, expected 12");
+        }
+    }
+
+    let ts = field(&v, "time_series");
+    let expected = 50 * cycles_run;
+    for key in [
+        "t",
+        "centroid_x",
+        "centroid_y",
+        "driven_x",
+        "driven_y",
+        "drive",
+        "power",
+    ] {
+        let len = ts
+            .get(key)
+            .and_then(Value::as_array)
+            .unwrap_or_else(|| panic!("time_series.{key} missing or not an array"))
+            .len();
+        assert_eq!(
+            len, expected,
+            "time_series.{key}: measured length {len}, expected 50 x cycles_run = {expected}"
+        );
+    }
+    let mut found = Vec::new();
+    nulls(&v, "$", &mut found);
+    assert!(found.is_empty(), "JSON nulls in the output at: {found:?}");
+}
+
+#[test]
+fn invalid_specs_fail_with_one_line_naming_the_field() {
+    let cases: [(&str, &str, &str); 5] = [
+        (
+            "unknown top-level field",
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "color": 1}"#,
+            "color",
+        ),
+        (
+            "negative sp",
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": -1}"#,
+            "sp",
+        ),
+        (
+            "negative amplitude",
+            r#"{"drive": {"kind": "heave", "amplitude": -0.2}, "sp": 4.0}"#,
+            "drive.amplitude",
+        ),
+        (
+            "too few beads",
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 2}"#,
+            "beads",
+        ),
+        (
+            "malformed JSON",
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": "#,
+            "spec",
+        ),
+    ];
+    for (what, spec, name) in cases {
+        let line = failure_line(what, &run_file("invalid", spec));
+        assert!(
+            names_field(&line, name),
+            "{what}: stderr line {line:?} should name {name:?}"
+        );
+        // Through stdin the contract is the same.
+        let line = failure_line(&format!("{what} (stdin)"), &run_stdin(spec));
+        assert!(
+            names_field(&line, name),
+            "{what} (stdin): stderr line {line:?} should name {name:?}"
+        );
+    }
+
+    let missing = std::env::temp_dir().join(format!(
+        "filament-cli-test-{}-no-such-spec.json",
+        std::process::id()
+    ));
+    let missing = missing.to_str().expect("utf-8 temp path");
+    let line = failure_line("missing file", &run_args(&["run", missing]));
+    assert!(
+        line.contains(missing),
+        "missing file: stderr line {line:?} should name the path {missing}"
+    );
+
+    let line = failure_line("run without SPEC", &run_args(&["run"]));
+    assert!(
+        !line.is_empty(),
+        "run without SPEC: expected a message, got {line:?}"
+    );
+}
+
+#[test]
+fn theory_heave_gives_velocity_power_and_y() {
+    let out = run_args(&[
+        "theory",
+        "--drive",
+        "heave",
+        "--sp",
+        "4",
+        "--amplitude",
+        "0.01",
+    ]);
+    let v = success_json("theory heave", &out);
+    let velocity = num(&v, "velocity");
+    let power = num(&v, "power");
+    let efficiency = num(&v, "efficiency");
+    let y = num(&v, "y");
+    assert!(
+        velocity < 0.0,
+        "velocity: measured {velocity}, expected < 0"
+    );
+    assert!(power > 0.0, "power: measured {power}, expected > 0");
+    assert!(
+        efficiency > 0.0 && efficiency.is_finite(),
+        "efficiency: measured {efficiency}, expected finite > 0"
+    );
+    assert!(
+        (y - 1.17).abs() < 0.01,
+        "Y(Sp = 4): measured {y}, expected about 1.17"
+    );
+    assert!(
+        v.get("angle_amplitude_deg").is_none(),
+        "heave theory should have no angle_amplitude_deg, got {}",
+        v["angle_amplitude_deg"]
+    );
+    let mut found = Vec::new();
+    nulls(&v, "$", &mut found);
+    assert!(found.is_empty(), "JSON nulls in theory output at {found:?}");
+}
+
+#[test]
+fn theory_torque_by_angle_and_by_amplitude() {
+    let by_angle = success_json(
+        "theory torque by angle",
+        &run_args(&[
+            "theory",
+            "--drive",
+            "torque",
+            "--sp",
+            "4",
+            "--max-angle-deg",
+            "60",
+        ]),
+    );
+    let b60 = num(&by_angle, "amplitude");
+    let angle = num(&by_angle, "angle_amplitude_deg");
+    assert!(
+        b60 > 0.0 && b60.is_finite(),
+        "amplitude B for 60 degrees: measured {b60}, expected finite > 0"
+    );
+    assert!(
+        (angle - 60.0).abs() < 1e-9,
+        "angle_amplitude_deg: measured {angle}, expected 60 within 1e-9"
+    );
+
+    let by_b = success_json(
+        "theory torque by amplitude",
+        &run_args(&[
+            "theory",
+            "--drive",
+            "torque",
+            "--sp",
+            "4",
+            "--amplitude",
+            "2",
+        ]),
+    );
+    let angle2 = by_b
+        .get("angle_amplitude_deg")
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("angle_amplitude_deg missing for a torque: {by_b}"));
+    // The theory is linear in B: the angle scales with it.
+    let expected = 60.0 * 2.0 / b60;
+    assert!(
+        (angle2 - expected).abs() <= 1e-9 * expected,
+        "angle for B = 2: measured {angle2}, expected 60 x 2 / B60 = {expected}"
+    );
+    assert!(
+        by_b.get("y").is_none(),
+        "torque theory should have no y, got {}",
+        by_b["y"]
+    );
+}
+
+#[test]
+fn theory_bad_input_fails_with_one_line() {
+    let cases: [(&str, &[&str], &str); 4] = [
+        (
+            "--sp 0",
+            &["--drive", "heave", "--sp", "0", "--amplitude", "0.01"],
+            "sp",
+        ),
+        (
+            "--drive spin",
+            &["--drive", "spin", "--sp", "4", "--amplitude", "0.01"],
+            "drive",
+        ),
+        (
+            "missing --amplitude",
+            &["--drive", "heave", "--sp", "4"],
+            "amplitude",
+        ),
+        (
+            "--sp not a number",
+            &["--drive", "heave", "--sp", "four", "--amplitude", "0.01"],
+            "sp",
+        ),
+    ];
+    for (what, args, name) in cases {
+        let mut all = vec!["theory"];
+        all.extend_from_slice(args);
+        let line = failure_line(what, &run_args(&all));
+        assert!(
+            names_field(&line, name) || names_field(&line, &format!("--{name}")),
+            "{what}: stderr line {line:?} should name {name:?}"
+        );
+    }
+}
+
+#[test]
+fn torque_by_angle_run_reaches_the_angle() {
+    let spec = r#"{"drive": {"kind": "torque", "max_angle_deg": 30}, "sp": 3.0, "beads": 30, "steps_per_cycle": 100}"#;
+    let v = success_json("torque max_angle_deg 30", &run_file("torque", spec));
+    let angle = num(&v, "drive.max_angle_deg");
+    let b = num(&v, "drive.amplitude");
+    let tol = num(&v, "spec.tolerance");
+    assert_eq!(field(&v, "drive.kind"), "torque", "drive.kind");
+    assert!(
+        (angle - 30.0).abs() <= 1e-3 * 30.0,
+        "drive.max_angle_deg: measured {angle}, expected 30 within 0.1 %"
+    );
+    assert!(
+        (angle - 30.0).abs() <= tol * 30.0,
+        "drive.max_angle_deg: measured {angle}, expected 30 within the spec's tolerance {tol:e} (relative)"
+    );
+    assert!(
+        b > 0.0 && b.is_finite(),
+        "drive.amplitude: measured {b}, expected finite > 0"
+    );
+    assert_eq!(
+        field(&v, "spec.drive.max_angle_deg"),
+        30.0,
+        "spec.drive.max_angle_deg echoed"
+    );
+    let mut found = Vec::new();
+    nulls(&v, "$", &mut found);
+    assert!(found.is_empty(), "JSON nulls in the output at: {found:?}");
+}
+
+#[test]
+fn paper_integrator_refuses_a_step_above_its_bound() {
+    let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "integrator": "paper", "steps_per_cycle": 100, "cycles": 2}"#;
+    let line = failure_line("paper at 100 steps per cycle", &run_file("paper", spec));
+    assert!(
+        line.contains("step_above_bound"),
+        "stderr line {line:?} should contain the code step_above_bound"
+    );
+    // The bound itself: the first number after the word "bound".
+    let after = line
+        .split_once("bound")
+        .map(|(_, rest)| rest)
+        .and_then(|rest| {
+            rest.split_once("bound")
+                .map_or(Some(rest), |(_, r)| Some(r))
+        })
+        .unwrap_or("");
+    let bound = after
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-' || c == '+'))
+        .filter_map(|tok| tok.trim_end_matches('.').parse::<f64>().ok())
+        .next()
+        .unwrap_or_else(|| panic!("no number for the bound in {line:?}"));
+    let dt = 2.0 * std::f64::consts::PI / 4f64.powi(4) / 100.0;
+    assert!(
+        bound > 0.0 && bound < 0.1 * dt,
+        "stability bound: measured {bound:e}, expected a positive value far below dt = {dt:e}"
+    );
+}
