@@ -2,9 +2,9 @@
 //!
 //! 1. Cost per step against n for both integrators (median of repeats).
 //! 2. Wall time to a converged cycle average (tolerance 1e-4) at Sp 4,
-//!    heave h0 = 0.1, for both integrators on the same 40-bead model, each
-//!    with its error against a fine reference of that model, so the ratio
-//!    is quoted at equal accuracy.
+//!    heave h0 = 0.1, for both integrators on the same 40-bead model (and,
+//!    in the full run, 100 beads), each with its error against a fine
+//!    reference of that model, so the ratio is quoted at equal accuracy.
 //! 3. The whole `filament run` process for a 1 %-accurate answer (against
 //!    the continuum) on the same scene.
 //!
@@ -121,8 +121,8 @@ fn timed_run(s: &Scene, repeats: usize) -> Result<Timed, String> {
     })
 }
 
-fn converged_table(out: &mut String, quick: bool) -> Result<(), String> {
-    let reference = timed_run(&heave_scene(40, "implicit", Some(6400), 1e-9)?, 1)?;
+fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Result<(), String> {
+    let reference = timed_run(&heave_scene(beads, "implicit", Some(6400), 1e-9)?, 1)?;
     let err = |t: &Timed| {
         (t.velocity / reference.velocity - 1.0)
             .abs()
@@ -130,10 +130,10 @@ fn converged_table(out: &mut String, quick: bool) -> Result<(), String> {
     };
     writeln!(
         out,
-        "\n## Time to a converged cycle average: Sp 4, heave h0 = 0.1, 40 beads, tolerance 1e-4\n"
+        "\n## Time to a converged cycle average: Sp 4, heave h0 = 0.1, {beads} beads, tolerance 1e-4\n"
     )
     .ok();
-    writeln!(out, "Error: largest relative error of velocity and power against the same model at 6400 steps/cycle, tolerance 1e-9.\n").ok();
+    writeln!(out, "Error: largest relative error of velocity and power against the same {beads}-bead model at 6400 steps/cycle, tolerance 1e-9.\n").ok();
     writeln!(
         out,
         "| integrator | steps/cycle | cycles | wall time (s, median) | error |"
@@ -141,8 +141,8 @@ fn converged_table(out: &mut String, quick: bool) -> Result<(), String> {
     .ok();
     writeln!(out, "|---|---:|---:|---:|---:|").ok();
     let mut implicit_at = Vec::new();
-    for steps in [200, 800] {
-        let t = timed_run(&heave_scene(40, "implicit", Some(steps), 1e-4)?, 7)?;
+    for steps in [200, 300, 400, 800, 1600] {
+        let t = timed_run(&heave_scene(beads, "implicit", Some(steps), 1e-4)?, 7)?;
         writeln!(
             out,
             "| implicit | {} | {} | {:.4} | {:.1e} |",
@@ -154,10 +154,7 @@ fn converged_table(out: &mut String, quick: bool) -> Result<(), String> {
         .ok();
         implicit_at.push(t);
     }
-    let paper = timed_run(
-        &heave_scene(40, "paper", None, 1e-4)?,
-        if quick { 1 } else { 3 },
-    )?;
+    let paper = timed_run(&heave_scene(beads, "paper", None, 1e-4)?, paper_repeats)?;
     writeln!(
         out,
         "| paper | {} | {} | {:.3} | {:.1e} |",
@@ -252,7 +249,10 @@ pub fn table(quick: bool) -> Result<String, String> {
     )
     .ok();
     cost_table(&mut out, quick)?;
-    converged_table(&mut out, quick)?;
+    converged_table(&mut out, 40, if quick { 1 } else { 3 })?;
+    if !quick {
+        converged_table(&mut out, 100, 1)?;
+    }
     process_table(&mut out)?;
     Ok(out)
 }

@@ -3,4 +3,5 @@
 //! command-line subcommands do; `bench` the benchmark table.
 pub mod bench;
 pub mod cli;
+pub mod service;
 pub mod sim;

@@ -1,11 +1,15 @@
 //! The `filament` command line: parses arguments and calls the library.
 
 use filament::cli;
+use filament::service::ServeConfig;
 use std::io::Write;
 use std::process::ExitCode;
 
 const USAGE: &str = "\
 usage:
+  filament serve [--addr 127.0.0.1:8080] [--data DIR] [--workers N]
+                 [--max-queue N] [--max-sweep-points N] [--max-body-bytes N]
+                                 the HTTP service (defaults: loopback, ./filament-data, one worker per core)
   filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
   filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
                                  small-amplitude linear theory as JSON
@@ -52,8 +56,44 @@ fn parse_theory(args: &[String]) -> Result<cli::TheoryArgs, String> {
     })
 }
 
+fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
+    let mut cfg = ServeConfig::default();
+    let mut i = 0;
+    while i < args.len() {
+        let value = args
+            .get(i + 1)
+            .ok_or_else(|| format!("{}: needs a value", args[i]))?;
+        let count = |name: &str| -> Result<usize, String> {
+            value
+                .parse::<usize>()
+                .ok()
+                .filter(|n| *n > 0)
+                .ok_or_else(|| format!("{name}: must be a positive integer; got {value}"))
+        };
+        match args[i].as_str() {
+            "--addr" => {
+                cfg.addr = value
+                    .parse()
+                    .map_err(|_| format!("--addr: not an address like 127.0.0.1:8080: {value}"))?
+            }
+            "--data" => cfg.data_dir = value.into(),
+            "--workers" => cfg.workers = count("--workers")?,
+            "--max-queue" => cfg.limits.max_queue = count("--max-queue")?,
+            "--max-sweep-points" => cfg.limits.max_sweep_points = count("--max-sweep-points")?,
+            "--max-body-bytes" => cfg.limits.max_body_bytes = count("--max-body-bytes")?,
+            other => return Err(format!("serve: unknown argument {other}")),
+        }
+        i += 2;
+    }
+    Ok(cfg)
+}
+
 fn dispatch(args: &[String]) -> Result<String, String> {
     match args.first().map(String::as_str) {
+        Some("serve") => {
+            filament::service::serve(parse_serve(&args[1..])?)?;
+            Ok(String::new())
+        }
         Some("run") => match args.get(1) {
             Some(path) if args.len() == 2 => cli::run_spec(path),
             _ => Err("run: expected exactly one SPEC (a path or -)".into()),
@@ -70,8 +110,10 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match dispatch(&args) {
         Ok(out) => {
-            // A reader that closed the pipe early (`| head`) is not an error.
-            let _ = writeln!(std::io::stdout().lock(), "{out}");
+            if !out.is_empty() {
+                // A reader that closed the pipe early (`| head`) is not an error.
+                let _ = writeln!(std::io::stdout().lock(), "{out}");
+            }
             ExitCode::SUCCESS
         }
         Err(msg) => {

@@ -1,0 +1,1376 @@
+openapi: 3.0.3
+info:
+  title: filament simulation service
+  version: 0.1.0
+  description: |
+    HTTP service in front of the `filament` simulator: a driven elastic
+    filament (the "one-armed swimmer" of Cosentino Lagomarsino, Capuani and
+    Lowe) in a low Reynolds number fluid. A lab submits a job or a sweep of
+    jobs, polls it (or watches its event stream) and reads the cycle
+    averages as JSON or CSV.
+
+    **Units** (DESIGN.md section 2): filament length L = 1, bending stiffness
+    k = 1, transverse drag per unit length xi_perp = 1. The angular frequency
+    is omega = Sp^4 and the period T = 2 pi / Sp^4. Times are in units of
+    xi_perp L^4 / k, lengths in L, forces in k / L^2, torques in k / L,
+    powers in k^2 / (xi_perp L^5). Velocities are in filament lengths per
+    cycle (the centroid's displacement over one period divided by L),
+    negative towards the driven end. Angles named `*_deg` are in degrees,
+    other angles in radians.
+
+    **Conventions.** JSON in and out, field names in snake_case. Outputs
+    never contain `null`: a field that does not apply is left out. Inputs
+    reject unknown fields by name (422 `unknown_field`). Output objects may
+    gain fields in later versions; clients must ignore fields they do not
+    know. Long work is asynchronous: a POST answers 202 with a `Location`
+    header naming the new resource, which is then polled.
+
+    **Errors** always have the shape
+    `{"error": {"code": "...", "message": "...", "field": "..."}}`
+    (`field` only when one input field or query parameter is at fault):
+
+    | status | code | when |
+    |---|---|---|
+    | 400 | `malformed_json` | the body is not syntactically valid JSON |
+    | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value |
+    | 401 | `unauthorized` | the service requires a bearer token and none or a wrong one was sent |
+    | 404 | `not_found` | no such route, job or sweep |
+    | 405 | `method_not_allowed` | the route exists but not with this method |
+    | 409 | `conflict` | the request conflicts with the resource's state (cancel after the end) |
+    | 413 | `payload_too_large` | the body is above the service's size limit |
+    | 422 | `invalid_field` | a spec field is missing, has the wrong JSON type or broke a rule (range, combination); `field` names it |
+    | 422 | `unknown_field` | the spec has a field the service does not know; `field` names it |
+    | 422 | `too_many_points` | a sweep expands to more points than the service accepts |
+    | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
+    | 503 | `unavailable` | the service cannot serve the request now (e.g. store unavailable, shutting down) |
+  license:
+    name: MIT
+servers:
+  - url: http://127.0.0.1:8080
+    description: default address of `filament serve`
+tags:
+  - name: service
+    description: health and metrics
+  - name: jobs
+    description: single simulation runs
+  - name: sweeps
+    description: grids of jobs over Sp, amplitude, drag ratio or end angle
+  - name: theory
+    description: exact small-amplitude linear theory (synchronous)
+security:
+  - {}
+  - bearerAuth: []
+paths:
+  /healthz:
+    get:
+      tags: [service]
+      operationId: healthz
+      summary: Liveness check.
+      security:
+        - {}
+      responses:
+        '200':
+          description: The service is up.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+              example:
+                status: ok
+  /metrics:
+    get:
+      tags: [service]
+      operationId: metrics
+      summary: Prometheus metrics in the text exposition format.
+      security:
+        - {}
+      responses:
+        '200':
+          description: |
+            Metrics: `filament_jobs{status="..."}` (jobs per status, a gauge),
+            `filament_queue_length` (jobs waiting to run, a gauge),
+            `filament_simulated_cycles_total` (drive cycles simulated since
+            start, a counter), `filament_sweeps_total` (sweeps submitted, a
+            counter).
+          content:
+            text/plain:
+              schema:
+                type: string
+                description: Prometheus text exposition format (version 0.0.4).
+              example: |
+                # TYPE filament_jobs gauge
+                filament_jobs{status="queued"} 3
+                filament_jobs{status="running"} 2
+                filament_jobs{status="succeeded"} 40
+                filament_jobs{status="failed"} 1
+                filament_jobs{status="cancelled"} 0
+                # TYPE filament_queue_length gauge
+                filament_queue_length 3
+                # TYPE filament_simulated_cycles_total counter
+                filament_simulated_cycles_total 1234
+                # TYPE filament_sweeps_total counter
+                filament_sweeps_total 2
+  /v1/jobs:
+    post:
+      tags: [jobs]
+      operationId: createJob
+      summary: Submit a job.
+      description: |
+        Validates the spec (every rule of `JobSpec`, and the combinations the
+        schema cannot express: `outputs.waveform.snapshots` and
+        `outputs.time_series.samples_per_cycle` at most `steps_per_cycle`,
+        `samples_per_cycle` x `cycles` at most 1e6) and queues it. The
+        answer is the new job, status `queued`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/JobSpec'
+            examples:
+              heave:
+                summary: api/job_heave.json
+                value:
+                  drive: {kind: heave, amplitude: 0.1}
+                  sp: 4.0
+                  beads: 40
+                  steps_per_cycle: 100
+                  cycles: 20
+              torque_60deg:
+                summary: api/job_torque_60deg.json
+                value:
+                  drive: {kind: torque, max_angle_deg: 60.0}
+                  sp: 4.0
+                  beads: 40
+                  steps_per_cycle: 100
+      responses:
+        '202':
+          description: Accepted and queued.
+          headers:
+            Location:
+              $ref: '#/components/headers/JobLocation'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+              example:
+                id: 01JF3Y8K2M4Q6R8T0V2X4Z6A8C
+                status: queued
+                progress: {fraction: 0.0, cycles_done: 0, max_cycles: 20}
+                created_at: '2024-12-13T01:20:00Z'
+                spec:
+                  drive: {kind: heave, amplitude: 0.1}
+                  sp: 4.0
+                  beads: 40
+                  steps_per_cycle: 100
+                  cycles: 20
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '422':
+          $ref: '#/components/responses/InvalidSpec'
+        '429':
+          $ref: '#/components/responses/QueueFull'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+    get:
+      tags: [jobs]
+      operationId: listJobs
+      summary: List jobs (summaries, paged).
+      description: |
+        Jobs in a stable order of creation, at most `page_size` per page.
+        When more remain the answer has `next_page_token`; pass it back as
+        `page_token` (with the same `status` filter) for the next page.
+        Jobs that belong to a sweep are listed too (with `sweep_id`).
+      parameters:
+        - name: status
+          in: query
+          required: false
+          description: Only jobs with this status.
+          schema:
+            $ref: '#/components/schemas/Status'
+        - name: page_size
+          in: query
+          required: false
+          description: Most jobs in one page.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 1000
+            default: 100
+        - name: page_token
+          in: query
+          required: false
+          description: Opaque token from a previous page's `next_page_token`.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: One page of job summaries.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+        '400':
+          $ref: '#/components/responses/InvalidParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: getJob
+      summary: A job, with its result once it succeeded.
+      responses:
+        '200':
+          description: |
+            The job. `result` is present when `status` is `succeeded`,
+            `error` when it is `failed`.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/jobs/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Cancel a queued or running job.
+      description: |
+        A queued job is cancelled at once (status `cancelled`). A running
+        job stops at the end of its current drive cycle: the answer is then
+        either `cancelled` already, or still `running` with
+        `cancel_requested: true` until the worker notices (within one cycle).
+        No body is needed.
+      responses:
+        '200':
+          description: The job after the request.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/jobs/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: Server-sent events of a job's progress.
+      description: |
+        A `text/event-stream`: an event named `progress` (data: a `Progress`
+        object as JSON) as the job advances, and a final event named `end`
+        (data: the `JobSummary` as JSON) when it has succeeded, failed or
+        been cancelled; the server then closes the stream. A stream opened
+        on a job that has already ended sends only the `end` event.
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: |
+                  Server-sent events. `event: progress` with `data` a
+                  `Progress` (see components.schemas.Progress);
+                  `event: end` with `data` a `JobSummary`
+                  (see components.schemas.JobSummary).
+              example: |
+                event: progress
+                data: {"fraction":0.05,"cycles_done":1,"max_cycles":20}
+
+                event: progress
+                data: {"fraction":0.1,"cycles_done":2,"max_cycles":20}
+
+                event: end
+                data: {"id":"01JF3Y8K2M4Q6R8T0V2X4Z6A8C","status":"succeeded","progress":{"fraction":1.0,"cycles_done":4,"max_cycles":20},"created_at":"2024-12-13T01:20:00Z","started_at":"2024-12-13T01:20:00Z","finished_at":"2024-12-13T01:20:01Z"}
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/sweeps:
+    post:
+      tags: [sweeps]
+      operationId: createSweep
+      summary: Submit a sweep (a grid of jobs).
+      description: |
+        Expands `vary` over `base` into points (the Cartesian product of
+        the ranges when several keys are given), validates every point as a
+        `JobSpec` and queues one job per point. The answer is the new sweep,
+        status `queued`, one row per point.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SweepSpec'
+            examples:
+              heave_sp:
+                summary: api/sweep_heave_sp.json
+                value:
+                  base:
+                    drive: {kind: heave, amplitude: 0.01}
+                    sp: 4.0
+                    beads: 60
+                    steps_per_cycle: 100
+                    start: linear
+                  vary:
+                    sp: {from: 1, to: 16, steps: 8, scale: log}
+              torque_60deg:
+                summary: api/sweep_torque_60deg.json
+                value:
+                  base:
+                    drive: {kind: torque, max_angle_deg: 60.0}
+                    sp: 4.0
+                    beads: 40
+                    steps_per_cycle: 100
+                  vary:
+                    sp: [2, 3, 4, 6, 8]
+      responses:
+        '202':
+          description: Accepted; one job queued per point.
+          headers:
+            Location:
+              $ref: '#/components/headers/SweepLocation'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Sweep'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '422':
+          $ref: '#/components/responses/InvalidSweep'
+        '429':
+          $ref: '#/components/responses/QueueFull'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/sweeps/{id}:
+    parameters:
+      - $ref: '#/components/parameters/SweepId'
+    get:
+      tags: [sweeps]
+      operationId: getSweep
+      summary: A sweep and its rows, as JSON or CSV.
+      description: |
+        JSON by default. `?format=csv`, or `Accept: text/csv` without a
+        `format` parameter, gives the rows as CSV: the header line
+        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged`
+        then one line per point in `index` order, with an empty cell where a
+        value is absent (a point not yet succeeded has no averages; a
+        torque given by angle has no amplitude; a heave has no
+        max_angle_deg). `converged` is `true` or `false`.
+      parameters:
+        - name: format
+          in: query
+          required: false
+          description: Representation of the answer.
+          schema:
+            type: string
+            enum: [json, csv]
+            default: json
+      responses:
+        '200':
+          description: The sweep.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Sweep'
+            text/csv:
+              schema:
+                type: string
+                description: One header line, then one line per point (see above).
+              example: |
+                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged
+                0,01JF3Y9A0000000000000000A0,succeeded,2,,60,1.5,-0.04081,1.2e-7,9.564,0.000753,9,true
+                1,01JF3Y9A0000000000000000A1,running,3,,60,1.5,,,,,,
+                2,01JF3Y9A0000000000000000A2,queued,4,,60,1.5,,,,,,
+        '400':
+          $ref: '#/components/responses/InvalidParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/sweeps/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/SweepId'
+    post:
+      tags: [sweeps]
+      operationId: cancelSweep
+      summary: Cancel every point of a sweep that has not ended.
+      description: |
+        Queued points are cancelled at once, running points at the end of
+        their current cycle (as for a job cancel); points that already ended
+        keep their results. No body is needed.
+      responses:
+        '200':
+          description: The sweep after the request.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Sweep'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/theory:
+    get:
+      tags: [theory]
+      operationId: theory
+      summary: Exact small-amplitude linear theory for one drive.
+      description: |
+        The linear theory of DESIGN.md section 5 (exact, four exponential
+        modes), computed at once. Give exactly one of `amplitude` and
+        `max_angle_deg` (the latter for a torque drive only: B is then
+        chosen so that the end angle's amplitude is `max_angle_deg`).
+        Missing, unparsable or incompatible parameters (neither or both of
+        `amplitude` and `max_angle_deg`, `max_angle_deg` with a heave) are
+        400 `invalid_parameter`; a value out of range is 422
+        `invalid_field`. `field` names the parameter.
+      parameters:
+        - name: drive
+          in: query
+          required: true
+          description: Drive at s = 0.
+          schema:
+            type: string
+            enum: [heave, torque]
+        - name: sp
+          in: query
+          required: true
+          description: Sperm number Sp = L (omega xi_perp / k)^(1/4), dimensionless.
+          schema:
+            type: number
+            minimum: 1.0e-12
+            maximum: 1.0e+6
+        - name: amplitude
+          in: query
+          required: false
+          description: Drive amplitude, h0 / L (heave) or B L / k (torque); dimensionless.
+          schema:
+            type: number
+            minimum: 0
+            exclusiveMinimum: true
+        - name: max_angle_deg
+          in: query
+          required: false
+          description: Torque only; amplitude of the tangent angle at s = 0, degrees.
+          schema:
+            type: number
+            minimum: 0
+            exclusiveMinimum: true
+            maximum: 180
+            exclusiveMaximum: true
+        - name: drag_ratio
+          in: query
+          required: false
+          description: xi_perp / xi_par, dimensionless.
+          schema:
+            type: number
+            minimum: 0
+            exclusiveMinimum: true
+            default: 1.5
+      responses:
+        '200':
+          description: The theory's cycle averages.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Theory'
+              examples:
+                heave:
+                  summary: drive=heave&sp=4&amplitude=0.01
+                  value:
+                    drive: heave
+                    sp: 4.0
+                    drag_ratio: 1.5
+                    amplitude: 0.01
+                    velocity: -6.513423369290661e-05
+                    power: 0.5764682325861522
+                    dissipation: 0.5764682325861521
+                    efficiency: 8.144645220344904e-06
+                    y: 1.1728282666822747
+                torque:
+                  summary: drive=torque&sp=4&max_angle_deg=60
+                  value:
+                    drive: torque
+                    sp: 4.0
+                    drag_ratio: 1.5
+                    amplitude: 2.9346927692584948
+                    velocity: -0.02642257869635077
+                    power: 134.45124262749573
+                    dissipation: 134.45124262749567
+                    efficiency: 0.005746646921558582
+                    angle_amplitude_deg: 59.999999999999986
+        '400':
+          $ref: '#/components/responses/InvalidParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '422':
+          $ref: '#/components/responses/InvalidField'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+components:
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: |
+        Needed on the /v1 routes only when the service is started with an
+        API token: send `Authorization: Bearer TOKEN`. /healthz and /metrics
+        never need it.
+  parameters:
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: Job id, as returned by POST /v1/jobs (opaque string).
+      schema:
+        type: string
+    SweepId:
+      name: id
+      in: path
+      required: true
+      description: Sweep id, as returned by POST /v1/sweeps (opaque string).
+      schema:
+        type: string
+  headers:
+    JobLocation:
+      description: Path of the new job, /v1/jobs/{id}.
+      schema:
+        type: string
+        example: /v1/jobs/01JF3Y8K2M4Q6R8T0V2X4Z6A8C
+    SweepLocation:
+      description: Path of the new sweep, /v1/sweeps/{id}.
+      schema:
+        type: string
+        example: /v1/sweeps/01JF3Y9A0000000000000000S0
+    RetryAfter:
+      description: Seconds to wait before retrying.
+      schema:
+        type: integer
+        minimum: 0
+  responses:
+    MalformedJson:
+      description: The body is not syntactically valid JSON (code `malformed_json`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: malformed_json, message: 'expected value at line 1 column 9'}
+    InvalidParameter:
+      description: A query parameter is missing, unparsable or not an allowed value (code `invalid_parameter`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: invalid_parameter, message: 'page_size: must be an integer between 1 and 1000; got 0', field: page_size}
+    Unauthorized:
+      description: A bearer token is required and was missing or wrong (code `unauthorized`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: unauthorized, message: 'missing or invalid bearer token'}
+    NotFound:
+      description: No such job, sweep or route (code `not_found`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: not_found, message: 'no job with id 42'}
+    MethodNotAllowed:
+      description: The route does not accept this method (code `method_not_allowed`); any route may answer it.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: method_not_allowed, message: 'DELETE is not allowed on /v1/jobs'}
+    Conflict:
+      description: Every affected job has already ended (succeeded, failed or cancelled) (code `conflict`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: conflict, message: 'job has already succeeded'}
+    PayloadTooLarge:
+      description: The body is above the service's size limit (code `payload_too_large`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: payload_too_large, message: 'request body is too large'}
+    InvalidSpec:
+      description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`); `field` is its dotted path.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          examples:
+            invalid_field:
+              value:
+                error: {code: invalid_field, message: 'must be > 0 and <= 1 (lengths of the filament); got 1.5', field: drive.amplitude}
+            unknown_field:
+              value:
+                error: {code: unknown_field, message: 'unknown field `bead`', field: bead}
+    InvalidSweep:
+      description: |
+        A base or vary field broke a rule (`invalid_field`), is not known
+        (`unknown_field`), or the sweep expands to more points than the
+        service accepts (`too_many_points`). `field` is the dotted path,
+        e.g. `base.drive.amplitude` or `vary.sp.steps`.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          examples:
+            invalid_field:
+              value:
+                error: {code: invalid_field, message: 'must be > 0 and <= 1000; got 0', field: vary.sp}
+            too_many_points:
+              value:
+                error: {code: too_many_points, message: 'the sweep has 1000000 points, more than the service accepts', field: vary}
+    InvalidField:
+      description: A parameter is out of its range (code `invalid_field`); `field` names it.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: invalid_field, message: 'sp: must be finite and in [1e-12, 1e6]; got 2000000', field: sp}
+    QueueFull:
+      description: The job queue is full (code `queue_full`); retry after `Retry-After` seconds.
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: queue_full, message: 'the job queue is full; retry later'}
+    Unavailable:
+      description: The service cannot serve the request now (code `unavailable`).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: unavailable, message: 'the result store is unavailable'}
+  schemas:
+    # ------------------------------------------------------------------ errors
+    Error:
+      type: object
+      description: The body of every 4xx and 5xx answer.
+      required: [error]
+      additionalProperties: true
+      properties:
+        error:
+          type: object
+          required: [code, message]
+          additionalProperties: true
+          properties:
+            code:
+              type: string
+              description: Machine-readable cause.
+              enum:
+                - malformed_json
+                - invalid_parameter
+                - unauthorized
+                - not_found
+                - method_not_allowed
+                - conflict
+                - payload_too_large
+                - invalid_field
+                - unknown_field
+                - too_many_points
+                - queue_full
+                - unavailable
+            message:
+              type: string
+              description: Human-readable explanation naming the rule and the value.
+            field:
+              type: string
+              description: Dotted path of the offending input field (e.g. `drive.amplitude`) or the name of the query parameter.
+    Health:
+      type: object
+      required: [status]
+      additionalProperties: true
+      properties:
+        status:
+          type: string
+          enum: [ok]
+          description: Always `ok` when the service answers.
+    # ------------------------------------------------------------------ inputs
+    JobSpec:
+      type: object
+      description: |
+        One simulation. Only `drive` and `sp` are required; every other
+        field has a default (filled in and echoed in `RunResult.spec`).
+        Unknown fields are rejected (422 `unknown_field`).
+      required: [drive, sp]
+      additionalProperties: false
+      properties:
+        drive:
+          $ref: '#/components/schemas/DriveSpec'
+        sp:
+          type: number
+          description: Sperm number Sp = L (omega xi_perp / k)^(1/4), dimensionless; sets omega = Sp^4.
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 1000
+        drag_ratio:
+          type: number
+          description: Drag ratio xi_perp / xi_par, dimensionless (default 1.5, the paper's).
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 100
+          default: 1.5
+        beads:
+          type: integer
+          description: Number of beads n (n - 1 rigid links of length L / (n - 1)); default ceil(120 (1 + 0.3 Sp)) clamped to [100, 1000].
+          minimum: 3
+          maximum: 2000
+        integrator:
+          type: string
+          description: Time integrator; `implicit` (BDF2, step set by accuracy only) or `paper` (the paper's damped Newton with a small mass, explicit).
+          enum: [implicit, paper]
+          default: implicit
+        steps_per_cycle:
+          type: integer
+          description: Time steps per drive period T = 2 pi / Sp^4; default 200 (implicit) or half the stability bound (paper).
+          minimum: 4
+          maximum: 1000000000
+        cycles:
+          type: integer
+          description: Largest number of drive cycles to run (the run stops earlier once the averages have settled).
+          minimum: 1
+          maximum: 100000
+          default: 400
+        tolerance:
+          type: number
+          description: Relative change of velocity and power (last and estimated still to come) below which the run stops; dimensionless.
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 1
+          default: 0.0001
+        start:
+          type: string
+          description: Initial shape; `straight` (at rest on the x axis) or `linear` (the linear theory's periodic shape at t = 0).
+          enum: [straight, linear]
+          default: straight
+        mass:
+          type: number
+          description: Total filament mass, paper integrator only, in units of xi_perp^2 L^5 / k; default gives an inertia time of 1e-3 / omega.
+          minimum: 0
+          exclusiveMinimum: true
+        outputs:
+          $ref: '#/components/schemas/OutputsSpec'
+    DriveSpec:
+      description: How the filament is driven at s = 0 (DESIGN.md section 2); selected by `kind`.
+      oneOf:
+        - $ref: '#/components/schemas/HeaveDriveSpec'
+        - $ref: '#/components/schemas/TorqueDriveSpec'
+      discriminator:
+        propertyName: kind
+        mapping:
+          heave: '#/components/schemas/HeaveDriveSpec'
+          torque: '#/components/schemas/TorqueDriveSpec'
+    HeaveDriveSpec:
+      type: object
+      description: Prescribed transverse position of the first bead, y_1(t) = h0 sin(omega t); x_1 free.
+      required: [kind, amplitude]
+      additionalProperties: false
+      properties:
+        kind:
+          type: string
+          description: Drive kind.
+          enum: [heave]
+        amplitude:
+          type: number
+          description: Heave amplitude h0 / L, dimensionless.
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 1
+    TorqueDriveSpec:
+      type: object
+      description: |
+        A couple T(t) = B sin(omega t) on the first two beads, normal to the
+        first link. Give exactly one of `amplitude` (B directly) and
+        `max_angle_deg` (B found by the solver so that the end angle's
+        amplitude is this).
+      required: [kind]
+      additionalProperties: false
+      properties:
+        kind:
+          type: string
+          description: Drive kind.
+          enum: [torque]
+        amplitude:
+          type: number
+          description: Torque amplitude B L / k, dimensionless.
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 10000
+        max_angle_deg:
+          type: number
+          description: Target amplitude (half the peak-to-peak swing over a periodic cycle) of the tangent angle at s = 0, degrees.
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 120
+      oneOf:
+        - required: [amplitude]
+        - required: [max_angle_deg]
+    OutputsSpec:
+      type: object
+      description: Optional outputs; each is computed only when asked for.
+      additionalProperties: false
+      properties:
+        waveform:
+          type: object
+          description: Stroboscopic snapshots of the bead positions over the last cycle.
+          required: [snapshots]
+          additionalProperties: false
+          properties:
+            snapshots:
+              type: integer
+              description: Number of snapshots, evenly spaced in phase; at most steps_per_cycle.
+              minimum: 1
+              maximum: 1000
+        time_series:
+          type: object
+          description: Sampled time series over the whole run.
+          required: [samples_per_cycle]
+          additionalProperties: false
+          properties:
+            samples_per_cycle:
+              type: integer
+              description: Samples per drive period; at most steps_per_cycle, and samples_per_cycle x cycles at most 1e6.
+              minimum: 1
+              maximum: 10000
+    SweepSpec:
+      type: object
+      description: |
+        A grid of jobs: `base` with the fields in `vary` replaced, point by
+        point. With several keys the grid is their Cartesian product.
+      required: [base, vary]
+      additionalProperties: false
+      properties:
+        base:
+          $ref: '#/components/schemas/JobSpec'
+        vary:
+          $ref: '#/components/schemas/Vary'
+    Vary:
+      type: object
+      description: The fields to vary (at least one).
+      minProperties: 1
+      additionalProperties: false
+      properties:
+        sp:
+          allOf:
+            - $ref: '#/components/schemas/Range'
+          description: Values of `sp` (Sperm number, dimensionless).
+        amplitude:
+          allOf:
+            - $ref: '#/components/schemas/Range'
+          description: Values of `drive.amplitude` (h0 / L for heave, B L / k for torque; dimensionless).
+        drag_ratio:
+          allOf:
+            - $ref: '#/components/schemas/Range'
+          description: Values of `drag_ratio` (xi_perp / xi_par, dimensionless).
+        max_angle_deg:
+          allOf:
+            - $ref: '#/components/schemas/Range'
+          description: Values of `drive.max_angle_deg` (torque drive only; degrees).
+    Range:
+      description: The values one field takes, as a list or as an evenly spaced range.
+      oneOf:
+        - type: array
+          description: Explicit values, in order.
+          minItems: 1
+          maxItems: 10000
+          items:
+            type: number
+        - $ref: '#/components/schemas/SpacedRange'
+    SpacedRange:
+      type: object
+      description: |
+        `steps` values from `from` to `to`, both included (`steps: 1` gives
+        `from` alone): evenly spaced (`linear`) or in geometric progression
+        (`log`, which needs `from` and `to` > 0).
+      required: [from, to, steps]
+      additionalProperties: false
+      properties:
+        from:
+          type: number
+          description: First value, in the varied field's units.
+        to:
+          type: number
+          description: Last value, in the varied field's units.
+        steps:
+          type: integer
+          description: Number of values.
+          minimum: 1
+        scale:
+          type: string
+          description: Spacing of the values.
+          enum: [linear, log]
+          default: linear
+    # ----------------------------------------------------------------- outputs
+    Status:
+      type: string
+      description: Lifecycle state; `succeeded`, `failed` and `cancelled` are final.
+      enum: [queued, running, succeeded, failed, cancelled]
+    Progress:
+      type: object
+      description: How far a job has run.
+      required: [fraction, cycles_done, max_cycles]
+      additionalProperties: true
+      properties:
+        fraction:
+          type: number
+          description: Fraction done, 0 to 1 (cycles_done / max_cycles while running; 1 once succeeded).
+          minimum: 0
+          maximum: 1
+        cycles_done:
+          type: integer
+          description: Drive cycles simulated so far.
+          minimum: 0
+        max_cycles:
+          type: integer
+          description: Largest number of cycles the job may run (its spec's `cycles`).
+          minimum: 1
+    JobError:
+      type: object
+      description: Why a job failed.
+      required: [code, message]
+      additionalProperties: true
+      properties:
+        code:
+          type: string
+          description: Cause, e.g. `non_finite`, `constraint_drift`, `step_above_bound`, `no_convergence`, `singular`, `invalid_field`, `internal`.
+        message:
+          type: string
+          description: Human-readable explanation with the values involved.
+        t:
+          type: number
+          description: Simulated time of the failure, units of xi_perp L^4 / k (numerical failures only).
+    JobSummary:
+      type: object
+      description: A job without its spec and result (list and event-stream form).
+      required: [id, status, progress, created_at]
+      additionalProperties: true
+      properties:
+        id:
+          type: string
+          description: Opaque job id.
+        status:
+          $ref: '#/components/schemas/Status'
+        progress:
+          $ref: '#/components/schemas/Progress'
+        created_at:
+          type: string
+          format: date-time
+          description: When the job was submitted (RFC 3339, UTC).
+        started_at:
+          type: string
+          format: date-time
+          description: When a worker started it (RFC 3339, UTC); absent while queued.
+        finished_at:
+          type: string
+          format: date-time
+          description: When it ended (RFC 3339, UTC); present once succeeded, failed or cancelled.
+        sweep_id:
+          type: string
+          description: The sweep this job is a point of; absent for a job submitted alone.
+        cancel_requested:
+          type: boolean
+          description: Present (true) when a cancel was requested and the running job has not stopped yet.
+        error:
+          $ref: '#/components/schemas/JobError'
+    Job:
+      description: A job; `result` when succeeded, `error` when failed.
+      allOf:
+        - $ref: '#/components/schemas/JobSummary'
+        - type: object
+          required: [spec]
+          additionalProperties: true
+          properties:
+            spec:
+              $ref: '#/components/schemas/JobSpec'
+            result:
+              $ref: '#/components/schemas/RunResult'
+    JobList:
+      type: object
+      description: One page of jobs.
+      required: [jobs]
+      additionalProperties: true
+      properties:
+        jobs:
+          type: array
+          description: Job summaries in this page.
+          items:
+            $ref: '#/components/schemas/JobSummary'
+        next_page_token:
+          type: string
+          description: Token for the next page; present only when more jobs remain.
+    RunResult:
+      type: object
+      description: What a succeeded job computed. `waveform` and `time_series` only when asked for.
+      required: [spec, drive, cycle_averages, cycles, numerics]
+      additionalProperties: true
+      properties:
+        spec:
+          allOf:
+            - $ref: '#/components/schemas/JobSpec'
+          description: The spec as run, every default written out.
+        drive:
+          $ref: '#/components/schemas/DriveReport'
+        cycle_averages:
+          $ref: '#/components/schemas/CycleAverages'
+        cycles:
+          type: array
+          description: Every cycle's averages, in order (the last equals cycle_averages).
+          items:
+            $ref: '#/components/schemas/CycleAverage'
+        numerics:
+          $ref: '#/components/schemas/Numerics'
+        waveform:
+          $ref: '#/components/schemas/Waveform'
+        time_series:
+          $ref: '#/components/schemas/TimeSeries'
+    DriveReport:
+      type: object
+      description: The drive as run.
+      required: [kind, amplitude, max_angle_deg]
+      additionalProperties: true
+      properties:
+        kind:
+          type: string
+          description: Drive kind.
+          enum: [heave, torque]
+        amplitude:
+          type: number
+          description: Amplitude used, h0 / L (heave) or B L / k (torque; the value found when given by angle); dimensionless.
+        max_angle_deg:
+          type: number
+          description: Measured amplitude of the tangent angle at s = 0 over the last cycle (extrapolated from the first two links), degrees.
+        angle_iterations:
+          type: integer
+          description: Torque given by angle only; secant corrections of B made.
+          minimum: 0
+        angle_matched:
+          type: boolean
+          description: Torque given by angle only; whether the measured angle matched the target to `tolerance`.
+    CycleAverage:
+      type: object
+      description: Averages over one drive period.
+      required: [velocity, velocity_y, power, efficiency]
+      additionalProperties: true
+      properties:
+        velocity:
+          type: number
+          description: Centroid x-displacement over the cycle, filament lengths per cycle (negative towards the driven end).
+        velocity_y:
+          type: number
+          description: Centroid y-displacement over the cycle, filament lengths per cycle.
+        power:
+          type: number
+          description: Mean power of the drive, units of k^2 / (xi_perp L^5).
+        efficiency:
+          type: number
+          description: xi_par L U^2 / <P>, U the mean velocity in absolute units; dimensionless.
+    CycleAverages:
+      type: object
+      description: Averages of the last cycle, and how the run ended.
+      required: [velocity, velocity_y, power, efficiency, cycles_run, converged, axis_angle, velocity_axis]
+      additionalProperties: true
+      properties:
+        velocity:
+          type: number
+          description: Centroid x-velocity, filament lengths per cycle (negative towards the driven end).
+        velocity_y:
+          type: number
+          description: Centroid y-velocity, filament lengths per cycle.
+        power:
+          type: number
+          description: Mean drive power, units of k^2 / (xi_perp L^5).
+        efficiency:
+          type: number
+          description: xi_par L U^2 / <P>, dimensionless.
+        cycles_run:
+          type: integer
+          description: Cycles simulated.
+          minimum: 1
+        converged:
+          type: boolean
+          description: Whether the averages settled to `tolerance` (and, for a torque given by angle, the angle matched) before `cycles` ran out.
+        axis_angle:
+          type: number
+          description: Mean angle of the filament's principal axis to the x axis over the last cycle, radians.
+        velocity_axis:
+          type: number
+          description: Centroid velocity along that axis, filament lengths per cycle.
+    Numerics:
+      type: object
+      description: How the answer was computed.
+      required: [integrator, beads, dt, steps_per_cycle, steps, run_time_s, max_link_error]
+      additionalProperties: true
+      properties:
+        integrator:
+          type: string
+          description: Integrator used.
+          enum: [implicit, paper]
+        beads:
+          type: integer
+          description: Number of beads n.
+        dt:
+          type: number
+          description: Time step, units of xi_perp L^4 / k.
+        steps_per_cycle:
+          type: integer
+          description: Time steps per period.
+        steps:
+          type: integer
+          description: Time steps taken in all.
+        run_time_s:
+          type: number
+          description: Wall-clock run time, seconds.
+        max_link_error:
+          type: number
+          description: Largest relative link-length error seen (checked every step against 1e-9); dimensionless.
+        bead_mass:
+          type: number
+          description: Paper integrator only; mass of one bead, units of xi_perp^2 L^5 / k.
+        stability_bound:
+          type: number
+          description: Paper integrator only; largest stable time step, units of xi_perp L^4 / k.
+    Waveform:
+      type: object
+      description: Stroboscopic snapshots over the last cycle.
+      required: [phase, t, x, y]
+      additionalProperties: true
+      properties:
+        phase:
+          type: array
+          description: Snapshot times from the start of the cycle, in periods (0 to 1).
+          items: {type: number}
+        t:
+          type: array
+          description: Absolute snapshot times, units of xi_perp L^4 / k.
+          items: {type: number}
+        x:
+          type: array
+          description: Bead x positions, one array of n values per snapshot, units of L.
+          items:
+            type: array
+            items: {type: number}
+        y:
+          type: array
+          description: Bead y positions, one array of n values per snapshot, units of L.
+          items:
+            type: array
+            items: {type: number}
+    TimeSeries:
+      type: object
+      description: Samples over the whole run (samples_per_cycle per period), all arrays of equal length.
+      required: [t, centroid_x, centroid_y, driven_x, driven_y, drive, power]
+      additionalProperties: true
+      properties:
+        t:
+          type: array
+          description: Sample times, units of xi_perp L^4 / k.
+          items: {type: number}
+        centroid_x:
+          type: array
+          description: Bead centroid x, units of L.
+          items: {type: number}
+        centroid_y:
+          type: array
+          description: Bead centroid y, units of L.
+          items: {type: number}
+        driven_x:
+          type: array
+          description: Driven (first) bead x, units of L.
+          items: {type: number}
+        driven_y:
+          type: array
+          description: Driven (first) bead y, units of L.
+          items: {type: number}
+        drive:
+          type: array
+          description: Drive force on the first bead in y (heave, units of k / L^2) or torque (torque, units of k / L).
+          items: {type: number}
+        power:
+          type: array
+          description: Instantaneous drive power (work over the last step / dt), units of k^2 / (xi_perp L^5).
+          items: {type: number}
+    Sweep:
+      type: object
+      description: |
+        A sweep and its points. `status`: `queued` until a point starts,
+        `running` while points remain, `succeeded` when every point
+        succeeded, `failed` when every point has ended and at least one
+        failed, `cancelled` when the sweep was cancelled.
+      required: [id, status, progress, created_at, base, vary, rows]
+      additionalProperties: true
+      properties:
+        id:
+          type: string
+          description: Opaque sweep id.
+        status:
+          $ref: '#/components/schemas/Status'
+        progress:
+          type: object
+          description: Points ended so far.
+          required: [done, total]
+          additionalProperties: true
+          properties:
+            done:
+              type: integer
+              description: Points that have ended (succeeded, failed or cancelled).
+              minimum: 0
+            total:
+              type: integer
+              description: Points in the sweep.
+              minimum: 1
+        created_at:
+          type: string
+          format: date-time
+          description: When the sweep was submitted (RFC 3339, UTC).
+        base:
+          allOf:
+            - $ref: '#/components/schemas/JobSpec'
+          description: The base spec as submitted.
+        vary:
+          type: object
+          description: The `vary` object as submitted.
+          additionalProperties: true
+        rows:
+          type: array
+          description: One row per point, in `index` order.
+          items:
+            $ref: '#/components/schemas/SweepRow'
+    SweepRow:
+      type: object
+      description: One point of a sweep; the cycle-average fields are present when the point succeeded.
+      required: [index, job_id, status, sp, drag_ratio]
+      additionalProperties: true
+      properties:
+        index:
+          type: integer
+          description: Position of the point in the grid, from 0.
+          minimum: 0
+        job_id:
+          type: string
+          description: Id of the point's job (GET /v1/jobs/{job_id} for the full result).
+        status:
+          $ref: '#/components/schemas/Status'
+        sp:
+          type: number
+          description: Sperm number of the point, dimensionless.
+        amplitude:
+          type: number
+          description: Drive amplitude, h0 / L (heave) or B L / k (torque); absent for a torque given by angle.
+        max_angle_deg:
+          type: number
+          description: Target end-angle amplitude of a torque given by angle, degrees; absent otherwise.
+        drag_ratio:
+          type: number
+          description: xi_perp / xi_par of the point, dimensionless.
+        velocity:
+          type: number
+          description: Centroid x-velocity, filament lengths per cycle.
+        velocity_y:
+          type: number
+          description: Centroid y-velocity, filament lengths per cycle.
+        power:
+          type: number
+          description: Mean drive power, units of k^2 / (xi_perp L^5).
+        efficiency:
+          type: number
+          description: xi_par L U^2 / <P>, dimensionless.
+        cycles_run:
+          type: integer
+          description: Cycles simulated.
+        converged:
+          type: boolean
+          description: Whether the averages settled before `cycles` ran out.
+        error:
+          type: string
+          description: Why the point failed (its error code and message); present when failed.
+    Theory:
+      type: object
+      description: Cycle averages of the exact linear theory.
+      required: [drive, sp, drag_ratio, amplitude, velocity, power, dissipation, efficiency]
+      additionalProperties: true
+      properties:
+        drive:
+          type: string
+          description: Drive kind.
+          enum: [heave, torque]
+        sp:
+          type: number
+          description: Sperm number, dimensionless.
+        drag_ratio:
+          type: number
+          description: xi_perp / xi_par, dimensionless.
+        amplitude:
+          type: number
+          description: Drive amplitude used, h0 / L (heave) or B L / k (torque; found from max_angle_deg when that was given).
+        velocity:
+          type: number
+          description: Mean swimming velocity along x, filament lengths per cycle.
+        power:
+          type: number
+          description: Mean drive power, units of k^2 / (xi_perp L^5).
+        dissipation:
+          type: number
+          description: Mean viscous dissipation, same units; equals power.
+        efficiency:
+          type: number
+          description: xi_par L U^2 / <P>, dimensionless.
+        y:
+          type: number
+          description: Heave only; Wiggins-Goldstein scaling function Y(Sp), dimensionless.
+        angle_amplitude_deg:
+          type: number
+          description: Torque only; amplitude of the tangent angle at s = 0, degrees.

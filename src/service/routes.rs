@@ -1,0 +1,344 @@
+//! HTTP handlers: parse the request, hand the work to [`Service`] on a
+//! blocking thread (it touches the store), serialise the answer.
+
+use crate::service::error::ApiError;
+use crate::service::jobs::{Service, SweepView};
+use crate::service::model::{JobRecord, JobStatus};
+use crate::service::sweep::SweepInput;
+use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
+use crate::sim::SpecInput;
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{Path, Query, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde_json::{json, Value};
+use std::collections::HashMap;
+use std::convert::Infallible;
+use std::sync::Arc;
+use std::time::Duration;
+use tokio_stream::wrappers::ReceiverStream;
+
+pub type AppState = Arc<Service>;
+
+/// Runs store-touching service code off the async workers.
+async fn blocking<T: Send + 'static>(
+    svc: &AppState,
+    f: impl FnOnce(&AppState) -> Result<T, ApiError> + Send + 'static,
+) -> Result<T, ApiError> {
+    let svc = Arc::clone(svc);
+    tokio::task::spawn_blocking(move || f(&svc))
+        .await
+        .map_err(|_| {
+            ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "unavailable",
+                "internal task failed",
+            )
+        })?
+}
+
+/// A JSON body, with every failure (too large, not JSON, wrong shape) as ApiError.
+fn parse_body<T: serde::de::DeserializeOwned>(
+    body: Result<Bytes, BytesRejection>,
+) -> Result<T, ApiError> {
+    let bytes = body.map_err(|r| {
+        if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
+            ApiError::new(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                "payload_too_large",
+                "the request body is too large",
+            )
+        } else {
+            ApiError::new(StatusCode::BAD_REQUEST, "malformed_json", r.body_text())
+        }
+    })?;
+    serde_json::from_slice(&bytes).map_err(|e| ApiError::from_json(&e))
+}
+
+fn created(location: String, body: Value) -> Response {
+    (
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, location)],
+        Json(body),
+    )
+        .into_response()
+}
+
+pub async fn health() -> Json<Value> {
+    Json(json!({"status": "ok"}))
+}
+
+pub async fn metrics(State(svc): State<AppState>) -> Result<Response, ApiError> {
+    let text = blocking(&svc, |s| s.metrics()).await?;
+    Ok(([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response())
+}
+
+pub async fn jobs_create(
+    State(svc): State<AppState>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    let spec: SpecInput = parse_body(body)?;
+    let rec = blocking(&svc, move |s| s.submit(spec)).await?;
+    Ok(created(format!("/v1/jobs/{}", rec.id), job_json(&rec)))
+}
+
+fn job_json(rec: &JobRecord) -> Value {
+    serde_json::to_value(rec).unwrap_or_default()
+}
+
+pub async fn jobs_get(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Value>, ApiError> {
+    let rec = blocking(&svc, move |s| s.job(&id)).await?;
+    Ok(Json(job_json(&rec)))
+}
+
+pub async fn jobs_cancel(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Value>, ApiError> {
+    let rec = blocking(&svc, move |s| s.cancel_job(&id)).await?;
+    Ok(Json(job_json(&rec)))
+}
+
+pub async fn jobs_list(
+    State(svc): State<AppState>,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Json<Value>, ApiError> {
+    for k in q.keys() {
+        if !["status", "page_size", "page_token"].contains(&k.as_str()) {
+            return Err(ApiError::bad_parameter(
+                k,
+                format!("unknown query parameter {k}"),
+            ));
+        }
+    }
+    let status = q
+        .get("status")
+        .map(|s| {
+            JobStatus::parse(s).ok_or_else(|| {
+                ApiError::bad_parameter(
+                    "status",
+                    format!("must be queued, running, succeeded, failed or cancelled; got {s}"),
+                )
+            })
+        })
+        .transpose()?;
+    let page_size = match q.get("page_size") {
+        Some(v) => v
+            .parse::<usize>()
+            .ok()
+            .filter(|n| (1..=1000).contains(n))
+            .ok_or_else(|| {
+                ApiError::bad_parameter(
+                    "page_size",
+                    format!("must be an integer from 1 to 1000; got {v}"),
+                )
+            })?,
+        None => 100,
+    };
+    let token = q.get("page_token").cloned();
+    let (jobs, next) = blocking(&svc, move |s| {
+        s.list_jobs(status, page_size, token.as_deref())
+    })
+    .await?;
+    let mut body = json!({"jobs": jobs.iter().map(JobRecord::summary).collect::<Vec<_>>()});
+    if let Some(n) = next {
+        body["next_page_token"] = Value::String(n);
+    }
+    Ok(Json(body))
+}
+
+/// Server-sent progress events until the job ends.
+pub async fn jobs_events(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let first = {
+        let id = id.clone();
+        blocking(&svc, move |s| s.job(&id)).await?
+    };
+    let (tx, rx) = tokio::sync::mpsc::channel::<Result<Event, Infallible>>(16);
+    tokio::spawn(async move {
+        let mut rec = first;
+        loop {
+            if rec.status.is_final() {
+                let _ = tx
+                    .send(Ok(Event::default()
+                        .event("end")
+                        .data(rec.summary().to_string())))
+                    .await;
+                return;
+            }
+            let data = serde_json::to_string(&rec.progress).unwrap_or_default();
+            if tx
+                .send(Ok(Event::default().event("progress").data(data)))
+                .await
+                .is_err()
+            {
+                return; // the client went away
+            }
+            tokio::time::sleep(Duration::from_millis(250)).await;
+            let id = id.clone();
+            match blocking(&svc, move |s| s.job(&id)).await {
+                Ok(r) => rec = r,
+                Err(_) => return,
+            }
+        }
+    });
+    Ok(Sse::new(ReceiverStream::new(rx))
+        .keep_alive(KeepAlive::default())
+        .into_response())
+}
+
+pub async fn sweeps_create(
+    State(svc): State<AppState>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    let input: SweepInput = parse_body(body)?;
+    let view = blocking(&svc, move |s| s.submit_sweep(input)).await?;
+    Ok(created(
+        format!("/v1/sweeps/{}", view.record.id),
+        sweep_json(&view),
+    ))
+}
+
+fn wants_csv(q: &HashMap<String, String>, headers: &HeaderMap) -> Result<bool, ApiError> {
+    match q.get("format").map(String::as_str) {
+        Some("csv") => Ok(true),
+        Some("json") => Ok(false),
+        Some(other) => Err(ApiError::bad_parameter(
+            "format",
+            format!("must be json or csv; got {other}"),
+        )),
+        None => Ok(headers
+            .get(header::ACCEPT)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|a| a.contains("text/csv"))),
+    }
+}
+
+pub async fn sweeps_get(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    let csv = wants_csv(&q, &headers)?;
+    let view = blocking(&svc, move |s| s.sweep(&id)).await?;
+    if csv {
+        Ok((
+            [(header::CONTENT_TYPE, "text/csv; charset=utf-8")],
+            crate::service::csv::sweep_csv(&view),
+        )
+            .into_response())
+    } else {
+        Ok(Json(sweep_json(&view)).into_response())
+    }
+}
+
+pub async fn sweeps_cancel(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Value>, ApiError> {
+    let view = blocking(&svc, move |s| s.cancel_sweep(&id)).await?;
+    Ok(Json(sweep_json(&view)))
+}
+
+fn sweep_json(view: &SweepView) -> Value {
+    json!({
+        "id": view.record.id,
+        "status": view.status(),
+        "progress": {"done": view.done(), "total": view.jobs.len()},
+        "created_at": view.record.created_at,
+        "base": view.record.base,
+        "vary": view.record.vary,
+        "rows": crate::service::csv::sweep_rows(view),
+    })
+}
+
+fn number(q: &HashMap<String, String>, name: &str) -> Result<Option<f64>, ApiError> {
+    q.get(name)
+        .map(|v| {
+            v.parse::<f64>()
+                .map_err(|_| ApiError::bad_parameter(name, format!("must be a number; got {v}")))
+        })
+        .transpose()
+}
+
+pub async fn theory_get(Query(q): Query<HashMap<String, String>>) -> Result<Json<Value>, ApiError> {
+    for k in q.keys() {
+        if !["drive", "sp", "amplitude", "max_angle_deg", "drag_ratio"].contains(&k.as_str()) {
+            return Err(ApiError::bad_parameter(
+                k,
+                format!("unknown query parameter {k}"),
+            ));
+        }
+    }
+    let kind = match q.get("drive").map(String::as_str) {
+        Some("heave") => DriveKind::Heave,
+        Some("torque") => DriveKind::Torque,
+        Some(other) => {
+            return Err(ApiError::bad_parameter(
+                "drive",
+                format!("must be heave or torque; got {other}"),
+            ))
+        }
+        None => {
+            return Err(ApiError::bad_parameter(
+                "drive",
+                "is required (heave or torque)",
+            ))
+        }
+    };
+    let sp = number(&q, "sp")?.ok_or_else(|| ApiError::bad_parameter("sp", "is required"))?;
+    let drag_ratio = number(&q, "drag_ratio")?.unwrap_or(1.5);
+    let amplitude = match (kind, number(&q, "amplitude")?, number(&q, "max_angle_deg")?) {
+        (_, Some(_), Some(_)) => {
+            return Err(ApiError::bad_parameter(
+                "amplitude",
+                "give amplitude or max_angle_deg, not both",
+            ))
+        }
+        (DriveKind::Torque, None, Some(deg)) => torque_for_angle(sp, deg).map_err(theory_error)?,
+        (DriveKind::Heave, None, Some(_)) => {
+            return Err(ApiError::bad_parameter(
+                "max_angle_deg",
+                "only for drive=torque",
+            ))
+        }
+        (_, Some(a), None) => a,
+        (_, None, None) => return Err(ApiError::bad_parameter("amplitude", "is required")),
+    };
+    let t = linear_theory(kind, sp, amplitude, drag_ratio).map_err(theory_error)?;
+    Ok(Json(serde_json::to_value(&t).unwrap_or_default()))
+}
+
+fn theory_error(e: crate::sim::theory::TheoryError) -> ApiError {
+    let field = match &e {
+        crate::sim::theory::TheoryError::Invalid { field, .. } => *field,
+        crate::sim::theory::TheoryError::Singular { .. } => "sp",
+    };
+    ApiError::new(
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "invalid_field",
+        e.to_string(),
+    )
+    .with_field(field)
+}
+
+pub async fn not_found() -> ApiError {
+    ApiError::new(StatusCode::NOT_FOUND, "not_found", "no such route")
+}
+
+pub async fn method_not_allowed() -> ApiError {
+    ApiError::new(
+        StatusCode::METHOD_NOT_ALLOWED,
+        "method_not_allowed",
+        "method not allowed on this route",
+    )
+}

@@ -1,0 +1,284 @@
+//! Sweeps: the cartesian product of varied spec fields, each point a job.
+
+use crate::sim::model::DriveInput;
+use crate::sim::{Scene, SpecError, SpecInput};
+use serde::{Deserialize, Serialize};
+
+/// A sweep as a user writes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepInput {
+    pub base: SpecInput,
+    pub vary: VaryInput,
+}
+
+/// The fields a sweep may vary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct VaryInput {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sp: Option<RangeInput>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<RangeInput>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_angle_deg: Option<RangeInput>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_ratio: Option<RangeInput>,
+}
+
+/// A list of values, or `steps` values from `from` to `to`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RangeInput {
+    List(Vec<f64>),
+    Span {
+        from: f64,
+        to: f64,
+        steps: usize,
+        #[serde(default)]
+        scale: Scale,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Scale {
+    #[default]
+    Linear,
+    Log,
+}
+
+impl RangeInput {
+    fn values(&self, field: &str, max: usize) -> Result<Vec<f64>, SpecError> {
+        let v = match self {
+            RangeInput::List(v) => v.clone(),
+            RangeInput::Span {
+                from,
+                to,
+                steps,
+                scale,
+            } => {
+                if *steps == 0 || *steps > max {
+                    return Err(SpecError::new(
+                        &format!("{field}.steps"),
+                        format!("must be between 1 and {max}; got {steps}"),
+                    ));
+                }
+                if *scale == Scale::Log && (*from <= 0.0 || *to <= 0.0) {
+                    return Err(SpecError::new(
+                        field,
+                        "a log range needs from > 0 and to > 0",
+                    ));
+                }
+                (0..*steps)
+                    .map(|k| {
+                        let f = if *steps == 1 {
+                            0.0
+                        } else {
+                            k as f64 / (*steps - 1) as f64
+                        };
+                        let v = match scale {
+                            Scale::Linear => from + f * (to - from),
+                            Scale::Log => (from.ln() + f * (to.ln() - from.ln())).exp(),
+                        };
+                        round_significant(v)
+                    })
+                    .collect()
+            }
+        };
+        if v.is_empty() || v.len() > max {
+            return Err(SpecError::new(
+                field,
+                format!("must have between 1 and {max} values; got {}", v.len()),
+            ));
+        }
+        Ok(v)
+    }
+}
+
+/// Rounds to 12 significant digits, so that a log range from 1 to 16 gives
+/// 4 and not 3.999999999999999.
+fn round_significant(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// One expanded point: its spec and the values it varies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    pub spec: SpecInput,
+    pub scene: Scene,
+}
+
+fn set_drive(
+    spec: &mut SpecInput,
+    amplitude: Option<f64>,
+    angle: Option<f64>,
+) -> Result<(), SpecError> {
+    match (&mut spec.drive, amplitude, angle) {
+        (_, None, None) => {}
+        (DriveInput::Heave { amplitude: a }, Some(v), None) => *a = v,
+        (DriveInput::Heave { .. }, _, Some(_)) => {
+            return Err(SpecError::new(
+                "vary.max_angle_deg",
+                "only for a torque drive",
+            ))
+        }
+        (
+            DriveInput::Torque {
+                amplitude: a,
+                max_angle_deg: m,
+            },
+            amp,
+            ang,
+        ) => {
+            if amp.is_some() && ang.is_some() {
+                return Err(SpecError::new(
+                    "vary",
+                    "vary either amplitude or max_angle_deg of a torque, not both",
+                ));
+            }
+            *a = amp;
+            *m = ang;
+        }
+    }
+    Ok(())
+}
+
+/// Renames a point's validation error so it names the sweep's field.
+fn locate(e: SpecError, vary: &VaryInput) -> SpecError {
+    let varied = match e.field.as_str() {
+        "sp" => vary.sp.is_some(),
+        "drag_ratio" => vary.drag_ratio.is_some(),
+        "drive.amplitude" => vary.amplitude.is_some(),
+        "drive.max_angle_deg" => vary.max_angle_deg.is_some(),
+        _ => false,
+    };
+    let field = if varied {
+        format!("vary.{}", e.field.trim_start_matches("drive."))
+    } else {
+        format!("base.{}", e.field)
+    };
+    SpecError::new(&field, e.message)
+}
+
+/// Expands a sweep into validated points (at most `max_points`), in the
+/// order sp, amplitude, max_angle_deg, drag_ratio (the last varies fastest).
+pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, SpecError> {
+    let v = &input.vary;
+    let list = |r: &Option<RangeInput>, f: &str| -> Result<Vec<Option<f64>>, SpecError> {
+        match r {
+            Some(r) => Ok(r.values(f, max_points)?.into_iter().map(Some).collect()),
+            None => Ok(vec![None]),
+        }
+    };
+    let sps = list(&v.sp, "vary.sp")?;
+    let amps = list(&v.amplitude, "vary.amplitude")?;
+    let angles = list(&v.max_angle_deg, "vary.max_angle_deg")?;
+    let ratios = list(&v.drag_ratio, "vary.drag_ratio")?;
+    if v == &VaryInput::default() {
+        return Err(SpecError::new("vary", "must vary at least one field"));
+    }
+    let total = sps.len() * amps.len() * angles.len() * ratios.len();
+    if total > max_points {
+        return Err(SpecError::new(
+            "vary",
+            format!("the sweep has {total} points; at most {max_points} are allowed"),
+        ));
+    }
+    let mut points = Vec::with_capacity(total);
+    for sp in &sps {
+        for amp in &amps {
+            for angle in &angles {
+                for ratio in &ratios {
+                    let mut spec = input.base.clone();
+                    if let Some(s) = sp {
+                        spec.sp = *s;
+                    }
+                    if let Some(r) = ratio {
+                        spec.drag_ratio = Some(*r);
+                    }
+                    set_drive(&mut spec, *amp, *angle)?;
+                    let scene = Scene::from_input(&spec).map_err(|e| locate(e, v))?;
+                    points.push(Point { spec, scene });
+                }
+            }
+        }
+    }
+    Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sweep(v: serde_json::Value) -> SweepInput {
+        serde_json::from_value(v).expect("sweep json")
+    }
+
+    #[test]
+    fn cartesian_product_in_order() {
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0},
+            "vary": {"sp": [2.0, 4.0], "drag_ratio": {"from": 1.0, "to": 2.0, "steps": 3}}
+        }));
+        let p = expand(&s, 100).expect("valid");
+        assert_eq!(p.len(), 6);
+        assert_eq!(p[0].scene.sp, 2.0);
+        assert_eq!(p[1].scene.drag_ratio, 1.5);
+        assert_eq!(p[5].scene.sp, 4.0);
+        assert_eq!(p[5].scene.drag_ratio, 2.0);
+    }
+
+    #[test]
+    fn log_span_hits_both_ends() {
+        let r = RangeInput::Span {
+            from: 1.0,
+            to: 16.0,
+            steps: 5,
+            scale: Scale::Log,
+        };
+        let v = r.values("vary.sp", 10).expect("valid");
+        assert!(
+            (v[0] - 1.0).abs() < 1e-12 && (v[2] - 4.0).abs() < 1e-12 && (v[4] - 16.0).abs() < 1e-12,
+            "{v:?}"
+        );
+    }
+
+    #[test]
+    fn errors_name_the_sweep_field() {
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0},
+            "vary": {"amplitude": [0.1, -0.2]}
+        }));
+        assert_eq!(expand(&s, 100).unwrap_err().field, "vary.amplitude");
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 1},
+            "vary": {"sp": [1.0]}
+        }));
+        assert_eq!(expand(&s, 100).unwrap_err().field, "base.beads");
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0},
+            "vary": {"sp": {"from": 1, "to": 2, "steps": 50}}
+        }));
+        assert_eq!(expand(&s, 10).unwrap_err().field, "vary.sp.steps");
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0}, "vary": {}
+        }));
+        assert_eq!(expand(&s, 10).unwrap_err().field, "vary");
+    }
+
+    #[test]
+    fn torque_angle_sweep_sets_the_angle() {
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "torque", "max_angle_deg": 60.0}, "sp": 4.0},
+            "vary": {"max_angle_deg": [30.0, 45.0]}
+        }));
+        let p = expand(&s, 10).expect("valid");
+        assert_eq!(
+            p[1].scene.drive,
+            crate::sim::model::Drive::TorqueAngle {
+                max_angle_deg: 45.0
+            }
+        );
+    }
+}
