@@ -18,7 +18,8 @@ info:
     negative towards the driven end. Angles named `*_deg` are in degrees,
     other angles in radians.
 
-    **Conventions.** JSON in and out, field names in snake_case. Outputs
+    **Conventions.** JSON in and out, field names in snake_case. Unknown
+    query parameters are rejected (400 `invalid_parameter`). Outputs
     never contain `null`: a field that does not apply is left out. Inputs
     reject unknown fields by name (422 `unknown_field`). Output objects may
     gain fields in later versions; clients must ignore fields they do not
@@ -37,10 +38,10 @@ info:
     | 404 | `not_found` | no such route, job or sweep |
     | 405 | `method_not_allowed` | the route exists but not with this method |
     | 409 | `conflict` | the request conflicts with the resource's state (cancel after the end) |
-    | 413 | `payload_too_large` | the body is above the service's size limit |
+    | 413 | `payload_too_large` | the body is above the service's size limit (1 MiB by default) |
     | 422 | `invalid_field` | a spec field is missing, has the wrong JSON type or broke a rule (range, combination); `field` names it |
     | 422 | `unknown_field` | the spec has a field the service does not know; `field` names it |
-    | 422 | `too_many_points` | a sweep expands to more points than the service accepts |
+    | 422 | `too_many_points` | a sweep expands to more points than the service accepts (2000 by default) |
     | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
     | 503 | `unavailable` | the service cannot serve the request now (e.g. store unavailable, shutting down) |
   license:
@@ -90,8 +91,8 @@ paths:
             Metrics: `filament_jobs{status="..."}` (jobs per status, a gauge),
             `filament_queue_length` (jobs waiting to run, a gauge),
             `filament_simulated_cycles_total` (drive cycles simulated since
-            start, a counter), `filament_sweeps_total` (sweeps submitted, a
-            counter).
+            the process started, a counter), `filament_sweeps_total` (sweeps
+            in the store).
           content:
             text/plain:
               schema:
@@ -108,7 +109,7 @@ paths:
                 filament_queue_length 3
                 # TYPE filament_simulated_cycles_total counter
                 filament_simulated_cycles_total 1234
-                # TYPE filament_sweeps_total counter
+                # TYPE filament_sweeps_total gauge
                 filament_sweeps_total 2
   /v1/jobs:
     post:
@@ -154,7 +155,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Job'
               example:
-                id: 01JF3Y8K2M4Q6R8T0V2X4Z6A8C
+                id: job-00062a1f3c9d8e0001
                 status: queued
                 progress: {fraction: 0.0, cycles_done: 0, max_cycles: 20}
                 created_at: '2024-12-13T01:20:00Z'
@@ -181,7 +182,7 @@ paths:
       operationId: listJobs
       summary: List jobs (summaries, paged).
       description: |
-        Jobs in a stable order of creation, at most `page_size` per page.
+        Jobs in creation order (oldest first), at most `page_size` per page.
         When more remain the answer has `next_page_token`; pass it back as
         `page_token` (with the same `status` filter) for the next page.
         Jobs that belong to a sweep are listed too (with `sweep_id`).
@@ -278,8 +279,9 @@ paths:
       operationId: jobEvents
       summary: Server-sent events of a job's progress.
       description: |
-        A `text/event-stream`: an event named `progress` (data: a `Progress`
-        object as JSON) as the job advances, and a final event named `end`
+        A `text/event-stream`: events named `progress` (data: a `Progress`
+        object as JSON) at short intervals while the job is queued or
+        running, and a final event named `end`
         (data: the `JobSummary` as JSON) when it has succeeded, failed or
         been cancelled; the server then closes the stream. A stream opened
         on a job that has already ended sends only the `end` event.
@@ -303,7 +305,7 @@ paths:
                 data: {"fraction":0.1,"cycles_done":2,"max_cycles":20}
 
                 event: end
-                data: {"id":"01JF3Y8K2M4Q6R8T0V2X4Z6A8C","status":"succeeded","progress":{"fraction":1.0,"cycles_done":4,"max_cycles":20},"created_at":"2024-12-13T01:20:00Z","started_at":"2024-12-13T01:20:00Z","finished_at":"2024-12-13T01:20:01Z"}
+                data: {"id":"job-00062a1f3c9d8e0001","status":"succeeded","progress":{"fraction":1.0,"cycles_done":4,"max_cycles":20},"created_at":"2024-12-13T01:20:00Z","started_at":"2024-12-13T01:20:00Z","finished_at":"2024-12-13T01:20:01Z"}
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
@@ -317,9 +319,11 @@ paths:
       summary: Submit a sweep (a grid of jobs).
       description: |
         Expands `vary` over `base` into points (the Cartesian product of
-        the ranges when several keys are given), validates every point as a
-        `JobSpec` and queues one job per point. The answer is the new sweep,
-        status `queued`, one row per point.
+        the ranges when several keys are given, in the order sp, amplitude,
+        max_angle_deg, drag_ratio with the last varying fastest), validates
+        every point as a `JobSpec` and queues one job per point. The answer
+        is the new sweep, status `queued`, one row per point. An error names
+        the sweep's field (`vary.sp`, `base.beads`, ...).
       requestBody:
         required: true
         content:
@@ -407,9 +411,9 @@ paths:
                 description: One header line, then one line per point (see above).
               example: |
                 index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged
-                0,01JF3Y9A0000000000000000A0,succeeded,2,,60,1.5,-0.04081,1.2e-7,9.564,0.000753,9,true
-                1,01JF3Y9A0000000000000000A1,running,3,,60,1.5,,,,,,
-                2,01JF3Y9A0000000000000000A2,queued,4,,60,1.5,,,,,,
+                0,job-00062a1f3c9e100003,succeeded,2,,60,1.5,-0.04081,1.2e-7,9.564,0.000753,9,true
+                1,job-00062a1f3c9e100004,running,3,,60,1.5,,,,,,
+                2,job-00062a1f3c9e100005,queued,4,,60,1.5,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
         '401':
@@ -570,12 +574,12 @@ components:
       description: Path of the new job, /v1/jobs/{id}.
       schema:
         type: string
-        example: /v1/jobs/01JF3Y8K2M4Q6R8T0V2X4Z6A8C
+        example: /v1/jobs/job-00062a1f3c9d8e0001
     SweepLocation:
       description: Path of the new sweep, /v1/sweeps/{id}.
       schema:
         type: string
-        example: /v1/sweeps/01JF3Y9A0000000000000000S0
+        example: /v1/sweeps/swp-00062a1f3c9e100002
     RetryAfter:
       description: Seconds to wait before retrying.
       schema:
@@ -1023,7 +1027,7 @@ components:
           description: The sweep this job is a point of; absent for a job submitted alone.
         cancel_requested:
           type: boolean
-          description: Present (true) when a cancel was requested and the running job has not stopped yet.
+          description: Present (true) once a cancel was requested; a running job shows it until the worker stops it within one cycle, and keeps it once cancelled.
         error:
           $ref: '#/components/schemas/JobError'
     Job:
@@ -1249,7 +1253,8 @@ components:
         A sweep and its points. `status`: `queued` until a point starts,
         `running` while points remain, `succeeded` when every point
         succeeded, `failed` when every point has ended and at least one
-        failed, `cancelled` when the sweep was cancelled.
+        failed, `cancelled` when every point has ended after the sweep was
+        cancelled (or every point that did not succeed was cancelled).
       required: [id, status, progress, created_at, base, vary, rows]
       additionalProperties: true
       properties:

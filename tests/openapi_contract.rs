@@ -1,0 +1,551 @@
+//! The HTTP contract: every route the router serves (read from
+//! `src/service/mod.rs`) is described in `openapi.yaml`, every operation
+//! there is served, and the responses of a scenario that exercises every
+//! operation validate against the schemas `openapi.yaml` gives for their
+//! status. The router is driven in-process, without a socket.
+
+use axum::body::Body;
+use axum::http::{Request, StatusCode};
+use filament::service::jobs::{Limits, Service};
+use filament::service::store::RedbStore;
+use serde_json::{json, Value};
+use std::sync::Arc;
+use tower::ServiceExt;
+
+fn spec_doc() -> Value {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml"))
+        .expect("openapi.yaml is readable");
+    serde_norway::from_str(&text).expect("openapi.yaml parses")
+}
+
+/// (METHOD, path) pairs the router is built with, read from its source.
+fn served_routes() -> Vec<(String, String)> {
+    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/service/mod.rs"))
+        .expect("router source");
+    let mut out = Vec::new();
+    for line in src
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with(".route(\""))
+    {
+        let path = line.split('"').nth(1).expect("quoted path").to_string();
+        for m in ["get", "post", "put", "delete", "patch"] {
+            if line.contains(&format!("{m}(routes::")) {
+                out.push((m.to_uppercase(), path.clone()));
+            }
+        }
+    }
+    out
+}
+
+fn documented_routes(doc: &Value) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for (path, item) in doc["paths"].as_object().expect("paths") {
+        for m in ["get", "post", "put", "delete", "patch"] {
+            if item.get(m).is_some() {
+                out.push((m.to_uppercase(), path.clone()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_served_route_is_documented_and_every_documented_route_is_served() {
+    let doc = spec_doc();
+    let served = served_routes();
+    let documented = documented_routes(&doc);
+    assert!(
+        served.len() >= 11,
+        "found only {} routes in the router source",
+        served.len()
+    );
+    for r in &served {
+        assert!(
+            documented.contains(r),
+            "{r:?} is served but not in openapi.yaml"
+        );
+    }
+    for r in &documented {
+        assert!(
+            served.contains(r),
+            "{r:?} is in openapi.yaml but not served"
+        );
+    }
+}
+
+/// Follows a local `$ref` ("#/a/b/c").
+fn resolve<'a>(doc: &'a Value, v: &'a Value) -> &'a Value {
+    match v.get("$ref").and_then(Value::as_str) {
+        Some(r) => {
+            let target = r
+                .trim_start_matches("#/")
+                .split('/')
+                .fold(doc, |node, key| &node[key]);
+            assert!(!target.is_null(), "unresolved $ref {r}");
+            resolve(doc, target)
+        }
+        None => v,
+    }
+}
+
+/// A small validator for the OpenAPI 3.0 schema subset the contract uses.
+fn validate(doc: &Value, schema: &Value, v: &Value, path: &str, errs: &mut Vec<String>) {
+    let s = resolve(doc, schema);
+    if v.is_null() {
+        if s.get("nullable") != Some(&Value::Bool(true)) {
+            errs.push(format!("{path}: null where the schema allows none"));
+        }
+        return;
+    }
+    for key in ["allOf"] {
+        if let Some(list) = s.get(key).and_then(Value::as_array) {
+            for sub in list {
+                validate(doc, sub, v, path, errs);
+            }
+        }
+    }
+    for key in ["oneOf", "anyOf"] {
+        if let Some(list) = s.get(key).and_then(Value::as_array) {
+            let ok = list
+                .iter()
+                .filter(|sub| {
+                    let mut e = Vec::new();
+                    validate(doc, sub, v, path, &mut e);
+                    e.is_empty()
+                })
+                .count();
+            if ok == 0 || (key == "oneOf" && ok > 1) {
+                errs.push(format!("{path}: {ok} branches of {key} match {v}"));
+            }
+        }
+    }
+    if let Some(e) = s.get("enum").and_then(Value::as_array) {
+        if !e.contains(v) {
+            errs.push(format!("{path}: {v} not in enum {e:?}"));
+        }
+    }
+    match s.get("type").and_then(Value::as_str) {
+        Some("object") => check_object(doc, s, v, path, errs),
+        Some("array") => match v.as_array() {
+            Some(items) => {
+                if let Some(item) = s.get("items") {
+                    for (i, x) in items.iter().enumerate() {
+                        validate(doc, item, x, &format!("{path}[{i}]"), errs);
+                    }
+                }
+            }
+            None => errs.push(format!("{path}: expected an array, got {v}")),
+        },
+        Some("string") if !v.is_string() => {
+            errs.push(format!("{path}: expected a string, got {v}"))
+        }
+        Some("boolean") if !v.is_boolean() => {
+            errs.push(format!("{path}: expected a boolean, got {v}"))
+        }
+        Some("integer") if !(v.is_i64() || v.is_u64()) => {
+            errs.push(format!("{path}: expected an integer, got {v}"))
+        }
+        Some("number") | Some("integer") => check_number(s, v, path, errs),
+        // An untyped schema with object keywords (e.g. a `required`-only
+        // branch of a oneOf) constrains objects only.
+        None if v.is_object() && (s.get("required").is_some() || s.get("properties").is_some()) => {
+            check_object(doc, s, v, path, errs)
+        }
+        _ => {}
+    }
+}
+
+fn check_number(s: &Value, v: &Value, path: &str, errs: &mut Vec<String>) {
+    let Some(x) = v.as_f64() else {
+        errs.push(format!("{path}: expected a number, got {v}"));
+        return;
+    };
+    let excl = |k: &str| s.get(k) == Some(&Value::Bool(true));
+    if let Some(m) = s.get("minimum").and_then(Value::as_f64) {
+        if x < m || (excl("exclusiveMinimum") && x <= m) {
+            errs.push(format!("{path}: {x} below minimum {m}"));
+        }
+    }
+    if let Some(m) = s.get("maximum").and_then(Value::as_f64) {
+        if x > m || (excl("exclusiveMaximum") && x >= m) {
+            errs.push(format!("{path}: {x} above maximum {m}"));
+        }
+    }
+}
+
+fn check_object(doc: &Value, s: &Value, v: &Value, path: &str, errs: &mut Vec<String>) {
+    let Some(obj) = v.as_object() else {
+        errs.push(format!("{path}: expected an object, got {v}"));
+        return;
+    };
+    let props = s.get("properties").and_then(Value::as_object);
+    for r in s
+        .get("required")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
+        let key = r.as_str().unwrap_or_default();
+        if !obj.contains_key(key) {
+            errs.push(format!("{path}: missing required {key}"));
+        }
+    }
+    for (k, x) in obj {
+        match props.and_then(|p| p.get(k)) {
+            Some(sub) => validate(doc, sub, x, &format!("{path}.{k}"), errs),
+            None => match s.get("additionalProperties") {
+                Some(Value::Bool(false)) => errs.push(format!("{path}: unexpected property {k}")),
+                Some(sub @ Value::Object(_)) => validate(doc, sub, x, &format!("{path}.{k}"), errs),
+                _ => {}
+            },
+        }
+    }
+}
+
+/// The schema of a JSON response, by route template, method and status.
+fn response_schema<'a>(
+    doc: &'a Value,
+    route: &str,
+    method: &str,
+    status: u16,
+) -> Option<&'a Value> {
+    let op = &doc["paths"][route][method];
+    assert!(!op.is_null(), "{method} {route} missing from openapi.yaml");
+    let responses = &op["responses"];
+    let resp = responses
+        .get(status.to_string())
+        .or_else(|| responses.get(format!("{}XX", status / 100)))
+        .or_else(|| responses.get("default"))
+        .unwrap_or_else(|| panic!("{method} {route}: status {status} not documented"));
+    let resp = resolve(doc, resp);
+    resp.get("content")
+        .and_then(|c| c.get("application/json"))
+        .and_then(|m| m.get("schema"))
+}
+
+struct Harness {
+    app: axum::Router,
+    doc: Value,
+    checked: Vec<String>,
+    _dir: TempDir,
+}
+
+struct TempDir(std::path::PathBuf);
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+impl Harness {
+    fn new() -> Self {
+        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("filament-openapi-{}-{k}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let store = RedbStore::open(&dir).expect("store");
+        let svc = Service::start(Arc::new(store), 2, Limits::default()).expect("service");
+        Harness {
+            app: filament::service::app(svc),
+            doc: spec_doc(),
+            checked: Vec::new(),
+            _dir: TempDir(dir),
+        }
+    }
+
+    /// Sends a request and validates the JSON answer against the contract.
+    async fn call(
+        &mut self,
+        method: &str,
+        uri: &str,
+        route: &str,
+        body: Option<Value>,
+    ) -> (u16, Value, String) {
+        let req = Request::builder()
+            .method(method)
+            .uri(uri)
+            .body(body.map_or(Body::empty(), |b| Body::from(b.to_string())))
+            .expect("request");
+        let resp = self.app.clone().oneshot(req).await.expect("infallible");
+        let status = resp.status().as_u16();
+        let ctype = resp
+            .headers()
+            .get("content-type")
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or_default()
+            .to_string();
+        let bytes = axum::body::to_bytes(resp.into_body(), 1 << 26)
+            .await
+            .expect("body");
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let m = method.to_lowercase();
+        let schema = response_schema(&self.doc, route, &m, status).cloned();
+        let value = if ctype.starts_with("application/json") {
+            let v: Value = serde_json::from_str(&text).expect("JSON body");
+            let schema = schema.unwrap_or_else(|| {
+                panic!("{method} {route} {status}: JSON answer but no JSON schema documented")
+            });
+            let mut errs = Vec::new();
+            validate(&self.doc, &schema, &v, "$", &mut errs);
+            assert!(
+                errs.is_empty(),
+                "{method} {uri} -> {status} does not match openapi.yaml:\n{}\nbody: {text}",
+                errs.join("\n")
+            );
+            v
+        } else {
+            Value::Null
+        };
+        self.checked.push(format!("{method} {route} {status}"));
+        (status, value, text)
+    }
+
+    async fn wait_job(&mut self, id: &str) -> Value {
+        for _ in 0..600 {
+            let (_, v, _) = self
+                .call("GET", &format!("/v1/jobs/{id}"), "/v1/jobs/{id}", None)
+                .await;
+            if ["succeeded", "failed", "cancelled"]
+                .contains(&v["status"].as_str().unwrap_or_default())
+            {
+                return v;
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+        }
+        panic!("job {id} did not finish in 30 s");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn responses_of_every_operation_match_the_contract() {
+    let mut h = Harness::new();
+    let spec = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30,
+                      "steps_per_cycle": 100, "cycles": 10,
+                      "outputs": {"waveform": {"snapshots": 4}, "time_series": {"samples_per_cycle": 5}}});
+    let (s, job, _) = h
+        .call("POST", "/v1/jobs", "/v1/jobs", Some(spec.clone()))
+        .await;
+    assert_eq!(s, 202);
+    let id = job["id"].as_str().expect("id").to_string();
+    let done = h.wait_job(&id).await;
+    assert_eq!(done["status"], "succeeded", "{done}");
+    h.call(
+        "GET",
+        "/v1/jobs?status=succeeded&page_size=1",
+        "/v1/jobs",
+        None,
+    )
+    .await;
+    let (s, _, _) = h
+        .call(
+            "POST",
+            &format!("/v1/jobs/{id}/cancel"),
+            "/v1/jobs/{id}/cancel",
+            None,
+        )
+        .await;
+    assert_eq!(s, 409);
+    let (s, _, text) = h
+        .call(
+            "GET",
+            &format!("/v1/jobs/{id}/events"),
+            "/v1/jobs/{id}/events",
+            None,
+        )
+        .await;
+    assert!(s == 200 && text.contains("event: end"), "{s}: {text}");
+    let (s, _, _) = h
+        .call("GET", "/v1/jobs/job-nope", "/v1/jobs/{id}", None)
+        .await;
+    assert_eq!(s, 404);
+    // A long job, cancelled while it runs.
+    let long = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 200,
+                      "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12});
+    let (_, lj, _) = h.call("POST", "/v1/jobs", "/v1/jobs", Some(long)).await;
+    let lid = lj["id"].as_str().expect("id").to_string();
+    let (s, _, _) = h
+        .call(
+            "POST",
+            &format!("/v1/jobs/{lid}/cancel"),
+            "/v1/jobs/{id}/cancel",
+            None,
+        )
+        .await;
+    assert_eq!(s, 200);
+    assert_eq!(h.wait_job(&lid).await["status"], "cancelled");
+    let sweep = json!({"base": {"drive": {"kind": "torque", "max_angle_deg": 30.0}, "sp": 3.0, "beads": 20, "steps_per_cycle": 60},
+                       "vary": {"sp": [2.0, 3.0]}});
+    let (s, sw, _) = h
+        .call("POST", "/v1/sweeps", "/v1/sweeps", Some(sweep))
+        .await;
+    assert_eq!(s, 202);
+    let sid = sw["id"].as_str().expect("id").to_string();
+    for _ in 0..600 {
+        let (_, v, _) = h
+            .call("GET", &format!("/v1/sweeps/{sid}"), "/v1/sweeps/{id}", None)
+            .await;
+        if v["status"] == "succeeded" {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    }
+    let (s, _, csv) = h
+        .call(
+            "GET",
+            &format!("/v1/sweeps/{sid}?format=csv"),
+            "/v1/sweeps/{id}",
+            None,
+        )
+        .await;
+    assert!(s == 200 && csv.lines().count() == 3, "{csv}");
+    let (s, _, _) = h
+        .call(
+            "POST",
+            &format!("/v1/sweeps/{sid}/cancel"),
+            "/v1/sweeps/{id}/cancel",
+            None,
+        )
+        .await;
+    assert_eq!(s, 409);
+    let (s, _, _) = h
+        .call(
+            "GET",
+            "/v1/theory?drive=heave&sp=4&amplitude=0.01",
+            "/v1/theory",
+            None,
+        )
+        .await;
+    assert_eq!(s, 200);
+    let (s, _, _) = h
+        .call(
+            "GET",
+            "/v1/theory?drive=torque&sp=4&max_angle_deg=60",
+            "/v1/theory",
+            None,
+        )
+        .await;
+    assert_eq!(s, 200);
+    let (s, _, _) = h
+        .call("GET", "/v1/theory?drive=heave", "/v1/theory", None)
+        .await;
+    assert_eq!(s, 400);
+    let (s, _, _) = h
+        .call(
+            "GET",
+            "/v1/theory?drive=heave&sp=-1&amplitude=0.1",
+            "/v1/theory",
+            None,
+        )
+        .await;
+    assert_eq!(s, 422);
+    // Rejections.
+    let (s, _, _) = h
+        .call(
+            "POST",
+            "/v1/jobs",
+            "/v1/jobs",
+            Some(json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "color": 1})),
+        )
+        .await;
+    assert_eq!(s, 422);
+    let (s, _, _) = h
+        .call(
+            "POST",
+            "/v1/sweeps",
+            "/v1/sweeps",
+            Some(json!({"base": spec, "vary": {"sp": [1.0, -2.0]}})),
+        )
+        .await;
+    assert_eq!(s, 422);
+    let (s, _, _) = h
+        .call("GET", "/v1/jobs?page_size=0", "/v1/jobs", None)
+        .await;
+    assert_eq!(s, 400);
+    let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
+    assert_eq!(s, 200);
+    let (s, _, m) = h.call("GET", "/metrics", "/metrics", None).await;
+    assert!(
+        s == 200 && m.contains("filament_jobs{status=\"succeeded\"} 3"),
+        "{m}"
+    );
+    eprintln!("{} responses checked against openapi.yaml", h.checked.len());
+    assert!(h.checked.len() >= 20);
+}
+
+#[tokio::test]
+async fn malformed_bodies_and_unknown_routes_answer_json() {
+    let mut h = Harness::new();
+    let req = Request::builder()
+        .method("POST")
+        .uri("/v1/jobs")
+        .body(Body::from("{nope"))
+        .expect("request");
+    let resp = h.app.clone().oneshot(req).await.expect("infallible");
+    assert_eq!(resp.status(), StatusCode::BAD_REQUEST);
+    for (method, uri) in [("GET", "/nope"), ("DELETE", "/v1/jobs")] {
+        let req = Request::builder()
+            .method(method)
+            .uri(uri)
+            .body(Body::empty())
+            .expect("request");
+        let resp = h.app.clone().oneshot(req).await.expect("infallible");
+        let status = resp.status();
+        let bytes = axum::body::to_bytes(resp.into_body(), 1 << 20)
+            .await
+            .expect("body");
+        let v: Value = serde_json::from_slice(&bytes).expect("JSON error body");
+        assert!(
+            v["error"]["code"].is_string() && v["error"]["message"].is_string(),
+            "{method} {uri} -> {status}: {v}"
+        );
+    }
+    let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
+    assert_eq!(s, 200);
+}
+
+/// Every example in `api/` is accepted and runs to success: the examples
+/// and the contract stay honest together.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_example_in_api_succeeds() {
+    let mut h = Harness::new();
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/api");
+    let mut names: Vec<_> = std::fs::read_dir(dir)
+        .expect("api/")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    names.sort();
+    assert!(
+        names.len() >= 5,
+        "expected the api/ examples, found {names:?}"
+    );
+    for path in names {
+        let body: Value = serde_json::from_str(&std::fs::read_to_string(&path).expect("read"))
+            .expect("example is JSON");
+        let name = path.display().to_string();
+        if body.get("base").is_some() {
+            let (s, v, text) = h.call("POST", "/v1/sweeps", "/v1/sweeps", Some(body)).await;
+            assert_eq!(s, 202, "{name}: {text}");
+            let id = v["id"].as_str().expect("id").to_string();
+            let mut last = Value::Null;
+            for _ in 0..1200 {
+                let (_, v, _) = h
+                    .call("GET", &format!("/v1/sweeps/{id}"), "/v1/sweeps/{id}", None)
+                    .await;
+                last = v;
+                if last["progress"]["done"] == last["progress"]["total"] {
+                    break;
+                }
+                tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+            }
+            assert_eq!(last["status"], "succeeded", "{name}: {last}");
+        } else {
+            let (s, v, text) = h.call("POST", "/v1/jobs", "/v1/jobs", Some(body)).await;
+            assert_eq!(s, 202, "{name}: {text}");
+            let id = v["id"].as_str().expect("id").to_string();
+            let done = h.wait_job(&id).await;
+            assert_eq!(done["status"], "succeeded", "{name}: {done}");
+        }
+    }
+}
