@@ -808,6 +808,9 @@ components:
           exclusiveMinimum: true
         outputs:
           $ref: '#/components/schemas/OutputsSpec'
+        error_estimate:
+          type: boolean
+          description: Estimate the numerical error with companion runs at twice the steps, twice and half the links (default true; false runs the main run only).
     DriveSpec:
       description: How the filament is driven at s = 0 (DESIGN.md section 2); selected by `kind`.
       oneOf:
@@ -1081,6 +1084,67 @@ components:
           $ref: '#/components/schemas/Waveform'
         time_series:
           $ref: '#/components/schemas/TimeSeries'
+        error_estimate:
+          $ref: '#/components/schemas/ErrorEstimate'
+        resolution:
+          $ref: '#/components/schemas/Resolution'
+    Triple:
+      type: object
+      description: A value (or an absolute error) for each of the three cycle averages, in their units.
+      required: [velocity, power, efficiency]
+      additionalProperties: true
+      properties:
+        velocity: {type: number, description: "Lengths per cycle."}
+        power: {type: number, description: "Units of k^2 / (xi_perp L^5)."}
+        efficiency: {type: number, description: "Dimensionless."}
+    ErrorEstimate:
+      type: object
+      description: |
+        Numerical error of the reported cycle averages (absolute, in their
+        units): Richardson extrapolation from companion runs at twice the
+        steps (order 2) and twice and half the links (order 1), plus the
+        change still to come from the geometric decay of cycle differences.
+      required: [reported, velocity, power, efficiency, time, transient, extrapolated, extrapolated_error]
+      additionalProperties: true
+      properties:
+        reported:
+          type: string
+          enum: [raw, extrapolated]
+          description: Which values cycle_averages reports; tolerance-driven runs report the extrapolated ones.
+        velocity: {type: number, description: "Total estimated error of the velocity, lengths per cycle."}
+        power: {type: number, description: "Total estimated error of the power."}
+        efficiency: {type: number, description: "Total estimated error of the efficiency."}
+        time: {$ref: '#/components/schemas/Triple'}
+        space: {$ref: '#/components/schemas/Triple'}
+        transient: {$ref: '#/components/schemas/Triple'}
+        extrapolated: {$ref: '#/components/schemas/Triple'}
+        extrapolated_error: {$ref: '#/components/schemas/Triple'}
+        raw: {$ref: '#/components/schemas/Triple'}
+    Resolution:
+      type: object
+      description: The resolution a tolerance-driven run chose (spec with tolerance and no beads or steps_per_cycle).
+      required: [beads, steps_per_cycle, iterations, met, relative_error_velocity, relative_error_power, total_run_time_s]
+      additionalProperties: true
+      properties:
+        beads: {type: integer, description: "Beads chosen."}
+        steps_per_cycle: {type: integer, description: "Steps per cycle chosen."}
+        iterations: {type: integer, description: "Resolutions tried."}
+        met: {type: boolean, description: "Whether the estimated relative error of velocity and power is below the tolerance."}
+        relative_error_velocity: {type: number, description: "Estimated relative error of the reported velocity."}
+        relative_error_power: {type: number, description: "Estimated relative error of the reported power."}
+        reason: {type: string, description: "Why the tolerance was not met (only when met is false)."}
+        total_run_time_s: {type: number, description: "Wall time of every resolution tried, seconds."}
+    CompanionRun:
+      type: object
+      description: One companion run of the error estimate.
+      required: [role, beads, steps_per_cycle, cycles_run, run_time_s]
+      additionalProperties: true
+      properties:
+        role: {type: string, enum: [time, space, space_coarse], description: "What the companion varies."}
+        beads: {type: integer, description: "Its beads."}
+        steps_per_cycle: {type: integer, description: "Its steps per cycle."}
+        cycles_run: {type: integer, description: "Its cycles."}
+        run_time_s: {type: number, description: "Its wall time, seconds."}
     DriveReport:
       type: object
       description: The drive as run.
@@ -1187,6 +1251,11 @@ components:
         stability_bound:
           type: number
           description: Paper integrator only; largest stable time step, units of xi_perp L^4 / k.
+        companion_runs:
+          type: array
+          description: The error estimate's companion runs, with their run times.
+          items:
+            $ref: '#/components/schemas/CompanionRun'
     Waveform:
       type: object
       description: Stroboscopic snapshots over the last cycle.

@@ -4,7 +4,7 @@
 //! the field or the cause for stderr.
 
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
-use crate::sim::{run, Scene};
+use crate::sim::{solve, Scene};
 use std::io::Read;
 
 /// Arguments of `filament theory`.
@@ -36,7 +36,8 @@ fn to_json<T: serde::Serialize>(v: &T) -> Result<String, String> {
 /// `filament run SPEC`.
 pub fn run_spec(path: &str) -> Result<String, String> {
     let scene = Scene::from_json(&read_spec(path)?).map_err(|e| e.to_string())?;
-    let result = run(&scene).map_err(|e| format!("{}: {e}", e.code()))?;
+    let result = solve(&scene, &|_| true, crate::sim::estimate::Parallel::Yes)
+        .map_err(|e| format!("{}: {e}", e.code()))?;
     to_json(&result)
 }
 

@@ -2,6 +2,7 @@
 //! `{"error": {"code", "message", "field"?}}` with a status that fits.
 
 use crate::service::store::StoreError;
+use crate::sim::model::JsonError;
 use crate::sim::SpecError;
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -49,22 +50,24 @@ impl ApiError {
         ApiError::new(StatusCode::CONFLICT, "conflict", message)
     }
 
-    /// A body that is not JSON (400) or JSON that does not fit the schema (422).
-    pub fn from_json(e: &serde_json::Error) -> Self {
+    /// A body that is not JSON (400) or JSON that does not fit the schema
+    /// (422, naming the field's dotted path).
+    pub fn from_json(e: &JsonError) -> Self {
         use serde_json::error::Category;
-        let text = e.to_string();
-        match e.classify() {
+        let text = e.error.to_string();
+        match e.error.classify() {
             Category::Data => {
-                // serde names the offending field between backticks.
-                let field = text.split('`').nth(1).map(str::to_string);
                 let code = if text.starts_with("unknown field") {
                     "unknown_field"
                 } else {
                     "invalid_field"
                 };
-                let mut err = ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, code, text);
-                err.field = field;
-                err
+                let err = ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, code, text);
+                if e.path.is_empty() {
+                    err
+                } else {
+                    err.with_field(e.path.clone())
+                }
             }
             _ => ApiError::new(
                 StatusCode::BAD_REQUEST,
@@ -112,14 +115,17 @@ impl IntoResponse for ApiError {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::model::parse_json;
+
+    fn parse(text: &str) -> ApiError {
+        let e = parse_json::<crate::sim::SpecInput>(text.as_bytes()).unwrap_err();
+        ApiError::from_json(&e)
+    }
 
     #[test]
     fn json_errors_are_classified_and_name_the_field() {
-        let e = serde_json::from_str::<crate::sim::SpecInput>(
-            r#"{"drive": {"kind": "heave", "amplitude": 1}, "sp": 1, "color": 2}"#,
-        )
-        .unwrap_err();
-        let a = ApiError::from_json(&e);
+        let ok = r#""drive": {"kind": "heave", "amplitude": 1}"#;
+        let a = parse(&format!(r#"{{{ok}, "sp": 1, "color": 2}}"#));
         assert_eq!(
             (a.status, a.code, a.field.as_deref()),
             (
@@ -128,9 +134,31 @@ mod tests {
                 Some("color")
             )
         );
-        let e = serde_json::from_str::<crate::sim::SpecInput>("{nope").unwrap_err();
-        assert_eq!(ApiError::from_json(&e).status, StatusCode::BAD_REQUEST);
-        let e = serde_json::from_str::<crate::sim::SpecInput>(r#"{"sp": 1}"#).unwrap_err();
-        assert_eq!(ApiError::from_json(&e).field.as_deref(), Some("drive"));
+        assert_eq!(parse("{nope").status, StatusCode::BAD_REQUEST);
+        assert_eq!(parse(r#"{"sp": 1}"#).field.as_deref(), Some("drive"));
+        assert_eq!(
+            parse(&format!(r#"{{{ok}, "sp": "x"}}"#)).field.as_deref(),
+            Some("sp")
+        );
+        assert_eq!(
+            parse(r#"{"drive": {"kind": "wiggle"}, "sp": 1}"#)
+                .field
+                .as_deref(),
+            Some("drive.kind")
+        );
+        assert_eq!(
+            parse(r#"{"drive": {"kind": "heave", "amplitude": 1, "color": 1}, "sp": 1}"#)
+                .field
+                .as_deref(),
+            Some("drive.color")
+        );
+        assert_eq!(
+            parse(&format!(
+                r#"{{{ok}, "sp": 1, "outputs": {{"waveform": {{"snapshots": "many"}}}}}}"#
+            ))
+            .field
+            .as_deref(),
+            Some("outputs.waveform.snapshots")
+        );
     }
 }

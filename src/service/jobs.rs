@@ -15,8 +15,9 @@ use crate::service::model::{
 };
 use crate::service::store::{Store, StoreError};
 use crate::service::sweep::{expand, SweepInput};
+use crate::sim::estimate::Parallel;
 use crate::sim::model::DriveInput;
-use crate::sim::{run_with, Scene, SimError, SpecInput};
+use crate::sim::{solve, Scene, SimError, SpecInput};
 use axum::http::StatusCode;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -207,6 +208,18 @@ impl Service {
             }
             a
         })?;
+        if points.len() > self.limits.max_queue {
+            let mut e = ApiError::from(crate::sim::SpecError::new(
+                "vary",
+                format!(
+                    "the sweep has {} points but the queue takes at most {}",
+                    points.len(),
+                    self.limits.max_queue
+                ),
+            ));
+            e.code = "too_many_points";
+            return Err(e);
+        }
         self.check_queue(points.len())?;
         let id = new_id("swp-");
         let jobs: Vec<JobRecord> = points
@@ -269,8 +282,11 @@ impl Service {
             l.cancel.clone()
         };
         let id = rec.id.clone();
-        let mut monitor = |p: &crate::sim::run::Progress| {
+        let monitor = |p: &crate::sim::run::Progress| {
             self.cycles_total.fetch_add(1, Ordering::Relaxed);
+            if p.companion {
+                return !cancel.load(Ordering::Relaxed);
+            }
             if let Some(l) = self.live().get_mut(&id) {
                 l.progress = Progress {
                     fraction: p.cycles_done as f64 / p.max_cycles.max(1) as f64,
@@ -280,7 +296,10 @@ impl Service {
             }
             !cancel.load(Ordering::Relaxed)
         };
-        let outcome = run_with(&scene, &mut monitor);
+        // Companion runs go one after another: the pool's threads are the
+        // service's workers, and a join would let a waiting worker pick up
+        // another queued job and run more jobs than --workers at once.
+        let outcome = solve(&scene, &monitor, Parallel::No);
         let mut live = self.live();
         if let Some(l) = live.get(&rec.id) {
             rec.progress = l.progress;

@@ -55,7 +55,7 @@ fn parse_body<T: serde::de::DeserializeOwned>(
             ApiError::new(StatusCode::BAD_REQUEST, "malformed_json", r.body_text())
         }
     })?;
-    serde_json::from_slice(&bytes).map_err(|e| ApiError::from_json(&e))
+    crate::sim::model::parse_json(&bytes).map_err(|e| ApiError::from_json(&e))
 }
 
 fn created(location: String, body: Value) -> Response {

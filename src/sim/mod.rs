@@ -5,6 +5,7 @@
 pub mod banded;
 pub mod constraint;
 pub mod error;
+pub mod estimate;
 pub mod filament;
 pub mod forces;
 pub mod integrate;
@@ -14,5 +15,6 @@ pub mod run;
 pub mod theory;
 
 pub use error::SimError;
+pub use estimate::{solve, Estimated};
 pub use model::{Scene, SpecError, SpecInput};
 pub use run::{run, run_many, run_with, RunResult};

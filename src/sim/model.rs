@@ -25,6 +25,46 @@ pub const MAX_SAMPLES_PER_CYCLE: usize = 10_000;
 /// Largest number of time-series samples in one result.
 pub const MAX_TOTAL_SAMPLES: usize = 1_000_000;
 
+/// JSON that did not parse into the expected shape, with the dotted path
+/// of the field at fault (empty at the top level).
+#[derive(Debug)]
+pub struct JsonError {
+    pub path: String,
+    pub error: serde_json::Error,
+}
+
+/// Parses JSON, naming the path of a field that does not fit: a value of
+/// the wrong type, an unknown field or variant, a missing field.
+pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, JsonError> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let error = e.into_inner();
+        let text = error.to_string();
+        // serde names an unknown or missing field between backticks; the
+        // path then stops at the object that holds it.
+        let named = text
+            .split('`')
+            .nth(1)
+            .filter(|_| text.starts_with("unknown field") || text.starts_with("missing field"));
+        let variant = text.starts_with("unknown variant");
+        let join = |a: &str, b: &str| {
+            if a.is_empty() || a == "." {
+                b.to_string()
+            } else {
+                format!("{a}.{b}")
+            }
+        };
+        let path = match (named, variant) {
+            (Some(f), _) if !path.ends_with(f) => join(&path, f),
+            (_, true) if path.ends_with("drive") => join(&path, "kind"),
+            _ if path == "." => String::new(),
+            _ => path,
+        };
+        JsonError { path, error }
+    })
+}
+
 /// A spec field that failed validation: the field's path and the rule.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("{field}: {message}")]
@@ -134,6 +174,9 @@ pub struct SpecInput {
     pub mass: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub outputs: Option<OutputsRequest>,
+    /// Whether to estimate the numerical error with companion runs (default true).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_estimate: Option<bool>,
 }
 
 /// The drive of a validated scene.
@@ -175,6 +218,13 @@ pub struct Scene {
     /// stiffest bending mode (see `integrate::paper`).
     pub mass: Option<f64>,
     pub outputs: OutputsRequest,
+    /// Estimate the numerical error with companion runs (`estimate`).
+    pub error_estimate: bool,
+    /// Resolution left to the solver: `tolerance` was given while `beads`
+    /// (or `steps_per_cycle`) was not, so the solver refines it until the
+    /// estimated error meets the tolerance (`estimate::solve`).
+    pub adaptive_beads: bool,
+    pub adaptive_steps: bool,
 }
 
 /// Default number of beads, n = 120 (1 + 0.3 Sp) within [100, 1000].
@@ -363,14 +413,27 @@ impl Scene {
             start: input.start.unwrap_or_default(),
             mass,
             outputs,
+            error_estimate: input.error_estimate.unwrap_or(true),
+            adaptive_beads: input.tolerance.is_some() && input.beads.is_none(),
+            adaptive_steps: input.tolerance.is_some()
+                && input.steps_per_cycle.is_none()
+                && integrator == IntegratorKind::Implicit,
         })
     }
 
     /// Parses and validates a spec from JSON text; unknown fields and
     /// malformed JSON are errors naming the place.
     pub fn from_json(text: &str) -> Result<Scene, SpecError> {
-        let input: SpecInput =
-            serde_json::from_str(text).map_err(|e| SpecError::new("spec", e.to_string()))?;
+        let input: SpecInput = parse_json(text.as_bytes()).map_err(|e| {
+            // A syntax error is the document's fault, not a field's.
+            let data = e.error.classify() == serde_json::error::Category::Data;
+            let field = if e.path.is_empty() || !data {
+                "spec"
+            } else {
+                e.path.as_str()
+            };
+            SpecError::new(field, e.error.to_string())
+        })?;
         Scene::from_input(&input)
     }
 
@@ -399,6 +462,7 @@ impl Scene {
             start: Some(self.start),
             mass: self.mass,
             outputs: Some(self.outputs.clone()),
+            error_estimate: Some(self.error_estimate),
         }
     }
 

@@ -131,40 +131,68 @@ impl PeakTracker {
     }
 }
 
-/// Whether the cycle averages have settled (DESIGN.md section 4): the last
-/// change of velocity and power is below `tol` (relative) and so is the
-/// change still to come, estimated from the geometric decay of successive
-/// differences, d_k r / (1 - r) with r = d_k / d_{k-1}. A change far below
-/// tolerance (1e-3 tol) counts as settled whatever its ratio, since round-off
-/// makes the ratio meaningless there.
+/// Whether the cycle averages have settled (DESIGN.md section 4): the
+/// change still to come in velocity and power, estimated from the geometric
+/// decay of successive differences, d_k r / (1 - r) with r = d_k / d_{k-1}
+/// (the larger of the last two ratios), is below `tol` (relative), and so
+/// is the last change. Slow modes (r near 1) thus keep the run going until
+/// their tail is small, not merely their last step. A change far below the
+/// tolerance (1e-3 tol) counts as settled whatever its ratio, since
+/// round-off makes the ratio meaningless there.
 pub fn settled(history: &[CycleAverage], tol: f64) -> bool {
-    remaining_change(history).is_some_and(|(v, p)| v <= tol && p <= tol)
+    let Some(tails) = tails(history) else {
+        return false;
+    };
+    tails
+        .iter()
+        .all(|t| t.last <= 1e-3 * tol || (t.last <= tol && t.tail <= tol))
 }
 
 /// Estimated relative change still to come in (velocity, power), or None
-/// with fewer than three cycles.
+/// with fewer than three cycles; infinite when the differences do not decay.
 pub fn remaining_change(history: &[CycleAverage]) -> Option<(f64, f64)> {
+    let t = tails(history)?;
+    Some((t[0].last.max(t[0].tail), t[1].last.max(t[1].tail)))
+}
+
+/// Last relative change and estimated relative tail of one quantity.
+#[derive(Debug, Clone, Copy)]
+struct Tail {
+    last: f64,
+    tail: f64,
+}
+
+fn tails(history: &[CycleAverage]) -> Option<[Tail; 2]> {
     let k = history.len();
     if k < 3 {
         return None;
     }
     let est = |q: fn(&CycleAverage) -> f64, floor: f64| {
-        let (a, b, c) = (q(&history[k - 3]), q(&history[k - 2]), q(&history[k - 1]));
-        let scale = c.abs().max(floor);
-        let (d0, d1) = ((b - a).abs(), (c - b).abs());
-        if d1 <= 1e-14 * scale {
-            return 0.0;
+        let v: Vec<f64> = history[k.saturating_sub(4)..].iter().map(q).collect();
+        let scale = v[v.len() - 1].abs().max(floor);
+        let d: Vec<f64> = v.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+        let last = d[d.len() - 1];
+        if last <= 1e-14 * scale {
+            return Tail {
+                last: 0.0,
+                tail: 0.0,
+            };
         }
-        let ratio = if d0 > 0.0 { d1 / d0 } else { 1.0 };
-        let tail = if ratio < 0.95 {
-            d1 * ratio / (1.0 - ratio)
+        let ratio = d
+            .windows(2)
+            .map(|w| if w[0] > 0.0 { w[1] / w[0] } else { 1.0 })
+            .fold(0.0, f64::max);
+        let tail = if ratio < 1.0 {
+            last * ratio / (1.0 - ratio)
         } else {
-            // No visible decay: assume it takes as long as 20 more changes.
-            20.0 * d1
+            f64::INFINITY
         };
-        d1.max(tail) / scale
+        Tail {
+            last: last / scale,
+            tail: tail / scale,
+        }
     };
-    Some((est(|c| c.velocity, 1e-12), est(|c| c.power, 1e-300)))
+    Some([est(|c| c.velocity, 1e-12), est(|c| c.power, 1e-300)])
 }
 
 /// Stroboscopic snapshots over one cycle, at steps round(m N / k).

@@ -19,8 +19,8 @@ use crate::sim::integrate::paper::{self, Paper};
 use crate::sim::integrate::{Forcing, Integrator};
 use crate::sim::model::{Drive, IntegratorKind, Scene, SpecInput, Start};
 use crate::sim::observe::{
-    is_sample_step, settled, CycleAngles, CycleAverage, CycleMeter, TimeSeries, Waveform,
-    WaveformRecorder,
+    is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, TimeSeries,
+    Waveform, WaveformRecorder,
 };
 use crate::sim::theory::{torque_for_angle, DriveKind, LinearShape};
 use rayon::prelude::*;
@@ -77,6 +77,9 @@ pub struct Numerics {
     pub bead_mass: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stability_bound: Option<f64>,
+    /// The error estimate's companion runs, with their run times.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub companion_runs: Vec<crate::sim::estimate::CompanionRun>,
 }
 
 /// Everything a run returns. Optional outputs are absent unless asked for.
@@ -92,6 +95,10 @@ pub struct RunResult {
     pub waveform: Option<Waveform>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_series: Option<TimeSeries>,
+    /// Estimated relative change of (velocity, power) still to come
+    /// (`observe::remaining_change`); used by the error estimate.
+    #[serde(skip)]
+    pub remaining: (f64, f64),
 }
 
 /// Progress after each cycle, for a caller that shows or cancels.
@@ -100,11 +107,13 @@ pub struct Progress {
     pub cycles_done: usize,
     pub max_cycles: usize,
     pub last: CycleAverage,
+    /// True for the companion runs of an error estimate (not the main run).
+    pub companion: bool,
 }
 
 /// Runs a scene to its settled cycle averages.
 pub fn run(scene: &Scene) -> Result<RunResult, SimError> {
-    run_with(scene, &mut |_| true)
+    run_with(scene, &|_| true)
 }
 
 /// Runs many scenes in parallel on the current rayon pool, results in order.
@@ -222,7 +231,7 @@ impl AngleSearch {
 /// `SimError::Cancelled` when the monitor returns false.
 pub fn run_with(
     scene: &Scene,
-    monitor: &mut dyn FnMut(&Progress) -> bool,
+    monitor: &(dyn Fn(&Progress) -> bool + Sync),
 ) -> Result<RunResult, SimError> {
     let started = Instant::now();
     let mut forcing = initial_forcing(scene)?;
@@ -288,6 +297,7 @@ pub fn run_with(
             cycles_done: cycle + 1,
             max_cycles: scene.cycles,
             last: avg,
+            companion: false,
         };
         if !monitor(&progress) {
             return Err(SimError::Cancelled { cycles: cycle + 1 });
@@ -347,7 +357,6 @@ pub fn run_with(
             velocity_axis: last.velocity * last_angles.axis.cos()
                 + last.velocity_y * last_angles.axis.sin(),
         },
-        cycles: history,
         numerics: Numerics {
             integrator: scene.integrator,
             beads: scene.beads,
@@ -358,8 +367,13 @@ pub fn run_with(
             max_link_error: max_link,
             bead_mass,
             stability_bound,
+            companion_runs: Vec::new(),
         },
         waveform: waveform.and_then(WaveformRecorder::into_last),
+        remaining: remaining_change(&history[settling_from.min(history.len().saturating_sub(1))..])
+            .or_else(|| remaining_change(&history))
+            .unwrap_or((f64::INFINITY, f64::INFINITY)),
+        cycles: history,
         time_series: series,
     })
 }

@@ -1,0 +1,475 @@
+//! Numerical error of a result, and resolution chosen to meet a tolerance.
+//!
+//! How the error is estimated (DESIGN.md section 4). Next to the main run
+//! at (n beads, N steps per cycle), two companion runs of the same spec
+//! run in parallel on rayon: one at 2N steps, one at 2n - 1 beads (twice
+//! the links). They are finer, not coarser, than the main run: a coarse
+//! companion is often outside the asymptotic range (at Sp 20 a 35-bead
+//! filament puts under two links in the damping length L / Sp, and its
+//! difference from the main run then has the wrong size or even sign),
+//! while a fine one is as trustworthy as the main run. With p the order of
+//! convergence and r = 2 the refinement ratio, Richardson extrapolation
+//! gives the main run's error as (q_fine - q_main) r^p / (r^p - 1):
+//! - `time`: p = 2 (BDF2 and the paper's leapfrog are second order);
+//! - `space`: p = 1 (the paper's bead model, with equal drag xi L / n on
+//!   every bead, converges at first order in 1 / n; measured in
+//!   `tests/convergence_order.rs`), so the estimate is twice the change;
+//! - `transient`: the change of the cycle averages still to come, from the
+//!   geometric decay of successive cycle differences (`observe`).
+//!
+//! The reported estimate is the sum of the three magnitudes (each an
+//! absolute error in the quantity's own unit), and `extrapolated` adds the
+//! two Richardson corrections to the main run's values. Efficiency's parts
+//! follow from those of velocity and power (eta ~ U^2 / P).
+//!
+//! A third companion at half the links gives a second first-order
+//! extrapolation in n; the two differ at second order, and their spread
+//! over 2^2 - 1 estimates what is left of the space error after
+//! extrapolation (`extrapolated_error`; in dt, half the correction made).
+//!
+//! Tolerance-driven resolution: when a spec gives `tolerance` and leaves
+//! `beads` and/or `steps_per_cycle` out, [`solve`] starts coarse and refines
+//! each left-out resolution by the factor its error part predicts, until
+//! the estimated relative error of the extrapolated velocity and power is
+//! below the tolerance, or a limit (beads, steps, cycles, run time) stops
+//! it, which the result says (`met: false` and the reason). Such a result
+//! reports the extrapolated values in `cycle_averages` (the model's
+//! first-order error in n would otherwise need thousands of beads at
+//! 1e-3), with the main run's own values under `error_estimate.raw`.
+
+use crate::sim::error::SimError;
+use crate::sim::model::{Scene, MAX_BEADS};
+use crate::sim::run::{run_with, Progress, RunResult};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Most steps per cycle the refinement will choose.
+pub const MAX_ADAPTIVE_STEPS: usize = 20_000;
+/// Most refinements of the resolution.
+const MAX_REFINEMENTS: usize = 8;
+/// Wall-time budget of a tolerance-driven solve.
+pub const ADAPTIVE_TIME_BUDGET_S: f64 = 600.0;
+
+/// Whether companion runs may run in parallel with the main run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Parallel {
+    /// rayon::join: for a lone job on an idle machine (the CLI).
+    Yes,
+    /// One after another: inside a pool whose threads are job workers.
+    No,
+}
+
+/// Absolute errors (or values) of the three cycle averages.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Triple {
+    pub velocity: f64,
+    pub power: f64,
+    pub efficiency: f64,
+}
+
+/// The error estimate reported beside the cycle averages.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ErrorEstimate {
+    /// Which values `cycle_averages` reports: `raw` (the main run) or
+    /// `extrapolated` (tolerance-driven runs).
+    pub reported: &'static str,
+    /// Total estimated absolute error of the reported values (sum of the
+    /// parts' magnitudes).
+    pub velocity: f64,
+    pub power: f64,
+    pub efficiency: f64,
+    /// From the step size.
+    pub time: Triple,
+    /// From the number of beads; absent when no companion could be run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub space: Option<Triple>,
+    /// Change of the cycle averages still to come.
+    pub transient: Triple,
+    /// Main run plus the Richardson corrections in dt and n.
+    pub extrapolated: Triple,
+    /// Estimated absolute error of the extrapolated values.
+    pub extrapolated_error: Triple,
+    /// The main run's own values, when the extrapolated ones are reported.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub raw: Option<Triple>,
+}
+
+/// Run time and resolution of one companion run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompanionRun {
+    pub role: &'static str,
+    pub beads: usize,
+    pub steps_per_cycle: usize,
+    pub cycles_run: usize,
+    pub run_time_s: f64,
+}
+
+/// How the resolution was chosen, when the solver chose it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Resolution {
+    pub beads: usize,
+    pub steps_per_cycle: usize,
+    /// Resolutions tried, the last one reported.
+    pub iterations: usize,
+    /// Whether the estimated relative error of velocity and power is below the tolerance.
+    pub met: bool,
+    /// Estimated relative error achieved (velocity, power).
+    pub relative_error_velocity: f64,
+    pub relative_error_power: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    pub total_run_time_s: f64,
+}
+
+/// A result with its error estimate.
+#[derive(Debug, Clone, Serialize)]
+pub struct Estimated {
+    #[serde(flatten)]
+    pub run: RunResult,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_estimate: Option<ErrorEstimate>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<Resolution>,
+}
+
+/// Largest bead count whose space companion (twice the links) fits.
+pub const MAX_ESTIMATED_BEADS: usize = (MAX_BEADS - 1) / 2 + 1;
+
+fn companion(scene: &Scene, beads: usize, steps: usize) -> Scene {
+    let mut s = scene.clone();
+    s.beads = beads;
+    s.steps_per_cycle = steps;
+    s.outputs = Default::default();
+    s.error_estimate = false;
+    s
+}
+
+fn companion_info(role: &'static str, r: &RunResult) -> CompanionRun {
+    CompanionRun {
+        role,
+        beads: r.numerics.beads,
+        steps_per_cycle: r.numerics.steps_per_cycle,
+        cycles_run: r.cycle_averages.cycles_run,
+        run_time_s: r.numerics.run_time_s,
+    }
+}
+
+type Outcome = Result<RunResult, SimError>;
+
+/// The main run and its companions: twice the steps, twice the links (when
+/// they fit), half the links (when there are enough).
+struct Runs {
+    main: RunResult,
+    time_fine: RunResult,
+    space_fine: Option<RunResult>,
+    space_coarse: Option<RunResult>,
+}
+
+fn run_all(
+    scene: &Scene,
+    monitor: &(dyn Fn(&Progress) -> bool + Sync),
+    parallel: Parallel,
+) -> Result<Runs, SimError> {
+    let quiet = |p: &Progress| {
+        monitor(&Progress {
+            companion: true,
+            ..*p
+        })
+    };
+    let n = scene.beads;
+    let time_scene = companion(scene, n, 2 * scene.steps_per_cycle);
+    let fine =
+        (2 * (n - 1) < MAX_BEADS).then(|| companion(scene, 2 * (n - 1) + 1, scene.steps_per_cycle));
+    let coarse = (n >= 7).then(|| companion(scene, (n - 1) / 2 + 1, scene.steps_per_cycle));
+    let opt = |s: &Option<Scene>| s.as_ref().map(|s| run_with(s, &quiet)).transpose();
+    let (main, time_fine, space_fine, space_coarse): (Outcome, Outcome, _, _) = match parallel {
+        Parallel::Yes => {
+            let (m, (t, (f, c))) = rayon::join(
+                || run_with(scene, monitor),
+                || {
+                    rayon::join(
+                        || run_with(&time_scene, &quiet),
+                        || rayon::join(|| opt(&fine), || opt(&coarse)),
+                    )
+                },
+            );
+            (m, t, f, c)
+        }
+        Parallel::No => {
+            let m = run_with(scene, monitor);
+            let t = m
+                .as_ref()
+                .ok()
+                .map_or(Err(SimError::Cancelled { cycles: 0 }), |_| {
+                    run_with(&time_scene, &quiet)
+                });
+            (m, t, opt(&fine), opt(&coarse))
+        }
+    };
+    Ok(Runs {
+        main: main?,
+        time_fine: time_fine?,
+        space_fine: space_fine?,
+        space_coarse: space_coarse?,
+    })
+}
+
+/// (velocity, power) of a run.
+fn vp(r: &RunResult) -> [f64; 2] {
+    [r.cycle_averages.velocity, r.cycle_averages.power]
+}
+
+/// Efficiency of a (velocity, power) pair in the scene's units.
+fn eta(scene: &Scene, q: [f64; 2]) -> f64 {
+    crate::sim::observe::efficiency(q[0], q[1], scene.drag_ratio, scene.period())
+}
+
+/// A (velocity, power) error pair with efficiency's error, from
+/// d eta / eta = 2 dU / U - dP / P, taken in magnitude.
+fn triple(scene: &Scene, at: [f64; 2], d: [f64; 2]) -> Triple {
+    let e = eta(scene, at);
+    let rel = |i: usize| if at[i] != 0.0 { d[i] / at[i] } else { 0.0 };
+    Triple {
+        velocity: d[0].abs(),
+        power: d[1].abs(),
+        efficiency: (e * (2.0 * rel(0).abs() + rel(1).abs())).abs(),
+    }
+}
+
+fn sum(parts: &[Triple]) -> Triple {
+    parts.iter().fold(Triple::default(), |a, t| Triple {
+        velocity: a.velocity + t.velocity,
+        power: a.power + t.power,
+        efficiency: a.efficiency + t.efficiency,
+    })
+}
+
+/// The estimate from the runs (module docs); `extrapolated_reported`
+/// makes the extrapolated values the reported ones.
+fn assess(scene: &Scene, r: &Runs, extrapolated_reported: bool) -> ErrorEstimate {
+    let m = vp(&r.main);
+    let by = |f: &dyn Fn(usize) -> f64| [f(0), f(1)];
+    // Richardson corrections of the main run (extrapolated minus main).
+    let t = by(&|i| (vp(&r.time_fine)[i] - m[i]) * 4.0 / 3.0);
+    let s_fine = r
+        .space_fine
+        .as_ref()
+        .map(|f| by(&|i| 2.0 * (vp(f)[i] - m[i])));
+    let s_coarse = r.space_coarse.as_ref().map(|c| by(&|i| m[i] - vp(c)[i]));
+    let s = s_fine.or(s_coarse);
+    let s0 = s.unwrap_or([0.0, 0.0]);
+    let x = by(&|i| m[i] + t[i] + s0[i]);
+    let (rv, rp) = r.main.remaining;
+    let transient = triple(scene, m, [rv * m[0].abs(), rp * m[1].abs()]);
+    // Left after extrapolation: in n, the spread of the two first-order
+    // extrapolations over 2^2 - 1 (they differ at second order); with one
+    // of them only, half its correction. In dt, half the correction.
+    let s_left = match (s_fine, s_coarse) {
+        (Some(f), Some(c)) => by(&|i| (f[i] - c[i]) / 3.0),
+        (Some(one), None) | (None, Some(one)) => by(&|i| one[i] / 2.0),
+        (None, None) => [0.0, 0.0],
+    };
+    let t_left = by(&|i| t[i] / 2.0);
+    let raw_time = triple(scene, m, t);
+    let raw_space = s.map(|s| triple(scene, m, s));
+    let x_time = triple(scene, x, t_left);
+    let x_space = s.map(|_| triple(scene, x, s_left));
+    let x_transient = triple(scene, x, [rv * x[0].abs(), rp * x[1].abs()]);
+    let x_total = sum(&[x_time, x_space.unwrap_or_default(), x_transient]);
+    let extrapolated = Triple {
+        velocity: x[0],
+        power: x[1],
+        efficiency: eta(scene, x),
+    };
+    let (time, space, transient, total) = if extrapolated_reported {
+        (x_time, x_space, x_transient, x_total)
+    } else {
+        let total = sum(&[raw_time, raw_space.unwrap_or_default(), transient]);
+        (raw_time, raw_space, transient, total)
+    };
+    ErrorEstimate {
+        reported: if extrapolated_reported {
+            "extrapolated"
+        } else {
+            "raw"
+        },
+        velocity: total.velocity,
+        power: total.power,
+        efficiency: total.efficiency,
+        time,
+        space,
+        transient,
+        extrapolated,
+        extrapolated_error: x_total,
+        raw: extrapolated_reported.then(|| Triple {
+            velocity: m[0],
+            power: m[1],
+            efficiency: r.main.cycle_averages.efficiency,
+        }),
+    }
+}
+
+fn package(runs: Runs, estimate: ErrorEstimate) -> Estimated {
+    let mut main = runs.main;
+    main.numerics.companion_runs = std::iter::once(("time", Some(&runs.time_fine)))
+        .chain([
+            ("space", runs.space_fine.as_ref()),
+            ("space_coarse", runs.space_coarse.as_ref()),
+        ])
+        .filter_map(|(role, r)| r.map(|r| companion_info(role, r)))
+        .collect();
+    if estimate.reported == "extrapolated" {
+        let c = &mut main.cycle_averages;
+        c.velocity = estimate.extrapolated.velocity;
+        c.power = estimate.extrapolated.power;
+        c.efficiency = estimate.extrapolated.efficiency;
+        c.velocity_axis = c.velocity * c.axis_angle.cos() + c.velocity_y * c.axis_angle.sin();
+    }
+    Estimated {
+        run: main,
+        error_estimate: Some(estimate),
+        resolution: None,
+    }
+}
+
+/// Runs a scene and, unless it asks not to, its companions.
+pub fn estimate_at(
+    scene: &Scene,
+    monitor: &(dyn Fn(&Progress) -> bool + Sync),
+    parallel: Parallel,
+) -> Result<Estimated, SimError> {
+    if !scene.error_estimate {
+        return Ok(Estimated {
+            run: run_with(scene, monitor)?,
+            error_estimate: None,
+            resolution: None,
+        });
+    }
+    let runs = run_all(scene, monitor, parallel)?;
+    let est = assess(scene, &runs, false);
+    Ok(package(runs, est))
+}
+
+/// Starting resolution of a tolerance-driven solve: coarse, but with the
+/// drive's damping length L / Sp spanning a few links.
+fn start_resolution(scene: &Scene) -> (usize, usize) {
+    let beads = if scene.adaptive_beads {
+        ((4.0 * scene.sp).ceil() as usize + 1).clamp(21, MAX_ESTIMATED_BEADS)
+    } else {
+        scene.beads
+    };
+    let steps = if scene.adaptive_steps {
+        50
+    } else {
+        scene.steps_per_cycle
+    };
+    (beads, steps)
+}
+
+/// Growth of a resolution with error `err` (relative) towards `target`, for order p.
+fn growth(err: f64, target: f64, order: f64) -> f64 {
+    (err / target).powf(1.0 / order).clamp(1.5, 8.0)
+}
+
+/// Runs a scene with its error estimate; when the resolution is left to
+/// the solver, refines it until the extrapolated values meet the tolerance
+/// (module docs) and reports those.
+pub fn solve(
+    scene: &Scene,
+    monitor: &(dyn Fn(&Progress) -> bool + Sync),
+    parallel: Parallel,
+) -> Result<Estimated, SimError> {
+    if !(scene.adaptive_beads || scene.adaptive_steps) {
+        return estimate_at(scene, monitor, parallel);
+    }
+    let started = Instant::now();
+    let tol = scene.tolerance;
+    let (mut beads, mut steps) = start_resolution(scene);
+    let mut s = scene.clone();
+    // The cycle-to-cycle part gets a tenth of the budget.
+    s.tolerance = tol / 10.0;
+    s.error_estimate = true;
+    let mut iterations = 0;
+    loop {
+        s.beads = beads;
+        s.steps_per_cycle = steps;
+        iterations += 1;
+        let runs = run_all(&s, monitor, parallel)?;
+        let est = assess(&s, &runs, true);
+        let x = est.extrapolated;
+        let rel = |e: f64, v: f64| e / v.abs().max(1e-300);
+        let (ev, ep) = (rel(est.velocity, x.velocity), rel(est.power, x.power));
+        let space = est.space.unwrap_or_default();
+        let (tv, sv) = (
+            rel(est.time.velocity, x.velocity).max(rel(est.time.power, x.power)),
+            rel(space.velocity, x.velocity).max(rel(space.power, x.power)),
+        );
+        let met = ev <= tol && ep <= tol;
+        let target = 0.4 * tol;
+        let (mut next_beads, mut next_steps) = (beads, steps);
+        if scene.adaptive_beads && sv > target {
+            let g = growth(sv, target, 2.0);
+            next_beads = ((((beads - 1) as f64) * g).ceil() as usize + 1).min(MAX_ESTIMATED_BEADS);
+        }
+        if scene.adaptive_steps && tv > target {
+            next_steps = (((steps as f64) * growth(tv, target, 2.0)).ceil() as usize)
+                .min(MAX_ADAPTIVE_STEPS);
+        }
+        let elapsed = started.elapsed().as_secs_f64();
+        let stuck = (next_beads, next_steps) == (beads, steps);
+        let reason = if met {
+            None
+        } else if stuck {
+            Some(format!(
+                "resolution limit reached (beads <= {MAX_ESTIMATED_BEADS}, steps_per_cycle <= {MAX_ADAPTIVE_STEPS}) or the error is not from resolution (transient: raise cycles)"
+            ))
+        } else if iterations >= MAX_REFINEMENTS {
+            Some(format!("{MAX_REFINEMENTS} refinements made"))
+        } else if elapsed > ADAPTIVE_TIME_BUDGET_S {
+            Some(format!(
+                "run time budget of {ADAPTIVE_TIME_BUDGET_S} s used"
+            ))
+        } else {
+            beads = next_beads;
+            steps = next_steps;
+            continue;
+        };
+        let mut e = package(runs, est);
+        e.run.spec.tolerance = Some(tol);
+        e.resolution = Some(Resolution {
+            beads,
+            steps_per_cycle: steps,
+            iterations,
+            met,
+            relative_error_velocity: ev,
+            relative_error_power: ep,
+            reason,
+            total_run_time_s: elapsed,
+        });
+        return Ok(e);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn growth_follows_the_order_within_bounds() {
+        assert!((growth(16.0, 1.0, 2.0) - 4.0).abs() < 1e-12);
+        assert_eq!(growth(1000.0, 1.0, 1.0), 8.0);
+        assert_eq!(growth(1.01, 1.0, 1.0), 1.5);
+    }
+
+    #[test]
+    fn efficiency_error_follows_velocity_and_power() {
+        let s = Scene::from_json(r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4}"#)
+            .expect("scene");
+        let t = triple(&s, [0.01, 2.0], [0.0001, 0.02]);
+        let e = eta(&s, [0.01, 2.0]);
+        assert!(
+            (t.efficiency - e * (2.0 * 0.01 + 0.01)).abs() < 1e-15 * e.max(1.0),
+            "{t:?}"
+        );
+    }
+}

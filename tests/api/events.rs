@@ -1,0 +1,134 @@
+//! Behaviour checked: `GET /v1/jobs/{id}/events` on a job of about a second
+//! is a chunked `text/event-stream` with at least one `event: progress`
+//! whose data is a JSON progress (fraction in [0, 1], non-decreasing), and
+//! it ends with one `event: end` whose data is the job summary with status
+//! "succeeded"; the server then closes the stream. For a finished job the
+//! stream is the `end` event alone.
+
+use crate::helpers::*;
+use serde_json::Value;
+
+/// Three cycles of about 0.4 s each in a release build.
+const SECOND: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 2000, "cycles": 3, "tolerance": 1e-12}"#;
+
+/// (event name, data) pairs of an event stream; comments are skipped.
+fn events(text: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for block in text.replace("\r\n", "\n").split("\n\n") {
+        let mut name = String::from("message");
+        let mut data: Vec<&str> = Vec::new();
+        let mut any = false;
+        for line in block.lines() {
+            if let Some(v) = line.strip_prefix("event:") {
+                name = v.trim_start().to_string();
+                any = true;
+            } else if let Some(v) = line.strip_prefix("data:") {
+                data.push(v.strip_prefix(' ').unwrap_or(v));
+                any = true;
+            }
+        }
+        if any {
+            out.push((name, data.join("\n")));
+        }
+    }
+    out
+}
+
+#[track_caller]
+fn stream(server: &Server, id: &str) -> (Response, Vec<(String, String)>) {
+    let r = server.request(
+        "GET",
+        &format!("/v1/jobs/{id}/events"),
+        &[("Accept", "text/event-stream")],
+        None,
+    );
+    check_eq(&format!("events status (body {})", r.text()), r.status, 200);
+    let ct = r.header("content-type").unwrap_or_default();
+    check(
+        ct.starts_with("text/event-stream"),
+        "events content-type",
+        ct,
+        "text/event-stream",
+    );
+    let ev = events(&r.text());
+    (r, ev)
+}
+
+#[track_caller]
+fn check_end(ev: &[(String, String)], id: &str, what: &str) {
+    let (name, data) = ev.last().cloned().unwrap_or_default();
+    check_eq(
+        &format!("last event of the {what} stream ({ev:?})"),
+        name.as_str(),
+        "end",
+    );
+    let end: Value = serde_json::from_str(&data)
+        .unwrap_or_else(|e| panic!("end data: measured {data:?} ({e}), expected JSON"));
+    check_eq(
+        "end event status",
+        end["status"].as_str(),
+        Some("succeeded"),
+    );
+    check_eq("end event id", end["id"].as_str(), Some(id));
+    check(
+        end.get("result").is_none(),
+        "result in the end event (a summary)",
+        &end,
+        "absent",
+    );
+    let ends = ev.iter().filter(|(n, _)| n == "end").count();
+    check_eq(&format!("end events in the {what} stream"), ends, 1);
+}
+
+#[test]
+fn events_stream_progress_then_end() {
+    let dir = TempDir::new("events");
+    let server = spawn_server(dir.path(), &[]);
+    let id = submit_job(&server, SECOND);
+    let (r, ev) = stream(&server, &id);
+    check(
+        r.chunked,
+        "transfer-encoding of the event stream",
+        r.header("transfer-encoding"),
+        "chunked",
+    );
+
+    let progress: Vec<Value> = ev
+        .iter()
+        .filter(|(n, _)| n == "progress")
+        .map(|(_, d)| {
+            serde_json::from_str(d)
+                .unwrap_or_else(|e| panic!("progress data: measured {d:?} ({e}), expected JSON"))
+        })
+        .collect();
+    check(!progress.is_empty(), "progress events", &ev, "at least one");
+    let mut prev = 0.0;
+    for p in &progress {
+        let f = p["fraction"].as_f64().unwrap_or(f64::NAN);
+        check(
+            (0.0..=1.0).contains(&f),
+            "progress fraction",
+            p,
+            "in [0, 1]",
+        );
+        check(
+            f >= prev,
+            "progress fraction after the previous one",
+            f,
+            &format!(">= {prev}"),
+        );
+        prev = f;
+        check_eq("progress max_cycles", p["max_cycles"].as_u64(), Some(3));
+    }
+    check_end(&ev, &id, "running job's");
+
+    let j = wait_for_job(&server, &id, DEADLINE);
+    check_eq(
+        "job status after its stream ended",
+        j["status"].as_str(),
+        Some("succeeded"),
+    );
+    let (_, ev) = stream(&server, &id);
+    check_eq(&format!("events of a finished job ({ev:?})"), ev.len(), 1);
+    check_end(&ev, &id, "finished job's");
+}

@@ -1,0 +1,946 @@
+//! Shared fixtures for the HTTP API tests: a `filament serve` child process
+//! on an ephemeral loopback port, a small blocking HTTP/1.1 client over
+//! `std::net::TcpStream` (one connection per request, `Connection: close`,
+//! chunked bodies decoded), a JSON reader that keeps numbers as their exact
+//! text (serde_json's default float parsing is not correctly rounded, so it
+//! cannot be used to check bit-identity), unique temporary data directories
+//! and bounded polling of jobs and sweeps.
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{Shutdown, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStderr, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// The binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_filament");
+
+/// How long the server may take to print its listening line.
+const STARTUP_DEADLINE: Duration = Duration::from_secs(20);
+
+/// How long one HTTP exchange may take (connect, write, read to EOF).
+const REQUEST_DEADLINE: Duration = Duration::from_secs(30);
+
+/// Interval between polls of a job or sweep.
+pub const POLL: Duration = Duration::from_millis(50);
+
+/// The default deadline for a job or sweep to end.
+pub const DEADLINE: Duration = Duration::from_secs(30);
+
+// ---------------------------------------------------------------------------
+// Assertions that print what was measured and what was expected.
+
+/// Panics with "what: measured M, expected E" unless `measured == expected`.
+#[track_caller]
+pub fn check_eq<A, B>(what: &str, measured: A, expected: B)
+where
+    A: PartialEq<B> + std::fmt::Debug,
+    B: std::fmt::Debug,
+{
+    if measured != expected {
+        panic!("{what}: measured {measured:?}, expected {expected:?}");
+    }
+}
+
+/// Panics with "what: measured M, expected E" unless `ok`.
+#[track_caller]
+pub fn check(ok: bool, what: &str, measured: impl std::fmt::Debug, expected: &str) {
+    if !ok {
+        panic!("{what}: measured {measured:?}, expected {expected}");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Temporary data directories.
+
+static DIR_COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+/// A fresh directory under the system temp dir, removed on drop.
+pub struct TempDir {
+    path: PathBuf,
+}
+
+impl TempDir {
+    pub fn new(tag: &str) -> TempDir {
+        let n = DIR_COUNTER.fetch_add(1, Ordering::SeqCst);
+        let nanos = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let path = std::env::temp_dir().join(format!(
+            "filament-api-test-{}-{tag}-{n}-{nanos:09}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path)
+            .unwrap_or_else(|e| panic!("create temp dir {}: {e}", path.display()));
+        TempDir { path }
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The HTTP client.
+
+/// One HTTP response, read to EOF.
+#[derive(Debug, Clone)]
+pub struct Response {
+    pub status: u16,
+    /// Header names lower-cased, in order received.
+    pub headers: Vec<(String, String)>,
+    /// The body, with any chunked transfer coding removed.
+    pub body: Vec<u8>,
+    /// The raw `Transfer-Encoding` was chunked.
+    pub chunked: bool,
+}
+
+impl Response {
+    /// The first header of that name (case-insensitive).
+    pub fn header(&self, name: &str) -> Option<&str> {
+        let name = name.to_ascii_lowercase();
+        self.headers
+            .iter()
+            .find(|(k, _)| *k == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    pub fn text(&self) -> String {
+        String::from_utf8_lossy(&self.body).into_owned()
+    }
+
+    /// The body as serde_json (numbers possibly off by an ulp: use
+    /// [`Response::raw`] for exact comparisons).
+    #[track_caller]
+    pub fn json(&self) -> Value {
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!(
+                "body of a {} response: measured non-JSON ({e}): {:?}, expected JSON",
+                self.status,
+                self.text()
+            )
+        })
+    }
+
+    /// The body as [`Raw`] JSON, numbers kept as text.
+    #[track_caller]
+    pub fn raw(&self) -> Raw {
+        Raw::parse(&self.text()).unwrap_or_else(|e| {
+            panic!(
+                "body of a {} response: measured non-JSON ({e}): {:?}, expected JSON",
+                self.status,
+                self.text()
+            )
+        })
+    }
+}
+
+/// Sends one request to `addr` ("127.0.0.1:PORT") on a fresh connection and
+/// reads the response to EOF.
+pub fn http(
+    addr: &str,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: Option<&[u8]>,
+) -> std::io::Result<Response> {
+    let started = Instant::now();
+    let sock: std::net::SocketAddr = addr
+        .parse()
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("{e}")))?;
+    let mut stream = TcpStream::connect_timeout(&sock, Duration::from_secs(10))?;
+    stream.set_read_timeout(Some(Duration::from_secs(5)))?;
+    stream.set_write_timeout(Some(REQUEST_DEADLINE))?;
+    let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n");
+    let has = |name: &str| headers.iter().any(|(k, _)| k.eq_ignore_ascii_case(name));
+    if let Some(b) = body {
+        head.push_str(&format!("Content-Length: {}\r\n", b.len()));
+        if !has("content-type") {
+            head.push_str("Content-Type: application/json\r\n");
+        }
+    }
+    for (k, v) in headers {
+        head.push_str(&format!("{k}: {v}\r\n"));
+    }
+    head.push_str("\r\n");
+    let mut out = head.into_bytes();
+    out.extend_from_slice(body.unwrap_or_default());
+    stream.write_all(&out)?;
+    stream.flush()?;
+    let mut raw = Vec::new();
+    let mut buf = [0u8; 16 * 1024];
+    loop {
+        match stream.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => raw.extend_from_slice(&buf[..n]),
+            // A server that answers before reading the whole body (413) may
+            // reset the connection once it closes: keep what arrived.
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset && !raw.is_empty() => break,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::Interrupted
+                ) =>
+            {
+                if started.elapsed() > REQUEST_DEADLINE {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::TimedOut,
+                        format!(
+                            "{method} {path}: no EOF within {REQUEST_DEADLINE:?} ({} bytes read)",
+                            raw.len()
+                        ),
+                    ));
+                }
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let _ = stream.shutdown(Shutdown::Both);
+    parse_response(&raw).map_err(|e| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "{method} {path}: {e}; raw response: {:?}",
+                String::from_utf8_lossy(&raw)
+            ),
+        )
+    })
+}
+
+fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
+    hay.windows(needle.len()).position(|w| w == needle)
+}
+
+/// Parses a whole HTTP/1.1 response.
+pub fn parse_response(raw: &[u8]) -> Result<Response, String> {
+    let end = find(raw, b"\r\n\r\n").ok_or("no end of headers")?;
+    let head = std::str::from_utf8(&raw[..end]).map_err(|e| format!("header bytes: {e}"))?;
+    let mut lines = head.split("\r\n");
+    let status_line = lines.next().ok_or("no status line")?;
+    let mut parts = status_line.splitn(3, ' ');
+    let version = parts.next().unwrap_or_default();
+    if !version.starts_with("HTTP/1.") {
+        return Err(format!("bad status line {status_line:?}"));
+    }
+    let status: u16 = parts
+        .next()
+        .and_then(|s| s.parse().ok())
+        .ok_or_else(|| format!("bad status line {status_line:?}"))?;
+    let mut headers = Vec::new();
+    for line in lines {
+        let (k, v) = line
+            .split_once(':')
+            .ok_or_else(|| format!("bad header line {line:?}"))?;
+        headers.push((k.trim().to_ascii_lowercase(), v.trim().to_string()));
+    }
+    let rest = &raw[end + 4..];
+    let get = |name: &str| {
+        headers
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.as_str())
+    };
+    let chunked = get("transfer-encoding").is_some_and(|te| {
+        te.to_ascii_lowercase()
+            .split(',')
+            .any(|t| t.trim() == "chunked")
+    });
+    let body = if chunked {
+        decode_chunked(rest)?
+    } else if let Some(len) = get("content-length") {
+        let len: usize = len
+            .parse()
+            .map_err(|_| format!("bad content-length {len:?}"))?;
+        if rest.len() < len {
+            return Err(format!(
+                "body truncated: {} of {len} bytes (content-length)",
+                rest.len()
+            ));
+        }
+        rest[..len].to_vec()
+    } else {
+        rest.to_vec()
+    };
+    Ok(Response {
+        status,
+        headers,
+        body,
+        chunked,
+    })
+}
+
+/// Removes the chunked transfer coding (RFC 9112 section 7.1).
+pub fn decode_chunked(mut data: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    loop {
+        let eol = find(data, b"\r\n").ok_or("chunk size line without CRLF")?;
+        let line = std::str::from_utf8(&data[..eol]).map_err(|e| format!("chunk size: {e}"))?;
+        let size_text = line.split(';').next().unwrap_or_default().trim();
+        let size = usize::from_str_radix(size_text, 16)
+            .map_err(|_| format!("bad chunk size {size_text:?}"))?;
+        data = &data[eol + 2..];
+        if size == 0 {
+            return Ok(out); // trailers, if any, are ignored
+        }
+        if data.len() < size + 2 {
+            return Err(format!(
+                "chunk truncated: {} bytes left for a chunk of {size}",
+                data.len()
+            ));
+        }
+        out.extend_from_slice(&data[..size]);
+        if &data[size..size + 2] != b"\r\n" {
+            return Err("chunk not followed by CRLF".into());
+        }
+        data = &data[size + 2..];
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The server under test.
+
+/// A running `filament serve`, killed on drop.
+pub struct Server {
+    child: Option<Child>,
+    addr: String,
+    log: Arc<Mutex<Vec<String>>>,
+}
+
+/// Starts `filament serve --addr 127.0.0.1:0 --data DIR --workers 2 EXTRA...`
+/// and waits (at most 20 s) for its "listening on" line.
+pub fn spawn_server(data_dir: &Path, extra_args: &[&str]) -> Server {
+    let mut child = Command::new(BIN)
+        .arg("serve")
+        .args(["--addr", "127.0.0.1:0", "--data"])
+        .arg(data_dir)
+        .args(["--workers", "2"])
+        .args(extra_args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("spawn {BIN} serve: {e}"));
+    let stderr = child.stderr.take().expect("piped stderr");
+    let log = Arc::new(Mutex::new(Vec::new()));
+    let (tx, rx) = mpsc::channel();
+    drain(stderr, Arc::clone(&log), tx);
+    let line = match rx.recv_timeout(STARTUP_DEADLINE) {
+        Ok(line) => line,
+        Err(_) => {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "server start: measured no first stderr line within {STARTUP_DEADLINE:?} \
+                 (log {:?}), expected \"filament: listening on http://127.0.0.1:PORT (...)\"",
+                log.lock().map(|l| l.clone()).unwrap_or_default()
+            );
+        }
+    };
+    let port = line
+        .strip_prefix("filament: listening on http://127.0.0.1:")
+        .and_then(|rest| rest.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|p| p.parse::<u16>().ok());
+    let Some(port) = port else {
+        let _ = child.kill();
+        let _ = child.wait();
+        panic!(
+            "server start: measured first stderr line {line:?}, \
+             expected \"filament: listening on http://127.0.0.1:PORT (...)\""
+        );
+    };
+    Server {
+        child: Some(child),
+        addr: format!("127.0.0.1:{port}"),
+        log,
+    }
+}
+
+/// Reads stderr lines until EOF: the first one goes to `first`, all are kept.
+fn drain(stderr: ChildStderr, log: Arc<Mutex<Vec<String>>>, first: mpsc::Sender<String>) {
+    std::thread::spawn(move || {
+        let mut first = Some(first);
+        for line in BufReader::new(stderr).lines() {
+            let Ok(line) = line else { break };
+            if let Some(tx) = first.take() {
+                let _ = tx.send(line.clone());
+            }
+            if let Ok(mut l) = log.lock() {
+                l.push(line);
+            }
+        }
+    });
+}
+
+impl Server {
+    /// `http://127.0.0.1:PORT`.
+    pub fn url(&self) -> String {
+        format!("http://{}", self.addr)
+    }
+
+    /// What the server has written to stderr so far.
+    pub fn log(&self) -> Vec<String> {
+        self.log.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+
+    #[track_caller]
+    pub fn request(
+        &self,
+        method: &str,
+        path: &str,
+        headers: &[(&str, &str)],
+        body: Option<&[u8]>,
+    ) -> Response {
+        http(&self.addr, method, path, headers, body).unwrap_or_else(|e| {
+            panic!(
+                "{method} {}{path}: measured I/O error {e}, expected a response (server log {:?})",
+                self.url(),
+                self.log()
+            )
+        })
+    }
+
+    #[track_caller]
+    pub fn get(&self, path: &str) -> Response {
+        self.request("GET", path, &[], None)
+    }
+
+    #[track_caller]
+    pub fn post(&self, path: &str, body: &str) -> Response {
+        self.request("POST", path, &[], Some(body.as_bytes()))
+    }
+
+    /// SIGKILL, and wait for the process to be gone (its store lock with it).
+    pub fn kill(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Jobs and sweeps.
+
+/// Whether a status string is one a job or sweep never leaves.
+pub fn is_final(status: &str) -> bool {
+    matches!(status, "succeeded" | "failed" | "cancelled")
+}
+
+/// The `id` of a 202 answer to a POST, checking the status and `Location`.
+#[track_caller]
+pub fn created_id(r: &Response, collection: &str) -> String {
+    check_eq(
+        &format!("status of POST /v1/{collection} (body {})", r.text()),
+        r.status,
+        202,
+    );
+    let id = r.json()["id"]
+        .as_str()
+        .unwrap_or_else(|| {
+            panic!(
+                "POST /v1/{collection}: measured body {}, expected an id",
+                r.text()
+            )
+        })
+        .to_string();
+    check_eq(
+        &format!("Location header of POST /v1/{collection}"),
+        r.header("location"),
+        Some(format!("/v1/{collection}/{id}").as_str()),
+    );
+    id
+}
+
+/// Submits a job spec (JSON text) and returns its id.
+#[track_caller]
+pub fn submit_job(server: &Server, spec: &str) -> String {
+    created_id(&server.post("/v1/jobs", spec), "jobs")
+}
+
+/// Submits a sweep (JSON text) and returns its id.
+#[track_caller]
+pub fn submit_sweep(server: &Server, sweep: &str) -> String {
+    created_id(&server.post("/v1/sweeps", sweep), "sweeps")
+}
+
+/// GET `path` every 50 ms until `done` holds for its JSON (200 required),
+/// at most until `deadline`; returns that JSON.
+#[track_caller]
+pub fn poll_until(
+    server: &Server,
+    path: &str,
+    deadline: Duration,
+    what: &str,
+    done: impl Fn(&Value) -> bool,
+) -> Value {
+    let start = Instant::now();
+    let max_polls = (deadline.as_millis() / POLL.as_millis()) as usize + 1;
+    let mut last = Value::Null;
+    for _ in 0..max_polls {
+        let r = server.get(path);
+        check_eq(
+            &format!("status of GET {path} (body {})", r.text()),
+            r.status,
+            200,
+        );
+        last = r.json();
+        if done(&last) {
+            return last;
+        }
+        if start.elapsed() > deadline {
+            break;
+        }
+        std::thread::sleep(POLL);
+    }
+    panic!(
+        "GET {path}: measured {last} after {:.1} s, expected {what} within {deadline:?}",
+        start.elapsed().as_secs_f64()
+    );
+}
+
+/// Polls a job until it has a final status; returns its JSON.
+#[track_caller]
+pub fn wait_for_job(server: &Server, id: &str, deadline: Duration) -> Value {
+    poll_until(
+        server,
+        &format!("/v1/jobs/{id}"),
+        deadline,
+        "a final status",
+        |j| is_final(j["status"].as_str().unwrap_or_default()),
+    )
+}
+
+/// Polls a sweep until it has a final status; returns its JSON.
+#[track_caller]
+pub fn wait_for_sweep(server: &Server, id: &str, deadline: Duration) -> Value {
+    poll_until(
+        server,
+        &format!("/v1/sweeps/{id}"),
+        deadline,
+        "a final status",
+        |s| is_final(s["status"].as_str().unwrap_or_default()),
+    )
+}
+
+/// Checks the shape `{"error": {"code", "message", "field"?}}` with this
+/// status, code and (when given) field, served as JSON; returns the error.
+#[track_caller]
+pub fn check_error(r: &Response, status: u16, code: &str, field: Option<&str>) -> Value {
+    let body = r.text();
+    check_eq(&format!("HTTP status (body {body})"), r.status, status);
+    let ct = r.header("content-type").unwrap_or_default();
+    check(
+        ct.starts_with("application/json"),
+        &format!("content-type of the {status} error"),
+        ct,
+        "application/json",
+    );
+    let v = r.json();
+    let e = &v["error"];
+    check(e.is_object(), "error body", &body, "{\"error\": {...}}");
+    check_eq(
+        &format!("error.code (body {body})"),
+        e["code"].as_str(),
+        Some(code),
+    );
+    let msg = e["message"].as_str().unwrap_or_default();
+    check(
+        !msg.is_empty(),
+        "error.message",
+        &body,
+        "a non-empty string",
+    );
+    if let Some(f) = field {
+        check_eq(
+            &format!("error.field (body {body})"),
+            e["field"].as_str(),
+            Some(f),
+        );
+    }
+    e.clone()
+}
+
+/// Runs `filament run -` with `spec` on stdin; returns stdout.
+#[track_caller]
+pub fn cli_run(spec: &str) -> String {
+    let mut child = Command::new(BIN)
+        .args(["run", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("spawn {BIN} run -: {e}"));
+    child
+        .stdin
+        .take()
+        .expect("piped stdin")
+        .write_all(spec.as_bytes())
+        .expect("write spec to stdin");
+    let out = child.wait_with_output().expect("wait for filament run");
+    check(
+        out.status.success(),
+        &format!(
+            "exit of `filament run -` (stderr {:?})",
+            String::from_utf8_lossy(&out.stderr)
+        ),
+        out.status,
+        "success",
+    );
+    String::from_utf8(out.stdout).expect("utf-8 stdout")
+}
+
+/// The current UTC time as RFC 3339 with milliseconds, the service's format
+/// (so that timestamps compare as text).
+pub fn now_rfc3339() -> String {
+    let d = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default();
+    let secs = d.as_secs();
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Howard Hinnant's civil_from_days.
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{day:02}T{:02}:{:02}:{:02}.{:03}Z",
+        rem / 3600,
+        (rem % 3600) / 60,
+        rem % 60,
+        d.subsec_millis()
+    )
+}
+
+// ---------------------------------------------------------------------------
+// JSON with numbers kept as text.
+
+/// A JSON value whose numbers are their exact source text; objects compare
+/// regardless of key order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Raw {
+    Null,
+    Bool(bool),
+    Num(String),
+    Str(String),
+    Arr(Vec<Raw>),
+    Obj(BTreeMap<String, Raw>),
+}
+
+impl Raw {
+    pub fn parse(text: &str) -> Result<Raw, String> {
+        let mut p = RawParser {
+            s: text.as_bytes(),
+            i: 0,
+        };
+        let v = p.value()?;
+        p.ws();
+        if p.i != p.s.len() {
+            return Err(format!("trailing characters at byte {}", p.i));
+        }
+        Ok(v)
+    }
+
+    /// The member `key` of an object.
+    pub fn get(&self, key: &str) -> Option<&Raw> {
+        match self {
+            Raw::Obj(m) => m.get(key),
+            _ => None,
+        }
+    }
+
+    /// Follows a path of object keys.
+    #[track_caller]
+    pub fn at(&self, path: &[&str]) -> &Raw {
+        let mut v = self;
+        for k in path {
+            v = v.get(k).unwrap_or_else(|| {
+                panic!("JSON path {path:?}: measured no member {k:?}, expected one")
+            });
+        }
+        v
+    }
+
+    /// Removes every member named `key`, at any depth (e.g. wall-clock
+    /// timings, which no two runs share).
+    pub fn remove_everywhere(&mut self, key: &str) {
+        match self {
+            Raw::Obj(m) => {
+                m.remove(key);
+                m.values_mut().for_each(|v| v.remove_everywhere(key));
+            }
+            Raw::Arr(a) => a.iter_mut().for_each(|v| v.remove_everywhere(key)),
+            _ => {}
+        }
+    }
+
+    /// A number, parsed from its text by std (correctly rounded).
+    #[track_caller]
+    pub fn f64(&self) -> f64 {
+        match self {
+            Raw::Num(t) => t
+                .parse()
+                .unwrap_or_else(|e| panic!("number text {t:?}: {e}")),
+            other => panic!("measured {other:?}, expected a JSON number"),
+        }
+    }
+
+    pub fn as_str(&self) -> Option<&str> {
+        match self {
+            Raw::Str(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    /// The first place where `self` and `other` differ, as "path: a vs b".
+    pub fn first_difference(&self, other: &Raw) -> Option<String> {
+        self.differences(other).into_iter().next()
+    }
+
+    /// Every place where `self` and `other` differ, as "path: a vs b".
+    pub fn differences(&self, other: &Raw) -> Vec<String> {
+        fn walk(a: &Raw, b: &Raw, path: &mut String, out: &mut Vec<String>) {
+            match (a, b) {
+                (Raw::Obj(x), Raw::Obj(y)) => {
+                    let keys: std::collections::BTreeSet<&String> =
+                        x.keys().chain(y.keys()).collect();
+                    for k in keys {
+                        let n = path.len();
+                        path.push('.');
+                        path.push_str(k);
+                        match (x.get(k), y.get(k)) {
+                            (Some(p), Some(q)) => walk(p, q, path, out),
+                            (p, q) => out.push(format!("{path}: {} vs {}", show(p), show(q))),
+                        }
+                        path.truncate(n);
+                    }
+                }
+                (Raw::Arr(x), Raw::Arr(y)) if x.len() == y.len() => {
+                    for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                        let n = path.len();
+                        path.push_str(&format!("[{i}]"));
+                        walk(p, q, path, out);
+                        path.truncate(n);
+                    }
+                }
+                (Raw::Arr(x), Raw::Arr(y)) => {
+                    out.push(format!("{path}: length {} vs {}", x.len(), y.len()))
+                }
+                (p, q) if p == q => {}
+                (p, q) => out.push(format!("{path}: {p} vs {q}")),
+            }
+        }
+        let mut out = Vec::new();
+        walk(self, other, &mut String::new(), &mut out);
+        out
+    }
+}
+
+fn show(v: Option<&Raw>) -> String {
+    v.map_or_else(|| "(absent)".to_string(), Raw::to_string)
+}
+
+/// Compact JSON text, numbers as they were.
+impl std::fmt::Display for Raw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Raw::Null => f.write_str("null"),
+            Raw::Bool(b) => write!(f, "{b}"),
+            Raw::Num(t) => f.write_str(t),
+            Raw::Str(s) => write!(f, "{}", Value::String(s.clone())),
+            Raw::Arr(a) => {
+                f.write_str("[")?;
+                for (i, v) in a.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(",")?;
+                    }
+                    write!(f, "{v}")?;
+                }
+                f.write_str("]")
+            }
+            Raw::Obj(m) => {
+                f.write_str("{")?;
+                for (i, (k, v)) in m.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(",")?;
+                    }
+                    write!(f, "{}:{v}", Value::String(k.clone()))?;
+                }
+                f.write_str("}")
+            }
+        }
+    }
+}
+
+struct RawParser<'a> {
+    s: &'a [u8],
+    i: usize,
+}
+
+impl RawParser<'_> {
+    fn ws(&mut self) {
+        while self.i < self.s.len() && matches!(self.s[self.i], b' ' | b'\t' | b'\n' | b'\r') {
+            self.i += 1;
+        }
+    }
+
+    fn peek(&self) -> Option<u8> {
+        self.s.get(self.i).copied()
+    }
+
+    fn expect(&mut self, lit: &str) -> Result<(), String> {
+        if self.s[self.i..].starts_with(lit.as_bytes()) {
+            self.i += lit.len();
+            Ok(())
+        } else {
+            Err(format!("expected {lit} at byte {}", self.i))
+        }
+    }
+
+    fn value(&mut self) -> Result<Raw, String> {
+        self.ws();
+        match self.peek().ok_or("unexpected end")? {
+            b'n' => self.expect("null").map(|_| Raw::Null),
+            b't' => self.expect("true").map(|_| Raw::Bool(true)),
+            b'f' => self.expect("false").map(|_| Raw::Bool(false)),
+            b'"' => self.string().map(Raw::Str),
+            b'[' => {
+                self.i += 1;
+                let mut v = Vec::new();
+                self.ws();
+                if self.peek() == Some(b']') {
+                    self.i += 1;
+                    return Ok(Raw::Arr(v));
+                }
+                loop {
+                    v.push(self.value()?);
+                    self.ws();
+                    match self.peek() {
+                        Some(b',') => self.i += 1,
+                        Some(b']') => {
+                            self.i += 1;
+                            return Ok(Raw::Arr(v));
+                        }
+                        _ => return Err(format!("expected , or ] at byte {}", self.i)),
+                    }
+                }
+            }
+            b'{' => {
+                self.i += 1;
+                let mut m = BTreeMap::new();
+                self.ws();
+                if self.peek() == Some(b'}') {
+                    self.i += 1;
+                    return Ok(Raw::Obj(m));
+                }
+                loop {
+                    self.ws();
+                    let k = self.string()?;
+                    self.ws();
+                    self.expect(":")?;
+                    let v = self.value()?;
+                    m.insert(k, v);
+                    self.ws();
+                    match self.peek() {
+                        Some(b',') => self.i += 1,
+                        Some(b'}') => {
+                            self.i += 1;
+                            return Ok(Raw::Obj(m));
+                        }
+                        _ => return Err(format!("expected , or }} at byte {}", self.i)),
+                    }
+                }
+            }
+            b'-' | b'0'..=b'9' => {
+                let start = self.i;
+                while self
+                    .peek()
+                    .is_some_and(|c| matches!(c, b'-' | b'+' | b'.' | b'e' | b'E' | b'0'..=b'9'))
+                {
+                    self.i += 1;
+                }
+                let t = std::str::from_utf8(&self.s[start..self.i]).map_err(|e| e.to_string())?;
+                t.parse::<f64>()
+                    .map_err(|_| format!("bad number {t:?} at byte {start}"))?;
+                Ok(Raw::Num(t.to_string()))
+            }
+            c => Err(format!("unexpected {:?} at byte {}", c as char, self.i)),
+        }
+    }
+
+    fn hex4(&mut self) -> Result<u32, String> {
+        let h = self
+            .s
+            .get(self.i..self.i + 4)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u32::from_str_radix(h, 16).ok())
+            .ok_or_else(|| format!("bad \\u escape at byte {}", self.i))?;
+        self.i += 4;
+        Ok(h)
+    }
+
+    fn string(&mut self) -> Result<String, String> {
+        self.expect("\"")?;
+        let mut out: Vec<u8> = Vec::new();
+        loop {
+            let c = self.peek().ok_or("unterminated string")?;
+            self.i += 1;
+            match c {
+                b'"' => return String::from_utf8(out).map_err(|e| e.to_string()),
+                b'\\' => {
+                    let e = self.peek().ok_or("unterminated escape")?;
+                    self.i += 1;
+                    let ch = match e {
+                        b'"' => '"',
+                        b'\\' => '\\',
+                        b'/' => '/',
+                        b'b' => '\u{8}',
+                        b'f' => '\u{c}',
+                        b'n' => '\n',
+                        b'r' => '\r',
+                        b't' => '\t',
+                        b'u' => {
+                            let hi = self.hex4()?;
+                            let code = if (0xD800..0xDC00).contains(&hi) {
+                                self.expect("\\u")?;
+                                let lo = self.hex4()?;
+                                0x10000 + ((hi - 0xD800) << 10) + (lo.wrapping_sub(0xDC00) & 0x3ff)
+                            } else {
+                                hi
+                            };
+                            char::from_u32(code).unwrap_or('\u{fffd}')
+                        }
+                        other => return Err(format!("bad escape \\{}", other as char)),
+                    };
+                    let mut b = [0u8; 4];
+                    out.extend_from_slice(ch.encode_utf8(&mut b).as_bytes());
+                }
+                other => out.push(other),
+            }
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! Integration tests of the HTTP service (`filament serve`), each run
+//! against a real child process on an ephemeral loopback port with its own
+//! temporary data directory; one module per behaviour.
+
+mod helpers;
+
+mod cancel;
+mod errors;
+mod events;
+mod job_lifecycle;
+mod restart;
+mod sweep;

@@ -1,0 +1,212 @@
+//! Behaviour checked: a sweep over sp x drag_ratio (8 points) answers 202,
+//! ends "succeeded" with progress {done: 8, total: 8}, and its CSV (by
+//! `?format=csv` and by `Accept: text/csv`) has the documented header and
+//! one 13-cell row per point in expansion order (drag_ratio fastest); each
+//! row's averages are exactly (as f64 parsed from the text) those of its job
+//! at `GET /v1/jobs/{job_id}`, and agree to 1e-12 relative with a separate
+//! single job of the same point's spec. A sweep with an invalid point is 422
+//! naming `vary.amplitude`; one over `--max-sweep-points` is 422
+//! `too_many_points`; neither creates any job.
+
+use crate::helpers::*;
+use serde_json::json;
+
+const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged";
+
+fn base() -> serde_json::Value {
+    json!({"drive": {"kind": "heave", "amplitude": 0.05}, "beads": 30, "steps_per_cycle": 100, "cycles": 30, "sp": 4.0})
+}
+
+/// Parses the CSV into rows of cells, checking the header and cell counts.
+#[track_caller]
+fn csv_rows(text: &str, how: &str) -> Vec<Vec<String>> {
+    let mut lines = text.lines();
+    check_eq(&format!("CSV header ({how})"), lines.next(), Some(HEADER));
+    let rows: Vec<Vec<String>> = lines
+        .filter(|l| !l.is_empty())
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    check_eq(&format!("CSV data rows ({how})"), rows.len(), 8);
+    for (i, r) in rows.iter().enumerate() {
+        check_eq(&format!("cells in CSV row {i} ({how}): {r:?}"), r.len(), 13);
+    }
+    rows
+}
+
+#[track_caller]
+fn num(cell: &str, what: &str) -> f64 {
+    cell.parse()
+        .unwrap_or_else(|_| panic!("{what}: measured {cell:?}, expected a number"))
+}
+
+#[test]
+fn sweep_csv_matches_its_jobs_and_single_runs() {
+    let dir = TempDir::new("sweep");
+    let server = spawn_server(dir.path(), &[]);
+    let sweep = json!({"base": base(), "vary": {"sp": [1.5, 2, 3, 4], "drag_ratio": [1.5, 2.0]}});
+    let id = submit_sweep(&server, &sweep.to_string());
+    let done = wait_for_sweep(&server, &id, DEADLINE);
+    check_eq("sweep status", done["status"].as_str(), Some("succeeded"));
+    check_eq(
+        "sweep progress",
+        &done["progress"],
+        &json!({"done": 8, "total": 8}),
+    );
+
+    let by_query = server.get(&format!("/v1/sweeps/{id}?format=csv"));
+    let by_accept = server.request(
+        "GET",
+        &format!("/v1/sweeps/{id}"),
+        &[("Accept", "text/csv")],
+        None,
+    );
+    for (r, how) in [(&by_query, "?format=csv"), (&by_accept, "Accept: text/csv")] {
+        check_eq(&format!("status of the CSV GET ({how})"), r.status, 200);
+        let ct = r.header("content-type").unwrap_or_default();
+        check(
+            ct.starts_with("text/csv"),
+            &format!("content-type ({how})"),
+            ct,
+            "text/csv",
+        );
+    }
+    check_eq(
+        "CSV by Accept vs by ?format=csv",
+        by_accept.text(),
+        by_query.text(),
+    );
+    csv_rows(&by_accept.text(), "Accept: text/csv");
+    let rows = csv_rows(&by_query.text(), "?format=csv");
+
+    let expected_points: Vec<(f64, f64)> = [1.5, 2.0, 3.0, 4.0]
+        .iter()
+        .flat_map(|&sp| [(sp, 1.5), (sp, 2.0)])
+        .collect();
+    let mut singles = Vec::new();
+    for (i, (row, &(sp, ratio))) in rows.iter().zip(&expected_points).enumerate() {
+        check_eq(
+            &format!("row {i} index"),
+            row[0].as_str(),
+            i.to_string().as_str(),
+        );
+        check_eq(&format!("row {i} status"), row[2].as_str(), "succeeded");
+        check_eq(&format!("row {i} sp"), num(&row[3], "sp"), sp);
+        check_eq(
+            &format!("row {i} amplitude"),
+            num(&row[4], "amplitude"),
+            0.05,
+        );
+        check_eq(
+            &format!("row {i} max_angle_deg (heave)"),
+            row[5].as_str(),
+            "",
+        );
+        check_eq(
+            &format!("row {i} drag_ratio"),
+            num(&row[6], "drag_ratio"),
+            ratio,
+        );
+
+        // The row's job, with numbers compared from their text.
+        let job_id = &row[1];
+        let r = server.get(&format!("/v1/jobs/{job_id}"));
+        check_eq(&format!("GET /v1/jobs/{job_id} status"), r.status, 200);
+        let job = r.raw();
+        check_eq(
+            &format!("row {i} job status"),
+            job.at(&["status"]).as_str(),
+            Some("succeeded"),
+        );
+        check_eq(
+            &format!("row {i} job sweep_id"),
+            job.at(&["sweep_id"]).as_str(),
+            Some(id.as_str()),
+        );
+        check_eq(
+            &format!("row {i} job spec.sp"),
+            job.at(&["spec", "sp"]).f64(),
+            sp,
+        );
+        check_eq(
+            &format!("row {i} job spec.drag_ratio"),
+            job.at(&["spec", "drag_ratio"]).f64(),
+            ratio,
+        );
+        let avg = job.at(&["result", "cycle_averages"]);
+        for (col, key) in [
+            (7, "velocity"),
+            (8, "velocity_y"),
+            (9, "power"),
+            (10, "efficiency"),
+        ] {
+            let (m, e) = (num(&row[col], key), avg.at(&[key]).f64());
+            check(
+                m.to_bits() == e.to_bits(),
+                &format!("row {i} {key}: CSV vs its job's cycle_averages"),
+                m,
+                &format!("{e:e} (bit-identical)"),
+            );
+        }
+        check_eq(
+            &format!("row {i} cycles_run: CSV vs job"),
+            row[11].as_str(),
+            match avg.at(&["cycles_run"]) {
+                Raw::Num(t) => t.as_str(),
+                other => panic!("cycles_run: measured {other:?}, expected a number"),
+            },
+        );
+        check_eq(
+            &format!("row {i} converged: CSV vs job"),
+            row[12].as_str(),
+            match avg.at(&["converged"]) {
+                Raw::Bool(true) => "true",
+                Raw::Bool(false) => "false",
+                other => panic!("converged: measured {other:?}, expected a boolean"),
+            },
+        );
+
+        let mut spec = base();
+        spec["sp"] = json!(sp);
+        spec["drag_ratio"] = json!(ratio);
+        singles.push(submit_job(&server, &spec.to_string()));
+    }
+
+    for (i, (row, single)) in rows.iter().zip(&singles).enumerate() {
+        let j = wait_for_job(&server, single, DEADLINE);
+        check_eq(
+            &format!("single job {i} status"),
+            j["status"].as_str(),
+            Some("succeeded"),
+        );
+        let job = server.get(&format!("/v1/jobs/{single}")).raw();
+        let avg = job.at(&["result", "cycle_averages"]);
+        for (col, key) in [(7, "velocity"), (9, "power")] {
+            let (m, e) = (num(&row[col], key), avg.at(&[key]).f64());
+            let rel = (m - e).abs() / e.abs();
+            check(
+                rel <= 1e-12,
+                &format!("row {i} {key}: sweep point vs single job (relative difference {rel:e})"),
+                m,
+                &format!("{e:e} within 1e-12 relative"),
+            );
+        }
+    }
+}
+
+#[test]
+fn invalid_and_oversized_sweeps_are_rejected() {
+    let dir = TempDir::new("sweep-invalid");
+    let server = spawn_server(dir.path(), &["--max-sweep-points", "5"]);
+
+    let bad_point = json!({"base": base(), "vary": {"amplitude": [0.1, -0.2]}});
+    let r = server.post("/v1/sweeps", &bad_point.to_string());
+    check_error(&r, 422, "invalid_field", Some("vary.amplitude"));
+
+    let too_many =
+        json!({"base": base(), "vary": {"sp": [1.5, 2, 3, 4], "drag_ratio": [1.5, 2.0]}});
+    let r = server.post("/v1/sweeps", &too_many.to_string());
+    check_error(&r, 422, "too_many_points", None);
+
+    let jobs = server.get("/v1/jobs").json();
+    check_eq("jobs created by rejected sweeps", &jobs["jobs"], &json!([]));
+}
