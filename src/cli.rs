@@ -71,3 +71,14 @@ pub fn theory(a: &TheoryArgs) -> Result<String, String> {
 pub fn bench(quick: bool) -> Result<String, String> {
     crate::bench::table(quick)
 }
+
+/// `filament bench precision`: the work-precision study; CSV and SVGs go to `out`.
+pub fn bench_precision(out: &str, quick: bool) -> Result<String, String> {
+    let table =
+        crate::bench::precision::run(std::path::Path::new(out), quick, &|m| eprintln!("{m}"))?;
+    Ok(format!(
+        "## Error against run time{}\n\n{}\n{table}",
+        if quick { " (--quick)" } else { "" },
+        crate::bench::provenance()
+    ))
+}

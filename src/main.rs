@@ -13,7 +13,9 @@ usage:
   filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
   filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
                                  small-amplitude linear theory as JSON
-  filament bench [--quick]       benchmark table: cost per step and time to a converged answer";
+  filament bench [--quick]       benchmark table: cost per step and time to a converged answer
+  filament bench precision [--out DIR] [--quick]
+                                 error against run time for both integrators (table; CSV and SVG in DIR, default docs)";
 
 fn flag_value<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     args.iter()
@@ -99,7 +101,14 @@ fn dispatch(args: &[String]) -> Result<String, String> {
             _ => Err("run: expected exactly one SPEC (a path or -)".into()),
         },
         Some("theory") => cli::theory(&parse_theory(&args[1..])?),
-        Some("bench") => cli::bench(args.iter().any(|a| a == "--quick")),
+        Some("bench") => {
+            let quick = args.iter().any(|a| a == "--quick");
+            if args.get(1).map(String::as_str) == Some("precision") {
+                cli::bench_precision(flag_value(args, "--out").unwrap_or("docs"), quick)
+            } else {
+                cli::bench(quick)
+            }
+        }
         Some("-h" | "--help" | "help") => Ok(USAGE.to_string()),
         Some(other) => Err(format!("unknown command {other}\n{USAGE}")),
         None => Err(USAGE.to_string()),

@@ -138,7 +138,19 @@ pub const MAX_ESTIMATED_BEADS: usize = (MAX_BEADS - 1) / 2 + 1;
 fn companion(scene: &Scene, beads: usize, steps: usize) -> Scene {
     let mut s = scene.clone();
     s.beads = beads;
-    s.steps_per_cycle = steps;
+    // The paper's step is bounded by its stability limit, which tightens
+    // with n: a space companion takes at least its own default step count.
+    s.steps_per_cycle = match scene.integrator {
+        crate::sim::model::IntegratorKind::Paper => {
+            steps.max(crate::sim::integrate::paper::default_steps_per_cycle(
+                scene.sp,
+                scene.drag_ratio,
+                beads,
+                scene.mass,
+            ))
+        }
+        crate::sim::model::IntegratorKind::Implicit => steps,
+    };
     s.outputs = Default::default();
     s.error_estimate = false;
     s

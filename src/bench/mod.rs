@@ -11,6 +11,9 @@
 //! Speed is never asserted in tests (machines here are noisy); this table
 //! is where it is measured.
 
+pub mod precision;
+pub mod svg;
+
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::Paper;
 use crate::sim::integrate::{Forcing, Integrator};
@@ -181,6 +184,7 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
 
 fn process_table(out: &mut String) -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    // The error estimate is left on, as a user gets it by default.
     let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 100, "steps_per_cycle": 100, "tolerance": 1e-3, "start": "linear"}"#;
     let path = std::env::temp_dir().join(format!("filament-bench-{}.json", std::process::id()));
     std::fs::write(&path, spec).map_err(|e| e.to_string())?;
@@ -239,6 +243,24 @@ fn process_table(out: &mut String) -> Result<(), String> {
     Ok(())
 }
 
+/// "on CPU, N cores, date": where and when a table was measured.
+pub fn provenance() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!(
+        "Measured on {cpu}, {cores} cores, {}.",
+        crate::service::model::now_rfc3339()
+    )
+}
+
 /// The whole table, as Markdown.
 pub fn table(quick: bool) -> Result<String, String> {
     let mut out = String::new();
@@ -248,6 +270,7 @@ pub fn table(quick: bool) -> Result<String, String> {
         if quick { " --quick" } else { "" }
     )
     .ok();
+    writeln!(out, "{}\n", provenance()).ok();
     cost_table(&mut out, quick)?;
     converged_table(&mut out, 40, if quick { 1 } else { 3 })?;
     if !quick {

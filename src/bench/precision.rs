@@ -1,0 +1,250 @@
+//! `filament bench precision`: error against run time for both integrators.
+//!
+//! For each scene (Sp 4 heave h0 = 0.1 and 0.01, Sp 16 heave h0 = 0.1) and
+//! each integrator, a ladder of resolutions is run with its error estimate;
+//! the true error of the velocity is taken against a reference: the
+//! extrapolated velocity of an implicit run far finer than the ladder. Each
+//! run is timed on one thread (companions after the main run), so times
+//! compare like with like. Output: a Markdown table, a CSV and one SVG per
+//! scene (log error against log run time, a line per integrator, and a line
+//! for the implicit integrator's extrapolated values against the time of
+//! the main run plus its companions).
+
+use crate::bench::svg::{loglog, Series};
+use crate::sim::estimate::{estimate_at, Estimated, Parallel};
+use crate::sim::Scene;
+use std::fmt::Write;
+use std::path::Path;
+
+struct Scenario {
+    name: &'static str,
+    file: &'static str,
+    sp: f64,
+    h0: f64,
+}
+
+const SCENARIOS: [Scenario; 3] = [
+    Scenario {
+        name: "Sp 4, heave h0 = 0.1",
+        file: "precision_sp4_h0.1",
+        sp: 4.0,
+        h0: 0.1,
+    },
+    Scenario {
+        name: "Sp 4, heave h0 = 0.01",
+        file: "precision_sp4_h0.01",
+        sp: 4.0,
+        h0: 0.01,
+    },
+    Scenario {
+        name: "Sp 16, heave h0 = 0.1",
+        file: "precision_sp16_h0.1",
+        sp: 16.0,
+        h0: 0.1,
+    },
+];
+
+/// One measured point of the study.
+struct Row {
+    integrator: &'static str,
+    beads: usize,
+    steps: usize,
+    run_time: f64,
+    total_time: f64,
+    velocity: f64,
+    true_error: f64,
+    estimated: f64,
+    extrapolated: f64,
+    extrapolated_true: f64,
+    extrapolated_estimated: f64,
+}
+
+fn spec(
+    sc: &Scenario,
+    integrator: &str,
+    beads: usize,
+    steps: Option<usize>,
+) -> Result<Scene, String> {
+    let steps = steps.map_or(String::new(), |s| format!(r#", "steps_per_cycle": {s}"#));
+    Scene::from_json(&format!(
+        r#"{{"drive": {{"kind": "heave", "amplitude": {}}}, "sp": {}, "beads": {beads},
+            "integrator": "{integrator}", "tolerance": 1e-6, "cycles": 3000, "start": "linear"{steps}}}"#,
+        sc.h0, sc.sp
+    ))
+    .map_err(|e| e.to_string())
+}
+
+fn measure(scene: &Scene) -> Result<Estimated, String> {
+    estimate_at(scene, &|_| true, Parallel::No).map_err(|e| e.to_string())
+}
+
+fn row(integrator: &'static str, e: &Estimated, reference: f64) -> Result<Row, String> {
+    let est = e.error_estimate.as_ref().ok_or("no error estimate")?;
+    let v = e.run.cycle_averages.velocity;
+    let companions: f64 = e
+        .run
+        .numerics
+        .companion_runs
+        .iter()
+        .map(|c| c.run_time_s)
+        .sum();
+    let rel = |a: f64| (a / reference - 1.0).abs();
+    Ok(Row {
+        integrator,
+        beads: e.run.numerics.beads,
+        steps: e.run.numerics.steps_per_cycle,
+        run_time: e.run.numerics.run_time_s,
+        total_time: e.run.numerics.run_time_s + companions,
+        velocity: v,
+        true_error: rel(v),
+        estimated: est.velocity / v.abs(),
+        extrapolated: est.extrapolated.velocity,
+        extrapolated_true: rel(est.extrapolated.velocity),
+        extrapolated_estimated: est.extrapolated_error.velocity / est.extrapolated.velocity.abs(),
+    })
+}
+
+/// Ladders of (beads, steps per cycle); the paper's step is its default.
+fn ladders(sc: &Scenario, quick: bool) -> (Vec<(usize, usize)>, Vec<usize>, (usize, usize)) {
+    let scale = if sc.sp > 8.0 { 2 } else { 1 };
+    let implicit: Vec<(usize, usize)> = [(20, 50), (40, 100), (80, 200), (160, 400), (320, 800)]
+        .iter()
+        .take(if quick { 3 } else { 5 })
+        .map(|&(b, s)| ((b - 1) * scale + 1, s))
+        .collect();
+    let paper = if quick {
+        vec![10, 20]
+    } else {
+        vec![10, 20, 40]
+    };
+    let reference = if quick {
+        (321 * scale, 800)
+    } else {
+        (641 * scale, 1600)
+    };
+    (implicit, paper, reference)
+}
+
+fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Vec<Row>), String> {
+    let (implicit, paper, (rb, rs)) = ladders(sc, quick);
+    progress(&format!(
+        "{}: reference, implicit {rb} beads, {rs} steps/cycle",
+        sc.name
+    ));
+    let r = measure(&spec(
+        sc,
+        "implicit",
+        rb.min(crate::sim::estimate::MAX_ESTIMATED_BEADS),
+        Some(rs),
+    )?)?;
+    let reference = r
+        .error_estimate
+        .as_ref()
+        .ok_or("no estimate")?
+        .extrapolated
+        .velocity;
+    let mut rows = Vec::new();
+    for (b, s) in implicit {
+        progress(&format!("{}: implicit {b} beads, {s} steps/cycle", sc.name));
+        rows.push(row(
+            "implicit",
+            &measure(&spec(sc, "implicit", b, Some(s))?)?,
+            reference,
+        )?);
+    }
+    for b in paper {
+        progress(&format!("{}: paper {b} beads", sc.name));
+        rows.push(row(
+            "paper",
+            &measure(&spec(sc, "paper", b, None)?)?,
+            reference,
+        )?);
+    }
+    Ok((reference, rows))
+}
+
+fn plot(sc: &Scenario, rows: &[Row]) -> String {
+    let pick = |name: &str, f: &dyn Fn(&Row) -> (f64, f64)| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter(|r| r.integrator == name)
+            .map(f)
+            .collect()
+    };
+    loglog(
+        &format!("Error against run time: {}", sc.name),
+        "run time (s, one thread)",
+        "relative error of the velocity",
+        &[
+            Series {
+                name: "implicit".into(),
+                color: "#1f77b4",
+                points: pick("implicit", &|r| (r.run_time, r.true_error)),
+            },
+            Series {
+                name: "implicit, extrapolated".into(),
+                color: "#2ca02c",
+                points: pick("implicit", &|r| (r.total_time, r.extrapolated_true)),
+            },
+            Series {
+                name: "paper".into(),
+                color: "#d62728",
+                points: pick("paper", &|r| (r.run_time, r.true_error)),
+            },
+        ],
+    )
+}
+
+/// Runs the study, writes CSV and SVGs into `out`, returns the Markdown table.
+pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+    let mut csv = String::from("scenario,integrator,beads,steps_per_cycle,run_time_s,total_time_s,velocity,reference_velocity,true_error,estimated_error,extrapolated_velocity,extrapolated_true_error,extrapolated_estimated_error\n");
+    let mut md = String::new();
+    for sc in &SCENARIOS {
+        let (reference, rows) = study(sc, quick, progress)?;
+        let _ = writeln!(
+            md,
+            "\n### {} (reference velocity {reference:.7e} lengths/cycle)\n",
+            sc.name
+        );
+        let _ = writeln!(md, "| integrator | beads | steps/cycle | run time (s) | true error | estimated | with companions (s) | extrapolated: true error | estimated |");
+        let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+        for r in &rows {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.4} | {:.2e} | {:.2e} |",
+                r.integrator,
+                r.beads,
+                r.steps,
+                r.run_time,
+                r.true_error,
+                r.estimated,
+                r.total_time,
+                r.extrapolated_true,
+                r.extrapolated_estimated
+            );
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                sc.name,
+                r.integrator,
+                r.beads,
+                r.steps,
+                r.run_time,
+                r.total_time,
+                r.velocity,
+                reference,
+                r.true_error,
+                r.estimated,
+                r.extrapolated,
+                r.extrapolated_true,
+                r.extrapolated_estimated
+            );
+        }
+        let svg = out.join(format!("{}.svg", sc.file));
+        std::fs::write(&svg, plot(sc, &rows)).map_err(|e| format!("{}: {e}", svg.display()))?;
+        let _ = writeln!(md, "\n![{}]({})", sc.name, svg.display());
+    }
+    let path = out.join("precision.csv");
+    std::fs::write(&path, csv).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(md)
+}
