@@ -104,8 +104,17 @@ fn row(integrator: &'static str, e: &Estimated, reference: f64) -> Result<Row, S
     })
 }
 
-/// Ladders of (beads, steps per cycle); the paper's step is its default.
-fn ladders(sc: &Scenario, quick: bool) -> (Vec<(usize, usize)>, Vec<usize>, (usize, usize)) {
+/// The resolutions of one scene's study.
+struct Ladders {
+    /// (beads, steps per cycle) of the implicit runs.
+    implicit: Vec<(usize, usize)>,
+    /// Beads of the paper's runs (at its default step).
+    paper: Vec<usize>,
+    /// (beads, steps per cycle) of the reference.
+    reference: (usize, usize),
+}
+
+fn ladders(sc: &Scenario, quick: bool) -> Ladders {
     let scale = if sc.sp > 8.0 { 2 } else { 1 };
     let implicit: Vec<(usize, usize)> = [(20, 50), (40, 100), (80, 200), (160, 400), (320, 800)]
         .iter()
@@ -122,11 +131,19 @@ fn ladders(sc: &Scenario, quick: bool) -> (Vec<(usize, usize)>, Vec<usize>, (usi
     } else {
         (641 * scale, 1600)
     };
-    (implicit, paper, reference)
+    Ladders {
+        implicit,
+        paper,
+        reference,
+    }
 }
 
 fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Vec<Row>), String> {
-    let (implicit, paper, (rb, rs)) = ladders(sc, quick);
+    let Ladders {
+        implicit,
+        paper,
+        reference: (rb, rs),
+    } = ladders(sc, quick);
     progress(&format!(
         "{}: reference, implicit {rb} beads, {rs} steps/cycle",
         sc.name
