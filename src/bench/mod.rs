@@ -182,10 +182,9 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
     Ok(())
 }
 
-fn process_table(out: &mut String) -> Result<(), String> {
+/// Median wall time of 7 `filament run` processes on `spec`, and the velocity.
+fn time_process(spec: &str) -> Result<(f64, f64), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    // The error estimate is left on, as a user gets it by default.
-    let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 100, "steps_per_cycle": 100, "tolerance": 1e-3, "start": "linear"}"#;
     let path = std::env::temp_dir().join(format!("filament-bench-{}.json", std::process::id()));
     std::fs::write(&path, spec).map_err(|e| e.to_string())?;
     let mut times = Vec::new();
@@ -204,42 +203,53 @@ fn process_table(out: &mut String) -> Result<(), String> {
         answer = String::from_utf8_lossy(&o.stdout).into_owned();
     }
     let _ = std::fs::remove_file(&path);
-    let wall = median(times);
     let v: serde_json::Value = serde_json::from_str(&answer).map_err(|e| e.to_string())?;
-    let fine = timed_run(
-        &scene(
-            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 800, "steps_per_cycle": 400, "tolerance": 1e-7, "start": "linear"}"#,
-        )?,
-        1,
-    )?;
-    let coarse = timed_run(
-        &scene(
-            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 400, "tolerance": 1e-7, "start": "linear"}"#,
-        )?,
-        1,
-    )?;
+    let velocity = v["cycle_averages"]["velocity"]
+        .as_f64()
+        .ok_or("no velocity in the output")?;
+    Ok((median(times), velocity))
+}
+
+fn process_table(out: &mut String) -> Result<(), String> {
+    let fine_spec = |beads: usize| {
+        format!(
+            r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4.0, "beads": {beads}, "steps_per_cycle": 400, "tolerance": 1e-7, "start": "linear"}}"#
+        )
+    };
+    let fine = timed_run(&scene(&fine_spec(800))?, 1)?;
+    let coarse = timed_run(&scene(&fine_spec(400))?, 1)?;
     // Continuum estimate: Richardson in n (first order) from 400 and 800 beads.
     let continuum = 2.0 * fine.velocity - coarse.velocity;
-    let got = v["cycle_averages"]["velocity"].as_f64().unwrap_or(f64::NAN);
     writeln!(
         out,
         "\n## Whole process: `filament run` for a 1 %-accurate velocity (Sp 4, heave h0 = 0.1)\n"
     )
     .ok();
-    writeln!(out, "Spec: `{spec}`\n").ok();
+    writeln!(out, "Continuum estimate {continuum:.6e} lengths/cycle (Richardson from 400 and 800 beads at 400 steps/cycle). The issue quotes about 5 s of wall time for PyElastica 1.0.0 on this scene at 1 % (not measured here).\n").ok();
     writeln!(
         out,
-        "Median wall time of 7 processes: {:.4} s; velocity {got:.6e} against the continuum estimate {continuum:.6e} (Richardson from 400 and 800 beads): error {:.2} %.",
-        wall,
-        100.0 * (got / continuum - 1.0).abs()
+        "| run | median wall time of 7 processes (s) | velocity error | vs 5 s |"
     )
     .ok();
-    writeln!(
-        out,
-        "For scale, the issue quotes about 5 s for PyElastica 1.0.0 on this scene at 1 %: {:.0}x.",
-        5.0 / wall
-    )
-    .ok();
+    writeln!(out, "|---|---:|---:|---:|").ok();
+    let base = r#""drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 100, "steps_per_cycle": 100, "tolerance": 1e-3, "start": "linear""#;
+    for (label, extra) in [
+        (
+            "main run only (`\"error_estimate\": false`)",
+            r#", "error_estimate": false"#,
+        ),
+        ("with the error estimate (the default)", ""),
+    ] {
+        let (wall, v) = time_process(&format!("{{{base}{extra}}}"))?;
+        writeln!(
+            out,
+            "| {label} | {wall:.4} | {:.2} % | {:.0}x |",
+            100.0 * (v / continuum - 1.0).abs(),
+            5.0 / wall
+        )
+        .ok();
+    }
+    writeln!(out, "\nSpec: `{{{base}}}`").ok();
     Ok(())
 }
 

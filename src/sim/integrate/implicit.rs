@@ -416,10 +416,7 @@ impl Implicit {
     }
 
     fn drive_force_now(&self) -> f64 {
-        match self.forcing {
-            Forcing::Heave { .. } => self.mu,
-            Forcing::Torque { .. } => self.forcing.torque(self.t_now),
-        }
+        self.forcing.generalised_force(self.mu, self.t_now)
     }
 }
 

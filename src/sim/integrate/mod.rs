@@ -36,6 +36,15 @@ impl Forcing {
         }
     }
 
+    /// The drive's generalised force at time t: the constraint force `mu`
+    /// on bead 0 in y (heave) or the applied torque (torque drive).
+    pub fn generalised_force(&self, mu: f64, t: f64) -> f64 {
+        match self {
+            Forcing::Heave { .. } => mu,
+            Forcing::Torque { .. } => self.torque(t),
+        }
+    }
+
     pub fn is_heave(&self) -> bool {
         matches!(self, Forcing::Heave { .. })
     }

@@ -317,10 +317,7 @@ impl Integrator for Paper {
     }
 
     fn drive_force(&self) -> f64 {
-        match self.forcing {
-            Forcing::Heave { .. } => self.mu,
-            Forcing::Torque { .. } => self.forcing.torque(self.time()),
-        }
+        self.forcing.generalised_force(self.mu, self.time())
     }
 
     fn set_forcing(&mut self, forcing: Forcing) {
