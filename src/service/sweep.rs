@@ -192,7 +192,13 @@ pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, SpecE
                 for ratio in &ratios {
                     let mut spec = input.base.clone();
                     if let Some(s) = sp {
-                        spec.sp = *s;
+                        if spec.physical.is_some() {
+                            return Err(SpecError::new(
+                                "vary.sp",
+                                "the base is in physical units; vary those instead",
+                            ));
+                        }
+                        spec.sp = Some(*s);
                     }
                     if let Some(r) = ratio {
                         spec.drag_ratio = Some(*r);

@@ -130,6 +130,21 @@ pub struct Estimated {
     pub error_estimate: Option<ErrorEstimate>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resolution: Option<Resolution>,
+    /// Dimensional values, for a spec in physical units.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physical: Option<crate::sim::physical::PhysicalReport>,
+}
+
+impl Estimated {
+    /// Adds the dimensional values of the reported cycle averages.
+    fn with_physical(mut self, scene: &Scene) -> Self {
+        let c = &self.run.cycle_averages;
+        self.physical = scene
+            .physical
+            .as_ref()
+            .map(|p| p.report(c.velocity, c.velocity_y, c.power));
+        self
+    }
 }
 
 /// Largest bead count whose space companion (twice the links) fits.
@@ -341,6 +356,7 @@ fn package(runs: Runs, estimate: ErrorEstimate) -> Estimated {
         run: main,
         error_estimate: Some(estimate),
         resolution: None,
+        physical: None,
     }
 }
 
@@ -351,15 +367,17 @@ pub fn estimate_at(
     parallel: Parallel,
 ) -> Result<Estimated, SimError> {
     if !scene.error_estimate {
-        return Ok(Estimated {
+        let e = Estimated {
             run: run_with(scene, monitor)?,
             error_estimate: None,
             resolution: None,
-        });
+            physical: None,
+        };
+        return Ok(e.with_physical(scene));
     }
     let runs = run_all(scene, monitor, parallel)?;
     let est = assess(scene, &runs, false);
-    Ok(package(runs, est))
+    Ok(package(runs, est).with_physical(scene))
 }
 
 /// Starting resolution of a tolerance-driven solve: coarse, but with the
@@ -458,7 +476,7 @@ pub fn solve(
             reason,
             total_run_time_s: elapsed,
         });
-        return Ok(e);
+        return Ok(e.with_physical(scene));
     }
 }
 

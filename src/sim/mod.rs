@@ -11,6 +11,7 @@ pub mod forces;
 pub mod integrate;
 pub mod model;
 pub mod observe;
+pub mod physical;
 pub mod run;
 pub mod theory;
 

@@ -10,6 +10,7 @@
 //! and nothing downstream re-checks it. A scene serialises back to the spec
 //! "as run", with every default written out.
 
+use crate::sim::physical::{Physical, PhysicalInput};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use thiserror::Error;
@@ -150,12 +151,17 @@ pub struct OutputsRequest {
     pub time_series: Option<TimeSeriesRequest>,
 }
 
-/// A job spec as a user writes it: only `drive` and `sp` are required.
+/// A job spec as a user writes it: only `drive` and `sp` (or `physical`)
+/// are required.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpecInput {
     pub drive: DriveInput,
-    pub sp: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sp: Option<f64>,
+    /// Lab units instead of `sp` and `drag_ratio` (`physical`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physical: Option<PhysicalInput>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag_ratio: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -218,6 +224,8 @@ pub struct Scene {
     /// stiffest bending mode (see `integrate::paper`).
     pub mass: Option<f64>,
     pub outputs: OutputsRequest,
+    /// The lab units Sp and the drag ratio were derived from, if given.
+    pub physical: Option<Physical>,
     /// Estimate the numerical error with companion runs (`estimate`).
     pub error_estimate: bool,
     /// Resolution left to the solver: `tolerance` was given while `beads`
@@ -350,15 +358,29 @@ fn validate_outputs(o: &OutputsRequest, spc: usize) -> Result<(), SpecError> {
 impl Scene {
     /// Validates a user spec and fills in the defaults.
     pub fn from_input(input: &SpecInput) -> Result<Scene, SpecError> {
-        let sp = check_range("sp", input.sp, 0.0, 1000.0, "")?;
+        let physical = input
+            .physical
+            .as_ref()
+            .map(Physical::from_input)
+            .transpose()?;
+        let (sp, drag_ratio) = match (&physical, input.sp, input.drag_ratio) {
+            (Some(_), Some(_), _) => {
+                return Err(SpecError::new("sp", "give sp or physical, not both"))
+            }
+            (Some(_), None, Some(_)) => {
+                return Err(SpecError::new(
+                    "drag_ratio",
+                    "is derived from physical; leave it out",
+                ))
+            }
+            (Some(p), None, None) => (p.sp(), p.drag_ratio()),
+            (None, None, _) => return Err(SpecError::new("sp", "is required (or physical)")),
+            (None, Some(sp), ratio) => (sp, ratio.unwrap_or(DEFAULT_DRAG_RATIO)),
+        };
+        let field = |f: &'static str| if physical.is_some() { "physical" } else { f };
+        let sp = check_range(field("sp"), sp, 0.0, 1000.0, "")?;
         let drive = validate_drive(&input.drive)?;
-        let drag_ratio = check_range(
-            "drag_ratio",
-            input.drag_ratio.unwrap_or(DEFAULT_DRAG_RATIO),
-            0.0,
-            100.0,
-            "",
-        )?;
+        let drag_ratio = check_range(field("drag_ratio"), drag_ratio, 0.0, 100.0, "")?;
         let beads = check_count(
             "beads",
             input.beads.unwrap_or_else(|| default_beads(sp)),
@@ -413,6 +435,7 @@ impl Scene {
             start: input.start.unwrap_or_default(),
             mass,
             outputs,
+            physical,
             error_estimate: input.error_estimate.unwrap_or(true),
             adaptive_beads: input.tolerance.is_some() && input.beads.is_none(),
             adaptive_steps: input.tolerance.is_some()
@@ -450,10 +473,14 @@ impl Scene {
                 max_angle_deg: Some(max_angle_deg),
             },
         };
+        // A spec in lab units is echoed in them: sp and drag_ratio are
+        // derived (the result's `physical` block gives them).
+        let lab = self.physical.as_ref().map(|p| p.input.clone());
         SpecInput {
             drive,
-            sp: self.sp,
-            drag_ratio: Some(self.drag_ratio),
+            sp: lab.is_none().then_some(self.sp),
+            physical: lab.clone(),
+            drag_ratio: lab.is_none().then_some(self.drag_ratio),
             beads: Some(self.beads),
             integrator: Some(self.integrator),
             steps_per_cycle: Some(self.steps_per_cycle),
