@@ -10,3 +10,4 @@ mod events;
 mod job_lifecycle;
 mod restart;
 mod sweep;
+mod validation;
