@@ -20,6 +20,7 @@ use crate::sim::model::DriveInput;
 use crate::sim::{solve, Scene, SimError, SpecInput};
 use axum::http::StatusCode;
 use std::collections::HashMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -273,11 +274,12 @@ impl Service {
             let Some(l) = live.get_mut(&rec.id) else {
                 return; // cancelled while queued
             };
-            l.status = JobStatus::Running;
             rec.status = JobStatus::Running;
             rec.started_at = Some(now_rfc3339());
-            if let Err(e) = self.store.put_job(&rec) {
-                log(&e);
+            // Shown running only once the store says so.
+            match self.store.put_job(&rec) {
+                Ok(()) => l.status = JobStatus::Running,
+                Err(e) => log(&e),
             }
             l.cancel.clone()
         };
@@ -299,7 +301,9 @@ impl Service {
         // Companion runs go one after another: the pool's threads are the
         // service's workers, and a join would let a waiting worker pick up
         // another queued job and run more jobs than --workers at once.
-        let outcome = solve(&scene, &monitor, Parallel::No);
+        // A panic in the simulator fails this job instead of aborting the
+        // process (rayon aborts on a panic in a spawned task).
+        let outcome = catch_unwind(AssertUnwindSafe(|| solve(&scene, &monitor, Parallel::No)));
         let mut live = self.live();
         if let Some(l) = live.get(&rec.id) {
             rec.progress = l.progress;
@@ -307,13 +311,27 @@ impl Service {
         }
         rec.finished_at = Some(now_rfc3339());
         match outcome {
-            Ok(result) => {
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                eprintln!("filament: job {} panicked: {what}", rec.id);
+                rec.status = JobStatus::Failed;
+                rec.error = Some(JobError {
+                    code: "internal".into(),
+                    message: format!("the simulator failed unexpectedly: {what}"),
+                    t: None,
+                });
+            }
+            Ok(Ok(result)) => {
                 rec.status = JobStatus::Succeeded;
                 rec.progress.fraction = 1.0;
                 rec.result = Some(serde_json::to_value(&result).unwrap_or_default());
             }
-            Err(SimError::Cancelled { .. }) => rec.status = JobStatus::Cancelled,
-            Err(e) => {
+            Ok(Err(SimError::Cancelled { .. })) => rec.status = JobStatus::Cancelled,
+            Ok(Err(e)) => {
                 rec.status = JobStatus::Failed;
                 rec.error = Some(JobError {
                     code: e.code().into(),

@@ -8,6 +8,7 @@ mod cancel;
 mod errors;
 mod events;
 mod job_lifecycle;
+mod numerical;
 mod restart;
 mod sweep;
 mod validation;
