@@ -42,8 +42,16 @@ info:
     | 422 | `invalid_field` | a spec field is missing, has the wrong JSON type or broke a rule (range, combination); `field` names it |
     | 422 | `unknown_field` | the spec has a field the service does not know; `field` names it |
     | 422 | `too_many_points` | a sweep expands to more points than the service accepts (2000 by default) |
+    | 422 | `too_costly` | a job's (or a sweep point's) estimated cost beads x steps_per_cycle x cycles is above the service's cap (`--max-cost`, 1e11 by default); `field` is `beads` (`base.beads` in a sweep) |
     | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
     | 503 | `unavailable` | the service cannot serve the request now (e.g. store unavailable, shutting down) |
+
+    **Limits** (flags of `filament serve`, defaults in brackets): body size
+    (`--max-body-bytes`, 1 MiB), points per sweep (`--max-sweep-points`,
+    2000), jobs waiting (`--max-queue`, 10000), estimated cost per job or
+    sweep point (`--max-cost`, 1e11 bead-steps), time-series samples
+    `samples_per_cycle` x `cycles` (`--max-samples`, 1e6; 422 naming
+    `outputs.time_series.samples_per_cycle`).
   license:
     name: MIT
 servers:
@@ -120,8 +128,14 @@ paths:
         Validates the spec (every rule of `JobSpec`, and the combinations the
         schema cannot express: `outputs.waveform.snapshots` and
         `outputs.time_series.samples_per_cycle` at most `steps_per_cycle`,
-        `samples_per_cycle` x `cycles` at most 1e6) and queues it. The
-        answer is the new job, status `queued`.
+        `samples_per_cycle` x `cycles` at most 1e6, or less with
+        `--max-samples`), checks the estimated cost beads x steps_per_cycle
+        x cycles (defaults filled in) against the service's cap
+        (`--max-cost`; 422 `too_costly` naming `beads`) and queues it. The
+        answer is the new job, status `queued`. A spec the numerics cannot
+        run (e.g. the paper integrator with a step above its stability
+        bound) is accepted: the job then fails with an `error.code` such as
+        `step_above_bound`.
       requestBody:
         required: true
         content:
@@ -321,9 +335,11 @@ paths:
         Expands `vary` over `base` into points (the Cartesian product of
         the ranges when several keys are given, in the order sp, amplitude,
         max_angle_deg, drag_ratio with the last varying fastest), validates
-        every point as a `JobSpec` and queues one job per point. The answer
-        is the new sweep, status `queued`, one row per point. An error names
-        the sweep's field (`vary.sp`, `base.beads`, ...).
+        every point as a `JobSpec` (each point's estimated cost against the
+        service's cap too: 422 `too_costly` naming `base.beads`) and queues
+        one job per point. The answer is the new sweep, status `queued`, one
+        row per point. An error names the sweep's field (`vary.sp`,
+        `base.beads`, ...).
       requestBody:
         required: true
         content:
@@ -643,7 +659,7 @@ components:
           example:
             error: {code: payload_too_large, message: 'request body is too large'}
     InvalidSpec:
-      description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`); `field` is its dotted path.
+      description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`), or the job's estimated cost is above the service's cap (`too_costly`, field `beads`); `field` is its dotted path.
       content:
         application/json:
           schema:
@@ -655,12 +671,16 @@ components:
             unknown_field:
               value:
                 error: {code: unknown_field, message: 'unknown field `bead`', field: bead}
+            too_costly:
+              value:
+                error: {code: too_costly, message: 'the estimated cost beads x steps_per_cycle x cycles = 2000 x 1000000 x 400 = 8e11 bead-steps is above the service''s cap of 1e11 (--max-cost); lower beads, steps_per_cycle or cycles', field: beads}
     InvalidSweep:
       description: |
         A base or vary field broke a rule (`invalid_field`), is not known
-        (`unknown_field`), or the sweep expands to more points than the
-        service accepts (`too_many_points`). `field` is the dotted path,
-        e.g. `base.drive.amplitude` or `vary.sp.steps`.
+        (`unknown_field`), the sweep expands to more points than the
+        service accepts (`too_many_points`), or a point's estimated cost is
+        above the service's cap (`too_costly`, field `base.beads`). `field`
+        is the dotted path, e.g. `base.drive.amplitude` or `vary.sp.steps`.
       content:
         application/json:
           schema:
@@ -726,6 +746,7 @@ components:
                 - invalid_field
                 - unknown_field
                 - too_many_points
+                - too_costly
                 - queue_full
                 - unavailable
             message:

@@ -9,7 +9,11 @@ const USAGE: &str = "\
 usage:
   filament serve [--addr 127.0.0.1:8080] [--data DIR] [--workers N]
                  [--max-queue N] [--max-sweep-points N] [--max-body-bytes N]
-                                 the HTTP service (defaults: loopback, ./filament-data, one worker per core)
+                 [--max-cost X] [--max-samples X]
+                                 the HTTP service (defaults: loopback, ./filament-data, one worker per core,
+                                 --max-queue 10000, --max-sweep-points 2000, --max-body-bytes 1048576,
+                                 --max-cost 1e11 (beads x steps_per_cycle x cycles of a job or sweep point),
+                                 --max-samples 1e6 (time-series samples_per_cycle x cycles))
   filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
   filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
                                  small-amplitude linear theory as JSON
@@ -72,6 +76,13 @@ fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
                 .filter(|n| *n > 0)
                 .ok_or_else(|| format!("{name}: must be a positive integer; got {value}"))
         };
+        let cap = |name: &str| -> Result<f64, String> {
+            value
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x >= 1.0)
+                .ok_or_else(|| format!("{name}: must be a number >= 1 like 1e8; got {value}"))
+        };
         match args[i].as_str() {
             "--addr" => {
                 cfg.addr = value
@@ -83,6 +94,8 @@ fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
             "--max-queue" => cfg.limits.max_queue = count("--max-queue")?,
             "--max-sweep-points" => cfg.limits.max_sweep_points = count("--max-sweep-points")?,
             "--max-body-bytes" => cfg.limits.max_body_bytes = count("--max-body-bytes")?,
+            "--max-cost" => cfg.limits.max_cost = cap("--max-cost")?,
+            "--max-samples" => cfg.limits.max_samples = cap("--max-samples")?,
             other => return Err(format!("serve: unknown argument {other}")),
         }
         i += 2;

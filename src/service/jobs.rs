@@ -33,6 +33,12 @@ pub struct Limits {
     pub max_sweep_points: usize,
     /// Largest request body, bytes.
     pub max_body_bytes: usize,
+    /// Largest estimated cost beads x steps_per_cycle x cycles of one job
+    /// (or of each sweep point), in bead-steps; above it 422 `too_costly`.
+    pub max_cost: f64,
+    /// Largest time-series samples_per_cycle x cycles of one job (the
+    /// simulator's own limit, 1e6, applies too).
+    pub max_samples: f64,
 }
 
 impl Default for Limits {
@@ -41,7 +47,44 @@ impl Default for Limits {
             max_queue: 10_000,
             max_sweep_points: 2_000,
             max_body_bytes: 1 << 20,
+            max_cost: 1e11,
+            max_samples: 1e6,
         }
+    }
+}
+
+impl Limits {
+    /// Checks a validated scene against the cost and sample caps; `prefix`
+    /// is put before the field's name (`base.` for a sweep point).
+    pub fn check(&self, scene: &Scene, prefix: &str) -> Result<(), ApiError> {
+        let cost = scene.beads as f64 * scene.steps_per_cycle as f64 * scene.cycles as f64;
+        if cost > self.max_cost {
+            let mut e = ApiError::from(crate::sim::SpecError::new(
+                &format!("{prefix}beads"),
+                format!(
+                    "the estimated cost beads x steps_per_cycle x cycles = {} x {} x {} = {cost:e} \
+                     bead-steps is above the service's cap of {:e} (--max-cost); lower beads, \
+                     steps_per_cycle or cycles",
+                    scene.beads, scene.steps_per_cycle, scene.cycles, self.max_cost
+                ),
+            ));
+            e.code = "too_costly";
+            return Err(e);
+        }
+        if let Some(ts) = &scene.outputs.time_series {
+            let samples = ts.samples_per_cycle as f64 * scene.cycles as f64;
+            if samples > self.max_samples {
+                return Err(ApiError::from(crate::sim::SpecError::new(
+                    &format!("{prefix}outputs.time_series.samples_per_cycle"),
+                    format!(
+                        "samples_per_cycle x cycles = {} x {} = {samples:e} is above the \
+                         service's cap of {:e} (--max-samples)",
+                        ts.samples_per_cycle, scene.cycles, self.max_samples
+                    ),
+                )));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -192,6 +235,7 @@ impl Service {
     /// Validates, stores and queues a job.
     pub fn submit(self: &Arc<Self>, spec: SpecInput) -> Result<JobRecord, ApiError> {
         let scene = Scene::from_input(&spec)?;
+        self.limits.check(&scene, "")?;
         self.check_queue(1)?;
         let rec = JobRecord::new(spec, scene.cycles, None);
         self.store.put_job(&rec)?;
@@ -220,6 +264,9 @@ impl Service {
             ));
             e.code = "too_many_points";
             return Err(e);
+        }
+        for p in &points {
+            self.limits.check(&p.scene, "base.")?;
         }
         self.check_queue(points.len())?;
         let id = new_id("swp-");

@@ -8,6 +8,7 @@ mod cancel;
 mod errors;
 mod events;
 mod job_lifecycle;
+mod limits;
 mod numerical;
 mod restart;
 mod sweep;
