@@ -12,7 +12,6 @@
 //! is where it is measured.
 
 pub mod precision;
-pub mod svg;
 
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::Paper;

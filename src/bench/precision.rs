@@ -10,7 +10,7 @@
 //! for the implicit integrator's extrapolated values against the time of
 //! the main run plus its companions).
 
-use crate::bench::svg::{loglog, Series};
+use crate::plot::{loglog, Series};
 use crate::sim::estimate::{estimate_at, Estimated, Parallel};
 use crate::sim::Scene;
 use std::fmt::Write;
