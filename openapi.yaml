@@ -52,6 +52,12 @@ info:
     sweep point (`--max-cost`, 1e11 bead-steps), time-series samples
     `samples_per_cycle` x `cycles` (`--max-samples`, 1e6; 422 naming
     `outputs.time_series.samples_per_cycle`).
+
+    **Access.** The service binds loopback by default. Started with a token
+    (`--token` or `FILAMENT_TOKEN`), every route but /healthz needs
+    `Authorization: Bearer TOKEN` (401 `unauthorized` with
+    `WWW-Authenticate: Bearer` otherwise). CORS is off unless origins are
+    given (`--cors-origin`).
   license:
     name: MIT
 servers:
@@ -91,8 +97,6 @@ paths:
       tags: [service]
       operationId: metrics
       summary: Prometheus metrics in the text exposition format.
-      security:
-        - {}
       responses:
         '200':
           description: |
@@ -119,6 +123,8 @@ paths:
                 filament_simulated_cycles_total 1234
                 # TYPE filament_sweeps_total gauge
                 filament_sweeps_total 2
+        '401':
+          $ref: '#/components/responses/Unauthorized'
   /v1/jobs:
     post:
       tags: [jobs]
@@ -567,9 +573,11 @@ components:
       type: http
       scheme: bearer
       description: |
-        Needed on the /v1 routes only when the service is started with an
-        API token: send `Authorization: Bearer TOKEN`. /healthz and /metrics
-        never need it.
+        Needed on every route but /healthz when the service is started with
+        an API token (`--token` or `FILAMENT_TOKEN`): send
+        `Authorization: Bearer TOKEN`. Without it, or with a wrong token,
+        the answer is 401 `unauthorized` with `WWW-Authenticate: Bearer`.
+        /healthz never needs it.
   parameters:
     JobId:
       name: id
@@ -620,6 +628,12 @@ components:
             error: {code: invalid_parameter, message: 'page_size: must be an integer between 1 and 1000; got 0', field: page_size}
     Unauthorized:
       description: A bearer token is required and was missing or wrong (code `unauthorized`).
+      headers:
+        WWW-Authenticate:
+          description: Always `Bearer`.
+          schema:
+            type: string
+            enum: [Bearer]
       content:
         application/json:
           schema:

@@ -9,11 +9,14 @@ const USAGE: &str = "\
 usage:
   filament serve [--addr 127.0.0.1:8080] [--data DIR] [--workers N]
                  [--max-queue N] [--max-sweep-points N] [--max-body-bytes N]
-                 [--max-cost X] [--max-samples X]
+                 [--max-cost X] [--max-samples X] [--token TOKEN]
+                 [--cors-origin ORIGIN]...
                                  the HTTP service (defaults: loopback, ./filament-data, one worker per core,
                                  --max-queue 10000, --max-sweep-points 2000, --max-body-bytes 1048576,
                                  --max-cost 1e11 (beads x steps_per_cycle x cycles of a job or sweep point),
-                                 --max-samples 1e6 (time-series samples_per_cycle x cycles))
+                                 --max-samples 1e6 (time-series samples_per_cycle x cycles),
+                                 no token (--token or env FILAMENT_TOKEN: Authorization: Bearer on all
+                                 but /healthz), no CORS (--cors-origin, repeatable or a comma list, * for any))
   filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
   filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
                                  small-amplitude linear theory as JSON
@@ -64,6 +67,9 @@ fn parse_theory(args: &[String]) -> Result<cli::TheoryArgs, String> {
 
 fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
     let mut cfg = ServeConfig::default();
+    cfg.access.token = std::env::var("FILAMENT_TOKEN")
+        .ok()
+        .filter(|t| !t.is_empty());
     let mut i = 0;
     while i < args.len() {
         let value = args
@@ -96,6 +102,12 @@ fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
             "--max-body-bytes" => cfg.limits.max_body_bytes = count("--max-body-bytes")?,
             "--max-cost" => cfg.limits.max_cost = cap("--max-cost")?,
             "--max-samples" => cfg.limits.max_samples = cap("--max-samples")?,
+            "--token" if value.is_empty() => return Err("--token: must not be empty".into()),
+            "--token" => cfg.access.token = Some(value.clone()),
+            "--cors-origin" => cfg
+                .access
+                .cors_origins
+                .extend(filament::service::access::parse_origins(value)?),
             other => return Err(format!("serve: unknown argument {other}")),
         }
         i += 2;

@@ -8,6 +8,7 @@ use axum::body::Body;
 use axum::http::{Request, StatusCode};
 use filament::service::jobs::{Limits, Service};
 use filament::service::store::RedbStore;
+use filament::service::Access;
 use serde_json::{json, Value};
 use std::sync::Arc;
 use tower::ServiceExt;
@@ -240,14 +241,18 @@ impl Drop for TempDir {
 
 impl Harness {
     fn new() -> Self {
+        Harness::with(Limits::default(), &Access::default())
+    }
+
+    fn with(limits: Limits, access: &Access) -> Self {
         static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let dir = std::env::temp_dir().join(format!("filament-openapi-{}-{k}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let store = RedbStore::open(&dir).expect("store");
-        let svc = Service::start(Arc::new(store), 2, Limits::default()).expect("service");
+        let svc = Service::start(Arc::new(store), 2, limits).expect("service");
         Harness {
-            app: filament::service::app(svc),
+            app: filament::service::app_with(svc, access),
             doc: spec_doc(),
             checked: Vec::new(),
             _dir: TempDir(dir),
@@ -262,9 +267,23 @@ impl Harness {
         route: &str,
         body: Option<Value>,
     ) -> (u16, Value, String) {
-        let req = Request::builder()
-            .method(method)
-            .uri(uri)
+        self.call_with(method, uri, route, body, &[]).await
+    }
+
+    /// [`Harness::call`] with extra request headers.
+    async fn call_with(
+        &mut self,
+        method: &str,
+        uri: &str,
+        route: &str,
+        body: Option<Value>,
+        headers: &[(&str, &str)],
+    ) -> (u16, Value, String) {
+        let mut req = Request::builder().method(method).uri(uri);
+        for (k, v) in headers {
+            req = req.header(*k, *v);
+        }
+        let req = req
             .body(body.map_or(Body::empty(), |b| Body::from(b.to_string())))
             .expect("request");
         let resp = self.app.clone().oneshot(req).await.expect("infallible");
@@ -548,4 +567,60 @@ async fn every_example_in_api_succeeds() {
             assert_eq!(done["status"], "succeeded", "{name}: {done}");
         }
     }
+}
+
+/// The answers the hardening adds (401 without the token, 422 `too_costly`
+/// for a job and a sweep) match the contract too.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn access_and_limit_answers_match_the_contract() {
+    let limits = Limits {
+        max_cost: 1e6,
+        ..Limits::default()
+    };
+    let access = Access {
+        token: Some("tok".into()),
+        cors_origins: Vec::new(),
+    };
+    let mut h = Harness::with(limits, &access);
+    let auth = [("authorization", "Bearer tok")];
+    for (method, route) in [
+        ("GET", "/v1/jobs"),
+        ("GET", "/metrics"),
+        ("GET", "/v1/theory"),
+        ("POST", "/v1/jobs"),
+        ("POST", "/v1/sweeps"),
+    ] {
+        let (s, v, _) = h.call(method, route, route, None).await;
+        assert_eq!(
+            (s, v["error"]["code"].as_str()),
+            (401, Some("unauthorized"))
+        );
+    }
+    let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
+    assert_eq!(s, 200);
+    let costly = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 100,
+                        "steps_per_cycle": 100, "cycles": 101});
+    let (s, v, _) = h
+        .call_with("POST", "/v1/jobs", "/v1/jobs", Some(costly.clone()), &auth)
+        .await;
+    assert_eq!(
+        (s, v["error"]["code"].as_str()),
+        (422, Some("too_costly")),
+        "{v}"
+    );
+    let (s, v, _) = h
+        .call_with(
+            "POST",
+            "/v1/sweeps",
+            "/v1/sweeps",
+            Some(json!({"base": costly, "vary": {"sp": [2.0, 3.0]}})),
+            &auth,
+        )
+        .await;
+    assert_eq!(
+        (s, v["error"]["code"].as_str()),
+        (422, Some("too_costly")),
+        "{v}"
+    );
+    assert_eq!(h.checked.len(), 8);
 }

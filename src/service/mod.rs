@@ -2,6 +2,7 @@
 //! validates, queues onto the rayon pool, stores and serialises; all
 //! physics stays in `crate::sim`.
 
+pub mod access;
 pub mod csv;
 pub mod error;
 pub mod jobs;
@@ -10,6 +11,7 @@ pub mod routes;
 pub mod store;
 pub mod sweep;
 
+pub use access::Access;
 use axum::extract::DefaultBodyLimit;
 use axum::routing::{get, post};
 use axum::Router;
@@ -26,6 +28,7 @@ pub struct ServeConfig {
     pub data_dir: PathBuf,
     pub workers: usize,
     pub limits: Limits,
+    pub access: Access,
 }
 
 impl Default for ServeConfig {
@@ -35,14 +38,21 @@ impl Default for ServeConfig {
             data_dir: PathBuf::from("filament-data"),
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             limits: Limits::default(),
+            access: Access::default(),
         }
     }
 }
 
-/// The router over a running service (tests drive it without a socket).
+/// The router over a running service, open to all (tests drive it
+/// without a socket).
 pub fn app(svc: AppState) -> Router {
+    app_with(svc, &Access::default())
+}
+
+/// The router with a bearer token and CORS as `access` says.
+pub fn app_with(svc: AppState, access: &Access) -> Router {
     let limit = svc.limits.max_body_bytes;
-    Router::new()
+    let routes = Router::new()
         .route("/healthz", get(routes::health))
         .route("/metrics", get(routes::metrics))
         .route("/v1/jobs", post(routes::jobs_create).get(routes::jobs_list))
@@ -56,7 +66,8 @@ pub fn app(svc: AppState) -> Router {
         .fallback(routes::not_found)
         .method_not_allowed_fallback(routes::method_not_allowed)
         .layer(DefaultBodyLimit::max(limit))
-        .with_state(svc)
+        .with_state(svc);
+    access.wrap(routes)
 }
 
 /// Opens the store, recovers unfinished jobs and serves until Ctrl-C or
@@ -79,7 +90,7 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
             cfg.data_dir.display(),
             cfg.workers
         );
-        axum::serve(listener, app(svc))
+        axum::serve(listener, app_with(svc, &cfg.access))
             .with_graceful_shutdown(shutdown_signal())
             .await
             .map_err(|e| e.to_string())

@@ -323,7 +323,19 @@ pub struct Server {
 /// Starts `filament serve --addr 127.0.0.1:0 --data DIR --workers 2 EXTRA...`
 /// and waits (at most 20 s) for its "listening on" line.
 pub fn spawn_server(data_dir: &Path, extra_args: &[&str]) -> Server {
-    let mut child = Command::new(BIN)
+    spawn_server_env(data_dir, extra_args, &[])
+}
+
+/// [`spawn_server`] with these environment variables set (and
+/// `FILAMENT_TOKEN` removed unless given, whatever the test's own
+/// environment holds).
+pub fn spawn_server_env(data_dir: &Path, extra_args: &[&str], env: &[(&str, &str)]) -> Server {
+    let mut cmd = Command::new(BIN);
+    cmd.env_remove("FILAMENT_TOKEN");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let mut child = cmd
         .arg("serve")
         .args(["--addr", "127.0.0.1:0", "--data"])
         .arg(data_dir)

@@ -148,6 +148,9 @@ fn help_lists_every_serve_flag_with_its_default() {
         "--max-body-bytes 1048576",
         "--max-cost 1e11",
         "--max-samples 1e6",
+        "--token",
+        "FILAMENT_TOKEN",
+        "--cors-origin",
     ] {
         check(
             text.contains(needle),
@@ -160,6 +163,8 @@ fn help_lists_every_serve_flag_with_its_default() {
         (&["--max-cost", "0"][..], "--max-cost"),
         (&["--max-samples", "lots"][..], "--max-samples"),
         (&["--max-cost", "inf"][..], "--max-cost"),
+        (&["--token", ""][..], "--token"),
+        (&["--cors-origin", "example.test/x"][..], "--cors-origin"),
     ] {
         let out = Command::new(BIN)
             .arg("serve")

@@ -4,6 +4,7 @@
 
 mod helpers;
 
+mod access;
 mod cancel;
 mod errors;
 mod events;
