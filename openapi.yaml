@@ -44,7 +44,7 @@ info:
     | 422 | `too_many_points` | a sweep expands to more points than the service accepts (2000 by default) |
     | 422 | `too_costly` | a job's (or a sweep point's) estimated cost beads x steps_per_cycle x cycles is above the service's cap (`--max-cost`, 1e11 by default); `field` is `beads` (`base.beads` in a sweep) |
     | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
-    | 503 | `unavailable` | the service cannot serve the request now (e.g. store unavailable, shutting down) |
+    | 503 | `unavailable` | the service cannot serve the request now: the store is unavailable, or it is shutting down (a submission while it drains, with `Retry-After`) |
 
     **Limits** (flags of `filament serve`, defaults in brackets): body size
     (`--max-body-bytes`, 1 MiB), points per sweep (`--max-sweep-points`,
@@ -726,7 +726,10 @@ components:
           example:
             error: {code: queue_full, message: 'the job queue is full; retry later'}
     Unavailable:
-      description: The service cannot serve the request now (code `unavailable`).
+      description: The service cannot serve the request now (code `unavailable`); the store failed, or the service is shutting down (a submission while it drains, with `Retry-After`).
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
       content:
         application/json:
           schema:

@@ -10,13 +10,14 @@ usage:
   filament serve [--addr 127.0.0.1:8080] [--data DIR] [--workers N]
                  [--max-queue N] [--max-sweep-points N] [--max-body-bytes N]
                  [--max-cost X] [--max-samples X] [--token TOKEN]
-                 [--cors-origin ORIGIN]...
+                 [--cors-origin ORIGIN]... [--drain-seconds S]
                                  the HTTP service (defaults: loopback, ./filament-data, one worker per core,
                                  --max-queue 10000, --max-sweep-points 2000, --max-body-bytes 1048576,
                                  --max-cost 1e11 (beads x steps_per_cycle x cycles of a job or sweep point),
                                  --max-samples 1e6 (time-series samples_per_cycle x cycles),
                                  no token (--token or env FILAMENT_TOKEN: Authorization: Bearer on all
-                                 but /healthz), no CORS (--cors-origin, repeatable or a comma list, * for any))
+                                 but /healthz), no CORS (--cors-origin, repeatable or a comma list, * for any),
+                                 --drain-seconds 30 (SIGTERM: 503 to new jobs, wait for running ones))
   filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
   filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
                                  small-amplitude linear theory as JSON
@@ -108,6 +109,11 @@ fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
                 .access
                 .cors_origins
                 .extend(filament::service::access::parse_origins(value)?),
+            "--drain-seconds" => {
+                cfg.drain = std::time::Duration::from_secs(value.parse::<u64>().map_err(|_| {
+                    format!("--drain-seconds: must be a whole number of seconds; got {value}")
+                })?)
+            }
             other => return Err(format!("serve: unknown argument {other}")),
         }
         i += 2;

@@ -227,6 +227,7 @@ fn response_schema<'a>(
 
 struct Harness {
     app: axum::Router,
+    svc: Arc<Service>,
     doc: Value,
     checked: Vec<String>,
     _dir: TempDir,
@@ -252,7 +253,8 @@ impl Harness {
         let store = RedbStore::open(&dir).expect("store");
         let svc = Service::start(Arc::new(store), 2, limits).expect("service");
         Harness {
-            app: filament::service::app_with(svc, access),
+            app: filament::service::app_with(Arc::clone(&svc), access),
+            svc,
             doc: spec_doc(),
             checked: Vec::new(),
             _dir: TempDir(dir),
@@ -570,7 +572,7 @@ async fn every_example_in_api_succeeds() {
 }
 
 /// The answers the hardening adds (401 without the token, 422 `too_costly`
-/// for a job and a sweep) match the contract too.
+/// for a job and a sweep, 503 while draining) match the contract too.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn access_and_limit_answers_match_the_contract() {
     let limits = Limits {
@@ -622,5 +624,16 @@ async fn access_and_limit_answers_match_the_contract() {
         (422, Some("too_costly")),
         "{v}"
     );
-    assert_eq!(h.checked.len(), 8);
+    h.svc.begin_drain();
+    let small = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30,
+                       "steps_per_cycle": 100, "cycles": 10});
+    let (s, v, _) = h
+        .call_with("POST", "/v1/jobs", "/v1/jobs", Some(small), &auth)
+        .await;
+    assert_eq!(
+        (s, v["error"]["code"].as_str()),
+        (503, Some("unavailable")),
+        "{v}"
+    );
+    assert_eq!(h.checked.len(), 9);
 }

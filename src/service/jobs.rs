@@ -7,7 +7,10 @@
 //!   never both finished and queued;
 //! - simulation runs only on the rayon pool, never on tokio's threads;
 //! - after a restart, jobs that were queued or running are queued again
-//!   (in creation order) and finished ones are served as they were.
+//!   (in creation order) and finished ones are served as they were;
+//! - once [`Service::begin_drain`] has returned, no submission is accepted
+//!   and no queued job starts: running jobs finish (or are left "running"
+//!   in the store, to run again on the next start).
 
 use crate::service::error::ApiError;
 use crate::service::model::{
@@ -100,6 +103,12 @@ pub struct Service {
     store: Arc<dyn Store>,
     pool: rayon::ThreadPool,
     live: Mutex<HashMap<String, Live>>,
+    /// Held from the queue check to the enqueue of a submission, so that
+    /// concurrent submissions cannot overfill the queue and a drain never
+    /// starts half-way through one.
+    intake: Mutex<()>,
+    /// Set by [`Service::begin_drain`]: refuse submissions, start no job.
+    draining: AtomicBool,
     cycles_total: AtomicU64,
     pub limits: Limits,
 }
@@ -158,6 +167,8 @@ impl Service {
             store,
             pool,
             live: Mutex::new(HashMap::new()),
+            intake: Mutex::new(()),
+            draining: AtomicBool::new(false),
             cycles_total: AtomicU64::new(0),
             limits,
         });
@@ -168,6 +179,35 @@ impl Service {
     fn live(&self) -> MutexGuard<'_, HashMap<String, Live>> {
         // A worker that panicked mid-update leaves plain data behind: go on.
         self.live.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn intake(&self) -> Result<MutexGuard<'_, ()>, ApiError> {
+        let guard = self.intake.lock().unwrap_or_else(|p| p.into_inner());
+        if self.draining.load(Ordering::SeqCst) {
+            let mut e = ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "unavailable",
+                "the service is shutting down and accepts no new jobs; retry once it is back",
+            );
+            e.retry_after = Some(5);
+            return Err(e);
+        }
+        Ok(guard)
+    }
+
+    /// Stops intake: from its return on, submissions get 503 and queued
+    /// jobs stay queued (in the store too, so the next start runs them).
+    pub fn begin_drain(&self) {
+        let _guard = self.intake.lock().unwrap_or_else(|p| p.into_inner());
+        self.draining.store(true, Ordering::SeqCst);
+    }
+
+    /// Jobs a worker is running now.
+    pub fn running_count(&self) -> usize {
+        self.live()
+            .values()
+            .filter(|l| l.status == JobStatus::Running)
+            .count()
     }
 
     fn recover(self: &Arc<Self>) -> Result<(), StoreError> {
@@ -236,6 +276,7 @@ impl Service {
     pub fn submit(self: &Arc<Self>, spec: SpecInput) -> Result<JobRecord, ApiError> {
         let scene = Scene::from_input(&spec)?;
         self.limits.check(&scene, "")?;
+        let _intake = self.intake()?;
         self.check_queue(1)?;
         let rec = JobRecord::new(spec, scene.cycles, None);
         self.store.put_job(&rec)?;
@@ -268,6 +309,7 @@ impl Service {
         for p in &points {
             self.limits.check(&p.scene, "base.")?;
         }
+        let _intake = self.intake()?;
         self.check_queue(points.len())?;
         let id = new_id("swp-");
         let jobs: Vec<JobRecord> = points
@@ -321,6 +363,9 @@ impl Service {
             let Some(l) = live.get_mut(&rec.id) else {
                 return; // cancelled while queued
             };
+            if self.draining.load(Ordering::SeqCst) {
+                return; // stays queued, here and in the store
+            }
             rec.status = JobStatus::Running;
             rec.started_at = Some(now_rfc3339());
             // Shown running only once the store says so.

@@ -20,6 +20,7 @@ use routes::AppState;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 /// What `filament serve` is given.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +30,9 @@ pub struct ServeConfig {
     pub workers: usize,
     pub limits: Limits,
     pub access: Access,
+    /// How long SIGTERM waits for running jobs before the process exits
+    /// (those still running then run again on the next start).
+    pub drain: Duration,
 }
 
 impl Default for ServeConfig {
@@ -39,6 +43,7 @@ impl Default for ServeConfig {
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             limits: Limits::default(),
             access: Access::default(),
+            drain: Duration::from_secs(30),
         }
     }
 }
@@ -70,8 +75,15 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
     access.wrap(routes)
 }
 
+/// How long the HTTP server may take to finish open requests once the
+/// drain is over (an event stream of a job still running never ends).
+const CLOSE_GRACE: Duration = Duration::from_secs(2);
+
 /// Opens the store, recovers unfinished jobs and serves until Ctrl-C or
-/// SIGTERM. Blocks; builds its own tokio runtime.
+/// SIGTERM, then drains: new submissions get 503 while running jobs get up
+/// to `cfg.drain` to finish (a second signal cuts the wait short); what is
+/// still running then is left to run again on the next start. Blocks;
+/// builds its own tokio runtime.
 pub fn serve(cfg: ServeConfig) -> Result<(), String> {
     let store = store::RedbStore::open(&cfg.data_dir).map_err(|e| e.to_string())?;
     let svc =
@@ -80,7 +92,7 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
         .enable_all()
         .build()
         .map_err(|e| format!("runtime: {e}"))?;
-    rt.block_on(async move {
+    let result = rt.block_on(async move {
         let listener = tokio::net::TcpListener::bind(cfg.addr)
             .await
             .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
@@ -90,11 +102,56 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
             cfg.data_dir.display(),
             cfg.workers
         );
-        axum::serve(listener, app_with(svc, &cfg.access))
-            .with_graceful_shutdown(shutdown_signal())
-            .await
-            .map_err(|e| e.to_string())
-    })
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let app = app_with(Arc::clone(&svc), &cfg.access);
+        let server = tokio::spawn(async move {
+            axum::serve(listener, app)
+                .with_graceful_shutdown(async move {
+                    let _ = stopped.await;
+                })
+                .await
+        });
+        shutdown_signal().await;
+        drain(&svc, cfg.drain).await;
+        let _ = stop.send(());
+        match tokio::time::timeout(CLOSE_GRACE, server).await {
+            Ok(Ok(r)) => r.map_err(|e| e.to_string()),
+            // Requests still open (event streams) are dropped.
+            Ok(Err(_)) | Err(_) => Ok(()),
+        }
+    });
+    // Leave blocking store reads behind rather than wait for them.
+    rt.shutdown_timeout(Duration::from_millis(500));
+    result
+}
+
+/// Stops intake and waits, at most `bound` or until a second signal, for
+/// the running jobs to end.
+async fn drain(svc: &Arc<Service>, bound: Duration) {
+    svc.begin_drain();
+    let running = svc.running_count();
+    eprintln!(
+        "filament: draining: new submissions get 503; waiting up to {} s for {running} running jobs",
+        bound.as_secs()
+    );
+    let start = Instant::now();
+    let wait = async {
+        while svc.running_count() > 0 && start.elapsed() < bound {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    };
+    tokio::select! {
+        _ = wait => {},
+        _ = shutdown_signal() => {},
+    }
+    let left = svc.running_count();
+    if left == 0 {
+        eprintln!("filament: shutting down; every running job finished; queued jobs run on the next start");
+    } else {
+        eprintln!(
+            "filament: shutting down; {left} unfinished jobs will run again on the next start"
+        );
+    }
 }
 
 async fn shutdown_signal() {
@@ -116,5 +173,4 @@ async fn shutdown_signal() {
         _ = ctrl_c => {},
         _ = term => {},
     }
-    eprintln!("filament: shutting down; unfinished jobs will run again on the next start");
 }

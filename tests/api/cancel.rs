@@ -27,6 +27,7 @@ fn cycles_done(j: &Value) -> u64 {
 
 #[test]
 fn running_job_stops_within_a_cycle() {
+    let _cpu = cpu_heavy();
     let dir = TempDir::new("cancel-running");
     let server = spawn_server(dir.path(), &[]);
     let id = submit_job(&server, LONG);

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{Shutdown, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStderr, Command, Stdio};
+use std::process::{Child, ChildStderr, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
@@ -53,6 +53,18 @@ pub fn check(ok: bool, what: &str, measured: impl std::fmt::Debug, expected: &st
     if !ok {
         panic!("{what}: measured {measured:?}, expected {expected}");
     }
+}
+
+// ---------------------------------------------------------------------------
+// Tests that keep both cores busy, or time what a worker does.
+
+static CPU_HEAVY: Mutex<()> = Mutex::new(());
+
+/// Held for the whole of a test that keeps the simulation workers busy for
+/// seconds (long jobs, big sweeps) or that times a worker (cancel within a
+/// cycle), so that no two such tests share the machine's cores at once.
+pub fn cpu_heavy() -> std::sync::MutexGuard<'static, ()> {
+    CPU_HEAVY.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 // ---------------------------------------------------------------------------
@@ -433,6 +445,39 @@ impl Server {
     #[track_caller]
     pub fn post(&self, path: &str, body: &str) -> Response {
         self.request("POST", path, &[], Some(body.as_bytes()))
+    }
+
+    /// The server's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().map_or(0, Child::id)
+    }
+
+    /// Sends SIGTERM with the system's `kill` command.
+    #[track_caller]
+    pub fn terminate(&self) {
+        let pid = self.pid().to_string();
+        let st = Command::new("kill")
+            .args(["-TERM", pid.as_str()])
+            .status()
+            .unwrap_or_else(|e| panic!("run kill -TERM {pid}: {e}"));
+        check(st.success(), &format!("kill -TERM {pid}"), st, "success");
+    }
+
+    /// Waits at most `deadline` for the process to exit; its exit status,
+    /// or None if it is still running (it is then left running).
+    pub fn wait_exit(&mut self, deadline: Duration) -> Option<ExitStatus> {
+        let start = Instant::now();
+        loop {
+            let c = self.child.as_mut()?;
+            if let Ok(Some(st)) = c.try_wait() {
+                self.child = None;
+                return Some(st);
+            }
+            if start.elapsed() > deadline {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
     }
 
     /// SIGKILL, and wait for the process to be gone (its store lock with it).

@@ -151,6 +151,7 @@ fn help_lists_every_serve_flag_with_its_default() {
         "--token",
         "FILAMENT_TOKEN",
         "--cors-origin",
+        "--drain-seconds 30",
     ] {
         check(
             text.contains(needle),
@@ -165,6 +166,7 @@ fn help_lists_every_serve_flag_with_its_default() {
         (&["--max-cost", "inf"][..], "--max-cost"),
         (&["--token", ""][..], "--token"),
         (&["--cors-origin", "example.test/x"][..], "--cors-origin"),
+        (&["--drain-seconds", "-1"][..], "--drain-seconds"),
     ] {
         let out = Command::new(BIN)
             .arg("serve")

@@ -12,5 +12,6 @@ mod job_lifecycle;
 mod limits;
 mod numerical;
 mod restart;
+mod shutdown;
 mod sweep;
 mod validation;

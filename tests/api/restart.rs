@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 
 #[test]
 fn sweep_survives_sigkill_and_finishes_after_restart() {
+    let _cpu = cpu_heavy();
     let dir = TempDir::new("restart");
     let mut server = spawn_server(dir.path(), &[]);
     // 0.1 to 0.7 s per point in a release build (slower at higher sp).
