@@ -6,6 +6,7 @@ mod helpers;
 
 mod access;
 mod cancel;
+mod crash;
 mod errors;
 mod events;
 mod job_lifecycle;
