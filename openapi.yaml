@@ -311,12 +311,23 @@ paths:
           content:
             text/event-stream:
               schema:
-                type: string
+                type: object
                 description: |
-                  Server-sent events. `event: progress` with `data` a
-                  `Progress` (see components.schemas.Progress);
-                  `event: end` with `data` a `JobSummary`
+                  One server-sent event (the stream is a sequence of
+                  them). `event: progress` with `data` a `Progress` as
+                  JSON (see components.schemas.Progress); `event: end` with
+                  `data` a `JobSummary` as JSON
                   (see components.schemas.JobSummary).
+                required: [event, data]
+                additionalProperties: true
+                properties:
+                  event:
+                    type: string
+                    description: Event name.
+                    enum: [progress, end]
+                  data:
+                    type: string
+                    description: JSON text of a Progress (progress) or a JobSummary (end).
               example: |
                 event: progress
                 data: {"fraction":0.05,"cycles_done":1,"max_cycles":20}
