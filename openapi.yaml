@@ -796,14 +796,17 @@ components:
     JobSpec:
       type: object
       description: |
-        One simulation. Only `drive` and `sp` are required; every other
+        One simulation. Only `drive` and `sp` (or `physical`, lab units
+        from which sp and drag_ratio are derived) are required; every other
         field has a default (filled in and echoed in `RunResult.spec`).
         Unknown fields are rejected (422 `unknown_field`).
-      required: [drive, sp]
+      required: [drive]
       additionalProperties: false
       properties:
         drive:
           $ref: '#/components/schemas/DriveSpec'
+        physical:
+          $ref: '#/components/schemas/PhysicalSpec'
         sp:
           type: number
           description: Sperm number Sp = L (omega xi_perp / k)^(1/4), dimensionless; sets omega = Sp^4.
@@ -860,6 +863,36 @@ components:
         error_estimate:
           type: boolean
           description: Estimate the numerical error with companion runs at twice the steps, twice and half the links (default true; false runs the main run only).
+    PhysicalSpec:
+      type: object
+      description: |
+        The filament and the drive in lab units, instead of sp and drag_ratio.
+        Drag per length from slender-body theory, xi_perp = 4 pi eta / (ln(L/a) + 1/2),
+        xi_par = 2 pi eta / (ln(L/a) - 1/2) (Lauga and Powers 2009), or given directly.
+      required: [length_um, bending_rigidity_pn_um2, frequency_hz]
+      additionalProperties: false
+      properties:
+        length_um: {type: number, minimum: 0, exclusiveMinimum: true, description: "Filament length L, um."}
+        bending_rigidity_pn_um2: {type: number, minimum: 0, exclusiveMinimum: true, description: "Bending rigidity k, pN um^2."}
+        frequency_hz: {type: number, minimum: 0, exclusiveMinimum: true, description: "Drive frequency f, Hz."}
+        viscosity_mpa_s: {type: number, minimum: 0, exclusiveMinimum: true, description: "Fluid viscosity, mPa s (with radius_nm)."}
+        radius_nm: {type: number, minimum: 0, exclusiveMinimum: true, description: "Filament radius, nm (with viscosity_mpa_s)."}
+        xi_perp_pn_s_um2: {type: number, minimum: 0, exclusiveMinimum: true, description: "Transverse drag per length, pN s / um^2 (with xi_par_pn_s_um2)."}
+        xi_par_pn_s_um2: {type: number, minimum: 0, exclusiveMinimum: true, description: "Longitudinal drag per length, pN s / um^2."}
+    PhysicalReport:
+      type: object
+      description: Dimensional values of the reported cycle averages, for a spec in physical units.
+      required: [sp, drag_ratio, xi_perp_pn_s_um2, xi_par_pn_s_um2, omega_rad_s, velocity_um_s, velocity_y_um_s, power_pw]
+      additionalProperties: true
+      properties:
+        sp: {type: number, description: "Sperm number derived from the physical values."}
+        drag_ratio: {type: number, description: "xi_perp / xi_par derived."}
+        xi_perp_pn_s_um2: {type: number, description: "Transverse drag per length, pN s / um^2."}
+        xi_par_pn_s_um2: {type: number, description: "Longitudinal drag per length, pN s / um^2."}
+        omega_rad_s: {type: number, description: "Angular frequency, rad/s."}
+        velocity_um_s: {type: number, description: "Mean swimming velocity, um/s (negative towards the driven end)."}
+        velocity_y_um_s: {type: number, description: "Mean transverse velocity, um/s."}
+        power_pw: {type: number, description: "Mean drive power, pW."}
     DriveSpec:
       description: How the filament is driven at s = 0 (DESIGN.md section 2); selected by `kind`.
       oneOf:
@@ -1137,6 +1170,8 @@ components:
           $ref: '#/components/schemas/ErrorEstimate'
         resolution:
           $ref: '#/components/schemas/Resolution'
+        physical:
+          $ref: '#/components/schemas/PhysicalReport'
     Triple:
       type: object
       description: A value (or an absolute error) for each of the three cycle averages, in their units.
