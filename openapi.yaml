@@ -343,6 +343,33 @@ paths:
           $ref: '#/components/responses/NotFound'
         '503':
           $ref: '#/components/responses/Unavailable'
+  /v1/jobs/{id}/waveform.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobWaveformSvg
+      summary: The job's stroboscopic snapshots as an SVG plot.
+      description: |
+        x against y of every snapshot over the last cycle, equal units on
+        both axes. The job must have succeeded and asked for
+        `outputs.waveform` (else 409 or 404). Text uses the generic
+        sans-serif family only.
+      responses:
+        '200':
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/sweeps:
     post:
       tags: [sweeps]
@@ -479,6 +506,41 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/sweeps/{id}/plot.svg:
+    parameters:
+      - $ref: '#/components/parameters/SweepId'
+    get:
+      tags: [sweeps]
+      operationId: sweepPlotSvg
+      summary: A sweep's velocity or efficiency as an SVG plot.
+      description: |
+        The succeeded points against the first varied field (log axis for
+        an Sp range over a decade or more), with the exact linear theory
+        drawn as a dashed line when only sp varies.
+      parameters:
+        - name: y
+          in: query
+          required: false
+          description: Which cycle average to plot.
+          schema:
+            type: string
+            enum: [velocity, efficiency]
+            default: velocity
+      responses:
+        '200':
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/InvalidParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
         '503':
           $ref: '#/components/responses/Unavailable'
   /v1/theory:

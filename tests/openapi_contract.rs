@@ -376,6 +376,20 @@ async fn responses_of_every_operation_match_the_contract() {
         )
         .await;
     assert!(s == 200 && text.contains("event: end"), "{s}: {text}");
+    let (s, _, svg) = h
+        .call(
+            "GET",
+            &format!("/v1/jobs/{id}/waveform.svg"),
+            "/v1/jobs/{id}/waveform.svg",
+            None,
+        )
+        .await;
+    assert!(s == 200 && svg.ends_with("</svg>\n"), "{s}: {svg}");
+    assert_eq!(
+        svg.matches("class=\"series\"").count(),
+        4,
+        "four snapshots: {svg}"
+    );
     let (s, _, _) = h
         .call("GET", "/v1/jobs/job-nope", "/v1/jobs/{id}", None)
         .await;
@@ -420,6 +434,32 @@ async fn responses_of_every_operation_match_the_contract() {
         )
         .await;
     assert!(s == 200 && csv.lines().count() == 3, "{csv}");
+    let (s, _, svg) = h
+        .call(
+            "GET",
+            &format!("/v1/sweeps/{sid}/plot.svg?y=efficiency"),
+            "/v1/sweeps/{id}/plot.svg",
+            None,
+        )
+        .await;
+    assert!(
+        s == 200 && svg.starts_with("<svg") && svg.contains("linear theory"),
+        "{s}: {svg}"
+    );
+    assert_eq!(
+        filament::plot::points_of(&svg, "simulation"),
+        Some(2),
+        "{svg}"
+    );
+    let (s, _, _) = h
+        .call(
+            "GET",
+            &format!("/v1/sweeps/{sid}/plot.svg?y=power"),
+            "/v1/sweeps/{id}/plot.svg",
+            None,
+        )
+        .await;
+    assert_eq!(s, 400);
     let (s, _, _) = h
         .call(
             "POST",

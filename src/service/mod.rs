@@ -7,6 +7,7 @@ pub mod csv;
 pub mod error;
 pub mod jobs;
 pub mod model;
+pub mod plots;
 pub mod routes;
 pub mod store;
 pub mod sweep;
@@ -64,9 +65,11 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
         .route("/v1/jobs/{id}", get(routes::jobs_get))
         .route("/v1/jobs/{id}/cancel", post(routes::jobs_cancel))
         .route("/v1/jobs/{id}/events", get(routes::jobs_events))
+        .route("/v1/jobs/{id}/waveform.svg", get(routes::jobs_waveform))
         .route("/v1/sweeps", post(routes::sweeps_create))
         .route("/v1/sweeps/{id}", get(routes::sweeps_get))
         .route("/v1/sweeps/{id}/cancel", post(routes::sweeps_cancel))
+        .route("/v1/sweeps/{id}/plot.svg", get(routes::sweeps_plot))
         .route("/v1/theory", get(routes::theory_get))
         .fallback(routes::not_found)
         .method_not_allowed_fallback(routes::method_not_allowed)

@@ -241,6 +241,36 @@ pub async fn sweeps_get(
     }
 }
 
+fn svg(body: String) -> Response {
+    ([(header::CONTENT_TYPE, "image/svg+xml")], body).into_response()
+}
+
+/// The job's stroboscopic snapshots as SVG (the job must ask for `outputs.waveform`).
+pub async fn jobs_waveform(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let rec = blocking(&svc, move |s| s.job(&id)).await?;
+    Ok(svg(crate::service::plots::waveform_svg(&rec)?))
+}
+
+/// A sweep's velocity or efficiency as SVG, the linear theory drawn over a sweep in Sp.
+pub async fn sweeps_plot(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Response, ApiError> {
+    if let Some(k) = q.keys().find(|k| k.as_str() != "y") {
+        return Err(ApiError::bad_parameter(
+            k,
+            format!("unknown query parameter {k}"),
+        ));
+    }
+    let y = q.get("y").cloned().unwrap_or_else(|| "velocity".into());
+    let view = blocking(&svc, move |s| s.sweep(&id)).await?;
+    Ok(svg(crate::service::plots::sweep_svg(&view, &y)?))
+}
+
 pub async fn sweeps_cancel(
     State(svc): State<AppState>,
     Path(id): Path<String>,
