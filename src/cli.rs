@@ -82,3 +82,44 @@ pub fn bench_precision(out: &str, quick: bool) -> Result<String, String> {
         crate::bench::provenance()
     ))
 }
+
+/// `filament reproduce [--out DIR] [--quick]`: the paper's experiments;
+/// CSVs, SVGs and `index.md` go to DIR (default `reproduce-out`), progress
+/// to stderr, the summary table to stdout.
+pub fn reproduce(args: &[String]) -> Result<String, String> {
+    let mut out = "reproduce-out".to_string();
+    let mut quick = false;
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--quick" => quick = true,
+            "--out" => {
+                i += 1;
+                out = args
+                    .get(i)
+                    .filter(|v| !v.is_empty())
+                    .ok_or("--out: needs a directory")?
+                    .clone();
+            }
+            other => {
+                return Err(format!(
+                    "reproduce: unknown argument {other} (usage: filament reproduce [--out DIR] [--quick])"
+                ))
+            }
+        }
+        i += 1;
+    }
+    let opts = crate::reproduce::Options {
+        out: out.into(),
+        quick,
+    };
+    let s = crate::reproduce::run(&opts, &|m| eprintln!("{m}"))?;
+    Ok(format!(
+        "{}\n{} runs ({} failed or did not converge) in {:.0} s; plots, CSVs and the index in {}",
+        s.table,
+        s.runs,
+        s.unstable,
+        s.wall_s,
+        s.index.display()
+    ))
+}

@@ -5,5 +5,6 @@
 pub mod bench;
 pub mod cli;
 pub mod plot;
+pub mod reproduce;
 pub mod service;
 pub mod sim;

@@ -23,7 +23,9 @@ usage:
                                  small-amplitude linear theory as JSON
   filament bench [--quick]       benchmark table: cost per step and time to a converged answer
   filament bench precision [--out DIR] [--quick]
-                                 error against run time for both integrators (table; CSV and SVG in DIR, default docs)";
+                                 error against run time for both integrators (table; CSV and SVG in DIR, default docs)
+  filament reproduce [--out DIR] [--quick]
+                                 the paper's experiments: CSV, SVG and index.md in DIR (default reproduce-out)";
 
 fn flag_value<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     args.iter()
@@ -140,6 +142,7 @@ fn dispatch(args: &[String]) -> Result<String, String> {
                 cli::bench(quick)
             }
         }
+        Some("reproduce") => cli::reproduce(&args[1..]),
         Some("-h" | "--help" | "help") => Ok(USAGE.to_string()),
         Some(other) => Err(format!("unknown command {other}\n{USAGE}")),
         None => Err(USAGE.to_string()),

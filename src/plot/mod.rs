@@ -128,10 +128,10 @@ pub struct Figure {
     pub equal_aspect: bool,
 }
 
-const W: f64 = 760.0;
+const W: f64 = 800.0;
 const H: f64 = 480.0;
 const LEFT: f64 = 84.0;
-const RIGHT: f64 = 230.0;
+const RIGHT: f64 = 250.0;
 const TOP: f64 = 40.0;
 const BOTTOM: f64 = 60.0;
 

@@ -1,0 +1,315 @@
+//! `filament reproduce`: the experiments of Cosentino Lagomarsino, Capuani
+//! and Lowe, "A simulation study of the dynamics of a driven filament in an
+//! Aristotelian fluid", run again with this simulator.
+//!
+//! Ten experiments (`experiments`): the small-amplitude waveforms (fig. 2),
+//! the velocity against Sp with the linear theory (fig. 3), Wiggins and
+//! Goldstein's Y(Sp), equal and swapped drags, large amplitudes against Sp
+//! ("largampli") and against amplitude ("ampli"), the large-amplitude
+//! waveform ("largewave"), the torque drive at 60 degrees ("torque"), the
+//! efficiency beyond those amplitudes, and the actin example. Each writes a
+//! CSV and an SVG plot into the output directory, and `index.md` shows the
+//! plots and a table: the paper's statement | our number with its estimated
+//! error | agrees or differs.
+//!
+//! Every scene runs with its error estimate (`estimate`); the number
+//! reported is the Richardson-extrapolated one with the estimated error of
+//! that extrapolation (the raw main-run values and their errors are in the
+//! CSVs). Resolutions: the full run takes the default bead count
+//! (`model::default_beads`, sized for 1 % on its own) and 200 steps per
+//! cycle (800 for large amplitudes at high Sp, where the end angle nears
+//! 90 degrees and the time error grows); `--quick` takes about 4 Sp + 21
+//! beads and 100 steps (400), which the extrapolation still brings within
+//! about 1 % at small amplitude.
+
+mod experiments;
+pub mod runner;
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How fine and how many: `Quick` is the coarse CI version.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Quick,
+    Full,
+}
+
+/// What `filament reproduce` was asked for.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub out: PathBuf,
+    pub quick: bool,
+}
+
+/// Whether our number supports the paper's statement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    Agrees,
+    Differs,
+    /// A number the paper does not state (context).
+    Info,
+}
+
+impl Verdict {
+    fn text(self) -> &'static str {
+        match self {
+            Verdict::Agrees => "agrees",
+            Verdict::Differs => "differs",
+            Verdict::Info => "(no claim)",
+        }
+    }
+
+    /// Agrees when `ok`.
+    pub fn from(ok: bool) -> Self {
+        if ok {
+            Verdict::Agrees
+        } else {
+            Verdict::Differs
+        }
+    }
+}
+
+/// One row of the summary table.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// Experiment number, 1 to 10.
+    pub exp: u32,
+    /// What the paper says.
+    pub claim: String,
+    /// Our number, with its estimated error.
+    pub ours: String,
+    pub verdict: Verdict,
+    /// Where we differ, why we believe our number; else a remark.
+    pub note: String,
+}
+
+/// What one experiment writes into `index.md`.
+#[derive(Debug, Clone)]
+pub struct Section {
+    pub exp: u32,
+    pub title: String,
+    /// A paragraph: what was run and how to read the plot.
+    pub text: String,
+    /// (SVG file, caption).
+    pub figures: Vec<(String, String)>,
+    pub csvs: Vec<String>,
+    pub rows: Vec<Row>,
+}
+
+/// What a reproduction produced.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    pub index: PathBuf,
+    /// The summary table, Markdown.
+    pub table: String,
+    /// Distinct runs, and those that failed or did not converge.
+    pub runs: usize,
+    pub unstable: usize,
+    pub wall_s: f64,
+}
+
+/// Context of the reports: the mode, every run's outcome, the output directory.
+pub struct Ctx<'a> {
+    pub mode: Mode,
+    pub results: &'a runner::Results,
+    pub out: &'a Path,
+}
+
+impl Ctx<'_> {
+    /// Writes a file into the output directory.
+    pub fn write(&self, name: &str, text: &str) -> Result<(), String> {
+        let p = self.out.join(name);
+        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
+    }
+
+    /// Writes a CSV: a header line and one line per row.
+    pub fn csv(&self, name: &str, header: &str, lines: &[String]) -> Result<(), String> {
+        let mut s = String::with_capacity(64 * (lines.len() + 1));
+        s.push_str(header);
+        s.push('\n');
+        for l in lines {
+            s.push_str(l);
+            s.push('\n');
+        }
+        self.write(name, &s)
+    }
+}
+
+/// A number with four significant digits.
+pub fn g(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e4).contains(&a) {
+        let d = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.d$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// A number with two significant digits (for errors).
+pub fn g2(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e4).contains(&a) {
+        let d = (1 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.d$}")
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
+/// `value ± error`.
+pub fn pm(v: f64, e: f64) -> String {
+    format!("{} ± {}", g(v), g2(e))
+}
+
+/// A fraction as a percentage, `12.34 %`.
+pub fn pct(x: f64) -> String {
+    format!("{} %", g(100.0 * x))
+}
+
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+/// Runs every experiment and writes the CSVs, the plots and `index.md`
+/// into `opts.out`; `progress` gets a line per finished run.
+pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, String> {
+    let started = Instant::now();
+    let mode = if opts.quick { Mode::Quick } else { Mode::Full };
+    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
+    let exps = experiments::all();
+    let jobs: Vec<runner::Job> = exps.iter().flat_map(|e| (e.plan)(mode)).collect();
+    progress(&format!(
+        "reproduce{}: {} scenes on {} threads, output in {}",
+        if opts.quick { " --quick" } else { "" },
+        jobs.len(),
+        rayon::current_num_threads(),
+        opts.out.display()
+    ));
+    let results = runner::run_all(&jobs, progress);
+    let ctx = Ctx {
+        mode,
+        results: &results,
+        out: &opts.out,
+    };
+    let sections = exps
+        .iter()
+        .map(|e| (e.report)(&ctx))
+        .collect::<Result<Vec<Section>, String>>()?;
+    let unstable = results.unstable();
+    let wall_s = started.elapsed().as_secs_f64();
+    let table = summary_table(&sections);
+    let index = index_md(opts, &sections, &table, &results, &unstable, wall_s);
+    ctx.write("index.md", &index)?;
+    Ok(Summary {
+        index: opts.out.join("index.md"),
+        table,
+        runs: results.len(),
+        unstable: unstable.len(),
+        wall_s,
+    })
+}
+
+fn summary_table(sections: &[Section]) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "| # | the paper says | ours (estimated error) | | why we believe ours / remark |"
+    );
+    let _ = writeln!(t, "|---|---|---|---|---|");
+    for s in sections {
+        for r in &s.rows {
+            let _ = writeln!(
+                t,
+                "| {} | {} | {} | {} | {} |",
+                r.exp,
+                cell(&r.claim),
+                cell(&r.ours),
+                r.verdict.text(),
+                cell(&r.note)
+            );
+        }
+    }
+    t
+}
+
+fn index_md(
+    opts: &Options,
+    sections: &[Section],
+    table: &str,
+    results: &runner::Results,
+    unstable: &[(&str, String)],
+    wall_s: f64,
+) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# The one-armed swimmer, reproduced{}\n",
+        if opts.quick { " (quick)" } else { "" }
+    );
+    let _ = writeln!(
+        md,
+        "M. Cosentino Lagomarsino, F. Capuani, C. P. Lowe, *A simulation study of the dynamics \
+         of a driven filament in an Aristotelian fluid*, rerun with this crate's bead-rod model \
+         and implicit integrator by `filament reproduce{}`.\n",
+        if opts.quick { " --quick" } else { "" }
+    );
+    let _ = writeln!(
+        md,
+        "{} Wall time {:.0} s for {} distinct runs ({:.0} s of single-thread run time, \
+         companions included).\n",
+        crate::bench::provenance(),
+        wall_s,
+        results.len(),
+        results.cpu_seconds()
+    );
+    let _ = writeln!(
+        md,
+        "Units (DESIGN.md section 2): L = k = xi_perp = 1, omega = Sp^4; velocities in \
+         filament lengths per cycle, negative towards the driven end; drag ratio \
+         xi_perp / xi_par = 1.5 unless stated; efficiency xi_par L U^2 / <P>. Every number is \
+         the Richardson extrapolation of a run and its companion runs (twice the steps, \
+         twice and half the links), given with the estimated error of that extrapolation; \
+         the main run's raw value and its own error estimate are in the CSVs. Resolution: {}.\n",
+        if opts.quick {
+            "quick: about 4 Sp + 21 beads, 100 steps per cycle (400 for large amplitudes at high Sp)"
+        } else {
+            "the default bead count 120 (1 + 0.3 Sp) (at most 1000), 200 steps per cycle \
+             (800 for large amplitudes at high Sp)"
+        }
+    );
+    let _ = writeln!(md, "## Summary\n\n{table}");
+    for s in sections {
+        let _ = writeln!(md, "## {}. {}\n\n{}\n", s.exp, s.title, s.text);
+        for (f, caption) in &s.figures {
+            let _ = writeln!(md, "![{caption}]({f})\n");
+        }
+        if !s.csvs.is_empty() {
+            let links: Vec<String> = s.csvs.iter().map(|c| format!("[{c}]({c})")).collect();
+            let _ = writeln!(md, "Data: {}\n", links.join(", "));
+        }
+    }
+    let _ = writeln!(md, "## Runs that failed or did not converge\n");
+    if unstable.is_empty() {
+        let _ = writeln!(md, "None.");
+    } else {
+        for (spec, why) in unstable {
+            let _ = writeln!(md, "- `{spec}`: {why}");
+        }
+    }
+    md
+}

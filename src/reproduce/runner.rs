@@ -1,0 +1,232 @@
+//! Runs the experiments' scenes in parallel and keeps what the reports need.
+//!
+//! Every scene is a job spec (JSON, as a user would write it); identical
+//! specs from different experiments run once. The independent runs go to
+//! rayon one task each (`par_iter`), and each runs with its error estimate
+//! through `estimate::solve(.., Parallel::No)`, so its companion runs stay on
+//! the task's own thread instead of nesting more parallelism.
+//!
+//! What is reported for a run (`Measured`) is the Richardson-extrapolated
+//! value of the error estimate with the estimated error of that
+//! extrapolation; the main run's own (raw) value and its error are kept
+//! beside it for the CSVs.
+
+use crate::sim::estimate::{solve, Estimated, Parallel};
+use crate::sim::observe::Waveform;
+use crate::sim::Scene;
+use rayon::prelude::*;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// One scene to run: a label for the progress lines and its spec.
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub label: String,
+    pub spec: Value,
+}
+
+impl Job {
+    pub fn new(label: impl Into<String>, spec: Value) -> Self {
+        Job {
+            label: label.into(),
+            spec,
+        }
+    }
+}
+
+/// The numbers the reports use from one run.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// Extrapolated velocity, lengths per cycle, and its estimated error.
+    pub velocity: f64,
+    pub velocity_err: f64,
+    /// The main run's own velocity and its estimated error.
+    pub raw_velocity: f64,
+    pub raw_velocity_err: f64,
+    pub power: f64,
+    pub power_err: f64,
+    pub efficiency: f64,
+    pub efficiency_err: f64,
+    /// Measured amplitude of the tangent angle at the driven end, degrees.
+    pub end_angle_deg: f64,
+    /// The drive amplitude used (h0 / L, or the torque B L / k found).
+    pub drive_amplitude: f64,
+    pub beads: usize,
+    pub steps_per_cycle: usize,
+    pub cycles_run: usize,
+    /// The main run settled (and a torque's angle matched) and every
+    /// companion settled before running out of cycles.
+    pub converged: bool,
+    /// Wall time of the run and its companions, seconds (one thread).
+    pub wall_s: f64,
+    pub waveform: Option<Waveform>,
+}
+
+/// A run that produced no answer: the error's code and message.
+#[derive(Debug, Clone)]
+pub struct Failure {
+    pub code: String,
+    pub message: String,
+}
+
+pub type Outcome = Result<Measured, Failure>;
+
+/// Every run's outcome, by spec.
+#[derive(Debug, Default)]
+pub struct Results {
+    by_spec: BTreeMap<String, Outcome>,
+}
+
+fn key(spec: &Value) -> String {
+    spec.to_string()
+}
+
+impl Results {
+    /// The outcome of a spec that was run.
+    pub fn get(&self, spec: &Value) -> &Outcome {
+        static MISSING: std::sync::OnceLock<Outcome> = std::sync::OnceLock::new();
+        self.by_spec.get(&key(spec)).unwrap_or_else(|| {
+            MISSING.get_or_init(|| {
+                Err(Failure {
+                    code: "not_run".into(),
+                    message: "the spec was not among the planned runs".into(),
+                })
+            })
+        })
+    }
+
+    /// Outcomes that failed or did not converge, with their specs.
+    pub fn unstable(&self) -> Vec<(&str, String)> {
+        self.by_spec
+            .iter()
+            .filter_map(|(k, o)| match o {
+                Ok(m) if m.converged => None,
+                Ok(m) => Some((
+                    k.as_str(),
+                    format!("did not converge ({} cycles)", m.cycles_run),
+                )),
+                Err(f) => Some((k.as_str(), format!("{}: {}", f.code, f.message))),
+            })
+            .collect()
+    }
+
+    pub fn len(&self) -> usize {
+        self.by_spec.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.by_spec.is_empty()
+    }
+
+    /// Total wall time of the runs (one thread each), seconds.
+    pub fn cpu_seconds(&self) -> f64 {
+        self.by_spec
+            .values()
+            .filter_map(|o| o.as_ref().ok())
+            .map(|m| m.wall_s)
+            .sum()
+    }
+}
+
+fn measured(e: &Estimated, wall_s: f64, max_cycles: usize) -> Measured {
+    let c = &e.run.cycle_averages;
+    let companions_settled = e
+        .run
+        .numerics
+        .companion_runs
+        .iter()
+        .all(|r| r.cycles_run < max_cycles);
+    let (x, xe, raw_err) = match &e.error_estimate {
+        Some(est) => (est.extrapolated, est.extrapolated_error, est.velocity),
+        None => (
+            crate::sim::estimate::Triple {
+                velocity: c.velocity,
+                power: c.power,
+                efficiency: c.efficiency,
+            },
+            crate::sim::estimate::Triple {
+                velocity: f64::INFINITY,
+                power: f64::INFINITY,
+                efficiency: f64::INFINITY,
+            },
+            f64::INFINITY,
+        ),
+    };
+    Measured {
+        velocity: x.velocity,
+        velocity_err: xe.velocity,
+        raw_velocity: c.velocity,
+        raw_velocity_err: raw_err,
+        power: x.power,
+        power_err: xe.power,
+        efficiency: x.efficiency,
+        efficiency_err: xe.efficiency,
+        end_angle_deg: e.run.drive.max_angle_deg,
+        drive_amplitude: e.run.drive.amplitude,
+        beads: e.run.numerics.beads,
+        steps_per_cycle: e.run.numerics.steps_per_cycle,
+        cycles_run: c.cycles_run,
+        converged: c.converged && companions_settled,
+        wall_s,
+        waveform: e.run.waveform.clone(),
+    }
+}
+
+/// Runs one spec with its error estimate.
+fn execute(spec: &Value) -> Outcome {
+    let scene = Scene::from_json(&spec.to_string()).map_err(|e| Failure {
+        code: "invalid_field".into(),
+        message: e.to_string(),
+    })?;
+    let started = Instant::now();
+    let e = solve(&scene, &|_| true, Parallel::No).map_err(|e| Failure {
+        code: e.code().into(),
+        message: e.to_string(),
+    })?;
+    Ok(measured(&e, started.elapsed().as_secs_f64(), scene.cycles))
+}
+
+/// A rough cost of a spec (beads x steps per cycle), to start the dearest first.
+fn cost(spec: &Value) -> f64 {
+    let n = |f: &str| spec.get(f).and_then(Value::as_f64).unwrap_or(100.0);
+    n("beads") * n("steps_per_cycle")
+}
+
+/// Runs every distinct spec of `jobs` on the rayon pool; `progress` gets a
+/// line as each run ends.
+pub fn run_all(jobs: &[Job], progress: &(dyn Fn(&str) + Sync)) -> Results {
+    let mut distinct: BTreeMap<String, &Job> = BTreeMap::new();
+    for j in jobs {
+        distinct.entry(key(&j.spec)).or_insert(j);
+    }
+    let mut todo: Vec<&Job> = distinct.into_values().collect();
+    todo.sort_by(|a, b| cost(&b.spec).total_cmp(&cost(&a.spec)));
+    let total = todo.len();
+    let done = AtomicUsize::new(0);
+    let outcomes: Vec<(String, Outcome)> = todo
+        .par_iter()
+        .with_max_len(1)
+        .map(|j| {
+            let o = execute(&j.spec);
+            let k = done.fetch_add(1, Ordering::SeqCst) + 1;
+            let what = match &o {
+                Ok(m) => format!(
+                    "v = {:.4e} +- {:.1e}, eta = {:.3e}{} ({:.1} s)",
+                    m.velocity,
+                    m.velocity_err,
+                    m.efficiency,
+                    if m.converged { "" } else { ", NOT CONVERGED" },
+                    m.wall_s
+                ),
+                Err(f) => format!("FAILED {}: {}", f.code, f.message),
+            };
+            progress(&format!("[{k}/{total}] {}: {what}", j.label));
+            (key(&j.spec), o)
+        })
+        .collect();
+    Results {
+        by_spec: outcomes.into_iter().collect(),
+    }
+}
