@@ -197,6 +197,8 @@ fn run_all(
     monitor: &(dyn Fn(&Progress) -> bool + Sync),
     parallel: Parallel,
 ) -> Result<Runs, SimError> {
+    // Fail fast: companions are not worth running for a main run that cannot start.
+    crate::sim::run::preflight(scene)?;
     let quiet = |p: &Progress| {
         monitor(&Progress {
             companion: true,
@@ -223,14 +225,10 @@ fn run_all(
             (m, t, f, c)
         }
         Parallel::No => {
-            let m = run_with(scene, monitor);
-            let t = m
-                .as_ref()
-                .ok()
-                .map_or(Err(SimError::Cancelled { cycles: 0 }), |_| {
-                    run_with(&time_scene, &quiet)
-                });
-            (m, t, opt(&fine), opt(&coarse))
+            // A main run that fails ends the estimate at once.
+            let m = run_with(scene, monitor)?;
+            let t = run_with(&time_scene, &quiet);
+            (Ok(m), t, opt(&fine), opt(&coarse))
         }
     };
     Ok(Runs {

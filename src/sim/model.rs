@@ -23,6 +23,8 @@ pub const MAX_CYCLES: usize = 100_000;
 pub const MAX_SNAPSHOTS: usize = 1000;
 /// Largest number of time-series samples per cycle.
 pub const MAX_SAMPLES_PER_CYCLE: usize = 10_000;
+/// Largest number of bead positions in one waveform (snapshots x beads).
+pub const MAX_WAVEFORM_POINTS: usize = 200_000;
 /// Largest number of time-series samples in one result.
 pub const MAX_TOTAL_SAMPLES: usize = 1_000_000;
 
@@ -331,9 +333,18 @@ fn validate_drive(d: &DriveInput) -> Result<Drive, SpecError> {
     }
 }
 
-fn validate_outputs(o: &OutputsRequest, spc: usize) -> Result<(), SpecError> {
+fn validate_outputs(o: &OutputsRequest, spc: usize, beads: usize) -> Result<(), SpecError> {
     if let Some(w) = &o.waveform {
         check_count("outputs.waveform.snapshots", w.snapshots, 1, MAX_SNAPSHOTS)?;
+        if w.snapshots * beads > MAX_WAVEFORM_POINTS {
+            return Err(SpecError::new(
+                "outputs.waveform.snapshots",
+                format!(
+                    "snapshots x beads must be <= {MAX_WAVEFORM_POINTS}; got {} x {beads}",
+                    w.snapshots
+                ),
+            ));
+        }
         if w.snapshots > spc {
             return Err(SpecError::new(
                 "outputs.waveform.snapshots",
@@ -411,7 +422,7 @@ impl Scene {
             "",
         )?;
         let outputs = input.outputs.clone().unwrap_or_default();
-        validate_outputs(&outputs, steps_per_cycle)?;
+        validate_outputs(&outputs, steps_per_cycle, beads)?;
         if let Some(ts) = &outputs.time_series {
             let total = ts.samples_per_cycle.saturating_mul(cycles);
             if total > MAX_TOTAL_SAMPLES {

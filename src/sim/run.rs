@@ -227,6 +227,15 @@ impl AngleSearch {
     }
 }
 
+/// Builds the scene's integrator without stepping it: the errors a run
+/// would meet before its first step (a step above the paper's bound, a
+/// theory that cannot start the torque search), found at once.
+pub fn preflight(scene: &Scene) -> Result<(), SimError> {
+    let forcing = initial_forcing(scene)?;
+    let r0 = initial_shape(scene, forcing)?;
+    integrator(scene, forcing, r0).map(drop)
+}
+
 /// Runs a scene, calling `monitor` after every cycle; the run stops with
 /// `SimError::Cancelled` when the monitor returns false.
 pub fn run_with(
