@@ -71,8 +71,9 @@ pub fn all() -> Vec<Experiment> {
 const GAMMA: f64 = 1.5;
 /// The small amplitude of figs. 2 and 3.
 const SMALL: f64 = 0.01;
-const COLORS: [&str; 6] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+const COLORS: [&str; 10] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f",
+    "#bcbd22", "#17becf",
 ];
 
 /// Large amplitude at high Sp: the end angle nears 90 degrees and the
@@ -84,9 +85,9 @@ fn hard(h0: f64, sp: f64) -> bool {
 
 /// Below this Sp the motion is nearly reciprocal: the net displacement is a
 /// small difference of large strokes, and its time-step error at 200 steps
-/// per cycle is 5 % at Sp 0.5 (0.15 % at Sp 1), so these scenes take four
-/// times the steps too.
-const LOW_SP: f64 = 0.8;
+/// per cycle is 5 % at Sp 0.5 and 1.2 % at Sp 0.8 (0.15 % at Sp 1), so these
+/// scenes take four times the steps too.
+const LOW_SP: f64 = 1.0;
 
 /// (beads, steps per cycle) of a scene.
 fn resolution(mode: Mode, sp: f64, hard: bool) -> (usize, usize) {
@@ -1656,7 +1657,7 @@ fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
             note: if agrees {
                 String::new()
             } else {
-                "at small amplitude the same code's efficiency matches the exact theory within 1 % (exp. 2), and power is the drive's work; the paper does not give its efficiency normalisation".into()
+                "power is the drive's work, and at small amplitude the same efficiency matches the exact theory within 1 % (exp. 2); the paper does not give its normalisation (with xi_perp in place of xi_par it would be 1.5 times ours). Beyond 120 deg the driven end flips over (end-angle swing ~220 deg) and the efficiency collapses".into()
             },
         }],
     })

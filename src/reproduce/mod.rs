@@ -228,7 +228,7 @@ fn summary_table(sections: &[Section]) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "| # | the paper says | ours (estimated error) | | why we believe ours / remark |"
+        "| # | the paper says | ours (estimated error) | agrees? | why we believe ours / remark |"
     );
     let _ = writeln!(t, "|---|---|---|---|---|");
     for s in sections {
