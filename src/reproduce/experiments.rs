@@ -509,11 +509,62 @@ fn sp_grid(mode: Mode) -> Vec<f64> {
     }
 }
 
+/// Amplitudes around 0.01 at the largest Sp, to tell the nonlinear
+/// correction (~ h0^2) from numerical error in what is left of the
+/// deviation from the theory.
+const SIDE_H0: [f64; 2] = [0.005, 0.02];
+
 fn plan_velocity(mode: Mode) -> Vec<Job> {
-    sp_grid(mode)
-        .into_iter()
+    let grid = sp_grid(mode);
+    let last = grid[grid.len() - 1];
+    grid.into_iter()
         .map(|sp| Job::new(format!("2 velocity Sp {sp}"), heave(mode, sp, SMALL)))
+        .chain(SIDE_H0.iter().map(|&h0| {
+            Job::new(
+                format!("2 velocity Sp {last} h0 {h0}"),
+                heave(mode, last, h0),
+            )
+        }))
         .collect()
+}
+
+/// Relative deviations from the linear theory at the largest Sp for
+/// h0 = 0.005, 0.01, 0.02, as text, and the exponent of their growth with h0.
+fn nonlinear_note(ctx: &Ctx, sp: f64) -> Result<String, String> {
+    let mut devs = Vec::new();
+    for h0 in [SIDE_H0[0], SMALL, SIDE_H0[1]] {
+        if let Ok(m) = ctx.results.get(&heave(ctx.mode, sp, h0)) {
+            let th = th_heave(sp, h0, GAMMA)?.velocity;
+            devs.push((h0, m.velocity / th - 1.0, rel_v(m)));
+        }
+    }
+    if devs.len() < 3 {
+        return Ok(String::new());
+    }
+    let p = slope((devs[0].0, devs[0].1.abs()), (devs[2].0, devs[2].1.abs()));
+    let err = devs.iter().map(|d| d.2).fold(0.0, f64::max);
+    let list = devs.iter().map(|d| pct(d.1)).collect::<Vec<_>>().join(", ");
+    let nonlinear = (1.5..2.6).contains(&p) && devs[2].1.abs() > 3.0 * err;
+    Ok(if nonlinear {
+        format!(
+            "At Sp {} the deviation is {list} at h0 = {}, {} and {} (each ± {} or less): it grows as h0^{}, the nonlinear correction (~(h0 Sp)^2), not numerical error.",
+            g(sp),
+            g(devs[0].0),
+            g(devs[1].0),
+            g(devs[2].0),
+            pct(err),
+            g2(p)
+        )
+    } else {
+        format!(
+            "At Sp {} the deviations at h0 = {}, {} and {} ({list}) are within the estimated numerical error (± {}).",
+            g(sp),
+            g(devs[0].0),
+            g(devs[1].0),
+            g(devs[2].0),
+            pct(err)
+        )
+    })
 }
 
 fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
@@ -585,7 +636,8 @@ fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
         ),
         verdict: Verdict::from(worst <= 0.01 || worst <= 2.0 * worst_est + 1e-3),
         note: format!(
-            "h0 = 0.01: the O(h0^2) nonlinear correction is ~1e-4.{}",
+            "{}{}",
+            nonlinear_note(ctx, grid[grid.len() - 1])?,
             failed_note(&grid, |sp| status(get(sp)))
         ),
     }];

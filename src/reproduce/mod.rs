@@ -137,7 +137,15 @@ impl Ctx<'_> {
     }
 }
 
-/// A number with four significant digits.
+/// Drops trailing zeros of a decimal (not of an exponent form).
+fn trim(s: String) -> String {
+    if s.contains('e') || !s.contains('.') {
+        return s;
+    }
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// A number with four significant digits (trailing zeros dropped).
 pub fn g(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
@@ -148,13 +156,13 @@ pub fn g(v: f64) -> String {
     let a = v.abs();
     if (1e-3..1e4).contains(&a) {
         let d = (3 - a.log10().floor() as i32).max(0) as usize;
-        format!("{v:.d$}")
+        trim(format!("{v:.d$}"))
     } else {
         format!("{v:.3e}")
     }
 }
 
-/// A number with two significant digits (for errors).
+/// A number with two significant digits (for errors; trailing zeros dropped).
 pub fn g2(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
@@ -165,7 +173,7 @@ pub fn g2(v: f64) -> String {
     let a = v.abs();
     if (1e-3..1e4).contains(&a) {
         let d = (1 - a.log10().floor() as i32).max(0) as usize;
-        format!("{v:.d$}")
+        trim(format!("{v:.d$}"))
     } else {
         format!("{v:.1e}")
     }
@@ -312,4 +320,20 @@ fn index_md(
         }
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_well() {
+        assert_eq!(g(30.0), "30");
+        assert_eq!(g(0.005), "0.005");
+        assert_eq!(g(-0.09401234), "-0.09401");
+        assert_eq!(g(6.533e-5), "6.533e-5");
+        assert_eq!(g2(0.0013), "0.0013");
+        assert_eq!(pm(4.0, 0.0031), "4 ± 0.0031");
+        assert_eq!(pct(0.002104), "0.2104 %");
+    }
 }
