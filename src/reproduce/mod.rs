@@ -278,12 +278,13 @@ fn index_md(
     );
     let _ = writeln!(
         md,
-        "{} Wall time {:.0} s for {} distinct runs ({:.0} s of single-thread run time, \
-         companions included).\n",
+        "{} Wall time {:.0} s for {} distinct runs (their wall times, each on one thread \
+         with its companions, add up to {:.0} s; more than the cores' time when other work \
+         shares the machine).\n",
         crate::bench::provenance(),
         wall_s,
         results.len(),
-        results.cpu_seconds()
+        results.summed_run_seconds()
     );
     let _ = writeln!(
         md,

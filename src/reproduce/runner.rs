@@ -120,8 +120,9 @@ impl Results {
         self.by_spec.is_empty()
     }
 
-    /// Total wall time of the runs (one thread each), seconds.
-    pub fn cpu_seconds(&self) -> f64 {
+    /// Sum of the runs' wall times (each on one thread, companions
+    /// included), seconds.
+    pub fn summed_run_seconds(&self) -> f64 {
         self.by_spec
             .values()
             .filter_map(|o| o.as_ref().ok())
