@@ -284,7 +284,10 @@ fn assess(scene: &Scene, r: &Runs, extrapolated_reported: bool) -> ErrorEstimate
     let s = s_fine.or(s_coarse);
     let s0 = s.unwrap_or([0.0, 0.0]);
     let x = by(&|i| m[i] + t[i] + s0[i]);
-    let (rv, rp) = r.main.remaining;
+    // A run that did not settle has no finite tail estimate: count it as
+    // wholly uncertain (100 %) rather than print infinity (null in JSON).
+    let cap = |x: f64| if x.is_finite() { x.min(1.0) } else { 1.0 };
+    let (rv, rp) = (cap(r.main.remaining.0), cap(r.main.remaining.1));
     let transient = triple(scene, m, [rv * m[0].abs(), rp * m[1].abs()]);
     // Left after extrapolation: in n, the spread of the two first-order
     // extrapolations over 2^2 - 1 (they differ at second order); with one
