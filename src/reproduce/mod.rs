@@ -145,8 +145,8 @@ fn trim(s: String) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
-/// A number with four significant digits (trailing zeros dropped).
-pub fn g(v: f64) -> String {
+/// A number with `digits` significant digits (trailing zeros dropped).
+fn significant(v: f64, digits: i32) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }
@@ -155,28 +155,22 @@ pub fn g(v: f64) -> String {
     }
     let a = v.abs();
     if (1e-3..1e4).contains(&a) {
-        let d = (3 - a.log10().floor() as i32).max(0) as usize;
+        let d = (digits - 1 - a.log10().floor() as i32).max(0) as usize;
         trim(format!("{v:.d$}"))
     } else {
-        format!("{v:.3e}")
+        let d = (digits - 1) as usize;
+        format!("{v:.d$e}")
     }
+}
+
+/// A number with four significant digits (trailing zeros dropped).
+pub fn g(v: f64) -> String {
+    significant(v, 4)
 }
 
 /// A number with two significant digits (for errors; trailing zeros dropped).
 pub fn g2(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    if (1e-3..1e4).contains(&a) {
-        let d = (1 - a.log10().floor() as i32).max(0) as usize;
-        trim(format!("{v:.d$}"))
-    } else {
-        format!("{v:.1e}")
-    }
+    significant(v, 2)
 }
 
 /// `value ± error`.
