@@ -21,14 +21,8 @@ pub const COLUMNS: [&str; 13] = [
     "converged",
 ];
 
-const AVERAGES: [&str; 6] = [
-    "velocity",
-    "velocity_y",
-    "power",
-    "efficiency",
-    "cycles_run",
-    "converged",
-];
+/// The cycle-average columns: the tail of [`COLUMNS`].
+const AVERAGES: &[&str] = COLUMNS.split_at(7).1;
 
 /// One row per point: varied values, status, and the cycle averages when
 /// the point succeeded (absent otherwise, never null).
@@ -55,7 +49,7 @@ pub fn sweep_rows(view: &SweepView) -> Vec<Value> {
                 if let Some(c) = job.result.as_ref().and_then(|r| r.get("cycle_averages")) {
                     for k in AVERAGES {
                         if let Some(v) = c.get(k) {
-                            row.insert(k.into(), v.clone());
+                            row.insert((*k).into(), v.clone());
                         }
                     }
                 }

@@ -443,16 +443,26 @@ impl Service {
 
     /// A job as it stands: the stored record with live progress laid over.
     pub fn job(&self, id: &str) -> Result<JobRecord, ApiError> {
+        // Live state first: a job that ends meanwhile is final in the store.
         let overlay = self.live().get(id).map(|l| (l.status, l.progress));
-        let mut rec = self
+        let rec = self
             .store
             .get_job(id)?
             .ok_or_else(|| ApiError::not_found("job", id))?;
-        if let (false, Some((status, progress))) = (rec.status.is_final(), overlay) {
-            rec.status = status;
-            rec.progress = progress;
-        }
-        Ok(rec)
+        Ok(lay_over(rec, overlay))
+    }
+
+    /// Stored records with live progress laid over, under one lock and
+    /// without reading each record again.
+    fn overlaid(&self, records: Vec<JobRecord>) -> Vec<JobRecord> {
+        let live = self.live();
+        records
+            .into_iter()
+            .map(|rec| {
+                let overlay = live.get(&rec.id).map(|l| (l.status, l.progress));
+                lay_over(rec, overlay)
+            })
+            .collect()
     }
 
     /// Cancels a queued or running job; 409 if it has already ended.
@@ -495,11 +505,10 @@ impl Service {
     ) -> Result<(Vec<JobRecord>, Option<String>), ApiError> {
         let mut out = Vec::with_capacity(page_size);
         let mut more = false;
-        for rec in self.store.list_jobs()? {
+        for rec in self.overlaid(self.store.list_jobs()?) {
             if token.is_some_and(|t| rec.id.as_str() <= t) {
                 continue;
             }
-            let rec = self.job(&rec.id).unwrap_or(rec);
             if status.is_some_and(|s| s != rec.status) {
                 continue;
             }
@@ -552,9 +561,8 @@ impl Service {
     /// Prometheus text exposition.
     pub fn metrics(&self) -> Result<String, ApiError> {
         let mut counts: HashMap<JobStatus, usize> = HashMap::new();
-        for rec in self.store.list_jobs()? {
-            let status = self.job(&rec.id).map_or(rec.status, |r| r.status);
-            *counts.entry(status).or_default() += 1;
+        for rec in self.overlaid(self.store.list_jobs()?) {
+            *counts.entry(rec.status).or_default() += 1;
         }
         let sweeps = self.store.list_sweeps()?.len();
         let mut out =
@@ -579,6 +587,15 @@ impl Service {
         ));
         Ok(out)
     }
+}
+
+/// A stored record with the live status and progress of an unfinished job.
+fn lay_over(mut rec: JobRecord, overlay: Option<(JobStatus, Progress)>) -> JobRecord {
+    if let (false, Some((status, progress))) = (rec.status.is_final(), overlay) {
+        rec.status = status;
+        rec.progress = progress;
+    }
+    rec
 }
 
 fn drive_amplitude(d: &DriveInput) -> Option<f64> {
