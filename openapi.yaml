@@ -444,7 +444,7 @@ paths:
       description: |
         JSON by default. `?format=csv`, or `Accept: text/csv` without a
         `format` parameter, gives the rows as CSV: the header line
-        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged`
+        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged`
         then one line per point in `index` order, with an empty cell where a
         value is absent (a point not yet succeeded has no averages; a
         torque given by angle has no amplitude; a heave has no
@@ -470,7 +470,7 @@ paths:
                 type: string
                 description: One header line, then one line per point (see above).
               example: |
-                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged
+                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged
                 0,job-00062a1f3c9e100003,succeeded,2,,60,1.5,-0.04081,1.2e-7,9.564,0.000753,9,true
                 1,job-00062a1f3c9e100004,running,3,,60,1.5,,,,,,
                 2,job-00062a1f3c9e100005,queued,4,,60,1.5,,,,,,
@@ -944,7 +944,7 @@ components:
     PhysicalReport:
       type: object
       description: Dimensional values of the reported cycle averages, for a spec in physical units.
-      required: [sp, drag_ratio, xi_perp_pn_s_um2, xi_par_pn_s_um2, omega_rad_s, velocity_um_s, velocity_y_um_s, power_pw]
+      required: [sp, drag_ratio, xi_perp_pn_s_um2, xi_par_pn_s_um2, omega_rad_s, velocity_um_s, velocity_x_um_s, velocity_y_um_s, power_pw]
       additionalProperties: true
       properties:
         sp: {type: number, description: "Sperm number derived from the physical values."}
@@ -952,8 +952,9 @@ components:
         xi_perp_pn_s_um2: {type: number, description: "Transverse drag per length, pN s / um^2."}
         xi_par_pn_s_um2: {type: number, description: "Longitudinal drag per length, pN s / um^2."}
         omega_rad_s: {type: number, description: "Angular frequency, rad/s."}
-        velocity_um_s: {type: number, description: "Mean swimming velocity, um/s (negative towards the driven end)."}
-        velocity_y_um_s: {type: number, description: "Mean transverse velocity, um/s."}
+        velocity_um_s: {type: number, description: "Swimming velocity along the mean axis, um/s (negative towards the driven end)."}
+        velocity_x_um_s: {type: number, description: "Lab-frame x-velocity of the centroid, um/s."}
+        velocity_y_um_s: {type: number, description: "Lab-frame y-velocity of the centroid, um/s."}
         power_pw: {type: number, description: "Mean drive power, pW."}
     DriveSpec:
       description: How the filament is driven at s = 0 (DESIGN.md section 2); selected by `kind`.
@@ -1250,13 +1251,22 @@ components:
         units): Richardson extrapolation from companion runs at twice the
         steps (order 2) and twice and half the links (order 1), plus the
         change still to come from the geometric decay of cycle differences.
-      required: [reported, velocity, power, efficiency, time, transient, extrapolated, extrapolated_error]
+      required: [reported, velocity, power, efficiency, time, transient, extrapolated, extrapolated_error, raw, raw_error]
       additionalProperties: true
       properties:
         reported:
           type: string
           enum: [raw, extrapolated]
-          description: Which values cycle_averages reports; tolerance-driven runs report the extrapolated ones.
+          description: Which values cycle_averages reports. `extrapolated` (the main run plus the Richardson corrections) unless the extrapolation cannot be trusted, when `reason` says why.
+        reason:
+          type: string
+          description: Why the raw values are reported (a run that did not settle, an observed order of convergence far from 1 in beads or 2 in steps, differences that change sign).
+        order_beads:
+          type: number
+          description: Observed order of convergence of the velocity in the number of links (expected 1), when the differences are above the settling noise.
+        order_steps:
+          type: number
+          description: Observed order of convergence of the velocity in steps per cycle (expected 2), when the differences are above the settling noise.
         velocity: {type: number, description: "Total estimated error of the velocity, lengths per cycle."}
         power: {type: number, description: "Total estimated error of the power."}
         efficiency: {type: number, description: "Total estimated error of the efficiency."}
@@ -1266,6 +1276,7 @@ components:
         extrapolated: {$ref: '#/components/schemas/Triple'}
         extrapolated_error: {$ref: '#/components/schemas/Triple'}
         raw: {$ref: '#/components/schemas/Triple'}
+        raw_error: {$ref: '#/components/schemas/Triple'}
     Resolution:
       type: object
       description: The resolution a tolerance-driven run chose (spec with tolerance and no beads or steps_per_cycle).
@@ -1286,7 +1297,7 @@ components:
       required: [role, beads, steps_per_cycle, cycles_run, run_time_s]
       additionalProperties: true
       properties:
-        role: {type: string, enum: [time, space, space_coarse], description: "What the companion varies."}
+        role: {type: string, enum: [time, time_coarse, space, space_coarse], description: "What the companion varies: twice (time) or half (time_coarse) the steps per cycle, twice (space) or half (space_coarse) the links."}
         beads: {type: integer, description: "Its beads."}
         steps_per_cycle: {type: integer, description: "Its steps per cycle."}
         cycles_run: {type: integer, description: "Its cycles."}
@@ -1317,33 +1328,39 @@ components:
     CycleAverage:
       type: object
       description: Averages over one drive period.
-      required: [velocity, velocity_y, power, efficiency]
+      required: [velocity, velocity_x, velocity_y, power, efficiency]
       additionalProperties: true
       properties:
         velocity:
           type: number
-          description: Centroid x-displacement over the cycle, filament lengths per cycle (negative towards the driven end).
+          description: Swimming velocity, the centroid's displacement over the cycle projected on the filament's mean principal axis over that cycle (pointing from the driven end to the free end), filament lengths per cycle; negative towards the driven end. Does not depend on the orientation the start left.
+        velocity_x:
+          type: number
+          description: Lab-frame centroid x-displacement over the cycle, filament lengths per cycle.
         velocity_y:
           type: number
-          description: Centroid y-displacement over the cycle, filament lengths per cycle.
+          description: Lab-frame centroid y-displacement over the cycle, filament lengths per cycle.
         power:
           type: number
           description: Mean power of the drive, units of k^2 / (xi_perp L^5).
         efficiency:
           type: number
-          description: xi_par L U^2 / <P>, U the mean velocity in absolute units; dimensionless.
+          description: xi_par L U^2 / <P>, U the swimming velocity per unit time (velocity per cycle over the period); dimensionless.
     CycleAverages:
       type: object
       description: Averages of the last cycle, and how the run ended.
-      required: [velocity, velocity_y, power, efficiency, cycles_run, converged, axis_angle, velocity_axis]
+      required: [velocity, velocity_x, velocity_y, power, efficiency, cycles_run, converged, axis_angle]
       additionalProperties: true
       properties:
         velocity:
           type: number
-          description: Centroid x-velocity, filament lengths per cycle (negative towards the driven end).
+          description: Swimming velocity, the centroid's displacement over the last cycle projected on the filament's mean principal axis over that cycle (pointing from the driven end to the free end), filament lengths per cycle; negative towards the driven end. Does not depend on the orientation the start left. With the error estimate (the default) the extrapolated value unless error_estimate.reported says raw; velocity_x, velocity_y and axis_angle are always the main run's.
+        velocity_x:
+          type: number
+          description: Lab-frame centroid x-displacement over the cycle, filament lengths per cycle.
         velocity_y:
           type: number
-          description: Centroid y-velocity, filament lengths per cycle.
+          description: Lab-frame centroid y-displacement over the cycle, filament lengths per cycle.
         power:
           type: number
           description: Mean drive power, units of k^2 / (xi_perp L^5).
@@ -1359,10 +1376,7 @@ components:
           description: Whether the averages settled to `tolerance` (and, for a torque given by angle, the angle matched) before `cycles` ran out.
         axis_angle:
           type: number
-          description: Mean angle of the filament's principal axis to the x axis over the last cycle, radians.
-        velocity_axis:
-          type: number
-          description: Centroid velocity along that axis, filament lengths per cycle.
+          description: Mean angle of the filament's principal axis (pointing from the driven end to the free end) to the x axis over the last cycle, radians.
     Numerics:
       type: object
       description: How the answer was computed.
@@ -1538,10 +1552,16 @@ components:
           description: xi_perp / xi_par of the point, dimensionless.
         velocity:
           type: number
-          description: Centroid x-velocity, filament lengths per cycle.
+          description: Swimming velocity along the filament's mean axis, filament lengths per cycle (negative towards the driven end).
+        velocity_x:
+          type: number
+          description: Lab-frame centroid x-velocity, filament lengths per cycle.
         velocity_y:
           type: number
-          description: Centroid y-velocity, filament lengths per cycle.
+          description: Lab-frame centroid y-velocity, filament lengths per cycle.
+        axis_angle:
+          type: number
+          description: Mean principal-axis angle over the last cycle, radians.
         power:
           type: number
           description: Mean drive power, units of k^2 / (xi_perp L^5).

@@ -37,7 +37,7 @@ from typing import Any, Callable, Dict, List, Optional
 DEFAULT_URL = "http://127.0.0.1:8080"
 FINAL = ("succeeded", "failed", "cancelled")
 CSV_HEADER = ("index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,"
-              "velocity,velocity_y,power,efficiency,cycles_run,converged")
+              "velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged")
 
 
 class ApiError(Exception):
@@ -164,8 +164,8 @@ def selftest() -> None:
     assert progress_line({"progress": {"done": 12, "total": 40}}) == "\r12/40 points done"
     assert progress_line({}) == "\r0/? points done"
     text = (CSV_HEADER + "\n"
-            "0,j0,succeeded,2,,60,1.5,-0.0408,1e-7,9.56,0.000753,9,true\n"
-            "1,j1,running,3,,60,1.5,,,,,,\n")
+            "0,j0,succeeded,2,,60,1.5,-0.0408,-0.0406,0.004,0.1,9.56,0.000753,9,true\n"
+            "1,j1,running,3,,60,1.5,,,,,,,,\n")
     rows = parse_csv(text)
     assert len(rows) == 2 and rows[0]["job_id"] == "j0" and rows[0]["converged"] == "true"
     assert rows[0]["amplitude"] is None and float(rows[0]["velocity"] or "nan") == -0.0408

@@ -191,7 +191,9 @@ fn run_spec_file_gives_the_full_result() {
     // Cycle averages.
     let velocity = num(&v, "cycle_averages.velocity");
     let power = num(&v, "cycle_averages.power");
+    num(&v, "cycle_averages.velocity_x");
     num(&v, "cycle_averages.velocity_y");
+    num(&v, "cycle_averages.axis_angle");
     num(&v, "cycle_averages.efficiency");
     let cycles_run = field(&v, "cycle_averages.cycles_run")
         .as_u64()

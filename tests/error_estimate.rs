@@ -1,67 +1,111 @@
-//! The error estimate is honest: on a matrix of 12 scenes (heave and
-//! torque, Sp 1 to 30, amplitudes 0.01 to 0.5), the estimated error of the
-//! velocity bounds the true error, measured against a reference run at 4x
-//! finer dt and 2x more beads, in at least 11 of 12, and overestimates it by
-//! no more than 10x in at least 10 of 12. A tolerance-driven spec with no
+//! The error estimate is honest. On a matrix of scenes (heave and torque,
+//! Sp 1 to 30, amplitudes 0.01 to 0.6, torque by angle at 60 degrees), the
+//! estimated error of the reported velocity (the extrapolated value unless
+//! the estimate says why not) bounds its true error, measured against the
+//! extrapolated value of a run with 4x the links and 4x the steps, and
+//! overstates it no more than 10x. A tolerance-driven spec with no
 //! resolution fields meets its tolerance against a fine reference.
 
 mod common;
 use common::scene;
 use filament::sim::estimate::Parallel;
+use filament::sim::model::default_steps_per_cycle;
 use filament::sim::{run, solve};
 use serde_json::{json, Value};
 
-fn matrix() -> Vec<Value> {
-    let heave = |sp: f64, a: f64| json!({"kind": "heave", "amplitude": a, "sp": sp});
-    let torque = |sp: f64, b: f64| json!({"kind": "torque", "amplitude": b, "sp": sp});
-    vec![
-        heave(1.0, 0.1),
-        heave(2.0, 0.01),
-        heave(4.0, 0.1),
-        heave(4.0, 0.5),
-        heave(8.0, 0.01),
-        heave(12.0, 0.25),
-        heave(20.0, 0.1),
-        heave(30.0, 0.05),
-        torque(2.0, 0.5),
-        torque(4.0, 2.0),
-        torque(8.0, 4.0),
-        torque(16.0, 5.0),
-    ]
+fn heave(sp: f64, a: f64) -> Value {
+    json!({"drive": {"kind": "heave", "amplitude": a}, "sp": sp})
+}
+fn torque(sp: f64, b: f64) -> Value {
+    json!({"drive": {"kind": "torque", "amplitude": b}, "sp": sp})
+}
+fn torque_angle(sp: f64, deg: f64) -> Value {
+    json!({"drive": {"kind": "torque", "max_angle_deg": deg}, "sp": sp})
 }
 
-fn spec(d: &Value, beads: usize, steps: usize) -> Value {
-    json!({"drive": {"kind": d["kind"], "amplitude": d["amplitude"]}, "sp": d["sp"],
-           "beads": beads, "steps_per_cycle": steps, "tolerance": 1e-6, "cycles": 2000,
-           "start": "linear"})
+fn at(d: &Value, beads: usize, steps: usize, tolerance: f64) -> Value {
+    let mut s = d.clone();
+    s["beads"] = json!(beads);
+    s["steps_per_cycle"] = json!(steps);
+    s["tolerance"] = json!(tolerance);
+    s["cycles"] = json!(3000);
+    s["start"] = json!("linear");
+    s
+}
+
+/// Runs each scene at 30 + 2 Sp beads and 100 steps per cycle (half the
+/// default at Sp < 2, where fewer steps leave BDF2's asymptotic range) and checks
+/// that its estimated velocity error is between 1x and 10x the true error
+/// against a run with 4x the links and 4x the steps (its own reported,
+/// extrapolated value).
+fn check_scenes(scenes: &[Value]) {
+    let mut failures = Vec::new();
+    for d in scenes {
+        let sp = d["sp"].as_f64().unwrap_or_default();
+        let beads = 30 + 2 * sp as usize;
+        let steps = (default_steps_per_cycle(sp) / 2).max(100);
+        let e = solve(&scene(at(d, beads, steps, 1e-6)), &|_| true, Parallel::Yes).expect("run");
+        let fine = at(d, 4 * (beads - 1) + 1, 4 * steps, 1e-7);
+        let r = solve(&scene(fine), &|_| true, Parallel::Yes).expect("reference");
+        let est = e.error_estimate.expect("estimate");
+        let ref_est = r.error_estimate.expect("reference estimate");
+        let v = e.run.cycle_averages.velocity;
+        let truth = (v - r.run.cycle_averages.velocity).abs();
+        let ratio = est.velocity / truth;
+        eprintln!(
+            "{d}: {beads} beads: reported {:?} ({}), orders n {:?} dt {:?}: estimated {:.3e}, true {:.3e} (the reference's own estimate {:.1e}), ratio {ratio:.2}",
+            est.reported,
+            est.reason.as_deref().unwrap_or("-"),
+            est.order_beads,
+            est.order_steps,
+            est.velocity / v.abs(),
+            truth / v.abs(),
+            ref_est.velocity / v.abs(),
+        );
+        if !(1.0..=10.0).contains(&ratio) {
+            failures.push(format!("{d}: ratio {ratio:.2}"));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "estimate not within 1x to 10x of the true error: {failures:#?}"
+    );
 }
 
 #[test]
-fn estimated_velocity_error_bounds_the_true_error() {
-    let mut bounded = 0;
-    let mut tight = 0;
-    let rows = matrix();
-    for d in &rows {
-        let sp = d["sp"].as_f64().unwrap_or_default();
-        let beads = 30 + 2 * sp as usize;
-        let est = solve(&scene(spec(d, beads, 100)), &|_| true, Parallel::Yes).expect("run");
-        let reference = run(&scene(spec(d, 2 * (beads - 1) + 1, 400))).expect("reference");
-        let e = est.error_estimate.expect("estimate").velocity;
-        let truth = (est.run.cycle_averages.velocity - reference.cycle_averages.velocity).abs();
-        let ratio = e / truth;
-        eprintln!("{d}: beads {beads}: estimated {e:.3e}, true {truth:.3e}, ratio {ratio:.2}");
-        bounded += usize::from(ratio >= 1.0);
-        tight += usize::from((1.0..=10.0).contains(&ratio));
-    }
-    eprintln!("bounded {bounded}/12, within 10x {tight}/12");
-    assert!(
-        bounded >= 11,
-        "estimate bounds the true error in only {bounded} of 12"
-    );
-    assert!(
-        tight >= 10,
-        "estimate within 10x of the true error in only {tight} of 12"
-    );
+fn small_and_moderate_amplitudes() {
+    check_scenes(&[
+        heave(1.0, 0.1),
+        heave(2.0, 0.01),
+        heave(4.0, 0.1),
+        heave(8.0, 0.01),
+        torque(2.0, 0.5),
+        torque(8.0, 4.0),
+    ]);
+}
+
+#[test]
+fn high_sperm_numbers() {
+    check_scenes(&[heave(20.0, 0.1), heave(30.0, 0.05), torque(16.0, 5.0)]);
+}
+
+#[test]
+fn large_heave_amplitudes_at_sp4() {
+    check_scenes(&[heave(4.0, 0.4), heave(4.0, 0.5), heave(4.0, 0.6)]);
+}
+
+#[test]
+fn torque_by_angle_at_60_degrees() {
+    check_scenes(&[
+        torque_angle(2.0, 60.0),
+        torque_angle(3.0, 60.0),
+        torque_angle(4.0, 60.0),
+    ]);
+}
+
+#[test]
+fn large_heave_amplitude_at_high_sp() {
+    check_scenes(&[heave(12.0, 0.25), heave(16.0, 0.25), heave(20.0, 0.25)]);
 }
 
 #[test]

@@ -6,10 +6,47 @@
 //! Resolution: n = 120 (1 + 0.3 Sp) beads (the paper's model converges at
 //! first order in 1/n), 200 steps per cycle (time error ~1e-3), started
 //! from the linear periodic shape, tolerance 1e-5.
+//!
+//! With every default (a spec of drive and Sp only), the reported velocity
+//! is the error estimate's extrapolation and is within 0.2 % of the exact
+//! theory at Sp 1.5 to 16; the true nonlinear departure at h0 = 0.01 is
+//! itself up to 0.08 % (at Sp 16), so this leaves about 0.1 % of
+//! numerical error.
 
 mod common;
-use common::{accurate_beads, heave_theory, rel, run_ok};
+use common::{accurate_beads, heave_theory, rel, run_ok, scene};
+use filament::sim::estimate::{Parallel, Reported};
+use filament::sim::solve;
 use serde_json::json;
+
+#[test]
+fn defaults_report_the_theory_within_0_2_percent() {
+    let mut worst: f64 = 0.0;
+    for sp in [1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0] {
+        let th = heave_theory(sp, 0.01, 1.5);
+        let spec = json!({"drive": {"kind": "heave", "amplitude": 0.01}, "sp": sp});
+        let e = solve(&scene(spec), &|_| true, Parallel::Yes).expect("default run");
+        let est = e.error_estimate.as_ref().expect("estimate by default");
+        let v = e.run.cycle_averages.velocity;
+        let ev = rel(v, th.velocity);
+        eprintln!(
+            "Sp {sp:5}: velocity {v:.6e} vs theory {:.6e} ({ev:+.5}), reported {:?} {}, estimated {:.1e} relative, raw {:+.5}",
+            th.velocity,
+            est.reported,
+            est.reason.as_deref().unwrap_or(""),
+            est.velocity / v.abs(),
+            rel(est.raw.velocity, th.velocity)
+        );
+        assert_eq!(est.reported, Reported::Extrapolated, "Sp {sp}: {est:?}");
+        assert!(
+            ev.abs() < 2e-3,
+            "Sp {sp}: velocity {v} vs theory {} (rel {ev:+.5}), expected within 0.2 %",
+            th.velocity
+        );
+        worst = worst.max(ev.abs());
+    }
+    eprintln!("worst relative deviation {worst:.5}");
+}
 
 #[test]
 fn implicit_matches_linear_theory_within_one_percent() {

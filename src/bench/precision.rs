@@ -80,7 +80,7 @@ fn measure(scene: &Scene) -> Result<Estimated, String> {
 
 fn row(integrator: &'static str, e: &Estimated, reference: f64) -> Result<Row, String> {
     let est = e.error_estimate.as_ref().ok_or("no error estimate")?;
-    let v = e.run.cycle_averages.velocity;
+    let v = est.raw.velocity;
     let companions: f64 = e
         .run
         .numerics
@@ -97,7 +97,7 @@ fn row(integrator: &'static str, e: &Estimated, reference: f64) -> Result<Row, S
         total_time: e.run.numerics.run_time_s + companions,
         velocity: v,
         true_error: rel(v),
-        estimated: est.velocity / v.abs(),
+        estimated: est.raw_error.velocity / v.abs(),
         extrapolated: est.extrapolated.velocity,
         extrapolated_true: rel(est.extrapolated.velocity),
         extrapolated_estimated: est.extrapolated_error.velocity / est.extrapolated.velocity.abs(),

@@ -6,7 +6,7 @@ use super::runner::{Job, Measured, Outcome};
 use super::{g, g2, pct, pm, Ctx, Mode, Row, Section, Verdict};
 use crate::plot::{Axis, Curve, Figure, Style};
 use crate::sim::estimate::MAX_ESTIMATED_BEADS;
-use crate::sim::model::default_beads;
+use crate::sim::model::{default_beads, default_steps_per_cycle};
 use crate::sim::observe::Waveform;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, LinearShape};
 use nalgebra::Complex;
@@ -83,18 +83,23 @@ fn hard(h0: f64, sp: f64) -> bool {
     (h0 >= 0.25 && sp >= 12.0) || (h0 >= 0.8 && sp >= 6.0)
 }
 
-/// Below this Sp the motion is nearly reciprocal: the net displacement is a
-/// small difference of large strokes, and its time-step error at 200 steps
-/// per cycle is 5 % at Sp 0.5 and 1.2 % at Sp 0.8 (0.15 % at Sp 1), so these
-/// scenes take four times the steps too.
-const LOW_SP: f64 = 1.0;
-
-/// (beads, steps per cycle) of a scene.
+/// (beads, steps per cycle) of a scene. Below Sp 2 the steps follow the
+/// implicit integrator's default rule (`model::default_steps_per_cycle`:
+/// a step at most half the slowest bending mode's relaxation time, else
+/// BDF2 leaves its asymptotic range and the extrapolation is not trusted);
+/// the quick mode takes half of it.
 fn resolution(mode: Mode, sp: f64, hard: bool) -> (usize, usize) {
-    let factor = if hard || sp < LOW_SP { 4 } else { 1 };
+    let factor = if hard { 4 } else { 1 };
+    let small_sp = default_steps_per_cycle(sp);
     match mode {
-        Mode::Quick => (((4.0 * sp).ceil() as usize + 21).min(141), 100 * factor),
-        Mode::Full => (default_beads(sp).min(MAX_ESTIMATED_BEADS), 200 * factor),
+        Mode::Quick => (
+            ((4.0 * sp).ceil() as usize + 21).min(141),
+            (100 * factor).max(small_sp / 2),
+        ),
+        Mode::Full => (
+            default_beads(sp).min(MAX_ESTIMATED_BEADS),
+            (200 * factor).max(small_sp),
+        ),
     }
 }
 
@@ -177,14 +182,19 @@ fn slope(a: (f64, f64), b: (f64, f64)) -> f64 {
 /// and its neighbours (the sample itself at an end of the range).
 fn peak(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     let k = (0..points.len()).max_by(|&i, &j| points[i].1.total_cmp(&points[j].1))?;
-    // A parabola through samples far apart overshoots: only when the
-    // neighbours are within a factor 1.6 in x.
+    Some(refine_max(points, k))
+}
+
+/// The maximum near sample `k`, by a parabola in ln x through it and its
+/// neighbours. A parabola through samples far apart overshoots: only when
+/// the neighbours are within a factor 1.6 in x.
+fn refine_max(points: &[(f64, f64)], k: usize) -> (f64, f64) {
     if k == 0
         || k + 1 == points.len()
         || points[k].0 / points[k - 1].0 > 1.6
         || points[k + 1].0 / points[k].0 > 1.6
     {
-        return Some(points[k]);
+        return points[k];
     }
     let (x0, x1, x2) = (points[k - 1].0.ln(), points[k].0.ln(), points[k + 1].0.ln());
     let (y0, y1, y2) = (points[k - 1].1, points[k].1, points[k + 1].1);
@@ -192,12 +202,37 @@ fn peak(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     let d12 = (y2 - y1) / (x2 - x1);
     let a = (d12 - d01) / (x2 - x0);
     if a >= 0.0 {
-        return Some(points[k]);
+        return points[k];
     }
     let b = d01 - a * (x0 + x1);
     let xm = (-b / (2.0 * a)).clamp(x0, x2);
     let ym = y1 + d01 * (xm - x1) + a * (xm - x0) * (xm - x1);
-    Some((xm.exp(), ym))
+    (xm.exp(), ym)
+}
+
+/// A sample (x, y).
+type Point = (f64, f64);
+
+/// The first interior local maximum of the samples and the first local
+/// minimum after it, each refined by a parabola ([`refine_max`]).
+fn max_then_min(points: &[Point]) -> (Option<Point>, Option<Point>) {
+    let y = |i: usize| points[i].1;
+    let interior = 1..points.len().saturating_sub(1);
+    let Some(k) = interior
+        .clone()
+        .find(|&i| y(i) > y(i - 1) && y(i) >= y(i + 1))
+    else {
+        return (None, None);
+    };
+    let negated: Vec<(f64, f64)> = points.iter().map(|&(x, v)| (x, -v)).collect();
+    let min = interior
+        .filter(|&j| j > k && y(j) < y(j - 1) && y(j) <= y(j + 1))
+        .map(|j| {
+            let (x, v) = refine_max(&negated, j);
+            (x, -v)
+        })
+        .next();
+    (Some(refine_max(points, k)), min)
 }
 
 /// Successful runs of `xs`, with their x.
@@ -669,9 +704,7 @@ fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
         .iter()
         .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, t.efficiency)))
         .collect::<Result<_, _>>()?;
-    if let (Some(pv), Some(pt), Some(pe), Some(pte)) =
-        (peak(&sim_v), peak(&theory), peak(&sim_eta), peak(&th_eta))
-    {
+    if let (Some(pv), Some(pt)) = (peak(&sim_v), peak(&theory)) {
         let last = pts[pts.len() - 1];
         let plateau = -last.1.velocity / pv.1;
         let th_last = -th_heave(last.0, SMALL, GAMMA)?.velocity / pt.1;
@@ -698,37 +731,9 @@ fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
                 "peak by a parabola in ln Sp through the three largest points".into()
             },
         });
-        let interior = pe.0 < 0.99 * last.0;
-        let th_hi = th_heave(1000.0, SMALL, GAMMA)?.efficiency;
-        let th_30 = th_heave(last.0, SMALL, GAMMA)?.efficiency;
-        rows.push(Row {
-            exp: 2,
-            claim: "Speed and efficiency have optima at different Sp, then plateaus".into(),
-            ours: if interior {
-                format!(
-                    "efficiency peak at Sp {} (theory {}), eta = {}; speed peak at Sp {}",
-                    g(pe.0),
-                    g(pte.0),
-                    g(pe.1),
-                    g(pv.0)
-                )
-            } else {
-                format!(
-                    "no efficiency optimum: eta rises up to the largest Sp ({} at Sp {}, theory {}); the theory's heave efficiency grows as Sp (eta(1000) / eta({}) = {})",
-                    g(pe.1),
-                    g(pe.0),
-                    g(th_30),
-                    g(last.0),
-                    g(th_hi / th_30)
-                )
-            },
-            verdict: Verdict::from(interior && (pe.0 / pv.0 - 1.0).abs() > 0.05),
-            note: if interior {
-                String::new()
-            } else {
-                "simulation and exact theory agree: with the drive's amplitude fixed, U ~ omega while <P> ~ omega^2 h0^2 L / Sp, so xi_par U^2 / <P> ~ Sp".into()
-            },
-        });
+        if sim_eta.len() >= 2 {
+            rows.extend(efficiency_rows(ctx, &sim_eta, &th_eta, pv.0)?);
+        }
     }
     Ok(Section {
         exp: 2,
@@ -744,6 +749,73 @@ fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
         csvs: vec!["velocity_sp.csv".into()],
         rows,
     })
+}
+
+/// The heave efficiency's rows of experiment 2: a local optimum near the
+/// speed's, the minimum after it, and then growth as Sp (no plateau), each
+/// with the exact theory's positions.
+fn efficiency_rows(
+    ctx: &Ctx,
+    sim: &[(f64, f64)],
+    theory: &[(f64, f64)],
+    speed_peak: f64,
+) -> Result<Vec<Row>, String> {
+    let (max, min) = max_then_min(sim);
+    let (th_max, th_min) = max_then_min(theory);
+    let at = |p: Option<(f64, f64)>| p.map_or("none".to_string(), |(x, _)| format!("Sp {}", g(x)));
+    let optimum = Row {
+        exp: 2,
+        claim: "Speed and efficiency have optima at different Sp".into(),
+        ours: match max {
+            Some((x, v)) => format!(
+                "local efficiency optimum at Sp {} (theory {}), eta = {}; then a minimum at {} (theory {}); speed peak at Sp {}",
+                g(x),
+                at(th_max),
+                g(v),
+                at(min),
+                at(th_min),
+                g(speed_peak)
+            ),
+            None => format!("no local efficiency optimum on the grid (theory: {})", at(th_max)),
+        },
+        verdict: Verdict::from(max.is_some_and(|(x, _)| (x / speed_peak - 1.0).abs() > 0.05)),
+        note: if ctx.mode == Mode::Quick {
+            "quick grid: the optimum is located coarsely".into()
+        } else {
+            "optimum and minimum by parabolas in ln Sp through the neighbouring points".into()
+        },
+    };
+    // Local exponent d ln eta / d ln Sp between the two largest Sp.
+    let exponent = |p: &[(f64, f64)]| {
+        let [a, b] = [p[p.len() - 2], p[p.len() - 1]];
+        (b.1 / a.1).ln() / (b.0 / a.0).ln()
+    };
+    let (k, th_hi) = (sim.len(), th_heave(1000.0, SMALL, GAMMA)?);
+    let last = sim[k - 1];
+    let th_last = th_heave(last.0, SMALL, GAMMA)?.efficiency;
+    let th_pair: Vec<(f64, f64)> = [sim[k - 2].0, last.0]
+        .iter()
+        .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, t.efficiency)))
+        .collect::<Result<_, _>>()?;
+    let plateau = Row {
+        exp: 2,
+        claim: "... then the efficiency relaxes to a plateau".into(),
+        ours: format!(
+            "no plateau: eta grows as Sp after the minimum, local exponent {} between Sp {} and {} (theory {}); eta(Sp {}) = {} (theory {}), theory eta(1000) / eta({}) = {}",
+            g(exponent(sim)),
+            g(sim[k - 2].0),
+            g(last.0),
+            g(exponent(&th_pair)),
+            g(last.0),
+            g(last.1),
+            g(th_last),
+            g(last.0),
+            g(th_hi.efficiency / th_last)
+        ),
+        verdict: Verdict::from(exponent(sim).abs() < 0.2),
+        note: "simulation and exact theory agree: with the drive's amplitude fixed, U ~ omega while <P> ~ omega^2 h0^2 L / Sp, so xi_par U^2 / <P> ~ Sp".into(),
+    };
+    Ok(vec![optimum, plateau])
 }
 
 // ------------------------------------------------------------- 3. Y(Sp)

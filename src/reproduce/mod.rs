@@ -13,9 +13,9 @@
 //! error | agrees or differs.
 //!
 //! Every scene runs with its error estimate (`estimate`); the number
-//! reported is the Richardson-extrapolated one with the estimated error of
-//! that extrapolation (the raw main-run values and their errors are in the
-//! CSVs). Resolutions: the full run takes the default bead count
+//! reported is the one the result reports (the Richardson-extrapolated one
+//! with the estimated error of that extrapolation, unless the estimate says
+//! why not; the raw main-run values and their errors are in the CSVs). Resolutions: the full run takes the default bead count
 //! (`model::default_beads`, sized for 1 % on its own) and 200 steps per
 //! cycle (800 for large amplitudes at high Sp, where the end angle nears
 //! 90 degrees and the time error grows); `--quick` takes about 4 Sp + 21

@@ -6,9 +6,10 @@
 //! through `estimate::solve(.., Parallel::No)`, so its companion runs stay on
 //! the task's own thread instead of nesting more parallelism.
 //!
-//! What is reported for a run (`Measured`) is the Richardson-extrapolated
-//! value of the error estimate with the estimated error of that
-//! extrapolation; the main run's own (raw) value and its error are kept
+//! What is reported for a run (`Measured`) is what the result reports:
+//! the Richardson-extrapolated value of the error estimate with the
+//! estimated error of that extrapolation, unless the estimate found it
+//! untrustworthy; the main run's own (raw) value and its error are kept
 //! beside it for the CSVs.
 
 use crate::sim::estimate::{solve, Estimated, Parallel};
@@ -139,31 +140,32 @@ fn measured(e: &Estimated, wall_s: f64, max_cycles: usize) -> Measured {
         .companion_runs
         .iter()
         .all(|r| r.cycles_run < max_cycles);
-    let (x, xe, raw_err) = match &e.error_estimate {
-        Some(est) => (est.extrapolated, est.extrapolated_error, est.velocity),
-        None => (
+    let none = crate::sim::estimate::Triple {
+        velocity: f64::INFINITY,
+        power: f64::INFINITY,
+        efficiency: f64::INFINITY,
+    };
+    let (err, raw_velocity, raw_err) = match &e.error_estimate {
+        Some(est) => (
             crate::sim::estimate::Triple {
-                velocity: c.velocity,
-                power: c.power,
-                efficiency: c.efficiency,
+                velocity: est.velocity,
+                power: est.power,
+                efficiency: est.efficiency,
             },
-            crate::sim::estimate::Triple {
-                velocity: f64::INFINITY,
-                power: f64::INFINITY,
-                efficiency: f64::INFINITY,
-            },
-            f64::INFINITY,
+            est.raw.velocity,
+            est.raw_error.velocity,
         ),
+        None => (none, c.velocity, f64::INFINITY),
     };
     Measured {
-        velocity: x.velocity,
-        velocity_err: xe.velocity,
-        raw_velocity: c.velocity,
+        velocity: c.velocity,
+        velocity_err: err.velocity,
+        raw_velocity,
         raw_velocity_err: raw_err,
-        power: x.power,
-        power_err: xe.power,
-        efficiency: x.efficiency,
-        efficiency_err: xe.efficiency,
+        power: c.power,
+        power_err: err.power,
+        efficiency: c.efficiency,
+        efficiency_err: err.efficiency,
         end_angle_deg: e.run.drive.max_angle_deg,
         drive_amplitude: e.run.drive.amplitude,
         beads: e.run.numerics.beads,

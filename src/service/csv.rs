@@ -5,7 +5,7 @@ use crate::service::model::JobStatus;
 use serde_json::{json, Map, Value};
 
 /// Columns of the CSV, in order; every row object uses the same names.
-pub const COLUMNS: [&str; 13] = [
+pub const COLUMNS: [&str; 15] = [
     "index",
     "job_id",
     "status",
@@ -14,7 +14,9 @@ pub const COLUMNS: [&str; 13] = [
     "max_angle_deg",
     "drag_ratio",
     "velocity",
+    "velocity_x",
     "velocity_y",
+    "axis_angle",
     "power",
     "efficiency",
     "cycles_run",

@@ -67,12 +67,24 @@ pub struct Triple {
     pub efficiency: f64,
 }
 
+/// Which values `cycle_averages` reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reported {
+    /// The main run's own values (no trustworthy extrapolation).
+    Raw,
+    /// The main run plus the Richardson corrections in dt and n (the default).
+    Extrapolated,
+}
+
 /// The error estimate reported beside the cycle averages.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ErrorEstimate {
-    /// Which values `cycle_averages` reports: `raw` (the main run) or
-    /// `extrapolated` (tolerance-driven runs).
-    pub reported: &'static str,
+    /// Which values `cycle_averages` reports.
+    pub reported: Reported,
+    /// Why the raw values are reported although companions ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     /// Total estimated absolute error of the reported values (sum of the
     /// parts' magnitudes).
     pub velocity: f64,
@@ -89,9 +101,16 @@ pub struct ErrorEstimate {
     pub extrapolated: Triple,
     /// Estimated absolute error of the extrapolated values.
     pub extrapolated_error: Triple,
-    /// The main run's own values, when the extrapolated ones are reported.
+    /// The main run's own values and their estimated error.
+    pub raw: Triple,
+    pub raw_error: Triple,
+    /// Observed orders of convergence in n (expected 1) and in dt
+    /// (expected 2) of the velocity, when the differences are above the
+    /// runs' settling noise.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub raw: Option<Triple>,
+    pub order_beads: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub order_steps: Option<f64>,
 }
 
 /// Run time and resolution of one companion run.
@@ -142,7 +161,7 @@ impl Estimated {
         self.physical = scene
             .physical
             .as_ref()
-            .map(|p| p.report(c.velocity, c.velocity_y, c.power));
+            .map(|p| p.report(c.velocity, [c.velocity_x, c.velocity_y], c.power));
         self
     }
 }
@@ -183,14 +202,33 @@ fn companion_info(role: &'static str, r: &RunResult) -> CompanionRun {
 
 type Outcome = Result<RunResult, SimError>;
 
-/// The main run and its companions: twice the steps, twice the links (when
-/// they fit), half the links (when there are enough).
+/// The main run and its companions: twice the steps, half the steps (the
+/// implicit integrator only: the paper's may not be stable there), twice
+/// the links (when they fit), half the links (when there are enough).
 struct Runs {
     main: RunResult,
     time_fine: RunResult,
+    time_coarse: Option<RunResult>,
     space_fine: Option<RunResult>,
     space_coarse: Option<RunResult>,
 }
+
+impl Runs {
+    /// The companions with their roles, in the order they are reported.
+    fn companions(&self) -> impl Iterator<Item = (&'static str, &RunResult)> {
+        [
+            ("time", Some(&self.time_fine)),
+            ("time_coarse", self.time_coarse.as_ref()),
+            ("space", self.space_fine.as_ref()),
+            ("space_coarse", self.space_coarse.as_ref()),
+        ]
+        .into_iter()
+        .filter_map(|(role, r)| r.map(|r| (role, r)))
+    }
+}
+
+/// Fewest steps per cycle a coarse time companion runs at.
+const MIN_COARSE_STEPS: usize = 10;
 
 fn run_all(
     scene: &Scene,
@@ -206,34 +244,39 @@ fn run_all(
         })
     };
     let n = scene.beads;
-    let time_scene = companion(scene, n, 2 * scene.steps_per_cycle);
-    let fine =
-        (2 * (n - 1) < MAX_BEADS).then(|| companion(scene, 2 * (n - 1) + 1, scene.steps_per_cycle));
-    let coarse = (n >= 7).then(|| companion(scene, (n - 1) / 2 + 1, scene.steps_per_cycle));
+    let steps = scene.steps_per_cycle;
+    let time_scene = companion(scene, n, 2 * steps);
+    let implicit = scene.integrator == crate::sim::model::IntegratorKind::Implicit;
+    let time_coarse = (implicit && steps / 2 >= MIN_COARSE_STEPS && steps.is_multiple_of(2))
+        .then(|| companion(scene, n, steps / 2));
+    let fine = (2 * (n - 1) < MAX_BEADS).then(|| companion(scene, 2 * (n - 1) + 1, steps));
+    let coarse = (n >= 7).then(|| companion(scene, (n - 1) / 2 + 1, steps));
     let opt = |s: &Option<Scene>| s.as_ref().map(|s| run_with(s, &quiet)).transpose();
-    let (main, time_fine, space_fine, space_coarse): (Outcome, Outcome, _, _) = match parallel {
-        Parallel::Yes => {
-            let (m, (t, (f, c))) = rayon::join(
-                || run_with(scene, monitor),
-                || {
-                    rayon::join(
-                        || run_with(&time_scene, &quiet),
-                        || rayon::join(|| opt(&fine), || opt(&coarse)),
-                    )
-                },
-            );
-            (m, t, f, c)
-        }
-        Parallel::No => {
-            // A main run that fails ends the estimate at once.
-            let m = run_with(scene, monitor)?;
-            let t = run_with(&time_scene, &quiet);
-            (Ok(m), t, opt(&fine), opt(&coarse))
-        }
-    };
+    let (main, time_fine, time_coarse, space_fine, space_coarse): (Outcome, Outcome, _, _, _) =
+        match parallel {
+            Parallel::Yes => {
+                let ((m, tc), (t, (f, c))) = rayon::join(
+                    || rayon::join(|| run_with(scene, monitor), || opt(&time_coarse)),
+                    || {
+                        rayon::join(
+                            || run_with(&time_scene, &quiet),
+                            || rayon::join(|| opt(&fine), || opt(&coarse)),
+                        )
+                    },
+                );
+                (m, t, tc, f, c)
+            }
+            Parallel::No => {
+                // A main run that fails ends the estimate at once.
+                let m = run_with(scene, monitor)?;
+                let t = run_with(&time_scene, &quiet);
+                (Ok(m), t, opt(&time_coarse), opt(&fine), opt(&coarse))
+            }
+        };
     Ok(Runs {
         main: main?,
         time_fine: time_fine?,
+        time_coarse: time_coarse?,
         space_fine: space_fine?,
         space_coarse: space_coarse?,
     })
@@ -269,89 +312,234 @@ fn sum(parts: &[Triple]) -> Triple {
     })
 }
 
-/// The estimate from the runs (module docs); `extrapolated_reported`
-/// makes the extrapolated values the reported ones.
-fn assess(scene: &Scene, r: &Runs, extrapolated_reported: bool) -> ErrorEstimate {
+/// Relative change still to come of a run's (velocity, power), capped at
+/// 100 %: a run that did not settle has no finite tail estimate and counts
+/// as wholly uncertain rather than infinite (null in JSON).
+fn unsettled(r: &RunResult) -> [f64; 2] {
+    let cap = |x: f64| if x.is_finite() { x.min(1.0) } else { 1.0 };
+    [cap(r.remaining.0), cap(r.remaining.1)]
+}
+
+/// Accepted observed orders in n (expected 1) and in dt (expected 2).
+/// Richardson's step with the assumed order shrinks the error for any
+/// positive observed order when the convergence is monotone, and the
+/// estimate then adds the difference the observed order makes
+/// ([`order_mismatch`]); only orders this far off mean the runs are not in
+/// the asymptotic range at all.
+const ORDER_BEADS: (f64, f64) = (0.5, 3.0);
+const ORDER_STEPS: (f64, f64) = (0.5, 4.0);
+/// A difference counts as observed when it is this many times the two
+/// runs' settling noise.
+const OBSERVABLE: f64 = 5.0;
+
+/// How one quantity converges along a ladder of three runs whose
+/// resolution doubles from `coarse` to `main` to `fine`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ladder {
+    /// No ladder, or differences at the settling noise.
+    Unobserved,
+    /// The observed order.
+    Order(f64),
+    /// The differences change sign (not monotone): `coarse_diff` is
+    /// q_main - q_coarse.
+    SignChange { coarse_diff: f64 },
+}
+
+impl Ladder {
+    fn of(coarse: &RunResult, main: &RunResult, fine: &RunResult, i: usize) -> Ladder {
+        let (c, m, f) = (vp(coarse)[i], vp(main)[i], vp(fine)[i]);
+        let noise = |a: &RunResult, b: &RunResult| {
+            OBSERVABLE * m.abs() * (unsettled(a)[i] + unsettled(b)[i]).max(1e-12)
+        };
+        let (dc, df) = (m - c, f - m);
+        if dc.abs() <= noise(coarse, main) || df.abs() <= noise(main, fine) {
+            Ladder::Unobserved
+        } else if dc * df <= 0.0 {
+            Ladder::SignChange { coarse_diff: dc }
+        } else {
+            Ladder::Order((dc / df).log2())
+        }
+    }
+
+    fn order(self) -> Option<f64> {
+        match self {
+            Ladder::Order(p) => Some(p),
+            _ => None,
+        }
+    }
+
+    /// Why this ladder makes the extrapolation untrustworthy, if it does.
+    fn distrust(self, range: (f64, f64), what: &str) -> Option<String> {
+        match self {
+            Ladder::SignChange { .. } => {
+                Some(format!("the differences between {what} change sign"))
+            }
+            Ladder::Order(p) if !(range.0..=range.1).contains(&p) => Some(format!(
+                "observed order {p:.2} in {what} is outside [{}, {}]",
+                range.0, range.1
+            )),
+            _ => None,
+        }
+    }
+
+    /// The main run's error from this ladder: `assumed` is the estimate
+    /// from the assumed order; an observed lower order, or a sign change,
+    /// can only make it larger.
+    fn raw_error(self, assumed: f64, diff_fine: f64) -> f64 {
+        let observed = match self {
+            Ladder::Unobserved => 0.0,
+            Ladder::Order(p) => (diff_fine * 2f64.powf(p) / (2f64.powf(p) - 1.0)).abs(),
+            Ladder::SignChange { coarse_diff } => coarse_diff.abs(),
+        };
+        assumed.abs().max(observed)
+    }
+}
+
+/// The ladders of (velocity, power) in n and in dt.
+#[derive(Debug, Clone, Copy)]
+struct Ladders {
+    beads: [Ladder; 2],
+    steps: [Ladder; 2],
+}
+
+impl Ladders {
+    fn of(r: &Runs) -> Ladders {
+        let three = |c: Option<&RunResult>, f: Option<&RunResult>| {
+            let at = |i| match (c, f) {
+                (Some(c), Some(f)) => Ladder::of(c, &r.main, f, i),
+                _ => Ladder::Unobserved,
+            };
+            [at(0), at(1)]
+        };
+        Ladders {
+            beads: three(r.space_coarse.as_ref(), r.space_fine.as_ref()),
+            steps: three(r.time_coarse.as_ref(), Some(&r.time_fine)),
+        }
+    }
+
+    /// Why the extrapolation cannot be trusted, if it cannot (module docs).
+    fn distrust(&self, r: &Runs) -> Option<String> {
+        if !r.main.cycle_averages.converged {
+            return Some("the main run did not settle".into());
+        }
+        if let Some((role, _)) = r.companions().find(|(_, c)| !c.cycle_averages.converged) {
+            return Some(format!(
+                "the {role} companion did not settle within its cycles"
+            ));
+        }
+        let named = ["velocity", "power"];
+        (0..2).find_map(|i| {
+            let what = |res| format!("{res} of the {}", named[i]);
+            self.beads[i]
+                .distrust(ORDER_BEADS, &what("bead counts"))
+                .or_else(|| self.steps[i].distrust(ORDER_STEPS, &what("step counts")))
+        })
+    }
+}
+
+/// What is left of the error after a Richardson step that assumed order
+/// `assumed` when the observed order is `observed`: the difference between
+/// the two extrapolations, (q_fine - q_main) (1 / (2^p - 1) - 1 / (2^a - 1)).
+fn order_mismatch(diff_fine: f64, assumed: f64, observed: Option<f64>) -> f64 {
+    observed.map_or(0.0, |p| {
+        (diff_fine * (1.0 / (2f64.powf(p) - 1.0) - 1.0 / (2f64.powf(assumed) - 1.0))).abs()
+    })
+}
+
+/// The estimate from the runs (module docs): the extrapolated values are
+/// reported unless [`Ladders::distrust`] finds a reason not to trust them.
+fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let m = vp(&r.main);
     let by = |f: &dyn Fn(usize) -> f64| [f(0), f(1)];
+    let lad = Ladders::of(r);
+    let dt_fine = by(&|i| vp(&r.time_fine)[i] - m[i]);
+    let dn_fine = r.space_fine.as_ref().map(|f| by(&|i| vp(f)[i] - m[i]));
     // Richardson corrections of the main run (extrapolated minus main).
-    let t = by(&|i| (vp(&r.time_fine)[i] - m[i]) * 4.0 / 3.0);
-    let s_fine = r
-        .space_fine
-        .as_ref()
-        .map(|f| by(&|i| 2.0 * (vp(f)[i] - m[i])));
+    let t = by(&|i| dt_fine[i] * 4.0 / 3.0);
+    let s_fine = dn_fine.map(|d| by(&|i| 2.0 * d[i]));
     let s_coarse = r.space_coarse.as_ref().map(|c| by(&|i| m[i] - vp(c)[i]));
     let s = s_fine.or(s_coarse);
     let s0 = s.unwrap_or([0.0, 0.0]);
     let x = by(&|i| m[i] + t[i] + s0[i]);
-    // A run that did not settle has no finite tail estimate: count it as
-    // wholly uncertain (100 %) rather than print infinity (null in JSON).
-    let cap = |x: f64| if x.is_finite() { x.min(1.0) } else { 1.0 };
-    let (rv, rp) = (cap(r.main.remaining.0), cap(r.main.remaining.1));
+    let [rv, rp] = unsettled(&r.main);
     let transient = triple(scene, m, [rv * m[0].abs(), rp * m[1].abs()]);
-    // Left after extrapolation: in n, the spread of the two first-order
-    // extrapolations over 2^2 - 1 (they differ at second order); with one
-    // of them only, half its correction. In dt, half the correction.
+    let dn = |i: usize| dn_fine.map_or(0.0, |d| d[i]);
+    // The main run's errors, made larger where the observed convergence
+    // says the assumed order understates them.
+    let raw_t = by(&|i| lad.steps[i].raw_error(t[i], dt_fine[i]));
+    let raw_s = s.map(|s| by(&|i| lad.beads[i].raw_error(s[i], dn(i))));
+    // Left after extrapolation. In n: the spread of the two first-order
+    // extrapolations over 2^2 - 1 (they differ at second order), or half
+    // the correction with one of them only; and, where the observed order
+    // is not 1, the difference it makes. In dt: half the correction, and
+    // likewise the observed order's difference.
     let s_left = match (s_fine, s_coarse) {
         (Some(f), Some(c)) => by(&|i| (f[i] - c[i]) / 3.0),
         (Some(one), None) | (None, Some(one)) => by(&|i| one[i] / 2.0),
         (None, None) => [0.0, 0.0],
     };
-    let t_left = by(&|i| t[i] / 2.0);
-    let raw_time = triple(scene, m, t);
-    let raw_space = s.map(|s| triple(scene, m, s));
+    let s_left = by(&|i| s_left[i].abs() + order_mismatch(dn(i), 1.0, lad.beads[i].order()));
+    let t_left =
+        by(&|i| (t[i] / 2.0).abs() + order_mismatch(dt_fine[i], 2.0, lad.steps[i].order()));
+    let raw_time = triple(scene, m, raw_t);
+    let raw_space = raw_s.map(|s| triple(scene, m, s));
+    let raw_total = sum(&[raw_time, raw_space.unwrap_or_default(), transient]);
     let x_time = triple(scene, x, t_left);
     let x_space = s.map(|_| triple(scene, x, s_left));
     let x_transient = triple(scene, x, [rv * x[0].abs(), rp * x[1].abs()]);
     let x_total = sum(&[x_time, x_space.unwrap_or_default(), x_transient]);
-    let extrapolated = Triple {
-        velocity: x[0],
-        power: x[1],
-        efficiency: eta(scene, x),
+    let reason = lad.distrust(r).or_else(|| {
+        s.is_none()
+            .then(|| "no space companion could run (too few or too many beads)".into())
+    });
+    let reported = match reason {
+        None => Reported::Extrapolated,
+        Some(_) => Reported::Raw,
     };
-    let (time, space, transient, total) = if extrapolated_reported {
-        (x_time, x_space, x_transient, x_total)
-    } else {
-        let total = sum(&[raw_time, raw_space.unwrap_or_default(), transient]);
-        (raw_time, raw_space, transient, total)
+    let (time, space, transient, total) = match reported {
+        Reported::Extrapolated => (x_time, x_space, x_transient, x_total),
+        Reported::Raw => (raw_time, raw_space, transient, raw_total),
     };
     ErrorEstimate {
-        reported: if extrapolated_reported {
-            "extrapolated"
-        } else {
-            "raw"
-        },
+        reported,
+        reason,
         velocity: total.velocity,
         power: total.power,
         efficiency: total.efficiency,
         time,
         space,
         transient,
-        extrapolated,
+        extrapolated: Triple {
+            velocity: x[0],
+            power: x[1],
+            efficiency: eta(scene, x),
+        },
         extrapolated_error: x_total,
-        raw: extrapolated_reported.then(|| Triple {
+        raw: Triple {
             velocity: m[0],
             power: m[1],
             efficiency: r.main.cycle_averages.efficiency,
-        }),
+        },
+        raw_error: raw_total,
+        order_beads: lad.beads[0].order(),
+        order_steps: lad.steps[0].order(),
     }
 }
 
 fn package(runs: Runs, estimate: ErrorEstimate) -> Estimated {
-    let mut main = runs.main;
-    main.numerics.companion_runs = std::iter::once(("time", Some(&runs.time_fine)))
-        .chain([
-            ("space", runs.space_fine.as_ref()),
-            ("space_coarse", runs.space_coarse.as_ref()),
-        ])
-        .filter_map(|(role, r)| r.map(|r| companion_info(role, r)))
+    let infos = runs
+        .companions()
+        .map(|(role, r)| companion_info(role, r))
         .collect();
-    if estimate.reported == "extrapolated" {
+    let mut main = runs.main;
+    main.numerics.companion_runs = infos;
+    if estimate.reported == Reported::Extrapolated {
+        // The lab-frame components and every per-cycle output stay the
+        // main run's (docs/model.md).
         let c = &mut main.cycle_averages;
         c.velocity = estimate.extrapolated.velocity;
         c.power = estimate.extrapolated.power;
         c.efficiency = estimate.extrapolated.efficiency;
-        c.velocity_axis = c.velocity * c.axis_angle.cos() + c.velocity_y * c.axis_angle.sin();
     }
     Estimated {
         run: main,
@@ -377,7 +565,7 @@ pub fn estimate_at(
         return Ok(e.with_physical(scene));
     }
     let runs = run_all(scene, monitor, parallel)?;
-    let est = assess(scene, &runs, false);
+    let est = assess(scene, &runs);
     Ok(package(runs, est).with_physical(scene))
 }
 
@@ -426,7 +614,7 @@ pub fn solve(
         s.steps_per_cycle = steps;
         iterations += 1;
         let runs = run_all(&s, monitor, parallel)?;
-        let est = assess(&s, &runs, true);
+        let est = assess(&s, &runs);
         let x = est.extrapolated;
         let rel = |e: f64, v: f64| e / v.abs().max(1e-300);
         let (ev, ep) = (rel(est.velocity, x.velocity), rel(est.power, x.power));

@@ -251,8 +251,28 @@ pub fn default_beads(sp: f64) -> usize {
     (n as usize).clamp(100, 1000)
 }
 
-/// Default steps per cycle for the implicit integrator.
+/// Default steps per cycle for the implicit integrator at Sp >= 2.
 pub const DEFAULT_STEPS_PER_CYCLE: usize = 200;
+/// Most steps per cycle the small-Sp default rule chooses.
+pub const MAX_DEFAULT_STEPS_PER_CYCLE: usize = 2000;
+
+/// Default steps per cycle of the implicit integrator: 200, or more at
+/// small Sp, so that a step is at most half the relaxation time of the
+/// slowest bending mode, xi_perp L^4 / (238 k) (a hinged and a free end;
+/// docs/model.md), in units where the period is 2 pi / Sp^4:
+/// N >= 2 pi 238 / (0.5 Sp^4) ~ 3000 / Sp^4, rounded up to a hundred and
+/// capped at 2000. Near dt ~ that time BDF2's error leaves its asymptotic
+/// dt^2 behaviour (measured: at Sp 1.5 the change from 200 to 400 steps is
+/// 200 times the one from 400 to 800), which would make the Richardson
+/// extrapolation of the error estimate untrustworthy.
+pub fn default_steps_per_cycle(sp: f64) -> usize {
+    let n = (2.0 * std::f64::consts::PI * 238.0 / (0.5 * sp.powi(4)) / 100.0).ceil() * 100.0;
+    if n.is_finite() {
+        (n as usize).clamp(DEFAULT_STEPS_PER_CYCLE, MAX_DEFAULT_STEPS_PER_CYCLE)
+    } else {
+        MAX_DEFAULT_STEPS_PER_CYCLE
+    }
+}
 /// Default maximum number of cycles.
 pub const DEFAULT_CYCLES: usize = 400;
 /// Default tolerance on the cycle-to-cycle change.
@@ -402,7 +422,7 @@ impl Scene {
         let mass = input.mass.map(|m| check_positive("mass", m)).transpose()?;
         let steps_per_cycle = match (input.steps_per_cycle, integrator) {
             (Some(s), _) => s,
-            (None, IntegratorKind::Implicit) => DEFAULT_STEPS_PER_CYCLE,
+            (None, IntegratorKind::Implicit) => default_steps_per_cycle(sp),
             (None, IntegratorKind::Paper) => {
                 crate::sim::integrate::paper::default_steps_per_cycle(sp, drag_ratio, beads, mass)
             }

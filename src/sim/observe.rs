@@ -1,10 +1,15 @@
 //! Cycle averages, the convergence rule and the optional outputs.
 //!
-//! Definitions (DESIGN.md section 2): the velocity is the x-displacement of
-//! the bead centroid over one period in filament lengths (lengths per
-//! cycle), negative towards the driven end; the power is the drive's work
-//! over the cycle divided by the period; the efficiency is
-//! eta = xi_par L U^2 / <P> with U = velocity * L / T in absolute units.
+//! Definitions (docs/model.md): the velocity is the swimming velocity, the
+//! bead centroid's displacement over one period projected on the
+//! filament's mean principal axis over that period (oriented from the
+//! driven end towards the free end), in filament lengths per cycle,
+//! negative towards the driven end. It does not depend on the orientation
+//! the start-up transient leaves (a torque drive is a couple: nothing pins
+//! the axis). `velocity_x` and `velocity_y` are the lab-frame components of
+//! the same displacement. The power is the drive's work over the cycle
+//! divided by the period; the efficiency is eta = xi_par L U^2 / <P> with U
+//! the swimming velocity per unit time, velocity * L / T.
 
 use crate::sim::filament::{axis_angle, centroid, end_angle, wrap_angle};
 use serde::Serialize;
@@ -12,9 +17,12 @@ use serde::Serialize;
 /// Averages over one drive period.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CycleAverage {
-    /// Centroid x-displacement per cycle, lengths per cycle.
+    /// Swimming velocity: centroid displacement along the cycle's mean
+    /// axis, lengths per cycle.
     pub velocity: f64,
-    /// Centroid y-displacement per cycle, lengths per cycle.
+    /// Centroid x-displacement per cycle (lab frame), lengths per cycle.
+    pub velocity_x: f64,
+    /// Centroid y-displacement per cycle (lab frame), lengths per cycle.
     pub velocity_y: f64,
     /// Mean drive power.
     pub power: f64,
@@ -65,16 +73,19 @@ impl CycleMeter {
     /// The cycle's averages and its angle diagnostics.
     pub fn finish(&self, r: &[f64], period: f64, drag_ratio: f64) -> (CycleAverage, CycleAngles) {
         let c = centroid(r);
-        let velocity = c[0] - self.start[0];
+        let (dx, dy) = (c[0] - self.start[0], c[1] - self.start[1]);
+        let axis = self.axis_ref + self.axis_sum / self.steps.max(1) as f64;
+        let velocity = dx * axis.cos() + dy * axis.sin();
         let power = self.work / period;
         let avg = CycleAverage {
             velocity,
-            velocity_y: c[1] - self.start[1],
+            velocity_x: dx,
+            velocity_y: dy,
             power,
             efficiency: efficiency(velocity, power, drag_ratio, period),
         };
         let angles = CycleAngles {
-            axis: self.axis_ref + self.axis_sum / self.steps.max(1) as f64,
+            axis,
             end_amplitude: self.angle.amplitude(),
         };
         (avg, angles)
@@ -298,6 +309,7 @@ mod tests {
     fn avg(v: f64, p: f64) -> CycleAverage {
         CycleAverage {
             velocity: v,
+            velocity_x: v,
             velocity_y: 0.0,
             power: p,
             efficiency: 0.0,

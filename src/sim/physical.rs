@@ -123,7 +123,9 @@ impl Physical {
     }
 
     /// Dimensional values of a result's cycle averages.
-    pub fn report(&self, velocity: f64, velocity_y: f64, power: f64) -> PhysicalReport {
+    /// `velocity` is the swimming velocity, `lab` its lab-frame (x, y)
+    /// components, all in lengths per cycle.
+    pub fn report(&self, velocity: f64, lab: [f64; 2], power: f64) -> PhysicalReport {
         let (l, f, k) = (
             self.input.length_um,
             self.input.frequency_hz,
@@ -136,7 +138,8 @@ impl Physical {
             xi_par_pn_s_um2: self.xi_par,
             omega_rad_s: self.omega(),
             velocity_um_s: velocity * l * f,
-            velocity_y_um_s: velocity_y * l * f,
+            velocity_x_um_s: lab[0] * l * f,
+            velocity_y_um_s: lab[1] * l * f,
             power_pw: power * k * k / (self.xi_perp * l.powi(5)) * 1e-6,
         }
     }
@@ -151,8 +154,11 @@ pub struct PhysicalReport {
     pub xi_perp_pn_s_um2: f64,
     pub xi_par_pn_s_um2: f64,
     pub omega_rad_s: f64,
-    /// Mean swimming velocity, um/s (negative towards the driven end).
+    /// Swimming velocity along the mean axis, um/s (negative towards the
+    /// driven end).
     pub velocity_um_s: f64,
+    /// Lab-frame components of the centroid velocity, um/s.
+    pub velocity_x_um_s: f64,
     pub velocity_y_um_s: f64,
     /// Mean drive power, pW.
     pub power_pw: f64,
@@ -191,7 +197,7 @@ mod tests {
     #[test]
     fn dimensional_values_scale_as_documented() {
         let p = Physical::from_input(&actin()).expect("valid");
-        let r = p.report(-0.01, 0.0, 2.0);
+        let r = p.report(-0.01, [-0.01, 0.0], 2.0);
         assert!((r.velocity_um_s + 0.01 * 50.0).abs() < 1e-12);
         let unit = 0.066f64.powi(2) / (p.xi_perp * 50f64.powi(5)) * 1e-6;
         assert!((r.power_pw - 2.0 * unit).abs() < 1e-18 * unit.max(1.0));

@@ -48,16 +48,20 @@ pub struct DriveReport {
 /// Averages of the last cycle, and how the run ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CycleAverages {
+    /// Swimming velocity along the mean axis (`observe`), lengths per cycle.
     pub velocity: f64,
+    /// Lab-frame centroid displacement per cycle, lengths per cycle.
+    pub velocity_x: f64,
     pub velocity_y: f64,
+    /// Mean drive power, k^2 / (xi_perp L^5) (docs/model.md).
     pub power: f64,
+    /// xi_par L U^2 / <P>, U the swimming velocity per unit time.
     pub efficiency: f64,
     pub cycles_run: usize,
     pub converged: bool,
-    /// Mean angle of the filament's principal axis over the last cycle, radians.
+    /// Mean angle of the filament's principal axis over the last cycle,
+    /// radians from the x axis, pointing from the driven to the free end.
     pub axis_angle: f64,
-    /// Mean velocity along that axis, lengths per cycle.
-    pub velocity_axis: f64,
 }
 
 /// How the answer was computed.
@@ -242,9 +246,34 @@ pub fn run_with(
     scene: &Scene,
     monitor: &(dyn Fn(&Progress) -> bool + Sync),
 ) -> Result<RunResult, SimError> {
+    let r0 = initial_shape(scene, initial_forcing(scene)?)?;
+    run_from(scene, r0, monitor)
+}
+
+/// The scene's initial bead positions (`start`), rotated by `angle`
+/// radians about the driven bead: a start the spec does not offer, for
+/// checking that results do not depend on the initial orientation.
+pub fn rotated_start(scene: &Scene, angle: f64) -> Result<Vec<f64>, SimError> {
+    let mut r = initial_shape(scene, initial_forcing(scene)?)?;
+    let (c, s) = (angle.cos(), angle.sin());
+    let (x0, y0) = (r[0], r[1]);
+    for p in r.chunks_exact_mut(2) {
+        let (dx, dy) = (p[0] - x0, p[1] - y0);
+        p[0] = x0 + c * dx - s * dy;
+        p[1] = y0 + s * dx + c * dy;
+    }
+    Ok(r)
+}
+
+/// Runs a scene from the bead positions `r0` (2 n values, links of the
+/// scene's length), calling `monitor` after every cycle.
+pub fn run_from(
+    scene: &Scene,
+    r0: Vec<f64>,
+    monitor: &(dyn Fn(&Progress) -> bool + Sync),
+) -> Result<RunResult, SimError> {
     let started = Instant::now();
     let mut forcing = initial_forcing(scene)?;
-    let r0 = initial_shape(scene, forcing)?;
     let mut max_link = max_link_error(&r0, scene.link_length());
     let mut integ = integrator(scene, forcing, r0)?;
     let mut search = match scene.drive {
@@ -357,14 +386,13 @@ pub fn run_with(
         },
         cycle_averages: CycleAverages {
             velocity: last.velocity,
+            velocity_x: last.velocity_x,
             velocity_y: last.velocity_y,
             power: last.power,
             efficiency: last.efficiency,
             cycles_run: history.len(),
             converged,
             axis_angle: last_angles.axis,
-            velocity_axis: last.velocity * last_angles.axis.cos()
-                + last.velocity_y * last_angles.axis.sin(),
         },
         numerics: Numerics {
             integrator: scene.integrator,

@@ -1,7 +1,7 @@
 //! Behaviour checked: a sweep over sp x drag_ratio (8 points) answers 202,
 //! ends "succeeded" with progress {done: 8, total: 8}, and its CSV (by
 //! `?format=csv` and by `Accept: text/csv`) has the documented header and
-//! one 13-cell row per point in expansion order (drag_ratio fastest); each
+//! one 15-cell row per point in expansion order (drag_ratio fastest); each
 //! row's averages are exactly (as f64 parsed from the text) those of its job
 //! at `GET /v1/jobs/{job_id}`, and agree to 1e-12 relative with a separate
 //! single job of the same point's spec. A sweep with an invalid point is 422
@@ -11,7 +11,7 @@
 use crate::helpers::*;
 use serde_json::json;
 
-const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged";
+const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged";
 
 fn base() -> serde_json::Value {
     json!({"drive": {"kind": "heave", "amplitude": 0.05}, "beads": 30, "steps_per_cycle": 100, "cycles": 30, "sp": 4.0})
@@ -28,7 +28,7 @@ fn csv_rows(text: &str, how: &str) -> Vec<Vec<String>> {
         .collect();
     check_eq(&format!("CSV data rows ({how})"), rows.len(), 8);
     for (i, r) in rows.iter().enumerate() {
-        check_eq(&format!("cells in CSV row {i} ({how}): {r:?}"), r.len(), 13);
+        check_eq(&format!("cells in CSV row {i} ({how}): {r:?}"), r.len(), 15);
     }
     rows
 }
@@ -135,9 +135,11 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
         let avg = job.at(&["result", "cycle_averages"]);
         for (col, key) in [
             (7, "velocity"),
-            (8, "velocity_y"),
-            (9, "power"),
-            (10, "efficiency"),
+            (8, "velocity_x"),
+            (9, "velocity_y"),
+            (10, "axis_angle"),
+            (11, "power"),
+            (12, "efficiency"),
         ] {
             let (m, e) = (num(&row[col], key), avg.at(&[key]).f64());
             check(
@@ -149,7 +151,7 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
         }
         check_eq(
             &format!("row {i} cycles_run: CSV vs job"),
-            row[11].as_str(),
+            row[13].as_str(),
             match avg.at(&["cycles_run"]) {
                 Raw::Num(t) => t.as_str(),
                 other => panic!("cycles_run: measured {other:?}, expected a number"),
@@ -157,7 +159,7 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
         );
         check_eq(
             &format!("row {i} converged: CSV vs job"),
-            row[12].as_str(),
+            row[14].as_str(),
             match avg.at(&["converged"]) {
                 Raw::Bool(true) => "true",
                 Raw::Bool(false) => "false",
