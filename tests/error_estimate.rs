@@ -44,8 +44,8 @@ fn check_scenes(scenes: &[Value]) {
         let sp = d["sp"].as_f64().unwrap_or_default();
         let beads = 30 + 2 * sp as usize;
         let steps = (default_steps_per_cycle(sp) / 2).max(100);
-        let e = solve(&scene(at(d, beads, steps, 1e-6)), &|_| true, Parallel::Yes).expect("run");
-        let fine = at(d, 4 * (beads - 1) + 1, 4 * steps, 1e-7);
+        let e = solve(&scene(at(d, beads, steps, 1e-5)), &|_| true, Parallel::Yes).expect("run");
+        let fine = at(d, 4 * (beads - 1) + 1, 4 * steps, 1e-6);
         let r = solve(&scene(fine), &|_| true, Parallel::Yes).expect("reference");
         let est = e.error_estimate.expect("estimate");
         let ref_est = r.error_estimate.expect("reference estimate");

@@ -384,11 +384,16 @@ impl Ladder {
 
     /// The main run's error from this ladder: `assumed` is the estimate
     /// from the assumed order; an observed lower order, or a sign change,
-    /// can only make it larger.
-    fn raw_error(self, assumed: f64, diff_fine: f64) -> f64 {
+    /// can only make it larger. Orders below `floor` (or negative: growing
+    /// differences) are pre-asymptotic and say nothing of the error's
+    /// size, which is then taken as that of an order-`floor` power law.
+    fn raw_error(self, assumed: f64, diff_fine: f64, floor: f64) -> f64 {
         let observed = match self {
             Ladder::Unobserved => 0.0,
-            Ladder::Order(p) => (diff_fine * 2f64.powf(p) / (2f64.powf(p) - 1.0)).abs(),
+            Ladder::Order(p) => {
+                let q = 2f64.powf(p.max(floor));
+                (diff_fine * q / (q - 1.0)).abs()
+            }
             Ladder::SignChange { coarse_diff } => coarse_diff.abs(),
         };
         assumed.abs().max(observed)
@@ -466,8 +471,8 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let dn = |i: usize| dn_fine.map_or(0.0, |d| d[i]);
     // The main run's errors, made larger where the observed convergence
     // says the assumed order understates them.
-    let raw_t = by(&|i| lad.steps[i].raw_error(t[i], dt_fine[i]));
-    let raw_s = s.map(|s| by(&|i| lad.beads[i].raw_error(s[i], dn(i))));
+    let raw_t = by(&|i| lad.steps[i].raw_error(t[i], dt_fine[i], ORDER_STEPS.0));
+    let raw_s = s.map(|s| by(&|i| lad.beads[i].raw_error(s[i], dn(i), ORDER_BEADS.0)));
     // Left after extrapolation. In n: the spread of the two first-order
     // extrapolations over 2^2 - 1 (they differ at second order), or half
     // the correction with one of them only; and, where the observed order
