@@ -471,9 +471,9 @@ paths:
                 description: One header line, then one line per point (see above).
               example: |
                 index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged
-                0,job-00062a1f3c9e100003,succeeded,2,,60,1.5,-0.04081,1.2e-7,9.564,0.000753,9,true
-                1,job-00062a1f3c9e100004,running,3,,60,1.5,,,,,,
-                2,job-00062a1f3c9e100005,queued,4,,60,1.5,,,,,,
+                0,job-00062a1f3c9e100003,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true
+                1,job-00062a1f3c9e100004,running,3,,60,1.5,,,,,,,,
+                2,job-00062a1f3c9e100005,queued,4,,60,1.5,,,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
         '401':
@@ -894,7 +894,7 @@ components:
           default: implicit
         steps_per_cycle:
           type: integer
-          description: Time steps per drive period T = 2 pi / Sp^4; default 200 (implicit) or half the stability bound (paper).
+          description: Time steps per drive period T = 2 pi / Sp^4; default for the implicit integrator 200, and below Sp 2 3000 / Sp^4 rounded up to a hundred (at most 2000), so that a step stays under the slowest bending mode's relaxation time; half the stability bound for the paper's.
           minimum: 4
           maximum: 1000000000
         cycles:

@@ -83,6 +83,12 @@ fn hard(h0: f64, sp: f64) -> bool {
     (h0 >= 0.25 && sp >= 12.0) || (h0 >= 0.8 && sp >= 6.0)
 }
 
+/// Fewest beads of a quick scene: below about 80 the bead model is not yet
+/// in its first-order range (measured at Sp 10, h0 0.01, 100 steps: the
+/// observed order in n is 0.50 at 61 beads, 0.68 at 81), and the error
+/// estimate then reports the raw values, 4.5 % from the theory there.
+const QUICK_MIN_BEADS: usize = 81;
+
 /// (beads, steps per cycle) of a scene. Below Sp 2 the steps follow the
 /// implicit integrator's default rule (`model::default_steps_per_cycle`:
 /// a step at most half the slowest bending mode's relaxation time, else
@@ -93,7 +99,7 @@ fn resolution(mode: Mode, sp: f64, hard: bool) -> (usize, usize) {
     let small_sp = default_steps_per_cycle(sp);
     match mode {
         Mode::Quick => (
-            ((4.0 * sp).ceil() as usize + 21).min(141),
+            ((4.0 * sp).ceil() as usize + 21).clamp(QUICK_MIN_BEADS, 141),
             (100 * factor).max(small_sp / 2),
         ),
         Mode::Full => (

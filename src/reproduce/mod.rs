@@ -15,12 +15,14 @@
 //! Every scene runs with its error estimate (`estimate`); the number
 //! reported is the one the result reports (the Richardson-extrapolated one
 //! with the estimated error of that extrapolation, unless the estimate says
-//! why not; the raw main-run values and their errors are in the CSVs). Resolutions: the full run takes the default bead count
+//! why not; the raw main-run values and their errors are in the CSVs).
+//! Resolutions: the full run takes the default bead count
 //! (`model::default_beads`, sized for 1 % on its own) and 200 steps per
 //! cycle (800 for large amplitudes at high Sp, where the end angle nears
-//! 90 degrees and the time error grows); `--quick` takes about 4 Sp + 21
-//! beads and 100 steps (400), which the extrapolation still brings within
-//! about 1 % at small amplitude.
+//! 90 degrees and the time error grows; below Sp 2 the implicit
+//! integrator's default rule); `--quick` takes 4 Sp + 21 beads (81 to 141)
+//! and 100 steps (400; half the default rule below Sp 2), which the
+//! extrapolation still brings within about 1 % at small amplitude.
 
 mod experiments;
 pub mod runner;
@@ -282,17 +284,20 @@ fn index_md(
     );
     let _ = writeln!(
         md,
-        "Units (DESIGN.md section 2): L = k = xi_perp = 1, omega = Sp^4; velocities in \
-         filament lengths per cycle, negative towards the driven end; drag ratio \
-         xi_perp / xi_par = 1.5 unless stated; efficiency xi_par L U^2 / <P>. Every number is \
-         the Richardson extrapolation of a run and its companion runs (twice the steps, \
-         twice and half the links), given with the estimated error of that extrapolation; \
-         the main run's raw value and its own error estimate are in the CSVs. Resolution: {}.\n",
+        "Units (docs/model.md): L = k = xi_perp = 1, omega = Sp^4; velocities are swimming \
+         velocities along the filament's mean axis, in filament lengths per cycle, negative \
+         towards the driven end; drag ratio xi_perp / xi_par = 1.5 unless stated; efficiency \
+         xi_par L U^2 / <P>, U per unit time. Every number is what the run reports: the \
+         Richardson extrapolation of a run and its companion runs (twice and half the steps \
+         and the links), given with the estimated error of that extrapolation, unless the \
+         estimate did not trust it (then the raw value and its error); the main run's raw \
+         value and its own error estimate are in the CSVs. Resolution: {}.\n",
         if opts.quick {
-            "quick: about 4 Sp + 21 beads, 100 steps per cycle (400 for large amplitudes at high Sp)"
+            "quick: 4 Sp + 21 beads (81 to 141), 100 steps per cycle (400 for large amplitudes \
+             at high Sp; half the implicit default below Sp 2)"
         } else {
             "the default bead count 120 (1 + 0.3 Sp) (at most 1000), 200 steps per cycle \
-             (800 for large amplitudes at high Sp)"
+             (800 for large amplitudes at high Sp; the implicit default below Sp 2)"
         }
     );
     let _ = writeln!(md, "## Summary\n\n{table}");

@@ -1,15 +1,16 @@
 //! Numerical error of a result, and resolution chosen to meet a tolerance.
 //!
-//! How the error is estimated (DESIGN.md section 4). Next to the main run
-//! at (n beads, N steps per cycle), two companion runs of the same spec
-//! run in parallel on rayon: one at 2N steps, one at 2n - 1 beads (twice
-//! the links). They are finer, not coarser, than the main run: a coarse
-//! companion is often outside the asymptotic range (at Sp 20 a 35-bead
-//! filament puts under two links in the damping length L / Sp, and its
-//! difference from the main run then has the wrong size or even sign),
-//! while a fine one is as trustworthy as the main run. With p the order of
-//! convergence and r = 2 the refinement ratio, Richardson extrapolation
-//! gives the main run's error as (q_fine - q_main) r^p / (r^p - 1):
+//! How the error is estimated (docs/model.md). Next to the main run at
+//! (n beads, N steps per cycle), companion runs of the same spec run in
+//! parallel on rayon: at 2N steps, at N/2 steps (implicit integrator only:
+//! the paper's may be unstable there), at 2n - 1 beads (twice the links)
+//! and at (n - 1)/2 + 1 beads (half). The fine ones carry the correction:
+//! a coarse companion is often outside the asymptotic range (at Sp 20 a
+//! 35-bead filament puts under two links in the damping length L / Sp),
+//! while a fine one is as trustworthy as the main run; the coarse ones
+//! only check the order. With p the order of convergence and r = 2 the
+//! refinement ratio, Richardson extrapolation gives the main run's error as
+//! (q_fine - q_main) r^p / (r^p - 1):
 //! - `time`: p = 2 (BDF2 and the paper's leapfrog are second order);
 //! - `space`: p = 1 (the paper's bead model, with equal drag xi L / n on
 //!   every bead, converges at first order in 1 / n; measured in
@@ -17,25 +18,30 @@
 //! - `transient`: the change of the cycle averages still to come, from the
 //!   geometric decay of successive cycle differences (`observe`).
 //!
-//! The reported estimate is the sum of the three magnitudes (each an
-//! absolute error in the quantity's own unit), and `extrapolated` adds the
-//! two Richardson corrections to the main run's values. Efficiency's parts
-//! follow from those of velocity and power (eta ~ U^2 / P).
+//! The estimate is the sum of the three magnitudes (each an absolute error
+//! in the quantity's own unit), and `extrapolated` adds the two Richardson
+//! corrections to the main run's values. Efficiency's parts follow from
+//! those of velocity and power (eta ~ U^2 / P). What is left after
+//! extrapolation: in n the spread of the fine and coarse first-order
+//! extrapolations over 2^2 - 1 (they differ at second order), in dt half
+//! the correction, and in both the difference the observed order makes
+//! when it is not the assumed one.
 //!
-//! A third companion at half the links gives a second first-order
-//! extrapolation in n; the two differ at second order, and their spread
-//! over 2^2 - 1 estimates what is left of the space error after
-//! extrapolation (`extrapolated_error`; in dt, half the correction made).
+//! Which values are reported: the extrapolated ones, unless they cannot be
+//! trusted ([`Ladders::distrust`]: a run that did not settle, differences
+//! between resolutions that change sign, an observed order far from the
+//! assumed one); then the raw ones, with the reason. Richardson's step
+//! shrinks the error for any positive order when the convergence is
+//! monotone, which is why only orders far off are refused. The raw error
+//! takes the observed order where that makes it larger (a pre-asymptotic
+//! order below the accepted range counts as the range's lower end).
 //!
 //! Tolerance-driven resolution: when a spec gives `tolerance` and leaves
 //! `beads` and/or `steps_per_cycle` out, [`solve`] starts coarse and refines
 //! each left-out resolution by the factor its error part predicts, until
-//! the estimated relative error of the extrapolated velocity and power is
+//! the estimated relative error of the reported velocity and power is
 //! below the tolerance, or a limit (beads, steps, cycles, run time) stops
-//! it, which the result says (`met: false` and the reason). Such a result
-//! reports the extrapolated values in `cycle_averages` (the model's
-//! first-order error in n would otherwise need thousands of beads at
-//! 1e-3), with the main run's own values under `error_estimate.raw`.
+//! it, which the result says (`met: false` and the reason).
 
 use crate::sim::error::SimError;
 use crate::sim::model::{Scene, MAX_BEADS};
