@@ -2,8 +2,12 @@
 # The build steps are the ones CI runs (cargo build --release --locked).
 FROM rust:1-slim-bookworm AS build
 WORKDIR /src
-COPY Cargo.toml Cargo.lock ./
+COPY Cargo.toml Cargo.lock build.rs ./
 COPY src ./src
+# No .git in the build context: pass the commit for `filament --version`,
+# /healthz and /metrics with --build-arg FILAMENT_GIT_COMMIT=$(git rev-parse --short HEAD).
+ARG FILAMENT_GIT_COMMIT=
+ENV FILAMENT_GIT_COMMIT=${FILAMENT_GIT_COMMIT}
 RUN cargo build --release --locked --bin filament
 
 FROM debian:bookworm-slim
@@ -19,7 +23,9 @@ VOLUME ["/data"]
 EXPOSE 8080
 HEALTHCHECK --interval=30s --timeout=3s --start-period=5s --retries=3 \
     CMD curl -fsS http://127.0.0.1:8080/healthz || exit 1
-# Inside the container the service listens on every interface; publish the
-# port only where the network is trusted (see README, "Access").
+# Inside the container the service listens on every interface, so it needs
+# a token: `docker run -e FILAMENT_TOKEN=...` (read by `filament serve`).
+# Without one it refuses to start and says how to give one; add
+# --allow-anonymous to the command only where the network is trusted.
 ENTRYPOINT ["filament"]
 CMD ["serve", "--addr", "0.0.0.0:8080", "--data", "/data"]

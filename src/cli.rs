@@ -1,11 +1,44 @@
-//! What the command-line subcommands do, apart from parsing arguments.
+//! What the command-line subcommands do, apart from parsing arguments
+//! (the grammar is in [`args`]).
 //!
 //! Each returns the text to print on stdout, or a one-line message naming
 //! the field or the cause for stderr.
 
+pub mod args;
+pub mod logging;
+pub mod progress;
+
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::{solve, Scene};
+use args::{BenchStudy, Cli, Command};
 use std::io::Read;
+
+/// Runs the parsed command line: sets up logging, then the subcommand.
+pub fn execute(cli: &Cli) -> Result<String, String> {
+    let default_level = match cli.command {
+        Command::Serve(_) => "info",
+        _ => "warn",
+    };
+    logging::init(&cli.log, default_level)?;
+    match &cli.command {
+        Command::Serve(s) => {
+            crate::service::serve(s.config()?)?;
+            Ok(String::new())
+        }
+        Command::Run(r) => run_spec(&r.spec),
+        Command::Theory(t) => theory(&t.into()),
+        Command::Bench(b) => match &b.study {
+            Some(BenchStudy::Precision { out, quick }) => {
+                bench_precision(&out.to_string_lossy(), *quick || b.quick)
+            }
+            None => bench(b.quick),
+        },
+        Command::Reproduce(r) => reproduce(&crate::reproduce::Options {
+            out: r.out.clone(),
+            quick: r.quick,
+        }),
+    }
+}
 
 /// Arguments of `filament theory`.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,6 +48,22 @@ pub struct TheoryArgs {
     pub amplitude: Option<f64>,
     pub max_angle_deg: Option<f64>,
     pub drag_ratio: Option<f64>,
+}
+
+/// A message folded onto one line: its non-blank lines, trimmed, joined
+/// with "; " (or a space after a colon): clap's usage errors span several
+/// lines.
+pub fn one_line(msg: &str) -> String {
+    msg.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .fold(String::new(), |mut acc, l| {
+            if !acc.is_empty() {
+                acc.push_str(if acc.ends_with(':') { " " } else { "; " });
+            }
+            acc.push_str(l);
+            acc
+        })
 }
 
 fn read_spec(path: &str) -> Result<String, String> {
@@ -36,9 +85,14 @@ fn to_json<T: serde::Serialize>(v: &T) -> Result<String, String> {
 /// `filament run SPEC`.
 pub fn run_spec(path: &str) -> Result<String, String> {
     let scene = Scene::from_json(&read_spec(path)?).map_err(|e| e.to_string())?;
-    let result = solve(&scene, &|_| true, crate::sim::estimate::Parallel::Yes)
-        .map_err(|e| format!("{}: {e}", e.code()))?;
-    to_json(&result)
+    let bar = progress::Bar::for_stderr(scene.tolerance);
+    let result = solve(
+        &scene,
+        &|p| bar.monitor(p),
+        crate::sim::estimate::Parallel::Yes,
+    );
+    bar.finish();
+    to_json(&result.map_err(|e| format!("{}: {e}", e.code()))?)
 }
 
 /// `filament theory ...`: the linear theory's JSON, with B for a torque
@@ -86,34 +140,8 @@ pub fn bench_precision(out: &str, quick: bool) -> Result<String, String> {
 /// `filament reproduce [--out DIR] [--quick]`: the paper's experiments;
 /// CSVs, SVGs and `index.md` go to DIR (default `reproduce-out`), progress
 /// to stderr, the summary table to stdout.
-pub fn reproduce(args: &[String]) -> Result<String, String> {
-    let mut out = "reproduce-out".to_string();
-    let mut quick = false;
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--quick" => quick = true,
-            "--out" => {
-                i += 1;
-                out = args
-                    .get(i)
-                    .filter(|v| !v.is_empty())
-                    .ok_or("--out: needs a directory")?
-                    .clone();
-            }
-            other => {
-                return Err(format!(
-                    "reproduce: unknown argument {other} (usage: filament reproduce [--out DIR] [--quick])"
-                ))
-            }
-        }
-        i += 1;
-    }
-    let opts = crate::reproduce::Options {
-        out: out.into(),
-        quick,
-    };
-    let s = crate::reproduce::run(&opts, &|m| eprintln!("{m}"))?;
+pub fn reproduce(opts: &crate::reproduce::Options) -> Result<String, String> {
+    let s = crate::reproduce::run(opts, &|m| eprintln!("{m}"))?;
     Ok(format!(
         "{}\n{} runs ({} failed or did not converge) in {:.0} s; plots, CSVs and the index in {}",
         s.table,

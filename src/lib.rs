@@ -8,3 +8,4 @@ pub mod plot;
 pub mod reproduce;
 pub mod service;
 pub mod sim;
+pub mod version;

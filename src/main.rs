@@ -1,157 +1,33 @@
 //! The `filament` command line: parses arguments and calls the library.
 
-use filament::cli;
-use filament::service::ServeConfig;
+use clap::error::ErrorKind;
+use clap::Parser;
+use filament::cli::{self, args::Cli};
 use std::io::Write;
 use std::process::ExitCode;
 
-const USAGE: &str = "\
-usage:
-  filament serve [--addr 127.0.0.1:8080] [--data DIR] [--workers N]
-                 [--max-queue N] [--max-sweep-points N] [--max-body-bytes N]
-                 [--max-cost X] [--max-samples X] [--token TOKEN]
-                 [--cors-origin ORIGIN]... [--drain-seconds S]
-                                 the HTTP service (defaults: loopback, ./filament-data, one worker per core,
-                                 --max-queue 10000, --max-sweep-points 2000, --max-body-bytes 1048576,
-                                 --max-cost 1e11 (beads x steps_per_cycle x cycles of a job or sweep point),
-                                 --max-samples 1e6 (time-series samples_per_cycle x cycles),
-                                 no token (--token or env FILAMENT_TOKEN: Authorization: Bearer on all
-                                 but /healthz), no CORS (--cors-origin, repeatable or a comma list, * for any),
-                                 --drain-seconds 30 (SIGTERM: 503 to new jobs, wait for running ones))
-  filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
-  filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
-                                 small-amplitude linear theory as JSON
-  filament bench [--quick]       benchmark table: cost per step and time to a converged answer
-  filament bench precision [--out DIR] [--quick]
-                                 error against run time for both integrators (table; CSV and SVG in DIR, default docs)
-  filament reproduce [--out DIR] [--quick]
-                                 the paper's experiments: CSV, SVG and index.md in DIR (default reproduce-out)";
-
-fn flag_value<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .map(String::as_str)
-}
-
-fn parse_theory(args: &[String]) -> Result<cli::TheoryArgs, String> {
-    let known = [
-        "--drive",
-        "--sp",
-        "--amplitude",
-        "--max-angle-deg",
-        "--drag-ratio",
-    ];
-    let mut i = 0;
-    while i < args.len() {
-        if !known.contains(&args[i].as_str()) {
-            return Err(format!("unknown argument {}", args[i]));
-        }
-        i += 2;
-    }
-    let num = |name: &str| -> Result<Option<f64>, String> {
-        flag_value(args, name)
-            .map(|v| {
-                v.parse::<f64>()
-                    .map_err(|_| format!("{name}: not a number: {v}"))
-            })
-            .transpose()
-    };
-    Ok(cli::TheoryArgs {
-        drive: flag_value(args, "--drive")
-            .ok_or("--drive: required (heave or torque)")?
-            .to_string(),
-        sp: num("--sp")?.ok_or("--sp: required")?,
-        amplitude: num("--amplitude")?,
-        max_angle_deg: num("--max-angle-deg")?,
-        drag_ratio: num("--drag-ratio")?,
-    })
-}
-
-fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
-    let mut cfg = ServeConfig::default();
-    cfg.access.token = std::env::var("FILAMENT_TOKEN")
-        .ok()
-        .filter(|t| !t.is_empty());
-    let mut i = 0;
-    while i < args.len() {
-        let value = args
-            .get(i + 1)
-            .ok_or_else(|| format!("{}: needs a value", args[i]))?;
-        let count = |name: &str| -> Result<usize, String> {
-            value
-                .parse::<usize>()
-                .ok()
-                .filter(|n| *n > 0)
-                .ok_or_else(|| format!("{name}: must be a positive integer; got {value}"))
-        };
-        let cap = |name: &str| -> Result<f64, String> {
-            value
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite() && *x >= 1.0)
-                .ok_or_else(|| format!("{name}: must be a number >= 1 like 1e8; got {value}"))
-        };
-        match args[i].as_str() {
-            "--addr" => {
-                cfg.addr = value
-                    .parse()
-                    .map_err(|_| format!("--addr: not an address like 127.0.0.1:8080: {value}"))?
-            }
-            "--data" => cfg.data_dir = value.into(),
-            "--workers" => cfg.workers = count("--workers")?,
-            "--max-queue" => cfg.limits.max_queue = count("--max-queue")?,
-            "--max-sweep-points" => cfg.limits.max_sweep_points = count("--max-sweep-points")?,
-            "--max-body-bytes" => cfg.limits.max_body_bytes = count("--max-body-bytes")?,
-            "--max-cost" => cfg.limits.max_cost = cap("--max-cost")?,
-            "--max-samples" => cfg.limits.max_samples = cap("--max-samples")?,
-            "--token" if value.is_empty() => return Err("--token: must not be empty".into()),
-            "--token" => cfg.access.token = Some(value.clone()),
-            "--cors-origin" => cfg
-                .access
-                .cors_origins
-                .extend(filament::service::access::parse_origins(value)?),
-            "--drain-seconds" => {
-                cfg.drain = std::time::Duration::from_secs(value.parse::<u64>().map_err(|_| {
-                    format!("--drain-seconds: must be a whole number of seconds; got {value}")
-                })?)
-            }
-            other => return Err(format!("serve: unknown argument {other}")),
-        }
-        i += 2;
-    }
-    Ok(cfg)
-}
-
-fn dispatch(args: &[String]) -> Result<String, String> {
-    match args.first().map(String::as_str) {
-        Some("serve") => {
-            filament::service::serve(parse_serve(&args[1..])?)?;
-            Ok(String::new())
-        }
-        Some("run") => match args.get(1) {
-            Some(path) if args.len() == 2 => cli::run_spec(path),
-            _ => Err("run: expected exactly one SPEC (a path or -)".into()),
-        },
-        Some("theory") => cli::theory(&parse_theory(&args[1..])?),
-        Some("bench") => {
-            let quick = args.iter().any(|a| a == "--quick");
-            if args.get(1).map(String::as_str) == Some("precision") {
-                cli::bench_precision(flag_value(args, "--out").unwrap_or("docs"), quick)
-            } else {
-                cli::bench(quick)
-            }
-        }
-        Some("reproduce") => cli::reproduce(&args[1..]),
-        Some("-h" | "--help" | "help") => Ok(USAGE.to_string()),
-        Some(other) => Err(format!("unknown command {other}\n{USAGE}")),
-        None => Err(USAGE.to_string()),
-    }
-}
-
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match dispatch(&args) {
+    let parsed = match Cli::try_parse() {
+        Ok(c) => c,
+        // --help, --version and a bare `filament` print as clap prints them.
+        Err(e)
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) =>
+        {
+            e.exit()
+        }
+        // A usage error is one line on stderr, like every other error, so
+        // that scripts can report it as they report a bad spec.
+        Err(e) => {
+            eprintln!("{}", cli::one_line(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+    };
+    match cli::execute(&parsed) {
         Ok(out) => {
             if !out.is_empty() {
                 // A reader that closed the pipe early (`| head`) is not an error.
@@ -160,7 +36,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(msg) => {
-            eprintln!("{}", msg.replace('\n', " ").trim());
+            eprintln!("{}", cli::one_line(&msg));
             ExitCode::FAILURE
         }
     }

@@ -600,3 +600,212 @@ fn paper_integrator_refuses_a_step_above_its_bound() {
         "stability bound: measured {bound:e}, expected a positive value far below dt = {dt:e}"
     );
 }
+
+/// `--help` of every subcommand answers on stdout, exit 0, with its flags
+/// and their units or defaults.
+#[test]
+fn every_subcommand_has_help_with_units_and_defaults() {
+    let cases: [(&[&str], &[&str]); 7] = [
+        (
+            &["--help"],
+            &["serve", "run", "theory", "bench", "reproduce", "--version"],
+        ),
+        (
+            &["serve", "--help"],
+            &[
+                "--addr",
+                "[default: 127.0.0.1:8080]",
+                "--allow-anonymous",
+                "bead-steps",
+            ],
+        ),
+        (&["run", "--help"], &["SPEC", "stdin", "one line"]),
+        (
+            &["theory", "--help"],
+            &[
+                "--sp",
+                "Sp = L (omega xi_perp / k)^(1/4)",
+                "h0 / L",
+                "[default: 1.5]",
+            ],
+        ),
+        (&["bench", "--help"], &["--quick", "precision"]),
+        (
+            &["bench", "precision", "--help"],
+            &["--out", "[default: docs]"],
+        ),
+        (
+            &["reproduce", "--help"],
+            &["--out", "[default: reproduce-out]", "--quick"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let out = run_args(args);
+        let help = text(&out.stdout);
+        assert!(
+            out.status.success(),
+            "filament {args:?}: expected exit 0, got {:?}; stderr {}",
+            out.status.code(),
+            text(&out.stderr)
+        );
+        for n in needles {
+            assert!(
+                help.contains(n),
+                "filament {args:?}: help should mention {n:?}:\n{help}"
+            );
+        }
+    }
+}
+
+/// `--version` names the crate version and, in a git checkout, the commit
+/// the binary was built from.
+#[test]
+fn version_names_the_crate_version_and_commit() {
+    let version = env!("CARGO_PKG_VERSION");
+    for (args, name) in [
+        (&["--version"][..], "filament"),
+        (&["run", "--version"][..], "filament-run"),
+    ] {
+        let out = run_args(args);
+        let line = text(&out.stdout);
+        assert!(
+            out.status.success(),
+            "filament {args:?}: exit {:?}",
+            out.status.code()
+        );
+        assert!(
+            line.starts_with(&format!("{name} {version}")),
+            "filament {args:?}: measured {line:?}, expected \"{name} {version}...\""
+        );
+    }
+    let head = Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| text(&o.stdout).trim().to_string());
+    if let Some(head) = head {
+        let line = text(&run_args(&["--version"]).stdout);
+        assert!(
+            line.contains(&format!("(commit {head})")),
+            "filament --version: measured {line:?}, expected the commit {head}"
+        );
+    }
+}
+
+/// A misspelled flag is refused, on one line, with the right spelling.
+#[test]
+fn a_misspelled_flag_is_refused_with_a_suggestion() {
+    for (args, wrong, right) in [
+        (&["bench", "--quik"][..], "--quik", "--quick"),
+        (
+            &["serve", "--max-queu", "3"][..],
+            "--max-queu",
+            "--max-queue",
+        ),
+        (
+            &["theory", "--drag-raito", "2"][..],
+            "--drag-raito",
+            "--drag-ratio",
+        ),
+    ] {
+        let line = failure_line(&format!("filament {args:?}"), &run_args(args));
+        assert!(
+            line.contains(wrong) && line.contains(right),
+            "filament {args:?}: stderr line {line:?} should name {wrong} and suggest {right}"
+        );
+    }
+}
+
+/// Off loopback without a token the server refuses to start, saying how to
+/// give a token or to accept the risk; with either it gets as far as the
+/// listening line.
+#[test]
+fn serve_off_loopback_needs_a_token() {
+    let out = Command::new(BIN)
+        .args(["serve", "--addr", "0.0.0.0:0", "--data"])
+        .arg(std::env::temp_dir().join(format!("filament-cli-test-{}-refused", std::process::id())))
+        .env_remove("FILAMENT_TOKEN")
+        .stdin(Stdio::null())
+        .output()
+        .expect("spawn filament serve");
+    let line = failure_line("serve on 0.0.0.0 without a token", &out);
+    for needle in ["--token", "FILAMENT_TOKEN", "--allow-anonymous", "0.0.0.0"] {
+        assert!(
+            line.contains(needle),
+            "refusal {line:?} should name {needle}"
+        );
+    }
+    for (what, args, env) in [
+        ("--allow-anonymous", &["--allow-anonymous"][..], None),
+        ("FILAMENT_TOKEN", &[][..], Some("t0ken")),
+    ] {
+        let dir = std::env::temp_dir().join(format!(
+            "filament-cli-test-{}-{}",
+            std::process::id(),
+            what.trim_start_matches('-')
+        ));
+        let mut cmd = Command::new(BIN);
+        cmd.args(["serve", "--addr", "0.0.0.0:0", "--data"])
+            .arg(&dir)
+            .args(args)
+            .env_remove("FILAMENT_TOKEN")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        if let Some(t) = env {
+            cmd.env("FILAMENT_TOKEN", t);
+        }
+        let mut child = cmd.spawn().expect("spawn filament serve");
+        let mut first = String::new();
+        let stderr = child.stderr.take().expect("piped stderr");
+        std::io::BufRead::read_line(&mut std::io::BufReader::new(stderr), &mut first)
+            .expect("read the first stderr line");
+        let _ = child.kill();
+        let _ = child.wait();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(
+            first.starts_with("filament: listening on http://0.0.0.0:"),
+            "serve on 0.0.0.0 with {what}: first stderr line {first:?}, expected the listening line"
+        );
+    }
+}
+
+/// On a terminal a run longer than a second draws its progress (cycle,
+/// settling change) on stderr; the result JSON is still printed. The
+/// terminal is the pseudo-terminal of `script` (util-linux); without it
+/// the test says so and checks nothing.
+#[test]
+fn a_long_run_on_a_terminal_shows_progress() {
+    if Command::new("script").arg("--version").output().is_err() {
+        eprintln!("script (util-linux) not found: progress bar not checked");
+        return;
+    }
+    // About 3 s: a fine resolution and a tolerance it cannot reach early.
+    let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 200, "steps_per_cycle": 800, "cycles": 40, "tolerance": 1e-12, "error_estimate": false}"#;
+    let path = spec_file("progress", spec);
+    let cmdline = format!("{BIN} run {}", path.display());
+    let out = Command::new("script")
+        .args(["-qfec", &cmdline, "/dev/null"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("spawn script");
+    let _ = std::fs::remove_file(&path);
+    let tty = text(&out.stdout);
+    assert!(
+        out.status.success(),
+        "run under script: {:?}; {tty}",
+        out.status.code()
+    );
+    assert!(
+        tty.contains("/40") && tty.contains("settling change"),
+        "the terminal should show cycle N/40 and the settling change; measured {} bytes: {}",
+        tty.len(),
+        &tty[..tty.len().min(2000)]
+    );
+    assert!(
+        tty.contains("\"cycle_averages\""),
+        "the result JSON should follow"
+    );
+}

@@ -138,26 +138,31 @@ fn samples_above_max_samples_are_refused() {
 #[test]
 fn help_lists_every_serve_flag_with_its_default() {
     let out = Command::new(BIN)
-        .arg("--help")
+        .args(["serve", "--help"])
+        .env_remove("FILAMENT_TOKEN")
         .output()
-        .expect("run filament --help");
+        .expect("run filament serve --help");
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    for needle in [
-        "--max-queue 10000",
-        "--max-sweep-points 2000",
-        "--max-body-bytes 1048576",
-        "--max-cost 1e11",
-        "--max-samples 1e6",
-        "--token",
-        "FILAMENT_TOKEN",
-        "--cors-origin",
-        "--drain-seconds 30",
+    // Each flag, then its default within the flag's own entry.
+    for (flag, default) in [
+        ("--max-queue", "[default: 10000]"),
+        ("--max-sweep-points", "[default: 2000]"),
+        ("--max-body-bytes", "[default: 1048576]"),
+        ("--max-cost", "[default: 1e11]"),
+        ("--max-samples", "[default: 1e6]"),
+        ("--token", "[env: FILAMENT_TOKEN]"),
+        ("--cors-origin", "no CORS"),
+        ("--drain-seconds", "[default: 30]"),
     ] {
+        let entry = text
+            .split("\n      --")
+            .find(|e| e.starts_with(flag.trim_start_matches('-')))
+            .unwrap_or("");
         check(
-            text.contains(needle),
-            "filament --help",
+            entry.contains(default),
+            "filament serve --help",
             &text,
-            &format!("a mention of {needle:?}"),
+            &format!("{flag} with {default:?}"),
         );
     }
     for (args, flag) in [

@@ -1,0 +1,331 @@
+//! The command line's grammar (clap derive): every subcommand, flag, unit,
+//! default and environment variable, and the checks that turn the parsed
+//! flags into the library's configurations.
+//!
+//! Invariants:
+//! - a default shown in `--help` is the one the library uses: the serve
+//!   limits are taken from [`Limits::default`] (`tests` below hold the two
+//!   written as text, `1e11` and `1e6`, to it);
+//! - every flag value is checked here, so that what reaches the library is
+//!   valid; a bad value fails with a message naming the flag;
+//! - `filament serve` on an address other than loopback needs a token or
+//!   an explicit `--allow-anonymous` ([`ServeArgs::config`]).
+//!
+//! Flags that a later subcommand shares (such as the store of `serve` and a
+//! worker) belong in a `#[command(flatten)]` group like [`LogArgs`].
+
+use crate::service::jobs::Limits;
+use crate::service::{access, Access, ServeConfig};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::LazyLock;
+use std::time::Duration;
+
+static VERSION: LazyLock<String> = LazyLock::new(crate::version::long);
+
+/// Simulation of a driven elastic filament in a viscous fluid (the
+/// one-armed swimmer): an HTTP service, single runs, the exact linear
+/// theory, benchmarks and the paper's experiments.
+///
+/// Units throughout: filament length L = 1, bending stiffness k = 1,
+/// transverse drag per length xi_perp = 1, so omega = Sp^4 and the period
+/// is T = 2 pi / Sp^4 (docs/model.md).
+#[derive(Debug, Parser)]
+#[command(name = "filament", version = VERSION.as_str(), propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    #[command(flatten)]
+    pub log: LogArgs,
+}
+
+/// How much is logged, and how (stderr).
+#[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Logging")]
+pub struct LogArgs {
+    /// Log filter: a level (error, warn, info, debug, trace) or tracing
+    /// directives such as `filament=debug,tower_http=info`. Overrides
+    /// RUST_LOG; without either, `info` for serve and `warn` otherwise.
+    #[arg(long, global = true, value_name = "LEVEL", value_parser = parse_filter)]
+    pub log: Option<String>,
+    /// Log line format on stderr.
+    #[arg(long, global = true, value_enum, value_name = "FORMAT", default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+}
+
+/// The format of log lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// One human-readable line per event.
+    Text,
+    /// One JSON object per line (for log collectors).
+    Json,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Serve the HTTP API (jobs, sweeps, plots, theory) until Ctrl-C or SIGTERM.
+    Serve(ServeArgs),
+    /// Run one job spec and print its result as JSON on stdout.
+    ///
+    /// A bad spec or a failed run prints one line on stderr naming the field
+    /// or the cause (non_finite, constraint_drift, step_above_bound,
+    /// no_convergence) and exits 1. On a terminal, a run longer than about
+    /// a second shows its progress on stderr.
+    Run(RunArgs),
+    /// The exact small-amplitude linear theory, as JSON.
+    Theory(TheoryFlags),
+    /// Benchmark table: cost per step and time to a converged answer.
+    Bench(BenchArgs),
+    /// The paper's experiments: CSV, SVG and index.md in a directory.
+    Reproduce(ReproduceArgs),
+}
+
+/// `filament serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// Address to listen on. Anything but loopback needs --token (or
+    /// FILAMENT_TOKEN), or --allow-anonymous.
+    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:8080")]
+    pub addr: SocketAddr,
+    /// Directory of the store (one redb file).
+    #[arg(long, value_name = "DIR", default_value = "filament-data")]
+    pub data: PathBuf,
+    /// Simulation workers (jobs run at once) [default: one per core].
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = positive)]
+    pub workers: Option<usize>,
+    /// Most jobs waiting for a worker; beyond it a submission gets 429.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = positive, default_value_t = Limits::default().max_queue)]
+    pub max_queue: usize,
+    /// Most points in one sweep (422 too_many_points beyond).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = positive, default_value_t = Limits::default().max_sweep_points)]
+    pub max_sweep_points: usize,
+    /// Largest request body, bytes (413 beyond).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = positive, default_value_t = Limits::default().max_body_bytes)]
+    pub max_body_bytes: usize,
+    /// Largest estimated cost of a job or sweep point, beads x
+    /// steps_per_cycle x cycles in bead-steps (422 too_costly beyond).
+    #[arg(long, value_name = "X", allow_negative_numbers = true, value_parser = cap, default_value = "1e11")]
+    pub max_cost: f64,
+    /// Largest time-series samples_per_cycle x cycles of a job.
+    #[arg(long, value_name = "X", allow_negative_numbers = true, value_parser = cap, default_value = "1e6")]
+    pub max_samples: f64,
+    /// Bearer token every route but /healthz requires
+    /// (`Authorization: Bearer TOKEN`) [default: none].
+    #[arg(
+        long,
+        env = "FILAMENT_TOKEN",
+        hide_env_values = true,
+        value_name = "TOKEN"
+    )]
+    pub token: Option<String>,
+    /// Serve without a token on an address other than loopback: anyone who
+    /// can reach the port may submit, read and cancel jobs.
+    #[arg(long)]
+    pub allow_anonymous: bool,
+    /// Browser origin allowed by CORS, like http://localhost:3000, or * for
+    /// any; repeatable or a comma list [default: no CORS].
+    #[arg(long, value_name = "ORIGIN", value_parser = origins)]
+    pub cors_origin: Vec<Origins>,
+    /// On SIGTERM, seconds to wait for running jobs (new submissions get
+    /// 503 meanwhile); what is still running then runs again on the next start.
+    #[arg(
+        long,
+        value_name = "S",
+        allow_negative_numbers = true,
+        default_value_t = 30
+    )]
+    pub drain_seconds: u64,
+}
+
+/// One `--cors-origin` value: one origin or a comma list.
+#[derive(Debug, Clone)]
+pub struct Origins(pub Vec<String>);
+
+fn origins(s: &str) -> Result<Origins, String> {
+    access::parse_origins(s).map(Origins)
+}
+
+fn positive(s: &str) -> Result<usize, String> {
+    s.parse::<usize>()
+        .ok()
+        .filter(|n| *n > 0)
+        .ok_or_else(|| "must be a positive integer".to_string())
+}
+
+fn cap(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x >= 1.0)
+        .ok_or_else(|| "must be a finite number >= 1 like 1e8".to_string())
+}
+
+fn parse_filter(s: &str) -> Result<String, String> {
+    tracing_subscriber::EnvFilter::builder()
+        .parse(s)
+        .map(|_| s.to_string())
+        .map_err(|e| format!("not a log level or filter: {e}"))
+}
+
+impl ServeArgs {
+    /// The service's configuration; refuses an address other than loopback
+    /// without a token unless `--allow-anonymous` says the risk is taken.
+    pub fn config(&self) -> Result<ServeConfig, String> {
+        // An empty FILAMENT_TOKEN (`docker run -e FILAMENT_TOKEN=`) means
+        // none; an empty --token is a mistake.
+        let token = match self.token.as_deref() {
+            Some("") if std::env::var("FILAMENT_TOKEN").is_ok_and(|t| t.is_empty()) => None,
+            Some("") => return Err("--token: must not be empty".into()),
+            t => t.map(str::to_string),
+        };
+        if !self.addr.ip().is_loopback() && token.is_none() && !self.allow_anonymous {
+            return Err(format!(
+                "--addr {}: not a loopback address, and no token: anyone who can reach it could \
+                 submit, read and cancel jobs. Give a token with --token TOKEN or the environment \
+                 variable FILAMENT_TOKEN (clients send Authorization: Bearer TOKEN), or serve \
+                 without one with --allow-anonymous",
+                self.addr
+            ));
+        }
+        let defaults = ServeConfig::default();
+        Ok(ServeConfig {
+            addr: self.addr,
+            data_dir: self.data.clone(),
+            workers: self.workers.unwrap_or(defaults.workers),
+            limits: Limits {
+                max_queue: self.max_queue,
+                max_sweep_points: self.max_sweep_points,
+                max_body_bytes: self.max_body_bytes,
+                max_cost: self.max_cost,
+                max_samples: self.max_samples,
+            },
+            access: Access {
+                token,
+                cors_origins: self.cors_origin.iter().flat_map(|o| o.0.clone()).collect(),
+            },
+            drain: Duration::from_secs(self.drain_seconds),
+        })
+    }
+}
+
+/// `filament run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The job spec: a JSON file, or - for stdin (fields: README, "Spec").
+    #[arg(value_name = "SPEC")]
+    pub spec: String,
+}
+
+/// `filament theory`.
+#[derive(Debug, Args)]
+pub struct TheoryFlags {
+    /// heave (the driven end's y is h0 sin(omega t)) or torque (a couple
+    /// B sin(omega t) at the driven end).
+    #[arg(long, value_name = "heave|torque")]
+    pub drive: String,
+    /// Sperm number Sp = L (omega xi_perp / k)^(1/4).
+    #[arg(long, value_name = "X", allow_negative_numbers = true)]
+    pub sp: f64,
+    /// Drive amplitude: h0 / L for heave, B L / k for torque.
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    pub amplitude: Option<f64>,
+    /// Torque only: the end angle's amplitude in degrees, B found to match.
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    pub max_angle_deg: Option<f64>,
+    /// Drag ratio xi_perp / xi_par [default: 1.5].
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
+    pub drag_ratio: Option<f64>,
+}
+
+impl From<&TheoryFlags> for crate::cli::TheoryArgs {
+    fn from(f: &TheoryFlags) -> Self {
+        crate::cli::TheoryArgs {
+            drive: f.drive.clone(),
+            sp: f.sp,
+            amplitude: f.amplitude,
+            max_angle_deg: f.max_angle_deg,
+            drag_ratio: f.drag_ratio,
+        }
+    }
+}
+
+/// `filament bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub study: Option<BenchStudy>,
+    /// Fewer sizes and repetitions (seconds instead of minutes).
+    #[arg(long)]
+    pub quick: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchStudy {
+    /// Error against run time for both integrators: a table on stdout, CSV
+    /// and SVG in DIR.
+    Precision {
+        /// Where the CSV and SVG files go.
+        #[arg(long, value_name = "DIR", default_value = "docs")]
+        out: PathBuf,
+        /// Fewer rungs (seconds instead of minutes).
+        #[arg(long)]
+        quick: bool,
+    },
+}
+
+/// `filament reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Where the CSVs, SVGs and index.md go.
+    #[arg(long, value_name = "DIR", default_value = "reproduce-out")]
+    pub out: PathBuf,
+    /// Coarser runs (about a minute instead of many).
+    #[arg(long)]
+    pub quick: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn grammar_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn text_defaults_are_the_library_defaults() {
+        let cli = Cli::try_parse_from(["filament", "serve"]).expect("serve parses");
+        let Command::Serve(s) = cli.command else {
+            panic!("expected serve, got {:?}", cli.command);
+        };
+        let d = Limits::default();
+        assert_eq!((s.max_cost, s.max_samples), (d.max_cost, d.max_samples));
+        let cfg = s.config().expect("loopback needs no token");
+        assert_eq!(cfg.addr, ServeConfig::default().addr);
+        assert_eq!(cfg.drain, ServeConfig::default().drain);
+    }
+
+    #[test]
+    fn off_loopback_needs_a_token_or_consent() {
+        let parse = |extra: &[&str]| {
+            let mut a = vec!["filament", "serve", "--addr", "0.0.0.0:8080"];
+            a.extend_from_slice(extra);
+            match Cli::try_parse_from(a).expect("parses").command {
+                Command::Serve(s) => s.config(),
+                other => panic!("expected serve, got {other:?}"),
+            }
+        };
+        // FILAMENT_TOKEN in the test's environment would be read by clap.
+        if std::env::var_os("FILAMENT_TOKEN").is_none() {
+            let err = parse(&[]).expect_err("0.0.0.0 without a token");
+            for needle in ["--token", "FILAMENT_TOKEN", "--allow-anonymous"] {
+                assert!(err.contains(needle), "{err:?} should name {needle}");
+            }
+        }
+        assert!(parse(&["--token", "t"]).is_ok());
+        assert!(parse(&["--allow-anonymous"]).is_ok());
+    }
+}
