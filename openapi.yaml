@@ -92,6 +92,8 @@ paths:
                 $ref: '#/components/schemas/Health'
               example:
                 status: ok
+                version: 0.1.0
+                commit: 1a2b3c4
   /metrics:
     get:
       tags: [service]
@@ -104,7 +106,14 @@ paths:
             `filament_queue_length` (jobs waiting to run, a gauge),
             `filament_simulated_cycles_total` (drive cycles simulated since
             the process started, a counter), `filament_sweeps_total` (sweeps
-            in the store).
+            in the store), `filament_build_info{version, commit}` (always 1;
+            commit `unknown` when the build had none),
+            `filament_http_requests_total{method, route, status}` (requests
+            answered since the process started, by the matched route template
+            such as `/v1/jobs/{id}`, `unmatched` for a path no route matches)
+            and the histogram `filament_http_request_duration_seconds`
+            (`_bucket{method, route, status, le}`, `_sum`, `_count`: time to
+            the response headers).
           content:
             text/plain:
               schema:
@@ -123,6 +132,15 @@ paths:
                 filament_simulated_cycles_total 1234
                 # TYPE filament_sweeps_total gauge
                 filament_sweeps_total 2
+                # TYPE filament_build_info gauge
+                filament_build_info{version="0.1.0",commit="1a2b3c4"} 1
+                # TYPE filament_http_requests_total counter
+                filament_http_requests_total{method="GET",route="/v1/jobs/{id}",status="200"} 12
+                # TYPE filament_http_request_duration_seconds histogram
+                filament_http_request_duration_seconds_bucket{method="GET",route="/v1/jobs/{id}",status="200",le="0.001"} 9
+                filament_http_request_duration_seconds_bucket{method="GET",route="/v1/jobs/{id}",status="200",le="+Inf"} 12
+                filament_http_request_duration_seconds_sum{method="GET",route="/v1/jobs/{id}",status="200"} 0.031
+                filament_http_request_duration_seconds_count{method="GET",route="/v1/jobs/{id}",status="200"} 12
         '401':
           $ref: '#/components/responses/Unauthorized'
   /v1/jobs:
@@ -847,13 +865,23 @@ components:
               description: Dotted path of the offending input field (e.g. `drive.amplitude`) or the name of the query parameter.
     Health:
       type: object
-      required: [status]
+      required: [status, version]
       additionalProperties: true
       properties:
         status:
           type: string
           enum: [ok]
           description: Always `ok` when the service answers.
+        version:
+          type: string
+          description: The crate version of the running binary (as `filament --version`).
+          example: 0.1.0
+        commit:
+          type: string
+          description: |
+            Short git commit the binary was built from; absent when the build
+            did not know it (a container build without `FILAMENT_GIT_COMMIT`).
+          example: 1a2b3c4
     # ------------------------------------------------------------------ inputs
     JobSpec:
       type: object

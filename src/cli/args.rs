@@ -82,8 +82,10 @@ pub enum Command {
     Reproduce(ReproduceArgs),
 }
 
-/// `filament serve`.
+/// `filament serve`. A flag given twice takes its last value (scripts
+/// append overrides to a base command line); `--cors-origin` accumulates.
 #[derive(Debug, Args)]
+#[command(args_override_self = true)]
 pub struct ServeArgs {
     /// Address to listen on. Anything but loopback needs --token (or
     /// FILAMENT_TOKEN), or --allow-anonymous.
@@ -326,6 +328,20 @@ mod tests {
             }
         }
         assert!(parse(&["--token", "t"]).is_ok());
+        let cfg = parse(&[
+            "--allow-anonymous",
+            "--workers",
+            "2",
+            "--workers",
+            "1",
+            "--cors-origin",
+            "http://a.test",
+            "--cors-origin",
+            "http://b.test,http://c.test",
+        ])
+        .expect("parses");
+        assert_eq!(cfg.workers, 1, "the last --workers wins");
+        assert_eq!(cfg.access.cors_origins.len(), 3, "{:?}", cfg.access);
         assert!(parse(&["--allow-anonymous"]).is_ok());
     }
 }

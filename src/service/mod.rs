@@ -11,10 +11,12 @@ pub mod plots;
 pub mod routes;
 pub mod store;
 pub mod sweep;
+pub mod telemetry;
 
 pub use access::Access;
 use axum::extract::DefaultBodyLimit;
 use axum::routing::{get, post};
+use axum::Extension;
 use axum::Router;
 use jobs::{Limits, Service};
 use routes::AppState;
@@ -55,9 +57,11 @@ pub fn app(svc: AppState) -> Router {
     app_with(svc, &Access::default())
 }
 
-/// The router with a bearer token and CORS as `access` says.
+/// The router with a bearer token and CORS as `access` says, request
+/// logs and request metrics (served by its own `/metrics`).
 pub fn app_with(svc: AppState, access: &Access) -> Router {
     let limit = svc.limits.max_body_bytes;
+    let http = Arc::new(telemetry::HttpMetrics::default());
     let routes = Router::new()
         .route("/healthz", get(routes::health))
         .route("/metrics", get(routes::metrics))
@@ -74,8 +78,9 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
         .fallback(routes::not_found)
         .method_not_allowed_fallback(routes::method_not_allowed)
         .layer(DefaultBodyLimit::max(limit))
+        .layer(Extension(Arc::clone(&http)))
         .with_state(svc);
-    access.wrap(routes)
+    telemetry::wrap(access.wrap(routes), http)
 }
 
 /// How long the HTTP server may take to finish open requests once the

@@ -68,11 +68,17 @@ fn created(location: String, body: Value) -> Response {
 }
 
 pub async fn health() -> Json<Value> {
-    Json(json!({"status": "ok"}))
+    Json(crate::service::telemetry::health())
 }
 
-pub async fn metrics(State(svc): State<AppState>) -> Result<Response, ApiError> {
-    let text = blocking(&svc, |s| s.metrics()).await?;
+/// The service's gauges and counters, then the build and request metrics
+/// of this router.
+pub async fn metrics(
+    State(svc): State<AppState>,
+    axum::Extension(http): axum::Extension<Arc<crate::service::telemetry::HttpMetrics>>,
+) -> Result<Response, ApiError> {
+    let mut text = blocking(&svc, |s| s.metrics()).await?;
+    text.push_str(&http.render());
     Ok(([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response())
 }
 

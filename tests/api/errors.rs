@@ -6,7 +6,7 @@
 //! accepted); a full queue 429 `queue_full` with `Retry-After`;
 //! `/v1/theory` without sp 400 naming `sp`. Also the non-error routes:
 //! `/v1/theory` for heave at Sp 4, h0 0.01 gives Y = 1.1728 and a negative
-//! velocity, `/healthz` is `{"status": "ok"}`, and `/metrics` exposes
+//! velocity, `/healthz` is `{"status": "ok", "version": ...}`, and `/metrics` exposes
 //! `filament_jobs{status="succeeded"}` and `filament_queue_length`.
 
 use crate::helpers::*;
@@ -99,7 +99,16 @@ fn bad_requests_get_json_errors() {
 
     let h = server.get("/healthz");
     check_eq("healthz status", h.status, 200);
-    check_eq("healthz body", h.json(), json!({"status": "ok"}));
+    check_eq(
+        "healthz status field",
+        h.json()["status"].clone(),
+        json!("ok"),
+    );
+    check_eq(
+        "healthz version",
+        h.json()["version"].clone(),
+        json!(env!("CARGO_PKG_VERSION")),
+    );
 
     // A job that succeeded shows in the metrics.
     let id = submit_job(&server, SMALL);

@@ -15,4 +15,5 @@ mod numerical;
 mod restart;
 mod shutdown;
 mod sweep;
+mod telemetry;
 mod validation;

@@ -1,0 +1,94 @@
+//! Behaviour checked: what the service tells its operators. Every request
+//! is one info line on stderr naming its method, path, status and latency;
+//! `/metrics` counts requests by method, matched route template (never the
+//! raw path: two ids make one series) and status, with a latency histogram
+//! whose `+Inf` bucket equals the count, and names the build in
+//! `filament_build_info`; `/healthz` gives the same version.
+
+use crate::helpers::*;
+
+/// The value of the metric line starting with `name` (labels included).
+fn metric(text: &str, name: &str) -> Option<f64> {
+    text.lines().find_map(|l| {
+        l.strip_prefix(name)
+            .and_then(|rest| rest.trim().parse::<f64>().ok())
+    })
+}
+
+#[test]
+fn requests_are_logged_and_counted_by_route() {
+    let dir = TempDir::new("telemetry");
+    let server = spawn_server(dir.path(), &[]);
+    check_eq(
+        "GET /v1/jobs/job-a",
+        server.get("/v1/jobs/job-a").status,
+        404,
+    );
+    check_eq(
+        "GET /v1/jobs/job-b",
+        server.get("/v1/jobs/job-b").status,
+        404,
+    );
+    check_eq("GET /healthz", server.get("/healthz").status, 200);
+    let m = server.get("/metrics");
+    check_eq("GET /metrics", m.status, 200);
+    let text = m.text();
+
+    let jobs = r#"method="GET",route="/v1/jobs/{id}",status="404""#;
+    check_eq(
+        "requests to /v1/jobs/{id} answered 404",
+        metric(&text, &format!("filament_http_requests_total{{{jobs}}}")),
+        Some(2.0),
+    );
+    check_eq(
+        "their histogram's +Inf bucket",
+        metric(
+            &text,
+            &format!("filament_http_request_duration_seconds_bucket{{{jobs},le=\"+Inf\"}}"),
+        ),
+        Some(2.0),
+    );
+    check(
+        !text.contains("job-a"),
+        "metrics label by route template",
+        &text,
+        "no raw id job-a in any label",
+    );
+    let health = server.get("/healthz").json();
+    let version = health["version"].as_str().unwrap_or("").to_string();
+    check_eq(
+        "healthz version",
+        version.as_str(),
+        env!("CARGO_PKG_VERSION"),
+    );
+    let info = format!("filament_build_info{{version=\"{version}\",commit=\"");
+    check(
+        text.lines()
+            .any(|l| l.starts_with(&info) && l.ends_with("} 1")),
+        "filament_build_info",
+        &text,
+        &format!("a line starting {info}"),
+    );
+
+    // The log lines arrive asynchronously: give them a moment.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    let line = loop {
+        let found = server.log().into_iter().find(|l| {
+            l.contains("INFO")
+                && l.contains("method=GET")
+                && l.contains("path=/v1/jobs/job-b")
+                && l.contains("status=404")
+                && l.contains("latency_ms=")
+        });
+        if found.is_some() || std::time::Instant::now() > deadline {
+            break found;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    check(
+        line.is_some(),
+        "request log",
+        server.log(),
+        "one INFO line with method=GET, path=/v1/jobs/job-b, status=404 and latency_ms",
+    );
+}
