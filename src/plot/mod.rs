@@ -5,7 +5,13 @@
 //! plot renders the same in a browser, on GitHub and in `rsvg-convert`.
 //! Every curve is a `<g class="series" data-name="...">` holding its
 //! polyline and/or one `<circle>` per point, so a test can count a curve's
-//! points ([`points_of`]).
+//! points ([`points_of`]); each error bar is one `<path class="error-bar">`.
+//!
+//! Invariants: every tick label of an axis has one format (plain decimals
+//! with one count of decimals, or, for very small or large values, a
+//! common power of ten moved into the axis label); an equal-aspect figure
+//! takes the height its data need, so a flat shape does not float in empty
+//! space; a figure with a message instead of data draws no axes.
 
 use std::fmt::Write;
 
@@ -69,37 +75,47 @@ pub enum Style {
 #[derive(Debug, Clone)]
 pub struct Curve {
     pub name: String,
-    pub color: &'static str,
+    /// An SVG colour (`#1f77b4`, `black`).
+    pub color: String,
     pub style: Style,
     pub points: Vec<(f64, f64)>,
     /// Whether the curve has an entry in the legend.
     pub legend: bool,
+    /// Half-widths of vertical error bars, one per point (y +- e); empty
+    /// for none. A non-finite or non-positive one draws no bar.
+    pub errors: Vec<f64>,
 }
 
 impl Curve {
-    pub fn new(name: &str, color: &'static str, style: Style, points: Vec<(f64, f64)>) -> Self {
+    pub fn new(
+        name: &str,
+        color: impl Into<String>,
+        style: Style,
+        points: Vec<(f64, f64)>,
+    ) -> Self {
         Curve {
             name: name.to_string(),
-            color,
+            color: color.into(),
             style,
             points,
             legend: true,
+            errors: Vec::new(),
         }
     }
 
-    pub fn line(name: &str, color: &'static str, points: Vec<(f64, f64)>) -> Self {
+    pub fn line(name: &str, color: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Self::new(name, color, Style::Line, points)
     }
 
-    pub fn dashed(name: &str, color: &'static str, points: Vec<(f64, f64)>) -> Self {
+    pub fn dashed(name: &str, color: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Self::new(name, color, Style::Dashed, points)
     }
 
-    pub fn markers(name: &str, color: &'static str, points: Vec<(f64, f64)>) -> Self {
+    pub fn markers(name: &str, color: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Self::new(name, color, Style::Markers, points)
     }
 
-    pub fn line_markers(name: &str, color: &'static str, points: Vec<(f64, f64)>) -> Self {
+    pub fn line_markers(name: &str, color: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Self::new(name, color, Style::LineMarkers, points)
     }
 
@@ -108,6 +124,54 @@ impl Curve {
         self.legend = false;
         self
     }
+
+    /// Vertical error bars, one half-width per point.
+    pub fn with_errors(mut self, errors: Vec<f64>) -> Self {
+        self.errors = errors;
+        self
+    }
+}
+
+/// A colour bar beside the plot: what a curve's colour means.
+#[derive(Debug, Clone)]
+pub struct ColorBar {
+    pub label: String,
+    /// Values at the bottom and top of the bar.
+    pub range: (f64, f64),
+    /// The colour at [0, 1] along the bar.
+    pub color: fn(f64) -> String,
+}
+
+/// The viridis colour map (perceptually uniform, sequential, legible in
+/// grey and to most colour-blind readers) at t in [0, 1].
+pub fn viridis(t: f64) -> String {
+    const STOPS: [(u8, u8, u8); 9] = [
+        (68, 1, 84),
+        (71, 45, 123),
+        (59, 82, 139),
+        (44, 114, 142),
+        (33, 145, 140),
+        (40, 174, 128),
+        (94, 201, 98),
+        (173, 220, 48),
+        (253, 231, 37),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (STOPS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    format!(
+        "#{:02x}{:02x}{:02x}",
+        mix(a.0, b.0),
+        mix(a.1, b.1),
+        mix(a.2, b.2)
+    )
 }
 
 /// A line of the old log-log plot: a line with markers.
@@ -126,6 +190,9 @@ pub struct Figure {
     pub y: Axis,
     pub curves: Vec<Curve>,
     pub equal_aspect: bool,
+    pub colorbar: Option<ColorBar>,
+    /// Drawn instead of the axes when set (nothing to plot).
+    pub message: Option<String>,
 }
 
 const W: f64 = 800.0;
@@ -143,21 +210,73 @@ pub fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// A tick label: plain decimals for ordinary magnitudes, else 1eN.
-fn label(v: f64, step: f64) -> String {
-    if v == 0.0 {
-        return "0".into();
+/// Decimals that show multiples of `step` exactly (0.5 -> 1, 2 -> 0).
+fn decimals_for(step: f64) -> usize {
+    // The small offset keeps 0.1 (stored as 0.09999...) at one decimal.
+    (-(step.log10() + 1e-9).floor()).max(0.0) as usize
+}
+
+/// Tick labels of a linear axis in one format: plain decimals with one
+/// count of decimals for the whole axis, the values divided by 10^e when
+/// they are very small or large; returns the labels and e (0 if none).
+fn linear_labels(values: &[f64], step: f64) -> (Vec<String>, i32) {
+    let max = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let e = if max > 0.0 && !(1e-3..1e4).contains(&max) {
+        max.log10().floor() as i32
+    } else {
+        0
+    };
+    let unit = 10f64.powi(e);
+    let d = decimals_for(step / unit);
+    let labels = values
+        .iter()
+        .map(|v| {
+            let t = format!("{:.d$}", v / unit);
+            // No "-0.0" beside "0.0".
+            if t.trim_start_matches('-')
+                .chars()
+                .all(|c| c == '0' || c == '.')
+            {
+                t.trim_start_matches('-').to_string()
+            } else {
+                t
+            }
+        })
+        .collect();
+    (labels, e)
+}
+
+/// Tick labels of a log axis (values m 10^d) in one format: plain
+/// decimals when every value is ordinary, else `me d` for all (`2e-5`, `1e0`).
+fn log_labels(values: &[f64]) -> Vec<String> {
+    let plain = values.iter().all(|v| (1e-3..1e4).contains(&v.abs()));
+    values
+        .iter()
+        .map(|&v| {
+            let d = v.log10().floor() as i32;
+            if plain {
+                format!("{v:.0$}", d.min(0).unsigned_abs() as usize)
+            } else {
+                format!("{}e{d}", (v / 10f64.powi(d)).round())
+            }
+        })
+        .collect()
+}
+
+/// An axis label with the power of ten its tick labels were divided by:
+/// `velocity (L per cycle)` becomes `velocity (1e-5 L per cycle)`.
+fn scaled_label(label: &str, e: i32) -> String {
+    if e == 0 {
+        return label.to_string();
     }
-    let mag = v.abs().log10();
-    if !(-3.0..4.0).contains(&mag) {
-        let e = mag.round();
-        if (v.abs() / 10f64.powf(e) - 1.0).abs() < 1e-9 {
-            return format!("{}1e{}", if v < 0.0 { "-" } else { "" }, e as i32);
+    match label.rfind('(') {
+        Some(i) if label.ends_with(')') => {
+            let unit = &label[i + 1..label.len() - 1];
+            let sep = if unit == "dimensionless" { ", " } else { " " };
+            format!("{}(1e{e}{sep}{unit})", &label[..i])
         }
-        return format!("{v:.1e}");
+        _ => format!("{label} (1e{e})"),
     }
-    let decimals = (-step.log10().floor()).max(0.0) as usize;
-    format!("{v:.decimals$}")
 }
 
 /// A "nice" linear step (1, 2 or 5 times a power of ten) giving about
@@ -194,20 +313,33 @@ impl Mapping {
         (f(v) - f(self.lo)) / (f(self.hi) - f(self.lo))
     }
 
-    /// Tick values and their labels.
-    fn ticks(&self) -> Vec<(f64, String, bool)> {
+    /// Tick values (major ones labelled), their labels in one format,
+    /// and the power of ten the labels were divided by.
+    fn ticks(&self) -> (Vec<(f64, String, bool)>, i32) {
         match self.scale {
             Scale::Linear => {
                 let step = nice_step(self.hi - self.lo, 6.0);
                 let first = (self.lo / step).ceil() as i64;
                 let last = (self.hi / step).floor() as i64;
-                (first..=last)
+                let values: Vec<f64> = (first..=last)
                     .map(|k| {
                         let v = k as f64 * step;
-                        let v = if v.abs() < 1e-12 * step { 0.0 } else { v };
-                        (v, label(v, step), true)
+                        if v.abs() < 1e-12 * step {
+                            0.0
+                        } else {
+                            v
+                        }
                     })
-                    .collect()
+                    .collect();
+                let (labels, e) = linear_labels(&values, step);
+                (
+                    values
+                        .into_iter()
+                        .zip(labels)
+                        .map(|(v, l)| (v, l, true))
+                        .collect(),
+                    e,
+                )
             }
             Scale::Log => {
                 let (a, b) = (self.lo.log10(), self.hi.log10());
@@ -228,15 +360,24 @@ impl Mapping {
                             continue;
                         }
                         let major = mults.contains(&(m as f64)) && (m != 1 || d % every == 0);
-                        let text = if major {
-                            label(v, 10f64.powi(d))
-                        } else {
-                            String::new()
-                        };
-                        out.push((v, text, major));
+                        out.push((v, major));
                     }
                 }
-                out
+                let majors: Vec<f64> = out.iter().filter(|t| t.1).map(|t| t.0).collect();
+                let mut labels = log_labels(&majors).into_iter();
+                (
+                    out.into_iter()
+                        .map(|(v, major)| {
+                            let text = if major {
+                                labels.next().unwrap_or_default()
+                            } else {
+                                String::new()
+                            };
+                            (v, text, major)
+                        })
+                        .collect(),
+                    0,
+                )
             }
         }
     }
@@ -299,6 +440,8 @@ impl Figure {
             y,
             curves: Vec::new(),
             equal_aspect: false,
+            colorbar: None,
+            message: None,
         }
     }
 
@@ -308,29 +451,72 @@ impl Figure {
         self
     }
 
-    /// Equal units per pixel on both (linear) axes.
+    /// Equal units per pixel on both (linear) axes; the plot's height
+    /// follows the data's aspect (within limits).
     pub fn equal_aspect(mut self) -> Self {
         self.equal_aspect = true;
+        self
+    }
+
+    /// A colour bar in the right margin.
+    pub fn colorbar(mut self, bar: ColorBar) -> Self {
+        self.colorbar = Some(bar);
+        self
+    }
+
+    /// Draws `text` instead of axes and curves.
+    pub fn message(mut self, text: &str) -> Self {
+        self.message = Some(text.to_string());
         self
     }
 
     /// The figure as an SVG document.
     pub fn render(&self) -> String {
         let pw = W - LEFT - RIGHT;
-        let ph = H - TOP - BOTTOM;
+        if let Some(m) = &self.message {
+            return format!(
+                r##"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">
+<rect width="{W}" height="{H}" fill="white"/>
+<text x="{:.1}" y="24" text-anchor="middle" font-size="15">{}</text>
+<text class="message" x="{:.1}" y="{:.1}" text-anchor="middle" font-size="16" fill="#555555">{}</text>
+</svg>
+"##,
+                W / 2.0,
+                escape(&self.title),
+                W / 2.0,
+                H / 2.0,
+                escape(m)
+            );
+        }
         let xs: Vec<f64> = self
             .curves
             .iter()
             .flat_map(|c| c.points.iter().map(|p| p.0))
             .collect();
+        // Error bars count towards the y range.
         let ys: Vec<f64> = self
             .curves
             .iter()
-            .flat_map(|c| c.points.iter().map(|p| p.1))
+            .flat_map(|c| {
+                c.points.iter().enumerate().flat_map(|(i, p)| {
+                    let e = c
+                        .errors
+                        .get(i)
+                        .copied()
+                        .filter(|e| e.is_finite() && *e > 0.0);
+                    [Some(p.1), e.map(|e| p.1 - e), e.map(|e| p.1 + e)]
+                        .into_iter()
+                        .flatten()
+                })
+            })
             .collect();
         let (mut x0, mut x1) = fit(&self.x, &xs);
         let (mut y0, mut y1) = fit(&self.y, &ys);
+        let mut ph = H - TOP - BOTTOM;
         if self.equal_aspect && self.x.scale == Scale::Linear && self.y.scale == Scale::Linear {
+            // The height the data ask for at the full width, within limits;
+            // the range of whichever axis is then short of data grows.
+            ph = (pw * (y1 - y0) / (x1 - x0)).clamp(160.0, 560.0);
             let ux = (x1 - x0) / pw;
             let uy = (y1 - y0) / ph;
             if ux > uy {
@@ -341,6 +527,7 @@ impl Figure {
                 (x0, x1) = (c - 0.5 * uy * pw, c + 0.5 * uy * pw);
             }
         }
+        let h = TOP + ph + BOTTOM;
         let mx = Mapping {
             scale: self.x.scale,
             lo: x0,
@@ -362,15 +549,16 @@ impl Figure {
         let mut s = String::new();
         let _ = write!(
             s,
-            r##"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">
-<rect width="{W}" height="{H}" fill="white"/>
+            r##"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{h}" viewBox="0 0 {W} {h}" font-family="sans-serif" font-size="12">
+<rect width="{W}" height="{h}" fill="white"/>
 <defs><clipPath id="plot-area"><rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}"/></clipPath></defs>
 <text x="{:.1}" y="24" text-anchor="middle" font-size="15">{}</text>
 "##,
-            LEFT + pw / 2.0,
+            W / 2.0,
             escape(&self.title)
         );
-        for (v, text, major) in mx.ticks() {
+        let (xticks, xe) = mx.ticks();
+        for (v, text, major) in xticks {
             let x = px(v);
             let grid = if major { "#d8d8d8" } else { "#efefef" };
             let _ = writeln!(
@@ -381,13 +569,14 @@ impl Figure {
             if !text.is_empty() {
                 let _ = writeln!(
                     s,
-                    r##"<text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+                    r##"<text class="tick-x" x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
                     TOP + ph + 18.0,
                     escape(&text)
                 );
             }
         }
-        for (v, text, major) in my.ticks() {
+        let (yticks, ye) = my.ticks();
+        for (v, text, major) in yticks {
             let y = py(v);
             let grid = if major { "#d8d8d8" } else { "#efefef" };
             let _ = writeln!(
@@ -398,7 +587,7 @@ impl Figure {
             if !text.is_empty() {
                 let _ = writeln!(
                     s,
-                    r##"<text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+                    r##"<text class="tick-y" x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
                     LEFT - 6.0,
                     y + 4.0,
                     escape(&text)
@@ -408,14 +597,14 @@ impl Figure {
         let _ = writeln!(
             s,
             r##"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>
-<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>
-<text x="16" y="{:.1}" text-anchor="middle" transform="rotate(-90 16 {:.1})">{}</text>"##,
+<text class="label-x" x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>
+<text class="label-y" x="16" y="{:.1}" text-anchor="middle" transform="rotate(-90 16 {:.1})">{}</text>"##,
             LEFT + pw / 2.0,
-            H - 14.0,
-            escape(&self.x.label),
+            h - 14.0,
+            escape(&scaled_label(&self.x.label, xe)),
             TOP + ph / 2.0,
             TOP + ph / 2.0,
-            escape(&self.y.label)
+            escape(&scaled_label(&self.y.label, ye))
         );
         let mut listed = 0;
         for c in &self.curves {
@@ -454,10 +643,32 @@ impl Figure {
                 Style::Markers | Style::OpenMarkers | Style::LineMarkers
             ) {
                 for &(cx, cy) in &pts {
-                    circle(&mut s, cx, cy, c.color, c.style == Style::OpenMarkers);
+                    circle(&mut s, cx, cy, &c.color, c.style == Style::OpenMarkers);
                 }
             }
             s.push_str("</g>\n");
+            for (p, e) in c.points.iter().zip(&c.errors) {
+                if !(drawable(p) && e.is_finite() && *e > 0.0) {
+                    continue;
+                }
+                let x = px(p.0);
+                // On a log axis a bar reaching below zero stops at the edge.
+                let lo = if self.y.scale == Scale::Log && p.1 - e <= 0.0 {
+                    TOP + ph
+                } else {
+                    py(p.1 - e).min(TOP + ph)
+                };
+                let hi = py(p.1 + e).max(TOP);
+                let _ = writeln!(
+                    s,
+                    r##"<path class="error-bar" d="M{x:.1},{lo:.1}V{hi:.1}M{:.1},{lo:.1}H{:.1}M{:.1},{hi:.1}H{:.1}" stroke="{}" stroke-width="1.2" fill="none"/>"##,
+                    x - 3.5,
+                    x + 3.5,
+                    x - 3.5,
+                    x + 3.5,
+                    c.color
+                );
+            }
             if c.legend {
                 let ly = TOP + 14.0 + 20.0 * listed as f64;
                 let lx = W - RIGHT + 14.0;
@@ -467,7 +678,7 @@ impl Figure {
                         let fill = if c.style == Style::OpenMarkers {
                             "white"
                         } else {
-                            c.color
+                            &c.color
                         };
                         let _ = write!(
                             s,
@@ -499,11 +710,74 @@ impl Figure {
                     escape(&c.name)
                 );
                 listed += 1;
+                if c.errors.iter().any(|e| e.is_finite() && *e > 0.0) {
+                    let _ = writeln!(
+                        s,
+                        r##"<text x="{}" y="{}" fill="#555555">bars: estimated error</text>"##,
+                        lx + 28.0,
+                        ly + 20.0 + 4.0
+                    );
+                    listed += 1;
+                }
             }
+        }
+        if let Some(bar) = &self.colorbar {
+            colorbar(
+                &mut s,
+                bar,
+                TOP + 20.0 * listed as f64,
+                ph - 20.0 * listed as f64,
+            );
         }
         s.push_str("</svg>\n");
         s
     }
+}
+
+/// A vertical colour bar in the right margin, from `top` over `height`
+/// (at least 100 px), labelled at both ends and the middle.
+fn colorbar(s: &mut String, bar: &ColorBar, top: f64, height: f64) {
+    let height = height.max(100.0);
+    let x = W - RIGHT + 24.0;
+    let _ = writeln!(
+        s,
+        r##"<g class="colorbar"><defs><linearGradient id="colorbar-gradient" x1="0" y1="1" x2="0" y2="0">"##
+    );
+    for k in 0..=10 {
+        let t = k as f64 / 10.0;
+        let _ = writeln!(
+            s,
+            r##"<stop offset="{t:.1}" stop-color="{}"/>"##,
+            (bar.color)(t)
+        );
+    }
+    let _ = writeln!(
+        s,
+        r##"</linearGradient></defs><rect x="{x}" y="{top:.1}" width="16" height="{height:.1}" fill="url(#colorbar-gradient)" stroke="black" stroke-width="0.5"/>"##
+    );
+    let (lo, hi) = bar.range;
+    let vals = [lo, 0.5 * (lo + hi), hi];
+    let (labels, e) = linear_labels(&vals, (hi - lo).abs() / 2.0);
+    for (k, text) in labels.iter().enumerate() {
+        let y = top + height * (1.0 - k as f64 / 2.0);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="black"/><text x="{:.1}" y="{:.1}">{}</text>"##,
+            x + 16.0,
+            x + 20.0,
+            x + 23.0,
+            y + 4.0,
+            escape(text)
+        );
+    }
+    let ly = top + height / 2.0;
+    let _ = writeln!(
+        s,
+        r##"<text x="{:.1}" y="{ly:.1}" text-anchor="middle" transform="rotate(-90 {:.1} {ly:.1})">{}</text></g>"##,
+        x + 62.0,
+        x + 62.0,
+        escape(&scaled_label(&bar.label, e))
+    );
 }
 
 /// Renders the series on log-log axes with a legend (lines with markers).
@@ -588,5 +862,22 @@ mod tests {
         let svg = f.render();
         // The y range grows to match x's units per pixel: ticks reach +-0.2.
         assert!(svg.contains(">0.2</text>"), "{svg}");
+    }
+
+    #[test]
+    fn tick_labels_of_an_axis_share_one_format() {
+        let (labels, e) = linear_labels(&[-2e-5, -1.5e-5, -1e-5, -5e-6, 0.0], 5e-6);
+        assert_eq!(e, -5);
+        assert_eq!(labels, ["-2.0", "-1.5", "-1.0", "-0.5", "0.0"]);
+        assert_eq!(
+            scaled_label("velocity (L per cycle)", e),
+            "velocity (1e-5 L per cycle)"
+        );
+        assert_eq!(log_labels(&[1e-5, 1e-4, 1e-3]), ["1e-5", "1e-4", "1e-3"]);
+        assert_eq!(log_labels(&[0.5, 1.0, 20.0]), ["0.5", "1", "20"]);
+        let m = Figure::new("t", Axis::linear("x"), Axis::linear("y"))
+            .message("nothing")
+            .render();
+        assert!(m.contains(">nothing</text>") && !m.contains("class=\"series\""));
     }
 }

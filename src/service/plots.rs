@@ -1,7 +1,13 @@
-//! Plots served as SVG: a job's waveform and a sweep's velocity or
-//! efficiency, with the linear theory drawn over a sweep in Sp.
+//! Plots served as SVG, for a lab notebook: a job's waveform (snapshots
+//! coloured by phase on a sequential map, with a colour bar, equal aspect)
+//! and a sweep's velocity or efficiency with error bars from each point's
+//! error estimate and the linear theory dashed over a sweep in Sp.
+//!
+//! Every title names the scene (drive, amplitude or end angle, Sp, drag
+//! ratio, resolution), every axis its quantity and unit (docs/model.md);
+//! a sweep with no succeeded point says so instead of drawing empty axes.
 
-use crate::plot::{Axis, Curve, Figure};
+use crate::plot::{viridis, Axis, ColorBar, Curve, Figure};
 use crate::service::error::ApiError;
 use crate::service::jobs::SweepView;
 use crate::service::model::{JobRecord, JobStatus};
@@ -48,18 +54,109 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
         w["y"].as_array().cloned().unwrap_or_default(),
         numbers(&w["phase"]),
     );
+    let spec = rec.result.as_ref().map_or(&Value::Null, |r| &r["spec"]);
     let mut fig = Figure::new(
-        &format!("Waveform of {} over its last cycle", rec.id),
-        Axis::linear("x / L"),
-        Axis::linear("y / L"),
+        &format!("Waveform over the last cycle: {}", scene(spec, "", None)),
+        Axis::linear("x (L)"),
+        Axis::linear("y (L)"),
     )
-    .equal_aspect();
+    .equal_aspect()
+    .colorbar(ColorBar {
+        label: "phase t / T (dimensionless)".into(),
+        range: (0.0, 1.0),
+        color: viridis,
+    });
     for (k, (x, y)) in xs.iter().zip(&ys).enumerate() {
         let points = numbers(x).into_iter().zip(numbers(y)).collect();
-        let name = format!("t = {:.3} T", phase.get(k).copied().unwrap_or_default());
-        fig = fig.curve(Curve::line(&name, COLORS[k % COLORS.len()], points));
+        let p = phase.get(k).copied().unwrap_or_default();
+        let name = format!("t = {p:.3} T");
+        fig = fig.curve(Curve::line(&name, viridis(p), points).unlisted());
     }
     Ok(fig.render())
+}
+
+/// The scene of a spec as run, for a title: drive and amplitude or end
+/// angle, Sp, drag ratio and resolution, leaving out the field `omit`
+/// (a sweep's varied one); `resolution` overrides the spec's beads and
+/// steps per cycle (a sweep's range).
+fn scene(spec: &Value, omit: &str, resolution: Option<String>) -> String {
+    let d = &spec["drive"];
+    let num = |v: &Value| v.as_f64().map(|x| format!("{x}"));
+    let drive = match d["kind"].as_str() {
+        Some("heave") => match num(&d["amplitude"]).filter(|_| omit != "amplitude") {
+            Some(a) => format!("heave h0 = {a} L"),
+            None => "heave".to_string(),
+        },
+        Some("torque") => match (
+            num(&d["max_angle_deg"]).filter(|_| omit != "max_angle_deg"),
+            num(&d["amplitude"]).filter(|_| omit != "amplitude"),
+        ) {
+            (Some(a), _) => format!("torque, end angle {a} deg"),
+            (None, Some(b)) => format!("torque B = {b} k/L"),
+            _ => "torque".to_string(),
+        },
+        _ => "drive unknown".to_string(),
+    };
+    let mut parts = vec![drive];
+    if omit != "sp" {
+        parts.extend(num(&spec["sp"]).map(|v| format!("Sp {v}")));
+    }
+    if omit != "drag_ratio" {
+        parts.extend(num(&spec["drag_ratio"]).map(|v| format!("drag ratio {v}")));
+    }
+    parts.extend(resolution.or_else(|| {
+        Some(format!(
+            "{} beads, {} steps/cycle",
+            num(&spec["beads"])?,
+            num(&spec["steps_per_cycle"])?
+        ))
+    }));
+    parts.join(", ")
+}
+
+/// `a` or `a-b`: the range of the numbers.
+fn span(values: &[f64]) -> Option<String> {
+    let lo = values.iter().copied().reduce(f64::min)?;
+    let hi = values.iter().copied().reduce(f64::max)?;
+    Some(if lo == hi {
+        format!("{lo}")
+    } else {
+        format!("{lo}-{hi}")
+    })
+}
+
+/// A varied field's name in a title.
+fn x_name(field: &str) -> &str {
+    match field {
+        "sp" => "Sp",
+        "max_angle_deg" => "end angle",
+        "drag_ratio" => "drag ratio",
+        other => other,
+    }
+}
+
+/// The axis label of a varied field, with its unit.
+fn x_label(field: &str, torque: bool) -> &'static str {
+    match field {
+        "sp" => "Sp (Sperm number)",
+        "amplitude" if torque => "amplitude B L / k (dimensionless)",
+        "amplitude" => "amplitude h0 / L (dimensionless)",
+        "max_angle_deg" => "end angle amplitude (degrees)",
+        "drag_ratio" => "drag ratio xi_perp / xi_par (dimensionless)",
+        _ => "value",
+    }
+}
+
+/// The half-width of a succeeded job's error bar for `y`: the error of the
+/// values its cycle averages report (extrapolated or raw).
+fn error_of(job: &JobRecord, y: &str) -> Option<f64> {
+    let e = job.result.as_ref()?.get("error_estimate")?;
+    let reported = if e["reported"].as_str() == Some("extrapolated") {
+        &e["extrapolated_error"]
+    } else {
+        e
+    };
+    reported.get(y)?.as_f64()
 }
 
 /// The first varied field of a sweep, as a row key.
@@ -121,26 +218,56 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
     }
     let x = varied(view);
     let rows = crate::service::csv::sweep_rows(view);
-    let points: Vec<(f64, f64)> = rows
+    let (points, errors): (Vec<(f64, f64)>, Vec<f64>) = rows
         .iter()
-        .filter_map(|r| Some((r.get(x)?.as_f64()?, r.get(y)?.as_f64()?)))
+        .zip(&view.jobs)
+        .filter_map(|(r, job)| {
+            let p = (r.get(x)?.as_f64()?, r.get(y)?.as_f64()?);
+            Some((p, error_of(job, y).unwrap_or(f64::NAN)))
+        })
+        .unzip();
+    let succeeded: Vec<&Value> = view
+        .jobs
+        .iter()
+        .filter(|j| j.status == JobStatus::Succeeded)
+        .filter_map(|j| j.result.as_ref().map(|r| &r["spec"]))
         .collect();
+    let Some(first) = succeeded.first().copied().filter(|_| !points.is_empty()) else {
+        let fig = Figure::new(
+            &format!("Sweep {}: {y} against {}", view.record.id, x_name(x)),
+            Axis::linear(x),
+            Axis::linear(y),
+        )
+        .message("no successful point to plot");
+        return Ok(fig.render());
+    };
+    let field = |k: &str| -> Vec<f64> { succeeded.iter().filter_map(|s| s[k].as_f64()).collect() };
+    let resolution = match (span(&field("beads")), span(&field("steps_per_cycle"))) {
+        (Some(b), Some(n)) => Some(format!("{b} beads, {n} steps/cycle")),
+        _ => None,
+    };
+    let torque = first["drive"]["kind"].as_str() == Some("torque");
     let (lo, hi) = points
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let log_x = x == "sp" && lo > 0.0 && hi / lo >= 10.0;
-    let x_axis = if log_x { Axis::log(x) } else { Axis::linear(x) };
-    let unit = if y == "velocity" {
-        "velocity (lengths per cycle)"
+    let xl = x_label(x, torque);
+    let x_axis = if log_x {
+        Axis::log(xl)
     } else {
-        "efficiency"
+        Axis::linear(xl)
+    };
+    let unit = if y == "velocity" {
+        "velocity (L per cycle)"
+    } else {
+        "efficiency (dimensionless)"
     };
     let mut fig = Figure::new(
-        &format!("Sweep {}: {y} against {x}", view.record.id),
+        &format!("{y} against {}: {}", x_name(x), scene(first, x, resolution)),
         x_axis,
         Axis::linear(unit),
     )
-    .curve(Curve::line_markers("simulation", COLORS[0], points));
+    .curve(Curve::line_markers("simulation", COLORS[0], points).with_errors(errors));
     if let Some(t) = theory_curve(view, y, lo, hi) {
         fig = fig.curve(t);
     }

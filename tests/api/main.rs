@@ -12,6 +12,7 @@ mod events;
 mod job_lifecycle;
 mod limits;
 mod numerical;
+mod plots;
 mod restart;
 mod shutdown;
 mod sweep;
