@@ -12,7 +12,9 @@ sweep-{id}.csv) and prints the path. Any 4xx/5xx answer ends the program with
 the server's error message and exit status 1; a 429 (queue full) is retried
 after Retry-After seconds. A sweep that ended failed or cancelled still has
 its CSV saved, and the exit status is 2. Sends `Authorization: Bearer TOKEN`
-when --token or the environment variable FILAMENT_TOKEN is set.
+when --token or the environment variable FILAMENT_TOKEN is set. When nothing
+answers at the URL it says so, naming the URL, and asks whether
+`filament serve` is running there (exit status 1).
 
 As a module (standard library only):
     from lab_client import submit_sweep, wait, csv
@@ -38,6 +40,19 @@ DEFAULT_URL = "http://127.0.0.1:8080"
 FINAL = ("succeeded", "failed", "cancelled")
 CSV_HEADER = ("index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,"
               "velocity,velocity_y,power,efficiency,cycles_run,converged")
+
+
+class Unreachable(Exception):
+    """No HTTP answer at all: refused, unknown host, timeout."""
+
+    def __init__(self, url: str, reason: Any) -> None:
+        self.url, self.reason = url, reason
+        super().__init__(self.describe())
+
+    def describe(self) -> str:
+        return (f"cannot reach the filament service at {self.url}: {self.reason}. "
+                f"Is `filament serve` running there? Start it with `filament serve` "
+                f"(it listens on {DEFAULT_URL}) or give its address with --url.")
 
 
 class ApiError(Exception):
@@ -74,10 +89,14 @@ def retry_after(value: Optional[str], default: float = 1.0) -> float:
         return default  # an HTTP-date or garbage: wait the default
 
 
-def progress_line(sweep: Dict[str, Any]) -> str:
-    """The one-line progress of a sweep, e.g. '\\r12/40 points done'."""
+def progress_line(sweep: Dict[str, Any], elapsed: Optional[float] = None) -> str:
+    """The one-line progress of a sweep, e.g. '\\r12/40 points done', with
+    the sweep's status and the seconds waited when `elapsed` is given."""
     p = sweep.get("progress", {})
-    return f"\r{p.get('done', 0)}/{p.get('total', '?')} points done"
+    line = f"\r{p.get('done', 0)}/{p.get('total', '?')} points done"
+    if elapsed is not None:
+        line += f" ({sweep.get('status', '?')}, {elapsed:.0f} s)"
+    return line
 
 
 def parse_csv(text: str) -> List[Dict[str, Optional[str]]]:
@@ -121,6 +140,10 @@ def request(method: str, url: str, body: Optional[Any] = None,
                 sleep(delay)
                 continue
             raise api_error(e.code, payload) from None
+        except urllib.error.URLError as e:  # no answer: refused, DNS, timeout
+            raise Unreachable(url, e.reason) from None
+        except (ConnectionError, TimeoutError) as e:
+            raise Unreachable(url, e) from None
 
 
 def submit_sweep(url: str, spec: Dict[str, Any], token: Optional[str] = None) -> str:
@@ -139,10 +162,13 @@ def wait(url: str, sweep_id: str, poll: float = 0.5, token: Optional[str] = None
     """Polls the sweep every `poll` seconds until it has ended (succeeded,
     failed or cancelled); prints progress to stderr when `show`. Returns the
     final Sweep."""
+    start = time.monotonic()
     while True:
         sweep = get_sweep(url, sweep_id, token)
         if show:
-            print(progress_line(sweep), end="", file=sys.stderr, flush=True)
+            # Padded so that a shorter line wipes a longer one in place.
+            line = progress_line(sweep, time.monotonic() - start).ljust(48)
+            print(line, end="", file=sys.stderr, flush=True)
         if sweep.get("status") in FINAL:
             if show:
                 print(file=sys.stderr)
@@ -163,6 +189,10 @@ def selftest() -> None:
     """Offline checks of the helpers (no server needed)."""
     assert progress_line({"progress": {"done": 12, "total": 40}}) == "\r12/40 points done"
     assert progress_line({}) == "\r0/? points done"
+    assert (progress_line({"progress": {"done": 1, "total": 4}, "status": "running"}, 3.2)
+            == "\r1/4 points done (running, 3 s)")
+    u = Unreachable("http://127.0.0.1:9/v1/sweeps", "[Errno 111] Connection refused")
+    assert "http://127.0.0.1:9/v1/sweeps" in u.describe() and "filament serve" in u.describe()
     text = (CSV_HEADER + "\n"
             "0,j0,succeeded,2,,60,1.5,-0.0408,1e-7,9.56,0.000753,9,true\n"
             "1,j1,running,3,,60,1.5,,,,,,\n")
@@ -209,7 +239,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         out = args.out or f"sweep-{sid}.csv"
         with open(out, "w", encoding="utf-8", newline="") as f:
             f.write(csv(args.url, sid, args.token))
-    except ApiError as e:
+    except (ApiError, Unreachable) as e:
         print(f"\nerror: {e.describe()}", file=sys.stderr)
         return 1
     except (OSError, ValueError) as e:  # unreachable server, bad file or JSON

@@ -10,6 +10,7 @@ mod crash;
 mod errors;
 mod events;
 mod job_lifecycle;
+mod lab_client;
 mod limits;
 mod numerical;
 mod plots;
