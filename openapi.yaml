@@ -9,7 +9,7 @@ info:
     jobs, polls it (or watches its event stream) and reads the cycle
     averages as JSON or CSV.
 
-    **Units** (DESIGN.md section 2): filament length L = 1, bending stiffness
+    **Units** (docs/model.md): filament length L = 1, bending stiffness
     k = 1, transverse drag per unit length xi_perp = 1. The angular frequency
     is omega = Sp^4 and the period T = 2 pi / Sp^4. Times are in units of
     xi_perp L^4 / k, lengths in L, forces in k / L^2, torques in k / L,
@@ -567,7 +567,7 @@ paths:
       operationId: theory
       summary: Exact small-amplitude linear theory for one drive.
       description: |
-        The linear theory of DESIGN.md section 5 (exact, four exponential
+        The linear theory of docs/model.md (exact, four exponential
         modes), computed at once. Give exactly one of `amplitude` and
         `max_angle_deg` (the latter for a torque drive only: B is then
         chosen so that the end angle's amplitude is `max_angle_deg`).
@@ -984,7 +984,7 @@ components:
         velocity_y_um_s: {type: number, description: "Mean transverse velocity, um/s."}
         power_pw: {type: number, description: "Mean drive power, pW."}
     DriveSpec:
-      description: How the filament is driven at s = 0 (DESIGN.md section 2); selected by `kind`.
+      description: How the filament is driven at s = 0 (docs/model.md, "The drives"); selected by `kind`.
       oneOf:
         - $ref: '#/components/schemas/HeaveDriveSpec'
         - $ref: '#/components/schemas/TorqueDriveSpec'

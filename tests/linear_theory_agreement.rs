@@ -1,6 +1,6 @@
 //! Small-amplitude heave (h0 = 0.01 L, drag ratio 1.5): the simulated
 //! cycle-averaged velocity and efficiency agree with the exact linear theory
-//! (DESIGN.md section 5) within 1 % for the implicit integrator at Sp 1.5 to
+//! (docs/model.md, "The linear theory") within 1 % for the implicit integrator at Sp 1.5 to
 //! 16, and within 2 % in velocity for the paper's integrator at Sp 4.
 //!
 //! Resolution: n = 120 (1 + 0.3 Sp) beads (the paper's model converges at

@@ -282,7 +282,7 @@ fn index_md(
     );
     let _ = writeln!(
         md,
-        "Units (DESIGN.md section 2): L = k = xi_perp = 1, omega = Sp^4; velocities in \
+        "Units (docs/model.md): L = k = xi_perp = 1, omega = Sp^4; velocities in \
          filament lengths per cycle, negative towards the driven end; drag ratio \
          xi_perp / xi_par = 1.5 unless stated; efficiency xi_par L U^2 / <P>. Every number is \
          the Richardson extrapolation of a run and its companion runs (twice the steps, \

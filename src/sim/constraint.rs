@@ -4,7 +4,7 @@
 //! g_l(r) = (|r_{l+1} - r_l|^2 - dl^2) / (2 dl) = 0, whose gradient is
 //! -d_l / dl on bead l and +d_l / dl on bead l + 1 (d_l = r_{l+1} - r_l).
 //! A tension lambda_l acts on the beads as lambda_l grad g_l: equal and
-//! opposite forces along the link (DESIGN.md section 3).
+//! opposite forces along the link (docs/model.md, "The discrete model").
 
 use crate::sim::filament::link;
 

@@ -1,8 +1,7 @@
 //! Why a run could not produce an answer.
 //!
 //! Every numerical failure is an error that names its cause and the
-//! simulated time it happened at, never NaN in an output (DESIGN.md
-//! section 4).
+//! simulated time it happened at, never NaN in an output.
 
 use crate::sim::model::SpecError;
 use crate::sim::theory::TheoryError;

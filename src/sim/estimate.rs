@@ -1,6 +1,6 @@
 //! Numerical error of a result, and resolution chosen to meet a tolerance.
 //!
-//! How the error is estimated (DESIGN.md section 4). Next to the main run
+//! How the error is estimated (docs/model.md, "The error estimate"). Next to the main run
 //! at (n beads, N steps per cycle), two companion runs of the same spec
 //! run in parallel on rayon: one at 2N steps, one at 2n - 1 beads (twice
 //! the links). They are finer, not coarser, than the main run: a coarse

@@ -71,8 +71,8 @@ pub fn link_angle(r: &[f64], i: usize) -> f64 {
 }
 
 /// Tangent angle at s = 0, extrapolated from the first two links (which sit
-/// at s = dl/2 and 3 dl/2): psi(0) = 1.5 theta_1 - 0.5 theta_2 (DESIGN.md
-/// section 2), so that the torque drive's end angle converges with n.
+/// at s = dl/2 and 3 dl/2): psi(0) = 1.5 theta_1 - 0.5 theta_2 (docs/model.md,
+/// "The drives"), so that the torque drive's end angle converges with n.
 pub fn end_angle(r: &[f64]) -> f64 {
     let t1 = link_angle(r, 0);
     let t2 = t1 + wrap_angle(link_angle(r, 1) - t1);

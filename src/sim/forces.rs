@@ -1,6 +1,6 @@
 //! Forces on the beads: bending, anisotropic drag and the torque couple.
 //!
-//! Bending (DESIGN.md section 3). The paper's energy is
+//! Bending (docs/model.md, "The discrete model"). The paper's energy is
 //! U = A sum_i (1 - cos theta_i) over the interior beads, A = (n - 1/2) k / L.
 //! With unit link vectors, 1 - cos theta_i = |t_i - t_{i-1}|^2 / 2, so on the
 //! constraint manifold (every link of length dl) it equals the quadratic form

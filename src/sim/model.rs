@@ -1,6 +1,6 @@
 //! Scene parameters, units and validation.
 //!
-//! Units follow DESIGN.md section 2: filament length L = 1, bending
+//! Units follow docs/model.md: filament length L = 1, bending
 //! stiffness k = 1 and transverse drag per unit length xi_perp = 1, so the
 //! angular frequency is omega = Sp^4 and the period T = 2 pi / Sp^4.
 //!
@@ -87,7 +87,7 @@ impl SpecError {
     }
 }
 
-/// How the filament is driven at s = 0 (DESIGN.md section 2).
+/// How the filament is driven at s = 0 (docs/model.md, "The drives").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DriveInput {
@@ -504,7 +504,7 @@ impl Scene {
         }
     }
 
-    /// Angular frequency omega = Sp^4 (units of DESIGN.md section 2).
+    /// Angular frequency omega = Sp^4 (units of docs/model.md).
     pub fn omega(&self) -> f64 {
         self.sp.powi(4)
     }

@@ -1,6 +1,6 @@
 //! Cycle averages, the convergence rule and the optional outputs.
 //!
-//! Definitions (DESIGN.md section 2): the velocity is the x-displacement of
+//! Definitions (docs/model.md, "The observables"): the velocity is the x-displacement of
 //! the bead centroid over one period in filament lengths (lengths per
 //! cycle), negative towards the driven end; the power is the drive's work
 //! over the cycle divided by the period; the efficiency is
@@ -21,7 +21,7 @@ pub struct CycleAverage {
     pub efficiency: f64,
 }
 
-/// eta = xi_par L U^2 / P with xi_par = 1 / drag_ratio (units of DESIGN.md section 2).
+/// eta = xi_par L U^2 / P with xi_par = 1 / drag_ratio (units of docs/model.md).
 pub fn efficiency(velocity_per_cycle: f64, power: f64, drag_ratio: f64, period: f64) -> f64 {
     let u = velocity_per_cycle / period;
     if power > 0.0 {
@@ -131,7 +131,7 @@ impl PeakTracker {
     }
 }
 
-/// Whether the cycle averages have settled (DESIGN.md section 4): the
+/// Whether the cycle averages have settled (docs/model.md, "The observables"): the
 /// change still to come in velocity and power, estimated from the geometric
 /// decay of successive differences, d_k r / (1 - r) with r = d_k / d_{k-1}
 /// (the larger of the last two ratios), is below `tol` (relative), and so

@@ -1,6 +1,6 @@
 //! Exact small-amplitude linear theory of the driven elastic filament
-//! (Wiggins and Goldstein's "one-armed swimmer"), DESIGN.md section 5, in the
-//! units and conventions of DESIGN.md section 2.
+//! (Wiggins and Goldstein's "one-armed swimmer"), docs/model.md "The linear theory", in the
+//! units and conventions of docs/model.md.
 //!
 //! # Units and conventions
 //!
@@ -22,8 +22,8 @@
 //!   positive: `k H''(0) = i B`, `k H'''(0) = 0` (no end force),
 //!   `H''(1) = H'''(1) = 0`; `amplitude = B L / k`.
 //!
-//! (DESIGN.md section 5 writes the heave condition as `H(0) = h0`, the cosine
-//! phase; no cycle average depends on the phase.)
+//! (The heave condition is written `H(0) = h0`, the cosine phase, while
+//! the simulator drives with a sine; no cycle average depends on the phase.)
 //!
 //! Cycle averages use `<h g> = Re(H conj(G)) / 2` and `d/dt <-> i omega`:
 //!

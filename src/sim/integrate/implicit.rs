@@ -9,8 +9,8 @@
 //!
 //! with BDF2 coefficients (a0, a1, a2) = (3/2, -2, 1/2) (BDF1 on the first
 //! step). K is the constant bending stiffness of the quadratic form that
-//! equals the paper's energy on the constraint manifold (DESIGN.md section
-//! 3), F_T the torque couple, which is linear in r on the manifold
+//! equals the paper's energy on the constraint manifold (docs/model.md,
+//! "The discrete model"), F_T the torque couple, which is linear in r on the manifold
 //! (`forces::add_torque_couple`). The only frozen nonlinearity is the drag
 //! tensor Z*, taken at the extrapolated state 2 r^n - r^{n-1}: a second-order
 //! IMEX split, so the scheme is second order in dt, and it is A-stable with

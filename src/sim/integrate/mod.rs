@@ -10,7 +10,7 @@ pub mod paper;
 use crate::sim::error::SimError;
 use crate::sim::filament::max_link_error;
 
-/// The drive acting on the first beads (DESIGN.md section 2).
+/// The drive acting on the first beads (docs/model.md, "The drives").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Forcing {
     /// y of bead 0 prescribed: h0 sin(omega t).

@@ -21,8 +21,8 @@
 //! Stability. For a mode of stiffness kappa this scheme is stable iff
 //! dt < 2 sqrt(m / kappa), whatever the drag. The stiffest bending mode has
 //! kappa_max <= 16 A / dl^2, so the step is bounded by 2 sqrt(m / kappa_max)
-//! (at the critical mass, zeta_min / kappa_max ~ xi dl^4 / (16 k), DESIGN.md
-//! section 4): steps per cycle grow like n^2 Sp^2 at least. A step above
+//! (at the critical mass, zeta_min / kappa_max ~ xi dl^4 / (16 k), the
+//! explicit bound on the bending time scale): steps per cycle grow like n^2 Sp^2 at least. A step above
 //! the bound is refused with an error that names it.
 
 use crate::sim::constraint::{link_gradient, link_residual, solve_tridiagonal};
