@@ -55,17 +55,7 @@ fn token_is_required_everywhere_but_healthz() {
     refused(&server.get("/nope"), "an unknown route");
 
     let h = server.get("/healthz");
-    check_eq("healthz without a token", h.status, 200);
-    check_eq(
-        "healthz status field",
-        h.json()["status"].clone(),
-        json!("ok"),
-    );
-    check_eq(
-        "healthz version",
-        h.json()["version"].clone(),
-        json!(env!("CARGO_PKG_VERSION")),
-    );
+    check_health(&h, "healthz without a token");
 
     let good = auth("s3cret-token");
     let list = server.request("GET", "/v1/jobs", &[("Authorization", &good)], None);

@@ -10,7 +10,6 @@
 //! `filament_jobs{status="succeeded"}` and `filament_queue_length`.
 
 use crate::helpers::*;
-use serde_json::json;
 
 const SMALL: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "steps_per_cycle": 100, "cycles": 30}"#;
 const LONG: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12}"#;
@@ -98,17 +97,7 @@ fn bad_requests_get_json_errors() {
     );
 
     let h = server.get("/healthz");
-    check_eq("healthz status", h.status, 200);
-    check_eq(
-        "healthz status field",
-        h.json()["status"].clone(),
-        json!("ok"),
-    );
-    check_eq(
-        "healthz version",
-        h.json()["version"].clone(),
-        json!(env!("CARGO_PKG_VERSION")),
-    );
+    check_health(&h, "healthz");
 
     // A job that succeeded shows in the metrics.
     let id = submit_job(&server, SMALL);

@@ -599,6 +599,23 @@ pub fn wait_for_sweep(server: &Server, id: &str, deadline: Duration) -> Value {
     )
 }
 
+/// Checks a `/healthz` answer: 200, status ok and this crate's version.
+#[track_caller]
+pub fn check_health(r: &Response, what: &str) {
+    check_eq(&format!("{what}: HTTP status"), r.status, 200);
+    let h = r.json();
+    check_eq(
+        &format!("{what}: status field"),
+        h["status"].as_str(),
+        Some("ok"),
+    );
+    check_eq(
+        &format!("{what}: version field"),
+        h["version"].as_str(),
+        Some(env!("CARGO_PKG_VERSION")),
+    );
+}
+
 /// Checks the shape `{"error": {"code", "message", "field"?}}` with this
 /// status, code and (when given) field, served as JSON; returns the error.
 #[track_caller]
