@@ -87,7 +87,8 @@ impl From<SpecError> for ApiError {
 
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
-        eprintln!("filament: {e}");
+        // The cause goes to the log; the client learns only that it failed.
+        tracing::error!(error = %e, "store failed");
         ApiError::new(
             StatusCode::SERVICE_UNAVAILABLE,
             "unavailable",

@@ -105,6 +105,8 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
             .await
             .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
         let local = listener.local_addr().map_err(|e| e.to_string())?;
+        // A plain line, always the first on stderr: scripts and tests read
+        // the port from it whatever the log filter.
         eprintln!(
             "filament: listening on http://{local} (data in {}, {} workers)",
             cfg.data_dir.display(),
@@ -138,8 +140,8 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
 async fn drain(svc: &Arc<Service>, bound: Duration) {
     svc.begin_drain();
     let running = svc.running_count();
-    eprintln!(
-        "filament: draining: new submissions get 503; waiting up to {} s for {running} running jobs",
+    tracing::info!(
+        "draining: new submissions get 503; waiting up to {} s for {running} running jobs",
         bound.as_secs()
     );
     let start = Instant::now();
@@ -154,11 +156,11 @@ async fn drain(svc: &Arc<Service>, bound: Duration) {
     }
     let left = svc.running_count();
     if left == 0 {
-        eprintln!("filament: shutting down; every running job finished; queued jobs run on the next start");
-    } else {
-        eprintln!(
-            "filament: shutting down; {left} unfinished jobs will run again on the next start"
+        tracing::info!(
+            "shutting down; every running job finished; queued jobs run on the next start"
         );
+    } else {
+        tracing::warn!("shutting down; {left} unfinished jobs will run again on the next start");
     }
 }
 
