@@ -370,7 +370,9 @@ paths:
       summary: The job's stroboscopic snapshots as an SVG plot.
       description: |
         x against y of every snapshot over the last cycle, equal units on
-        both axes. The job must have succeeded and asked for
+        both axes and the height fitted to the shape, each snapshot coloured
+        by its phase t / T on a sequential colour map (viridis) shown as a
+        colour bar; the title names the scene. The job must have succeeded and asked for
         `outputs.waveform` (else 409 or 404). Text uses the generic
         sans-serif family only.
       responses:
@@ -535,8 +537,15 @@ paths:
       summary: A sweep's velocity or efficiency as an SVG plot.
       description: |
         The succeeded points against the first varied field (log axis for
-        an Sp range over a decade or more), with the exact linear theory
-        drawn as a dashed line when only sp varies.
+        an Sp range over a decade or more), each with an error bar from its
+        error estimate (an element of class `error-bar`; the error of the
+        values the point reports, extrapolated or raw), with the exact
+        linear theory drawn as a dashed line when only sp varies. The title
+        names the scene (drive, amplitude or end angle, drag ratio,
+        resolution); the axes their quantity and unit (`Sp (Sperm number)`,
+        `velocity (L per cycle)`, a power of ten moved into the unit when
+        the values are small). A sweep with no succeeded point answers 200
+        with a plot that says "no successful point to plot".
       parameters:
         - name: y
           in: query

@@ -214,7 +214,8 @@ impl ServeArgs {
 /// `filament run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The job spec: a JSON file, or - for stdin (fields: README, "Spec").
+    /// The job spec: a JSON file, or - for stdin (fields: README, "The job
+    /// spec"; units and results: docs/model.md).
     #[arg(value_name = "SPEC")]
     pub spec: String,
 }
