@@ -3,7 +3,8 @@
 //! `/metrics` counts requests by method, matched route template (never the
 //! raw path: two ids make one series) and status, with a latency histogram
 //! whose `+Inf` bucket equals the count, and names the build in
-//! `filament_build_info`; `/healthz` gives the same version.
+//! `filament_build_info`; `/healthz` gives the same version. With
+//! `--log-format json` each request line is one JSON object.
 
 use crate::helpers::*;
 
@@ -90,5 +91,35 @@ fn requests_are_logged_and_counted_by_route() {
         "request log",
         server.log(),
         "one INFO line with method=GET, path=/v1/jobs/job-b, status=404 and latency_ms",
+    );
+}
+
+/// With `--log-format json` every request line is one JSON object naming
+/// the method, path, status and latency.
+#[test]
+fn json_logs_are_one_object_per_request() {
+    let dir = TempDir::new("telemetry-json");
+    let server = spawn_server(dir.path(), &["--log-format", "json"]);
+    check_eq("GET /healthz", server.get("/healthz").status, 200);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    let found = loop {
+        let found = server.log().into_iter().find_map(|l| {
+            let v: serde_json::Value = serde_json::from_str(&l).ok()?;
+            (v["span"]["path"] == "/healthz").then_some(v)
+        });
+        if found.is_some() || std::time::Instant::now() > deadline {
+            break found;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let v = found.unwrap_or_default();
+    check(
+        v["level"] == "INFO"
+            && v["span"]["method"] == "GET"
+            && v["fields"]["status"] == 200
+            && v["fields"]["latency_ms"].is_number(),
+        "JSON request line",
+        (&v, server.log()),
+        "level INFO, span.method GET, fields.status 200, a number fields.latency_ms",
     );
 }
