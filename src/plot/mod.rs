@@ -516,7 +516,7 @@ impl Figure {
         if self.equal_aspect && self.x.scale == Scale::Linear && self.y.scale == Scale::Linear {
             // The height the data ask for at the full width, within limits;
             // the range of whichever axis is then short of data grows.
-            ph = (pw * (y1 - y0) / (x1 - x0)).clamp(160.0, 560.0);
+            ph = (pw * (y1 - y0) / (x1 - x0)).clamp(110.0, 560.0);
             let ux = (x1 - x0) / pw;
             let uy = (y1 - y0) / ph;
             if ux > uy {

@@ -62,7 +62,7 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
     )
     .equal_aspect()
     .colorbar(ColorBar {
-        label: "phase t / T (dimensionless)".into(),
+        label: "phase t / T".into(),
         range: (0.0, 1.0),
         color: viridis,
     });
