@@ -147,16 +147,11 @@ fn x_label(field: &str, torque: bool) -> &'static str {
     }
 }
 
-/// The half-width of a succeeded job's error bar for `y`: the error of the
-/// values its cycle averages report (extrapolated or raw).
+/// The half-width of a succeeded job's error bar for `y`: the estimated
+/// error of the value its cycle averages report (extrapolated or raw, as
+/// `error_estimate.reported` says; the estimate's totals are of those).
 fn error_of(job: &JobRecord, y: &str) -> Option<f64> {
-    let e = job.result.as_ref()?.get("error_estimate")?;
-    let reported = if e["reported"].as_str() == Some("extrapolated") {
-        &e["extrapolated_error"]
-    } else {
-        e
-    };
-    reported.get(y)?.as_f64()
+    job.result.as_ref()?.get("error_estimate")?.get(y)?.as_f64()
 }
 
 /// The first varied field of a sweep, as a row key.
