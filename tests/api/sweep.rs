@@ -182,7 +182,7 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
         );
         let job = server.get(&format!("/v1/jobs/{single}")).raw();
         let avg = job.at(&["result", "cycle_averages"]);
-        for (col, key) in [(7, "velocity"), (9, "power")] {
+        for (col, key) in [(7, "velocity"), (11, "power")] {
             let (m, e) = (num(&row[col], key), avg.at(&[key]).f64());
             let rel = (m - e).abs() / e.abs();
             check(
