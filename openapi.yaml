@@ -9,7 +9,7 @@ info:
     jobs, polls it (or watches its event stream) and reads the cycle
     averages as JSON or CSV.
 
-    **Units** (DESIGN.md section 2): filament length L = 1, bending stiffness
+    **Units** (docs/model.md): filament length L = 1, bending stiffness
     k = 1, transverse drag per unit length xi_perp = 1. The angular frequency
     is omega = Sp^4 and the period T = 2 pi / Sp^4. Times are in units of
     xi_perp L^4 / k, lengths in L, forces in k / L^2, torques in k / L,
@@ -92,6 +92,8 @@ paths:
                 $ref: '#/components/schemas/Health'
               example:
                 status: ok
+                version: 0.1.0
+                commit: 1a2b3c4
   /metrics:
     get:
       tags: [service]
@@ -104,7 +106,14 @@ paths:
             `filament_queue_length` (jobs waiting to run, a gauge),
             `filament_simulated_cycles_total` (drive cycles simulated since
             the process started, a counter), `filament_sweeps_total` (sweeps
-            in the store).
+            in the store), `filament_build_info{version, commit}` (always 1;
+            commit `unknown` when the build had none),
+            `filament_http_requests_total{method, route, status}` (requests
+            answered since the process started, by the matched route template
+            such as `/v1/jobs/{id}`, `unmatched` for a path no route matches)
+            and the histogram `filament_http_request_duration_seconds`
+            (`_bucket{method, route, status, le}`, `_sum`, `_count`: time to
+            the response headers).
           content:
             text/plain:
               schema:
@@ -123,6 +132,15 @@ paths:
                 filament_simulated_cycles_total 1234
                 # TYPE filament_sweeps_total gauge
                 filament_sweeps_total 2
+                # TYPE filament_build_info gauge
+                filament_build_info{version="0.1.0",commit="1a2b3c4"} 1
+                # TYPE filament_http_requests_total counter
+                filament_http_requests_total{method="GET",route="/v1/jobs/{id}",status="200"} 12
+                # TYPE filament_http_request_duration_seconds histogram
+                filament_http_request_duration_seconds_bucket{method="GET",route="/v1/jobs/{id}",status="200",le="0.001"} 9
+                filament_http_request_duration_seconds_bucket{method="GET",route="/v1/jobs/{id}",status="200",le="+Inf"} 12
+                filament_http_request_duration_seconds_sum{method="GET",route="/v1/jobs/{id}",status="200"} 0.031
+                filament_http_request_duration_seconds_count{method="GET",route="/v1/jobs/{id}",status="200"} 12
         '401':
           $ref: '#/components/responses/Unauthorized'
   /v1/jobs:
@@ -352,7 +370,9 @@ paths:
       summary: The job's stroboscopic snapshots as an SVG plot.
       description: |
         x against y of every snapshot over the last cycle, equal units on
-        both axes. The job must have succeeded and asked for
+        both axes and the height fitted to the shape, each snapshot coloured
+        by its phase t / T on a sequential colour map (viridis) shown as a
+        colour bar; the title names the scene. The job must have succeeded and asked for
         `outputs.waveform` (else 409 or 404). Text uses the generic
         sans-serif family only.
       responses:
@@ -517,8 +537,15 @@ paths:
       summary: A sweep's velocity or efficiency as an SVG plot.
       description: |
         The succeeded points against the first varied field (log axis for
-        an Sp range over a decade or more), with the exact linear theory
-        drawn as a dashed line when only sp varies.
+        an Sp range over a decade or more), each with an error bar from its
+        error estimate (an element of class `error-bar`; the error of the
+        values the point reports, extrapolated or raw), with the exact
+        linear theory drawn as a dashed line when only sp varies. The title
+        names the scene (drive, amplitude or end angle, drag ratio,
+        resolution); the axes their quantity and unit (`Sp (Sperm number)`,
+        `velocity (L per cycle)`, a power of ten moved into the unit when
+        the values are small). A sweep with no succeeded point answers 200
+        with a plot that says "no successful point to plot".
       parameters:
         - name: y
           in: query
@@ -549,7 +576,7 @@ paths:
       operationId: theory
       summary: Exact small-amplitude linear theory for one drive.
       description: |
-        The linear theory of DESIGN.md section 5 (exact, four exponential
+        The linear theory of docs/model.md (exact, four exponential
         modes), computed at once. Give exactly one of `amplitude` and
         `max_angle_deg` (the latter for a torque drive only: B is then
         chosen so that the end angle's amplitude is `max_angle_deg`).
@@ -847,13 +874,23 @@ components:
               description: Dotted path of the offending input field (e.g. `drive.amplitude`) or the name of the query parameter.
     Health:
       type: object
-      required: [status]
+      required: [status, version]
       additionalProperties: true
       properties:
         status:
           type: string
           enum: [ok]
           description: Always `ok` when the service answers.
+        version:
+          type: string
+          description: The crate version of the running binary (as `filament --version`).
+          example: 0.1.0
+        commit:
+          type: string
+          description: |
+            Short git commit the binary was built from; absent when the build
+            did not know it (a container build without `FILAMENT_GIT_COMMIT`).
+          example: 1a2b3c4
     # ------------------------------------------------------------------ inputs
     JobSpec:
       type: object
@@ -957,7 +994,7 @@ components:
         velocity_y_um_s: {type: number, description: "Lab-frame y-velocity of the centroid, um/s."}
         power_pw: {type: number, description: "Mean drive power, pW."}
     DriveSpec:
-      description: How the filament is driven at s = 0 (DESIGN.md section 2); selected by `kind`.
+      description: How the filament is driven at s = 0 (docs/model.md, "The drives"); selected by `kind`.
       oneOf:
         - $ref: '#/components/schemas/HeaveDriveSpec'
         - $ref: '#/components/schemas/TorqueDriveSpec'

@@ -11,10 +11,12 @@ pub mod plots;
 pub mod routes;
 pub mod store;
 pub mod sweep;
+pub mod telemetry;
 
 pub use access::Access;
 use axum::extract::DefaultBodyLimit;
 use axum::routing::{get, post};
+use axum::Extension;
 use axum::Router;
 use jobs::{Limits, Service};
 use routes::AppState;
@@ -55,9 +57,11 @@ pub fn app(svc: AppState) -> Router {
     app_with(svc, &Access::default())
 }
 
-/// The router with a bearer token and CORS as `access` says.
+/// The router with a bearer token and CORS as `access` says, request
+/// logs and request metrics (served by its own `/metrics`).
 pub fn app_with(svc: AppState, access: &Access) -> Router {
     let limit = svc.limits.max_body_bytes;
+    let http = Arc::new(telemetry::HttpMetrics::default());
     let routes = Router::new()
         .route("/healthz", get(routes::health))
         .route("/metrics", get(routes::metrics))
@@ -74,8 +78,9 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
         .fallback(routes::not_found)
         .method_not_allowed_fallback(routes::method_not_allowed)
         .layer(DefaultBodyLimit::max(limit))
+        .layer(Extension(Arc::clone(&http)))
         .with_state(svc);
-    access.wrap(routes)
+    telemetry::wrap(access.wrap(routes), http)
 }
 
 /// How long the HTTP server may take to finish open requests once the
@@ -100,6 +105,8 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
             .await
             .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
         let local = listener.local_addr().map_err(|e| e.to_string())?;
+        // A plain line, always the first on stderr: scripts and tests read
+        // the port from it whatever the log filter.
         eprintln!(
             "filament: listening on http://{local} (data in {}, {} workers)",
             cfg.data_dir.display(),
@@ -133,8 +140,8 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
 async fn drain(svc: &Arc<Service>, bound: Duration) {
     svc.begin_drain();
     let running = svc.running_count();
-    eprintln!(
-        "filament: draining: new submissions get 503; waiting up to {} s for {running} running jobs",
+    tracing::info!(
+        "draining: new submissions get 503; waiting up to {} s for {running} running jobs",
         bound.as_secs()
     );
     let start = Instant::now();
@@ -149,11 +156,11 @@ async fn drain(svc: &Arc<Service>, bound: Duration) {
     }
     let left = svc.running_count();
     if left == 0 {
-        eprintln!("filament: shutting down; every running job finished; queued jobs run on the next start");
-    } else {
-        eprintln!(
-            "filament: shutting down; {left} unfinished jobs will run again on the next start"
+        tracing::info!(
+            "shutting down; every running job finished; queued jobs run on the next start"
         );
+    } else {
+        tracing::warn!("shutting down; {left} unfinished jobs will run again on the next start");
     }
 }
 

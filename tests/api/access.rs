@@ -55,8 +55,7 @@ fn token_is_required_everywhere_but_healthz() {
     refused(&server.get("/nope"), "an unknown route");
 
     let h = server.get("/healthz");
-    check_eq("healthz without a token", h.status, 200);
-    check_eq("healthz body", h.json(), json!({"status": "ok"}));
+    check_health(&h, "healthz without a token");
 
     let good = auth("s3cret-token");
     let list = server.request("GET", "/v1/jobs", &[("Authorization", &good)], None);

@@ -6,11 +6,10 @@
 //! accepted); a full queue 429 `queue_full` with `Retry-After`;
 //! `/v1/theory` without sp 400 naming `sp`. Also the non-error routes:
 //! `/v1/theory` for heave at Sp 4, h0 0.01 gives Y = 1.1728 and a negative
-//! velocity, `/healthz` is `{"status": "ok"}`, and `/metrics` exposes
+//! velocity, `/healthz` is `{"status": "ok", "version": ...}`, and `/metrics` exposes
 //! `filament_jobs{status="succeeded"}` and `filament_queue_length`.
 
 use crate::helpers::*;
-use serde_json::json;
 
 const SMALL: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "steps_per_cycle": 100, "cycles": 30}"#;
 const LONG: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12}"#;
@@ -98,8 +97,7 @@ fn bad_requests_get_json_errors() {
     );
 
     let h = server.get("/healthz");
-    check_eq("healthz status", h.status, 200);
-    check_eq("healthz body", h.json(), json!({"status": "ok"}));
+    check_health(&h, "healthz");
 
     // A job that succeeded shows in the metrics.
     let id = submit_job(&server, SMALL);
