@@ -931,7 +931,7 @@ components:
           default: implicit
         steps_per_cycle:
           type: integer
-          description: Time steps per drive period T = 2 pi / Sp^4; default for the implicit integrator 200, and below Sp 2 3000 / Sp^4 rounded up to a hundred (at most 2000), so that a step stays under the slowest bending mode's relaxation time; half the stability bound for the paper's.
+          description: Time steps per drive period T = 2 pi / Sp^4; default for the implicit integrator 200, and below Sp 2 3000 / Sp^4 rounded up to a hundred, so that a step stays under half the slowest bending mode's relaxation time, down to Sp 0.7; below Sp 0.7 2000, where every mode relaxes within a step; half the stability bound for the paper's.
           minimum: 4
           maximum: 1000000000
         cycles:

@@ -253,26 +253,31 @@ pub fn default_beads(sp: f64) -> usize {
 
 /// Default steps per cycle for the implicit integrator at Sp >= 2.
 pub const DEFAULT_STEPS_PER_CYCLE: usize = 200;
-/// Most steps per cycle the small-Sp default rule chooses.
-pub const MAX_DEFAULT_STEPS_PER_CYCLE: usize = 2000;
+/// Below this Sp every bending mode relaxes within a few steps of the
+/// default small-Sp count ([`STIFF_STEPS_PER_CYCLE`]).
+pub const STIFF_SP: f64 = 0.7;
+/// Steps per cycle below [`STIFF_SP`].
+pub const STIFF_STEPS_PER_CYCLE: usize = 2000;
 
-/// Default steps per cycle of the implicit integrator: 200, or more at
-/// small Sp, so that a step is at most half the relaxation time of the
-/// slowest bending mode, xi_perp L^4 / (238 k) (a hinged and a free end;
-/// docs/model.md), in units where the period is 2 pi / Sp^4:
-/// N >= 2 pi 238 / (0.5 Sp^4) ~ 3000 / Sp^4, rounded up to a hundred and
-/// capped at 2000. Near dt ~ that time BDF2's error leaves its asymptotic
-/// dt^2 behaviour (measured: at Sp 1.5 the change from 200 to 400 steps is
-/// 200 times the one from 400 to 800), which would make the Richardson
-/// extrapolation of the error estimate untrustworthy.
+/// Default steps per cycle of the implicit integrator. BDF2's error is
+/// asymptotic (dt^2) when a step is short against the relaxation time of
+/// the slowest bending mode, xi_perp L^4 / (238 k) (a hinged and a free
+/// end; docs/model.md), and again when every mode relaxes within a step;
+/// between, with the step 0.5 to 3 times that time, it is not (measured,
+/// heave h0 0.01: at Sp 1.5 the change from 200 to 400 steps is 200 times
+/// that from 400 to 800; Sp 0.8 at 2000 steps), and the error estimate's
+/// extrapolation is then not trusted. In units where the period is
+/// 2 pi / Sp^4 the ratio is x = 2 pi 238 / (Sp^4 N), so: 200 steps, or
+/// N = 3000 / Sp^4 rounded up to a hundred (x <= 0.5) where that is more,
+/// down to Sp 0.7 (12500 steps); below it 2000 (x >= 3.1).
 pub fn default_steps_per_cycle(sp: f64) -> usize {
-    let n = (2.0 * std::f64::consts::PI * 238.0 / (0.5 * sp.powi(4)) / 100.0).ceil() * 100.0;
-    if n.is_finite() {
-        (n as usize).clamp(DEFAULT_STEPS_PER_CYCLE, MAX_DEFAULT_STEPS_PER_CYCLE)
-    } else {
-        MAX_DEFAULT_STEPS_PER_CYCLE
+    if sp < STIFF_SP {
+        return STIFF_STEPS_PER_CYCLE;
     }
+    let n = (2.0 * std::f64::consts::PI * 238.0 / (0.5 * sp.powi(4)) / 100.0).ceil() * 100.0;
+    (n as usize).max(DEFAULT_STEPS_PER_CYCLE)
 }
+
 /// Default maximum number of cycles.
 pub const DEFAULT_CYCLES: usize = 400;
 /// Default tolerance on the cycle-to-cycle change.
