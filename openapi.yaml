@@ -175,7 +175,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Job'
               example:
-                id: job-00062a1f3c9d8e0001
+                id: job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01
                 status: queued
                 progress: {fraction: 0.0, cycles_done: 0, max_cycles: 20}
                 created_at: '2024-12-13T01:20:00Z'
@@ -336,7 +336,7 @@ paths:
                 data: {"fraction":0.1,"cycles_done":2,"max_cycles":20}
 
                 event: end
-                data: {"id":"job-00062a1f3c9d8e0001","status":"succeeded","progress":{"fraction":1.0,"cycles_done":4,"max_cycles":20},"created_at":"2024-12-13T01:20:00Z","started_at":"2024-12-13T01:20:00Z","finished_at":"2024-12-13T01:20:01Z"}
+                data: {"id":"job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01","status":"succeeded","progress":{"fraction":1.0,"cycles_done":4,"max_cycles":20},"created_at":"2024-12-13T01:20:00Z","started_at":"2024-12-13T01:20:00Z","finished_at":"2024-12-13T01:20:01Z"}
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
@@ -471,9 +471,9 @@ paths:
                 description: One header line, then one line per point (see above).
               example: |
                 index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_y,power,efficiency,cycles_run,converged
-                0,job-00062a1f3c9e100003,succeeded,2,,60,1.5,-0.04081,1.2e-7,9.564,0.000753,9,true
-                1,job-00062a1f3c9e100004,running,3,,60,1.5,,,,,,
-                2,job-00062a1f3c9e100005,queued,4,,60,1.5,,,,,,
+                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.04081,1.2e-7,9.564,0.000753,9,true
+                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,running,3,,60,1.5,,,,,,
+                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
         '401':
@@ -671,12 +671,12 @@ components:
       description: Path of the new job, /v1/jobs/{id}.
       schema:
         type: string
-        example: /v1/jobs/job-00062a1f3c9d8e0001
+        example: /v1/jobs/job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01
     SweepLocation:
       description: Path of the new sweep, /v1/sweeps/{id}.
       schema:
         type: string
-        example: /v1/sweeps/swp-00062a1f3c9e100002
+        example: /v1/sweeps/swp-0193c1b2e4f17b4d8e3f6a7b8c9d0e12
     RetryAfter:
       description: Seconds to wait before retrying.
       schema:

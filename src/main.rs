@@ -1,23 +1,33 @@
 //! The `filament` command line: parses arguments and calls the library.
 
 use filament::cli;
+use filament::service::store::StoreSpec;
+use filament::service::worker::WorkerConfig;
 use filament::service::ServeConfig;
 use std::io::Write;
 use std::process::ExitCode;
 
 const USAGE: &str = "\
 usage:
-  filament serve [--addr 127.0.0.1:8080] [--data DIR] [--workers N]
-                 [--max-queue N] [--max-sweep-points N] [--max-body-bytes N]
+  filament serve [--addr 127.0.0.1:8080] [--data DIR | --store URL] [--workers N]
+                 [--lease-seconds S] [--max-queue N] [--max-sweep-points N] [--max-body-bytes N]
                  [--max-cost X] [--max-samples X] [--token TOKEN]
                  [--cors-origin ORIGIN]... [--drain-seconds S]
                                  the HTTP service (defaults: loopback, ./filament-data, one worker per core,
+                                 --store postgres://USER@HOST:PORT/DB (or env FILAMENT_STORE) shares one
+                                 PostgreSQL among many serve and worker processes (sslmode=require: TLS);
+                                 --workers 0 serves the API only; --lease-seconds 5 (a dead worker's job
+                                 runs elsewhere after this long),
                                  --max-queue 10000, --max-sweep-points 2000, --max-body-bytes 1048576,
                                  --max-cost 1e11 (beads x steps_per_cycle x cycles of a job or sweep point),
                                  --max-samples 1e6 (time-series samples_per_cycle x cycles),
                                  no token (--token or env FILAMENT_TOKEN: Authorization: Bearer on all
                                  but /healthz), no CORS (--cors-origin, repeatable or a comma list, * for any),
                                  --drain-seconds 30 (SIGTERM: 503 to new jobs, wait for running ones))
+  filament worker [--store URL | --data DIR] [--workers N] [--lease-seconds S] [--drain-seconds S]
+                                 simulation workers with no HTTP, on a shared store (env FILAMENT_STORE;
+                                 defaults: one worker per core, --lease-seconds 5, --drain-seconds 30;
+                                 SIGTERM: claim nothing more, wait for running jobs, give the rest back)
   filament run SPEC              run a job spec (a JSON file, or - for stdin); result JSON on stdout
   filament theory --drive heave|torque --sp X (--amplitude A | --max-angle-deg D) [--drag-ratio G]
                                  small-amplitude linear theory as JSON
@@ -68,8 +78,57 @@ fn parse_theory(args: &[String]) -> Result<cli::TheoryArgs, String> {
     })
 }
 
+/// The store named by FILAMENT_STORE, if set.
+fn env_store() -> Option<StoreSpec> {
+    std::env::var("FILAMENT_STORE")
+        .ok()
+        .filter(|s| !s.is_empty())
+        .map(|s| StoreSpec::parse(&s))
+}
+
+fn seconds(name: &str, value: &str) -> Result<std::time::Duration, String> {
+    value
+        .parse::<f64>()
+        .ok()
+        .filter(|s| s.is_finite() && *s > 0.0)
+        .map(std::time::Duration::from_secs_f64)
+        .ok_or_else(|| format!("{name}: must be a positive number of seconds; got {value}"))
+}
+
+fn parse_worker(args: &[String]) -> Result<WorkerConfig, String> {
+    let mut cfg = WorkerConfig::default();
+    if let Some(s) = env_store() {
+        cfg.store = s;
+    }
+    let mut i = 0;
+    while i < args.len() {
+        let value = args
+            .get(i + 1)
+            .ok_or_else(|| format!("{}: needs a value", args[i]))?;
+        match args[i].as_str() {
+            "--store" => cfg.store = StoreSpec::parse(value),
+            "--data" => cfg.store = StoreSpec::Redb(value.into()),
+            "--workers" => {
+                cfg.workers = value
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|n| *n > 0)
+                    .ok_or_else(|| format!("--workers: must be a positive integer; got {value}"))?
+            }
+            "--lease-seconds" => cfg.lease = seconds("--lease-seconds", value)?,
+            "--drain-seconds" => cfg.drain = seconds("--drain-seconds", value)?,
+            other => return Err(format!("worker: unknown argument {other}")),
+        }
+        i += 2;
+    }
+    Ok(cfg)
+}
+
 fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
     let mut cfg = ServeConfig::default();
+    if let Some(s) = env_store() {
+        cfg.store = s;
+    }
     cfg.access.token = std::env::var("FILAMENT_TOKEN")
         .ok()
         .filter(|t| !t.is_empty());
@@ -98,8 +157,14 @@ fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
                     .parse()
                     .map_err(|_| format!("--addr: not an address like 127.0.0.1:8080: {value}"))?
             }
-            "--data" => cfg.data_dir = value.into(),
-            "--workers" => cfg.workers = count("--workers")?,
+            "--data" => cfg.store = StoreSpec::Redb(value.into()),
+            "--store" => cfg.store = StoreSpec::parse(value),
+            "--workers" => {
+                cfg.workers = value.parse::<usize>().map_err(|_| {
+                    format!("--workers: must be a whole number (0: API only); got {value}")
+                })?
+            }
+            "--lease-seconds" => cfg.lease = seconds("--lease-seconds", value)?,
             "--max-queue" => cfg.limits.max_queue = count("--max-queue")?,
             "--max-sweep-points" => cfg.limits.max_sweep_points = count("--max-sweep-points")?,
             "--max-body-bytes" => cfg.limits.max_body_bytes = count("--max-body-bytes")?,
@@ -127,6 +192,10 @@ fn dispatch(args: &[String]) -> Result<String, String> {
     match args.first().map(String::as_str) {
         Some("serve") => {
             filament::service::serve(parse_serve(&args[1..])?)?;
+            Ok(String::new())
+        }
+        Some("worker") => {
+            filament::service::run_workers(parse_worker(&args[1..])?)?;
             Ok(String::new())
         }
         Some("run") => match args.get(1) {

@@ -1,6 +1,7 @@
 //! The HTTP service: a thin axum layer over the simulator core. It
-//! validates, queues onto the rayon pool, stores and serialises; all
-//! physics stays in `crate::sim`.
+//! validates, queues through the store, and serialises; workers
+//! ([`worker`]) claim jobs from the store and run them on the rayon pool;
+//! all physics stays in `crate::sim`.
 
 pub mod access;
 pub mod csv;
@@ -11,6 +12,7 @@ pub mod plots;
 pub mod routes;
 pub mod store;
 pub mod sweep;
+pub mod worker;
 
 pub use access::Access;
 use axum::extract::DefaultBodyLimit;
@@ -22,13 +24,19 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use store::StoreSpec;
 
 /// What `filament serve` is given.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ServeConfig {
     pub addr: SocketAddr,
-    pub data_dir: PathBuf,
+    /// Where jobs live: a redb directory (`--data`, the default) or a
+    /// PostgreSQL URL (`--store`, `FILAMENT_STORE`).
+    pub store: StoreSpec,
+    /// Simulation threads in this process; 0 serves the API only.
     pub workers: usize,
+    /// How long a claim lasts without a heartbeat.
+    pub lease: Duration,
     pub limits: Limits,
     pub access: Access,
     /// How long SIGTERM waits for running jobs before the process exits
@@ -40,8 +48,9 @@ impl Default for ServeConfig {
     fn default() -> Self {
         ServeConfig {
             addr: SocketAddr::from(([127, 0, 0, 1], 8080)),
-            data_dir: PathBuf::from("filament-data"),
+            store: StoreSpec::Redb(PathBuf::from("filament-data")),
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            lease: worker::DEFAULT_LEASE,
             limits: Limits::default(),
             access: Access::default(),
             drain: Duration::from_secs(30),
@@ -82,15 +91,15 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
 /// drain is over (an event stream of a job still running never ends).
 const CLOSE_GRACE: Duration = Duration::from_secs(2);
 
-/// Opens the store, recovers unfinished jobs and serves until Ctrl-C or
-/// SIGTERM, then drains: new submissions get 503 while running jobs get up
-/// to `cfg.drain` to finish (a second signal cuts the wait short); what is
-/// still running then is left to run again on the next start. Blocks;
-/// builds its own tokio runtime.
+/// Opens the store (a redb store requeues the jobs a previous process left
+/// running) and serves until Ctrl-C or SIGTERM, then drains: new
+/// submissions get 503 while running jobs get up to `cfg.drain` to finish
+/// (a second signal cuts the wait short); what is still running then goes
+/// back to the queue. Blocks; builds its own tokio runtime.
 pub fn serve(cfg: ServeConfig) -> Result<(), String> {
-    let store = store::RedbStore::open(&cfg.data_dir).map_err(|e| e.to_string())?;
-    let svc =
-        Service::start(Arc::new(store), cfg.workers, cfg.limits).map_err(|e| e.to_string())?;
+    let store = store::open(&cfg.store).map_err(|e| e.to_string())?;
+    let svc = Service::start_with(store, cfg.workers, cfg.lease, cfg.limits)
+        .map_err(|e| e.to_string())?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -101,8 +110,8 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
             .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
         let local = listener.local_addr().map_err(|e| e.to_string())?;
         eprintln!(
-            "filament: listening on http://{local} (data in {}, {} workers)",
-            cfg.data_dir.display(),
+            "filament: listening on http://{local} ({}, {} workers)",
+            cfg.store.display(),
             cfg.workers
         );
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
@@ -129,7 +138,7 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
 }
 
 /// Stops intake and waits, at most `bound` or until a second signal, for
-/// the running jobs to end.
+/// the running jobs to end; gives back to the queue those that do not.
 async fn drain(svc: &Arc<Service>, bound: Duration) {
     svc.begin_drain();
     let running = svc.running_count();
@@ -137,9 +146,23 @@ async fn drain(svc: &Arc<Service>, bound: Duration) {
         "filament: draining: new submissions get 503; waiting up to {} s for {running} running jobs",
         bound.as_secs()
     );
+    wait_for(|| svc.running_count() == 0, bound).await;
+    let s = Arc::clone(svc);
+    let left = release(move || s.release_unfinished()).await;
+    if left == 0 {
+        eprintln!("filament: shutting down; every running job finished; queued jobs stay queued");
+    } else {
+        eprintln!(
+            "filament: shutting down; {left} unfinished jobs went back to the queue and will run again"
+        );
+    }
+}
+
+/// Polls `done` until it holds, `bound` passes or a second signal comes.
+async fn wait_for(done: impl Fn() -> bool, bound: Duration) {
     let start = Instant::now();
     let wait = async {
-        while svc.running_count() > 0 && start.elapsed() < bound {
+        while !done() && start.elapsed() < bound {
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
     };
@@ -147,14 +170,52 @@ async fn drain(svc: &Arc<Service>, bound: Duration) {
         _ = wait => {},
         _ = shutdown_signal() => {},
     }
-    let left = svc.running_count();
-    if left == 0 {
-        eprintln!("filament: shutting down; every running job finished; queued jobs run on the next start");
-    } else {
+}
+
+/// Runs a store-touching release off the async threads.
+async fn release(f: impl FnOnce() -> usize + Send + 'static) -> usize {
+    tokio::task::spawn_blocking(f).await.unwrap_or(0)
+}
+
+/// `filament worker`: workers with no HTTP, until SIGTERM or Ctrl-C; then
+/// they claim nothing more, running jobs get up to `cfg.drain` to finish
+/// and the rest go back to the queue. Blocks.
+pub fn run_workers(cfg: worker::WorkerConfig) -> Result<(), String> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .map_err(|e| format!("runtime: {e}"))?;
+    let store = store::open(&cfg.store).map_err(|e| e.to_string())?;
+    let workers = worker::Workers::start(
+        Arc::clone(&store),
+        cfg.workers,
+        cfg.lease,
+        Arc::new(std::sync::atomic::AtomicU64::new(0)),
+    )
+    .map_err(|e| e.to_string())?;
+    eprintln!(
+        "filament: worker running ({}, {} workers, lease {} s)",
+        cfg.store.display(),
+        cfg.workers,
+        cfg.lease.as_secs_f64()
+    );
+    let workers = Arc::new(workers);
+    rt.block_on(async {
+        shutdown_signal().await;
+        workers.begin_drain();
         eprintln!(
-            "filament: shutting down; {left} unfinished jobs will run again on the next start"
+            "filament: draining: waiting up to {} s for {} running jobs",
+            cfg.drain.as_secs(),
+            workers.running()
         );
-    }
+        wait_for(|| workers.running() == 0, cfg.drain).await;
+        let w = Arc::clone(&workers);
+        let left = release(move || w.release_all()).await;
+        eprintln!("filament: worker stopped; {left} unfinished jobs went back to the queue");
+    });
+    rt.shutdown_timeout(Duration::from_millis(500));
+    Ok(())
 }
 
 async fn shutdown_signal() {

@@ -2,7 +2,6 @@
 
 use crate::sim::SpecInput;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -144,16 +143,11 @@ pub struct SweepRecord {
     pub cancel_requested: bool,
 }
 
-static COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// A new id: microseconds since the epoch and a per-process counter, so ids
-/// sort by creation time and do not repeat across restarts.
+/// A new id: the prefix and a UUID v7 in hex (48 bits of milliseconds
+/// since the epoch, then a counter and random bits), so ids sort by
+/// creation time and are unique across processes and hosts.
 pub fn new_id(prefix: &str) -> String {
-    let micros = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_micros() as u64);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    format!("{prefix}{micros:014x}{:04x}", n & 0xffff)
+    format!("{prefix}{}", uuid::Uuid::now_v7().simple())
 }
 
 /// The current UTC time as RFC 3339 with milliseconds.
@@ -199,9 +193,10 @@ mod tests {
 
     #[test]
     fn ids_are_unique_and_ordered() {
-        let a = new_id("job-");
-        let b = new_id("job-");
-        assert!(a < b, "{a} !< {b}");
+        let ids: Vec<String> = (0..1000).map(|_| new_id("job-")).collect();
+        for w in ids.windows(2) {
+            assert!(w[0] < w[1], "{} !< {}", w[0], w[1]);
+        }
     }
 
     #[test]

@@ -163,6 +163,9 @@ pub async fn jobs_events(
         blocking(&svc, move |s| s.job(&id)).await?
     };
     let (tx, rx) = tokio::sync::mpsc::channel::<Result<Event, Infallible>>(16);
+    // Woken by the store's change signals (NOTIFY with PostgreSQL), with
+    // polling as the fallback.
+    let mut changed = svc.store().signals().subscribe();
     tokio::spawn(async move {
         let mut rec = first;
         loop {
@@ -182,7 +185,7 @@ pub async fn jobs_events(
             {
                 return; // the client went away
             }
-            tokio::time::sleep(Duration::from_millis(250)).await;
+            let _ = tokio::time::timeout(Duration::from_millis(250), changed.changed()).await;
             let id = id.clone();
             match blocking(&svc, move |s| s.job(&id)).await {
                 Ok(r) => rec = r,

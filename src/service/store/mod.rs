@@ -1,0 +1,412 @@
+//! Durable storage of jobs and sweeps, and the queue that connects the HTTP
+//! API to the simulation workers.
+//!
+//! The store is the only channel between the two: a job is created queued,
+//! claimed by a worker with a lease (owner, expiry, attempt number), its
+//! progress and a cancel request travel through the store, and its result
+//! is committed only while its claim holds. Any number of API and worker
+//! processes can therefore share one store, provided the backend can be
+//! shared: [`RedbStore`] is one file for one process (the default, no
+//! set-up); [`PgStore`] is PostgreSQL for many processes on many hosts.
+//!
+//! Invariants every backend keeps (the store-contract tests check them):
+//! - a record is committed before the state it describes is reported;
+//! - a sweep and all its jobs are created in one transaction, or none is;
+//! - a claim moves one queued job (or one whose lease has expired) to
+//!   running and increments its attempt number; no two live claims share a
+//!   job;
+//! - `heartbeat`, `finish` and `release` take effect only while the job is
+//!   running under that attempt number (fencing): a worker whose lease
+//!   expired and was reclaimed cannot overwrite the new claim's outcome;
+//! - a final job (succeeded, failed, cancelled) never changes again;
+//! - ids sort by creation time, so cursor paging in id order is stable.
+//!
+//! [`Signals`] carries what one process hears from the store (work queued,
+//! a cancel, a job changed): in-process for redb, LISTEN/NOTIFY for
+//! PostgreSQL. Signals only wake; the store's rows stay the truth, and
+//! every waiter also polls, so a lost notification costs latency only.
+
+mod postgres;
+mod redb;
+
+pub use self::postgres::PgStore;
+pub use self::redb::RedbStore;
+
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum StoreError {
+    /// The backend failed or cannot be reached (the API answers 503).
+    #[error("store: {0}")]
+    Backend(String),
+    #[error("store: corrupt record {key}: {cause}")]
+    Corrupt { key: String, cause: String },
+}
+
+pub(crate) fn backend(e: impl std::fmt::Display) -> StoreError {
+    StoreError::Backend(e.to_string())
+}
+
+/// A job held by a worker: the record as claimed (status running) and the
+/// claim's attempt number, the fencing token of every later write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    pub job: JobRecord,
+    pub attempt: u32,
+}
+
+/// What a heartbeat learns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Beat {
+    /// The claim still holds (false: the lease expired and the job was
+    /// reclaimed, released or finished by someone else: stop, write nothing).
+    pub held: bool,
+    /// Someone asked for the job to be cancelled.
+    pub cancel_requested: bool,
+}
+
+/// The outcome of a submission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Created {
+    Yes,
+    /// Nothing was stored: the queue would exceed its limit.
+    QueueFull {
+        queued: u64,
+    },
+}
+
+/// The outcome of a cancel request on one job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cancelled {
+    /// The status the job had when the request arrived.
+    pub before: JobStatus,
+    /// The record after the request (cancelled if it was queued; running
+    /// with `cancel_requested` if it was running; unchanged if final).
+    pub job: JobRecord,
+}
+
+/// Jobs by status and sweeps, counted by the store.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub jobs: HashMap<JobStatus, u64>,
+    pub sweeps: u64,
+}
+
+impl Counts {
+    pub fn get(&self, s: JobStatus) -> u64 {
+        self.jobs.get(&s).copied().unwrap_or(0)
+    }
+}
+
+/// What the service keeps, and the queue its workers take jobs from.
+pub trait Store: Send + Sync {
+    /// Stores `jobs` (all queued) and, when given, their sweep, in one
+    /// transaction, unless the queued jobs would then number more than
+    /// `max_queue`. Wakes idle workers.
+    fn create(
+        &self,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Created, StoreError>;
+    fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError>;
+    /// The jobs of these ids, in that order (missing ones left out).
+    fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError>;
+    fn get_sweep(&self, id: &str) -> Result<Option<SweepRecord>, StoreError>;
+    /// At most `limit` jobs with ids after `after`, in id (creation) order,
+    /// of one status if given, without their results.
+    fn list_jobs(
+        &self,
+        status: Option<JobStatus>,
+        after: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError>;
+    fn counts(&self) -> Result<Counts, StoreError>;
+    /// Takes the oldest queued job, or one whose lease has expired, for
+    /// `owner` until now + `lease`; None when there is none.
+    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Claim>, StoreError>;
+    /// Extends the lease of a held claim and records its progress.
+    fn heartbeat(
+        &self,
+        id: &str,
+        attempt: u32,
+        progress: Progress,
+        lease: Duration,
+    ) -> Result<Beat, StoreError>;
+    /// Commits the final record of a job (status, progress, result or
+    /// error, finished_at) if the claim `attempt` still holds; false (and
+    /// nothing written) otherwise.
+    fn finish(&self, id: &str, attempt: u32, job: &JobRecord) -> Result<bool, StoreError>;
+    /// Puts a held job back in the queue (a draining worker); false if the
+    /// claim no longer holds.
+    fn release(&self, id: &str, attempt: u32) -> Result<bool, StoreError>;
+    /// Cancels a queued job at once, or flags a running one for its worker
+    /// (and signals it); None if there is no such job.
+    fn cancel_job(&self, id: &str) -> Result<Option<Cancelled>, StoreError>;
+    /// Flags the sweep and cancels each of its unfinished points as
+    /// [`Store::cancel_job`] does, in one transaction; false if unknown.
+    fn cancel_sweep(&self, id: &str) -> Result<bool, StoreError>;
+    /// What this process hears from the store.
+    fn signals(&self) -> &Arc<Signals>;
+    /// A short name for logs ("redb /path", "postgres host:port/db").
+    fn describe(&self) -> String;
+}
+
+/// A job this process is running: its cancel flag and latest progress.
+/// The store has both too (within a heartbeat); this copy is fresher.
+#[derive(Debug, Default)]
+pub struct Local {
+    /// The claim's attempt number.
+    pub attempt: u32,
+    /// A cancel was asked.
+    pub cancel: AtomicBool,
+    /// The claim no longer holds (lease expired and taken, or released):
+    /// stop and write nothing.
+    pub lost: AtomicBool,
+    pub progress: Mutex<Progress>,
+}
+
+/// Wake-ups from the store to this process. Locks here guard only plain
+/// memory, never store I/O.
+pub struct Signals {
+    work: Mutex<u64>,
+    work_cv: Condvar,
+    changed: tokio::sync::watch::Sender<u64>,
+    running: Mutex<HashMap<String, Arc<Local>>>,
+}
+
+impl Default for Signals {
+    fn default() -> Self {
+        Signals {
+            work: Mutex::new(0),
+            work_cv: Condvar::new(),
+            changed: tokio::sync::watch::channel(0).0,
+            running: Mutex::new(HashMap::new()),
+        }
+    }
+}
+
+impl Signals {
+    /// New work may be in the queue: wake idle workers.
+    pub fn work(&self) {
+        let mut n = self.work.lock().unwrap_or_else(|p| p.into_inner());
+        *n = n.wrapping_add(1);
+        self.work_cv.notify_all();
+        drop(n);
+        self.changed();
+    }
+
+    /// Blocks until [`Signals::work`] is called or `timeout` passes.
+    pub fn wait_for_work(&self, timeout: Duration) {
+        let n = self.work.lock().unwrap_or_else(|p| p.into_inner());
+        let seen = *n;
+        let _ = self
+            .work_cv
+            .wait_timeout_while(n, timeout, |n| *n == seen)
+            .unwrap_or_else(|p| p.into_inner());
+    }
+
+    /// Some job changed (progress, end): wake event streams.
+    pub fn changed(&self) {
+        self.changed.send_modify(|n| *n = n.wrapping_add(1));
+    }
+
+    /// A receiver that sees every later [`Signals::changed`].
+    pub fn subscribe(&self) -> tokio::sync::watch::Receiver<u64> {
+        self.changed.subscribe()
+    }
+
+    /// A cancel was requested for `id`: stop it if it runs here.
+    pub fn cancel(&self, id: &str) {
+        if let Some(l) = self.running().get(id) {
+            l.cancel.store(true, Ordering::Relaxed);
+        }
+        self.changed();
+    }
+
+    fn running(&self) -> std::sync::MutexGuard<'_, HashMap<String, Arc<Local>>> {
+        // A worker that panicked mid-update leaves plain data behind: go on.
+        self.running.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Registers a job that starts running in this process.
+    pub fn start_local(&self, id: &str, attempt: u32, progress: Progress) -> Arc<Local> {
+        let l = Arc::new(Local {
+            attempt,
+            progress: Mutex::new(progress),
+            ..Local::default()
+        });
+        self.running().insert(id.to_string(), Arc::clone(&l));
+        l
+    }
+
+    pub fn end_local(&self, id: &str) {
+        self.running().remove(id);
+        self.changed();
+    }
+
+    /// The fresher progress of a job running here.
+    pub fn local_progress(&self, id: &str) -> Option<Progress> {
+        let l = self.running().get(id).cloned()?;
+        let p = *l.progress.lock().unwrap_or_else(|p| p.into_inner());
+        Some(p)
+    }
+
+    /// Jobs running in this process.
+    pub fn local_count(&self) -> usize {
+        self.running().len()
+    }
+
+    /// The jobs running in this process, with their state.
+    pub fn locals(&self) -> Vec<(String, Arc<Local>)> {
+        self.running()
+            .iter()
+            .map(|(k, v)| (k.clone(), Arc::clone(v)))
+            .collect()
+    }
+}
+
+/// The store a `--store` value names: `postgres://...` (or
+/// `postgresql://...`) for PostgreSQL, anything else a redb directory.
+pub fn open(spec: &StoreSpec) -> Result<Arc<dyn Store>, StoreError> {
+    match spec {
+        StoreSpec::Redb(dir) => Ok(Arc::new(RedbStore::open(dir)?)),
+        StoreSpec::Postgres(url) => Ok(Arc::new(PgStore::connect(url)?)),
+    }
+}
+
+/// Where the jobs live.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StoreSpec {
+    /// The embedded one-file store in this directory (one process).
+    Redb(std::path::PathBuf),
+    /// A PostgreSQL URL (any number of processes).
+    Postgres(String),
+}
+
+impl StoreSpec {
+    /// `postgres://` or `postgresql://` URLs name PostgreSQL; anything else
+    /// is a directory for redb.
+    pub fn parse(s: &str) -> StoreSpec {
+        if s.starts_with("postgres://") || s.starts_with("postgresql://") {
+            StoreSpec::Postgres(s.to_string())
+        } else {
+            StoreSpec::Redb(s.into())
+        }
+    }
+
+    /// Shown in logs: the URL without its password.
+    pub fn display(&self) -> String {
+        match self {
+            StoreSpec::Redb(d) => format!("data in {}", d.display()),
+            StoreSpec::Postgres(u) => format!("store {}", redact(u)),
+        }
+    }
+}
+
+/// A URL with the password (between `user:` and `@`) replaced.
+fn redact(url: &str) -> String {
+    let Some((scheme, rest)) = url.split_once("://") else {
+        return url.to_string();
+    };
+    match rest.split_once('@') {
+        Some((auth, host)) if auth.contains(':') => {
+            let user = auth.split(':').next().unwrap_or_default();
+            format!("{scheme}://{user}:***@{host}")
+        }
+        _ => url.to_string(),
+    }
+}
+
+pub(crate) fn now_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
+}
+
+/// A job as a backend keeps it: the record (its `result` apart) and its
+/// claim. Both backends change rows only through these methods, so they
+/// agree on every transition.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub(crate) struct Row {
+    pub job: JobRecord,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub owner: Option<String>,
+    #[serde(default)]
+    pub attempt: u32,
+    /// Lease expiry, milliseconds since the epoch (0: no lease).
+    #[serde(default)]
+    pub lease_until_ms: u64,
+}
+
+impl Row {
+    pub fn new(job: JobRecord) -> Row {
+        Row {
+            job,
+            owner: None,
+            attempt: 0,
+            lease_until_ms: 0,
+        }
+    }
+
+    /// A running job whose worker is gone or gives it back: to the queue
+    /// from the start, or cancelled if that was asked.
+    pub fn requeue_or_cancel(&mut self) {
+        self.owner = None;
+        self.lease_until_ms = 0;
+        if self.job.cancel_requested {
+            self.job.status = JobStatus::Cancelled;
+            self.job.finished_at = Some(crate::service::model::now_rfc3339());
+        } else {
+            self.job.status = JobStatus::Queued;
+            self.job.started_at = None;
+            self.job.progress = Progress {
+                fraction: 0.0,
+                cycles_done: 0,
+                ..self.job.progress
+            };
+        }
+    }
+
+    /// Claimed by `owner` until `lease_until_ms`, under the next attempt.
+    pub fn claim(&mut self, owner: String, lease_until_ms: u64) {
+        self.owner = Some(owner);
+        self.attempt += 1;
+        self.lease_until_ms = lease_until_ms;
+        self.job.status = JobStatus::Running;
+        self.job.started_at = Some(crate::service::model::now_rfc3339());
+        self.job.progress.fraction = 0.0;
+        self.job.progress.cycles_done = 0;
+    }
+
+    /// A cancel request: a queued job ends now, a running one is flagged.
+    /// Whether anything changed.
+    pub fn cancel(&mut self) -> bool {
+        match self.job.status {
+            JobStatus::Queued => {
+                self.job.status = JobStatus::Cancelled;
+                self.job.finished_at = Some(crate::service::model::now_rfc3339());
+                true
+            }
+            JobStatus::Running => {
+                self.job.cancel_requested = true;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The worker's final record; a cancel asked meanwhile stays recorded.
+    pub fn finish(&mut self, job: JobRecord) {
+        let cancel_requested = self.job.cancel_requested || job.cancel_requested;
+        self.owner = None;
+        self.lease_until_ms = 0;
+        self.job = job;
+        self.job.cancel_requested = cancel_requested;
+    }
+}

@@ -1,0 +1,725 @@
+//! PostgreSQL behind the same [`Store`] trait, for any number of API and
+//! worker processes on any hosts.
+//!
+//! - Claims lock one row with `FOR UPDATE SKIP LOCKED`, so concurrent
+//!   workers never wait for each other nor take the same job.
+//! - Leases are timed by the database's clock (`clock_timestamp()`), so
+//!   hosts whose clocks disagree still agree on expiry.
+//! - Every change that someone may wait for sends `NOTIFY filament`
+//!   (`work`, `cancel:ID`, `changed`) inside its transaction; one LISTEN
+//!   connection per process turns them into [`Signals`]. Waiters poll too,
+//!   so a dropped LISTEN connection costs latency, not correctness.
+//! - Results are stored as `bytea`, the exact JSON text the worker wrote
+//!   (`jsonb` would re-render numbers, and the API promises the same bytes
+//!   as a one-process run).
+//! - The schema is versioned: [`MIGRATIONS`] are applied in order at
+//!   connect, under an advisory lock, each in its own transaction.
+//! - Every operation has a deadline ([`OP_TIMEOUT`]): with the database
+//!   gone, callers get [`StoreError::Backend`] (503 on the API; a worker
+//!   pauses and retries) instead of hanging; the pool reconnects by itself
+//!   when the database is back.
+//! - `sslmode=require` in the URL turns on TLS with rustls (server
+//!   certificates checked against the Mozilla roots and, when the
+//!   `PGSSLROOTCERT` environment variable names a PEM file, its
+//!   certificates); otherwise the connection is plain.
+//!
+//! The trait is synchronous (the service calls it from blocking threads
+//! and rayon workers), so the store owns a small tokio runtime and blocks
+//! on it.
+
+use super::{backend, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use deadpool_postgres::GenericClient;
+use deadpool_postgres::{Manager, ManagerConfig, Pool, RecyclingMethod};
+use std::future::Future;
+use std::str::FromStr;
+use std::sync::Arc;
+use std::time::Duration;
+use tokio_postgres::config::SslMode;
+use tokio_postgres::{AsyncMessage, NoTls};
+
+/// Deadline of one store operation, connection included.
+pub const OP_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// The database's clock in milliseconds since the epoch.
+const NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
+
+/// Arbitrary keys of the advisory locks that serialise migrations and the
+/// queue-length check of submissions.
+const MIGRATION_LOCK: i64 = 0x0f11_a3e7_0001;
+const INTAKE_LOCK: i64 = 0x0f11_a3e7_0002;
+
+/// The schema, one entry per version; never edit an applied one, add one.
+pub const MIGRATIONS: &[(i32, &str)] = &[(
+    1,
+    "CREATE TABLE jobs (
+        id text PRIMARY KEY,
+        status text NOT NULL,
+        sweep_id text,
+        attempt integer NOT NULL DEFAULT 0,
+        lease_until_ms bigint NOT NULL DEFAULT 0,
+        row_json bytea NOT NULL,
+        result bytea
+    );
+    CREATE INDEX jobs_status_id ON jobs (status, id);
+    CREATE TABLE sweeps (id text PRIMARY KEY, record bytea NOT NULL);",
+)];
+
+/// The PostgreSQL store.
+pub struct PgStore {
+    rt: Option<tokio::runtime::Runtime>,
+    pool: Pool,
+    signals: Arc<Signals>,
+    name: String,
+}
+
+fn pg(e: impl std::fmt::Display) -> StoreError {
+    StoreError::Backend(format!("postgres: {e}"))
+}
+
+fn encode<T: serde::Serialize>(v: &T) -> Result<Vec<u8>, StoreError> {
+    serde_json::to_vec(v).map_err(backend)
+}
+
+fn decode<T: serde::de::DeserializeOwned>(key: &str, bytes: &[u8]) -> Result<T, StoreError> {
+    serde_json::from_slice(bytes).map_err(|e| StoreError::Corrupt {
+        key: key.to_string(),
+        cause: e.to_string(),
+    })
+}
+
+/// TLS as the URL asks: rustls for `sslmode=require`, none otherwise.
+enum Tls {
+    Plain,
+    Rustls(tokio_postgres_rustls::MakeRustlsConnect),
+}
+
+fn rustls_config() -> Result<tokio_postgres_rustls::MakeRustlsConnect, StoreError> {
+    let mut roots = rustls::RootCertStore::empty();
+    roots.extend(webpki_roots::TLS_SERVER_ROOTS.iter().cloned());
+    if let Ok(path) = std::env::var("PGSSLROOTCERT") {
+        use rustls::pki_types::pem::PemObject;
+        let certs = rustls::pki_types::CertificateDer::pem_file_iter(&path)
+            .map_err(|e| pg(format!("PGSSLROOTCERT {path}: {e}")))?;
+        for c in certs {
+            let c = c.map_err(|e| pg(format!("PGSSLROOTCERT {path}: {e}")))?;
+            roots
+                .add(c)
+                .map_err(|e| pg(format!("PGSSLROOTCERT {path}: {e}")))?;
+        }
+    }
+    #[allow(deprecated)] // its replacement needs aws-lc-rs, a C build
+    let provider = Arc::new(rustls::crypto::ring::default_provider());
+    let config = rustls::ClientConfig::builder_with_provider(provider)
+        .with_safe_default_protocol_versions()
+        .map_err(pg)?
+        .with_root_certificates(roots)
+        .with_no_client_auth();
+    Ok(tokio_postgres_rustls::MakeRustlsConnect::new(config))
+}
+
+impl PgStore {
+    /// Connects to `url`, applies the migrations not yet applied and starts
+    /// listening for notifications.
+    pub fn connect(url: &str) -> Result<Self, StoreError> {
+        let mut config = tokio_postgres::Config::from_str(url).map_err(pg)?;
+        config.connect_timeout(OP_TIMEOUT);
+        config.application_name("filament");
+        let tls = if config.get_ssl_mode() == SslMode::Require {
+            Tls::Rustls(rustls_config()?)
+        } else {
+            config.ssl_mode(SslMode::Disable);
+            Tls::Plain
+        };
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .thread_name("filament-pg")
+            .enable_all()
+            .build()
+            .map_err(backend)?;
+        let mgr_config = ManagerConfig {
+            recycling_method: RecyclingMethod::Fast,
+        };
+        let manager = match &tls {
+            Tls::Plain => Manager::from_config(config.clone(), NoTls, mgr_config),
+            Tls::Rustls(t) => Manager::from_config(config.clone(), t.clone(), mgr_config),
+        };
+        let pool = {
+            let _guard = rt.enter();
+            Pool::builder(manager)
+                .max_size(16)
+                .runtime(deadpool_postgres::Runtime::Tokio1)
+                .wait_timeout(Some(OP_TIMEOUT))
+                .create_timeout(Some(OP_TIMEOUT))
+                .recycle_timeout(Some(OP_TIMEOUT))
+                .build()
+                .map_err(pg)?
+        };
+        let name = format!(
+            "postgres {:?}:{:?}/{}",
+            config.get_hosts(),
+            config.get_ports(),
+            config.get_dbname().unwrap_or_default()
+        );
+        let store = PgStore {
+            rt: Some(rt),
+            pool,
+            signals: Arc::new(Signals::default()),
+            name,
+        };
+        store.run(migrate(store.pool.clone()))?;
+        let signals = Arc::clone(&store.signals);
+        store.handle().spawn(async move {
+            match tls {
+                Tls::Plain => listen(config, NoTls, signals).await,
+                Tls::Rustls(t) => listen(config, t, signals).await,
+            }
+        });
+        Ok(store)
+    }
+
+    fn handle(&self) -> &tokio::runtime::Handle {
+        // `rt` is only taken in Drop.
+        match &self.rt {
+            Some(rt) => rt.handle(),
+            None => unreachable!("the runtime lives as long as the store"),
+        }
+    }
+
+    /// Runs one operation on the store's runtime, with its deadline.
+    fn run<T>(&self, f: impl Future<Output = Result<T, StoreError>>) -> Result<T, StoreError> {
+        self.handle().block_on(async {
+            match tokio::time::timeout(OP_TIMEOUT, f).await {
+                Ok(r) => r,
+                Err(_) => Err(pg(format!("no answer within {} s", OP_TIMEOUT.as_secs()))),
+            }
+        })
+    }
+
+    /// Runs `f` in one transaction on a pooled connection.
+    fn tx<T>(
+        &self,
+        f: impl for<'a> FnOnce(
+            &'a deadpool_postgres::Transaction<'a>,
+        ) -> std::pin::Pin<
+            Box<dyn Future<Output = Result<T, StoreError>> + Send + 'a>,
+        >,
+    ) -> Result<T, StoreError> {
+        let pool = self.pool.clone();
+        self.run(async move {
+            let mut client = pool.get().await.map_err(pg)?;
+            let tx = client.transaction().await.map_err(pg)?;
+            let out = f(&tx).await?;
+            tx.commit().await.map_err(pg)?;
+            Ok(out)
+        })
+    }
+}
+
+impl Drop for PgStore {
+    fn drop(&mut self) {
+        // Dropping a runtime blocks, which is not allowed inside another
+        // runtime (the service may drop its store there).
+        if let Some(rt) = self.rt.take() {
+            rt.shutdown_background();
+        }
+    }
+}
+
+async fn migrate(pool: Pool) -> Result<(), StoreError> {
+    let mut client = pool.get().await.map_err(pg)?;
+    client
+        .execute("SELECT pg_advisory_lock($1)", &[&MIGRATION_LOCK])
+        .await
+        .map_err(pg)?;
+    let result = async {
+        client
+            .batch_execute(
+                "CREATE TABLE IF NOT EXISTS filament_migrations (
+                    version integer PRIMARY KEY,
+                    applied_at timestamptz NOT NULL DEFAULT now())",
+            )
+            .await
+            .map_err(pg)?;
+        let row = client
+            .query_one(
+                "SELECT coalesce(max(version), 0) FROM filament_migrations",
+                &[],
+            )
+            .await
+            .map_err(pg)?;
+        let current: i32 = row.get(0);
+        for (version, sql) in MIGRATIONS.iter().filter(|(v, _)| *v > current) {
+            let tx = client.transaction().await.map_err(pg)?;
+            tx.batch_execute(sql)
+                .await
+                .map_err(|e| pg(format!("migration {version}: {e}")))?;
+            tx.execute(
+                "INSERT INTO filament_migrations (version) VALUES ($1)",
+                &[version],
+            )
+            .await
+            .map_err(pg)?;
+            tx.commit().await.map_err(pg)?;
+        }
+        Ok(())
+    }
+    .await;
+    let _ = client
+        .execute("SELECT pg_advisory_unlock($1)", &[&MIGRATION_LOCK])
+        .await;
+    result
+}
+
+/// Keeps one LISTEN connection open, reconnecting after any failure, and
+/// turns notifications into signals.
+async fn listen<T>(config: tokio_postgres::Config, tls: T, signals: Arc<Signals>)
+where
+    T: tokio_postgres::tls::MakeTlsConnect<tokio_postgres::Socket> + Clone + Send + 'static,
+    T::Stream: Send + 'static,
+{
+    use futures_util::StreamExt;
+    loop {
+        if let Ok((client, mut conn)) = config.connect(tls.clone()).await {
+            let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<String>();
+            let driver = tokio::spawn(async move {
+                let mut messages = futures_util::stream::poll_fn(move |cx| conn.poll_message(cx));
+                while let Some(Ok(m)) = messages.next().await {
+                    if let AsyncMessage::Notification(n) = m {
+                        if tx.send(n.payload().to_string()).is_err() {
+                            break;
+                        }
+                    }
+                }
+            });
+            if client.batch_execute("LISTEN filament").await.is_ok() {
+                // Whatever was sent while we were away is lost: look again.
+                signals.work();
+                while let Some(payload) = rx.recv().await {
+                    match payload.split_once(':') {
+                        Some(("cancel", id)) => signals.cancel(id),
+                        _ if payload == "work" => signals.work(),
+                        _ => signals.changed(),
+                    }
+                }
+            }
+            driver.abort();
+        }
+        tokio::time::sleep(Duration::from_secs(1)).await;
+    }
+}
+
+async fn notify(c: &impl GenericClient, payload: &str) -> Result<(), StoreError> {
+    c.execute("SELECT pg_notify('filament', $1)", &[&payload])
+        .await
+        .map_err(pg)?;
+    Ok(())
+}
+
+/// The row of `id`, locked for this transaction; with `attempt`, only
+/// while that claim holds.
+async fn locked_row(
+    c: &impl GenericClient,
+    id: &str,
+    attempt: Option<u32>,
+) -> Result<Option<Row>, StoreError> {
+    let r = match attempt {
+        None => {
+            c.query_opt("SELECT row_json FROM jobs WHERE id = $1 FOR UPDATE", &[&id])
+                .await
+        }
+        Some(a) => {
+            c.query_opt(
+                "SELECT row_json FROM jobs WHERE id = $1 AND status = 'running' AND attempt = $2 \
+                 FOR UPDATE",
+                &[&id, &(a as i32)],
+            )
+            .await
+        }
+    }
+    .map_err(pg)?;
+    r.map(|r| decode::<Row>(id, r.get(0))).transpose()
+}
+
+/// Writes a row's record and claim; its lease runs `lease` from the
+/// database's now (none if `lease` is None).
+async fn put_row(
+    c: &impl GenericClient,
+    row: &Row,
+    lease: Option<Duration>,
+) -> Result<(), StoreError> {
+    let mut stored = row.clone();
+    let result = stored.job.result.take().map(|r| encode(&r)).transpose()?;
+    let bytes = encode(&stored)?;
+    let lease_ms = lease.map_or(-1, |l| l.as_millis() as i64);
+    let sql = format!(
+        "UPDATE jobs SET status = $2, attempt = $3, row_json = $4, \
+         result = coalesce($5, result), \
+         lease_until_ms = CASE WHEN $6::bigint < 0 THEN 0 ELSE {NOW_MS} + $6::bigint END \
+         WHERE id = $1"
+    );
+    c.execute(
+        sql.as_str(),
+        &[
+            &row.job.id,
+            &row.job.status.as_str(),
+            &(row.attempt as i32),
+            &bytes,
+            &result,
+            &lease_ms,
+        ],
+    )
+    .await
+    .map_err(pg)?;
+    Ok(())
+}
+
+async fn cancel_in(c: &impl GenericClient, id: &str) -> Result<Option<Cancelled>, StoreError> {
+    let Some(mut row) = locked_row(c, id, None).await? else {
+        return Ok(None);
+    };
+    let before = row.job.status;
+    if row.cancel() {
+        put_row(
+            c,
+            &row,
+            (before == JobStatus::Running).then_some(Duration::ZERO),
+        )
+        .await?;
+        // A running job keeps its lease: rewrite it as it was.
+        if before == JobStatus::Running {
+            c.execute(
+                "UPDATE jobs SET lease_until_ms = $2 WHERE id = $1",
+                &[&id, &(row.lease_until_ms as i64)],
+            )
+            .await
+            .map_err(pg)?;
+        }
+        notify(c, &format!("cancel:{id}")).await?;
+    }
+    Ok(Some(Cancelled {
+        before,
+        job: row.job,
+    }))
+}
+
+fn status_of(key: &str, s: &str) -> Result<JobStatus, StoreError> {
+    JobStatus::parse(s).ok_or_else(|| StoreError::Corrupt {
+        key: key.to_string(),
+        cause: format!("unknown status {s}"),
+    })
+}
+
+impl Store for PgStore {
+    fn create(
+        &self,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Created, StoreError> {
+        let sweep = sweep
+            .map(|s| encode(s).map(|b| (s.id.clone(), b)))
+            .transpose()?;
+        let rows = jobs
+            .iter()
+            .map(|j| {
+                let row = Row::new(j.clone());
+                encode(&row).map(|b| (j.id.clone(), j.sweep_id.clone(), b))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        self.tx(move |tx| {
+            Box::pin(async move {
+                // One submission at a time checks the queue's length, so
+                // that concurrent ones cannot overfill it together.
+                tx.execute("SELECT pg_advisory_xact_lock($1)", &[&INTAKE_LOCK])
+                    .await
+                    .map_err(pg)?;
+                let queued: i64 = tx
+                    .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
+                    .await
+                    .map_err(pg)?
+                    .get(0);
+                if queued as u64 + rows.len() as u64 > max_queue as u64 {
+                    return Ok(Created::QueueFull {
+                        queued: queued as u64,
+                    });
+                }
+                let insert = tx
+                    .prepare(
+                        "INSERT INTO jobs (id, status, sweep_id, row_json) \
+                         VALUES ($1, 'queued', $2, $3)",
+                    )
+                    .await
+                    .map_err(pg)?;
+                for (id, sweep_id, bytes) in &rows {
+                    tx.execute(&insert, &[id, sweep_id, bytes])
+                        .await
+                        .map_err(pg)?;
+                }
+                if let Some((id, bytes)) = &sweep {
+                    tx.execute(
+                        "INSERT INTO sweeps (id, record) VALUES ($1, $2)",
+                        &[id, bytes],
+                    )
+                    .await
+                    .map_err(pg)?;
+                }
+                notify(tx, "work").await?;
+                Ok(Created::Yes)
+            })
+        })
+    }
+
+    fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError> {
+        Ok(self.get_jobs(&[id.to_string()])?.pop())
+    }
+
+    fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError> {
+        let pool = self.pool.clone();
+        let ids = ids.to_vec();
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let rows = c
+                .query(
+                    "SELECT id, row_json, result FROM jobs WHERE id = ANY($1)",
+                    &[&ids],
+                )
+                .await
+                .map_err(pg)?;
+            let mut by_id = std::collections::HashMap::new();
+            for r in rows {
+                let id: String = r.get(0);
+                let mut job = decode::<Row>(&id, r.get(1))?.job;
+                let result: Option<&[u8]> = r.get(2);
+                if let Some(b) = result {
+                    job.result = Some(decode(&id, b)?);
+                }
+                by_id.insert(id, job);
+            }
+            Ok(ids.iter().filter_map(|id| by_id.remove(id)).collect())
+        })
+    }
+
+    fn get_sweep(&self, id: &str) -> Result<Option<SweepRecord>, StoreError> {
+        let pool = self.pool.clone();
+        let id = id.to_string();
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let r = c
+                .query_opt("SELECT record FROM sweeps WHERE id = $1", &[&id])
+                .await
+                .map_err(pg)?;
+            r.map(|r| decode(&id, r.get(0))).transpose()
+        })
+    }
+
+    fn list_jobs(
+        &self,
+        status: Option<JobStatus>,
+        after: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError> {
+        let pool = self.pool.clone();
+        let status = status.map(|s| s.as_str().to_string());
+        let after = after.unwrap_or("").to_string();
+        let limit = limit.min(i64::MAX as usize) as i64;
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let rows = c
+                .query(
+                    "SELECT id, row_json FROM jobs \
+                     WHERE id > $1 AND ($2::text IS NULL OR status = $2) \
+                     ORDER BY id LIMIT $3",
+                    &[&after, &status, &limit],
+                )
+                .await
+                .map_err(pg)?;
+            rows.iter()
+                .map(|r| {
+                    let id: &str = r.get(0);
+                    decode::<Row>(id, r.get(1)).map(|row| row.job)
+                })
+                .collect()
+        })
+    }
+
+    fn counts(&self) -> Result<Counts, StoreError> {
+        let pool = self.pool.clone();
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let mut counts = Counts::default();
+            for r in c
+                .query("SELECT status, count(*) FROM jobs GROUP BY status", &[])
+                .await
+                .map_err(pg)?
+            {
+                let n: i64 = r.get(1);
+                counts.jobs.insert(status_of("counts", r.get(0))?, n as u64);
+            }
+            let n: i64 = c
+                .query_one("SELECT count(*) FROM sweeps", &[])
+                .await
+                .map_err(pg)?
+                .get(0);
+            counts.sweeps = n as u64;
+            Ok(counts)
+        })
+    }
+
+    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Claim>, StoreError> {
+        let owner = owner.to_string();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                // Expired leases first (their jobs are the oldest claimed),
+                // then the oldest queued job; SKIP LOCKED passes over rows
+                // other workers are claiming right now.
+                let expired = format!(
+                    "SELECT id, row_json FROM jobs WHERE status = 'running' \
+                     AND lease_until_ms < {NOW_MS} ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED"
+                );
+                loop {
+                    let mut r = tx.query_opt(expired.as_str(), &[]).await.map_err(pg)?;
+                    if r.is_none() {
+                        r = tx
+                            .query_opt(
+                                "SELECT id, row_json FROM jobs WHERE status = 'queued' \
+                                 ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED",
+                                &[],
+                            )
+                            .await
+                            .map_err(pg)?;
+                    }
+                    let Some(r) = r else {
+                        return Ok(None);
+                    };
+                    let id: &str = r.get(0);
+                    let mut row = decode::<Row>(id, r.get(1))?;
+                    if row.job.status == JobStatus::Running && row.job.cancel_requested {
+                        // Its worker is gone and a cancel was asked: end it.
+                        row.requeue_or_cancel();
+                        put_row(tx, &row, None).await?;
+                        continue;
+                    }
+                    row.claim(owner, 0);
+                    put_row(tx, &row, Some(lease)).await?;
+                    return Ok(Some(Claim {
+                        attempt: row.attempt,
+                        job: row.job,
+                    }));
+                }
+            })
+        })
+    }
+
+    fn heartbeat(
+        &self,
+        id: &str,
+        attempt: u32,
+        progress: Progress,
+        lease: Duration,
+    ) -> Result<Beat, StoreError> {
+        let id = id.to_string();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(mut row) = locked_row(tx, &id, Some(attempt)).await? else {
+                    return Ok(Beat {
+                        held: false,
+                        cancel_requested: false,
+                    });
+                };
+                row.job.progress = progress;
+                put_row(tx, &row, Some(lease)).await?;
+                notify(tx, "changed").await?;
+                Ok(Beat {
+                    held: true,
+                    cancel_requested: row.job.cancel_requested,
+                })
+            })
+        })
+    }
+
+    fn finish(&self, id: &str, attempt: u32, job: &JobRecord) -> Result<bool, StoreError> {
+        let id = id.to_string();
+        let job = job.clone();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(mut row) = locked_row(tx, &id, Some(attempt)).await? else {
+                    return Ok(false);
+                };
+                row.finish(job);
+                put_row(tx, &row, None).await?;
+                notify(tx, "changed").await?;
+                Ok(true)
+            })
+        })
+    }
+
+    fn release(&self, id: &str, attempt: u32) -> Result<bool, StoreError> {
+        let id = id.to_string();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(mut row) = locked_row(tx, &id, Some(attempt)).await? else {
+                    return Ok(false);
+                };
+                row.requeue_or_cancel();
+                put_row(tx, &row, None).await?;
+                notify(tx, "work").await?;
+                Ok(true)
+            })
+        })
+    }
+
+    fn cancel_job(&self, id: &str) -> Result<Option<Cancelled>, StoreError> {
+        let id = id.to_string();
+        let c = self.tx(move |tx| Box::pin(async move { cancel_in(tx, &id).await }))?;
+        if let Some(c) = &c {
+            // Our own NOTIFY comes back too, but later: stop it here now.
+            self.signals.cancel(&c.job.id);
+        }
+        Ok(c)
+    }
+
+    fn cancel_sweep(&self, id: &str) -> Result<bool, StoreError> {
+        let id = id.to_string();
+        let points = self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(r) = tx
+                    .query_opt("SELECT record FROM sweeps WHERE id = $1 FOR UPDATE", &[&id])
+                    .await
+                    .map_err(pg)?
+                else {
+                    return Ok(None);
+                };
+                let mut sweep: SweepRecord = decode(&id, r.get(0))?;
+                sweep.cancel_requested = true;
+                tx.execute(
+                    "UPDATE sweeps SET record = $2 WHERE id = $1",
+                    &[&id, &encode(&sweep)?],
+                )
+                .await
+                .map_err(pg)?;
+                let mut ids = Vec::new();
+                for p in &sweep.points {
+                    cancel_in(tx, &p.job_id).await?;
+                    ids.push(p.job_id.clone());
+                }
+                Ok(Some(ids))
+            })
+        })?;
+        let Some(points) = points else {
+            return Ok(false);
+        };
+        for p in points {
+            self.signals.cancel(&p);
+        }
+        Ok(true)
+    }
+
+    fn signals(&self) -> &Arc<Signals> {
+        &self.signals
+    }
+
+    fn describe(&self) -> String {
+        self.name.clone()
+    }
+}

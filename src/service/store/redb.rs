@@ -1,0 +1,571 @@
+//! The embedded one-file store: redb, for one process (redb locks its file).
+//!
+//! Chosen as the default because it is pure Rust (no C toolchain in the
+//! container build), ACID with crash-safe commits (copy-on-write B-trees, a
+//! commit is durable when it returns), and our data is naturally key ->
+//! JSON document.
+//!
+//! Group commit: every write goes to one committer thread, which takes all
+//! the writes waiting at that moment and applies them, in arrival order, in
+//! one transaction with one fsync. Each caller returns only after the commit
+//! that holds its write, so durability is as before, but concurrent
+//! submissions share an fsync instead of queueing for one each.
+//!
+//! Tables: `jobs` (id -> [`Row`], the record without its result, plus the
+//! claim), `results` (id -> result JSON), `sweeps` (id -> record),
+//! `by_status` ("status/id" -> (), the index that pages and claims) and
+//! `counts` (status or "sweeps" -> count). Every write keeps the index and
+//! the counts in step with `jobs` in the same transaction.
+//!
+//! Since no other process can hold the file, opening it requeues every job
+//! a previous process left running (its owner is gone for sure).
+
+use super::{
+    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError,
+};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::time::Duration;
+
+const JOBS: TableDefinition<&str, &[u8]> = TableDefinition::new("jobs");
+const RESULTS: TableDefinition<&str, &[u8]> = TableDefinition::new("results");
+const SWEEPS: TableDefinition<&str, &[u8]> = TableDefinition::new("sweeps");
+const BY_STATUS: TableDefinition<&str, ()> = TableDefinition::new("by_status");
+const COUNTS: TableDefinition<&str, u64> = TableDefinition::new("counts");
+
+/// Most writes in one group commit (bounds one transaction's size).
+const MAX_BATCH: usize = 512;
+
+type Reply = Box<dyn FnOnce(Result<(), String>) + Send>;
+/// One write: runs inside the batch's transaction (None if none could be
+/// begun) and says whether it failed; its reply is sent after the commit.
+type Op = Box<dyn FnOnce(Option<&WriteTransaction>) -> (bool, Reply) + Send>;
+
+/// The embedded one-file store.
+pub struct RedbStore {
+    db: Arc<Database>,
+    ops: mpsc::Sender<Op>,
+    signals: Arc<Signals>,
+    path: PathBuf,
+}
+
+fn decode<T: serde::de::DeserializeOwned>(key: &str, bytes: &[u8]) -> Result<T, StoreError> {
+    serde_json::from_slice(bytes).map_err(|e| StoreError::Corrupt {
+        key: key.to_string(),
+        cause: e.to_string(),
+    })
+}
+
+fn index_key(status: JobStatus, id: &str) -> String {
+    format!("{}/{id}", status.as_str())
+}
+
+/// The first and last keys of one status's part of `by_status` ('0' is the
+/// character after '/').
+fn status_range(status: JobStatus) -> (String, String) {
+    (
+        format!("{}/", status.as_str()),
+        format!("{}0", status.as_str()),
+    )
+}
+
+impl RedbStore {
+    /// Opens (or creates) `dir/filament.redb`, creating `dir` if needed,
+    /// and requeues what a previous process left running.
+    pub fn open(dir: &Path) -> Result<Self, StoreError> {
+        std::fs::create_dir_all(dir).map_err(backend)?;
+        let path = dir.join("filament.redb");
+        let db = Arc::new(Database::create(&path).map_err(backend)?);
+        let tx = db.begin_write().map_err(backend)?;
+        {
+            tx.open_table(JOBS).map_err(backend)?;
+            tx.open_table(RESULTS).map_err(backend)?;
+            tx.open_table(SWEEPS).map_err(backend)?;
+            tx.open_table(BY_STATUS).map_err(backend)?;
+            tx.open_table(COUNTS).map_err(backend)?;
+            recover(&tx)?;
+        }
+        tx.commit().map_err(backend)?;
+        let (ops, rx) = mpsc::channel::<Op>();
+        let committer_db = Arc::clone(&db);
+        std::thread::Builder::new()
+            .name("filament-redb-commit".into())
+            .spawn(move || committer(&committer_db, &rx))
+            .map_err(backend)?;
+        Ok(RedbStore {
+            db,
+            ops,
+            signals: Arc::new(Signals::default()),
+            path,
+        })
+    }
+
+    /// Runs `f` in the next group commit and returns its value once that
+    /// commit is durable.
+    fn write<T: Send + 'static>(
+        &self,
+        f: impl FnOnce(&WriteTransaction) -> Result<T, StoreError> + Send + 'static,
+    ) -> Result<T, StoreError> {
+        let (tx, rx) = mpsc::sync_channel::<Result<T, StoreError>>(1);
+        let op: Op = Box::new(move |wtx| {
+            let r = match wtx {
+                Some(w) => f(w),
+                None => Err(StoreError::Backend("no write transaction".into())),
+            };
+            let failed = r.is_err();
+            let reply: Reply = Box::new(move |commit| {
+                let out = match (r, commit) {
+                    (Err(e), _) => Err(e),
+                    (Ok(_), Err(c)) => Err(StoreError::Backend(c)),
+                    (Ok(v), Ok(())) => Ok(v),
+                };
+                let _ = tx.send(out);
+            });
+            (failed, reply)
+        });
+        self.ops
+            .send(op)
+            .map_err(|_| StoreError::Backend("the committer has stopped".into()))?;
+        rx.recv()
+            .map_err(|_| StoreError::Backend("the committer dropped a write".into()))?
+    }
+
+    fn read<T>(
+        &self,
+        f: impl FnOnce(&redb::ReadTransaction) -> Result<T, StoreError>,
+    ) -> Result<T, StoreError> {
+        let tx = self.db.begin_read().map_err(backend)?;
+        f(&tx)
+    }
+}
+
+/// The committer thread: one transaction and one fsync per batch of the
+/// writes waiting, until every sender is gone.
+fn committer(db: &Database, rx: &mpsc::Receiver<Op>) {
+    while let Ok(first) = rx.recv() {
+        let mut batch = vec![first];
+        while batch.len() < MAX_BATCH {
+            match rx.try_recv() {
+                Ok(op) => batch.push(op),
+                Err(_) => break,
+            }
+        }
+        let wtx = db.begin_write();
+        let begun = wtx.as_ref().ok();
+        let mut failed = false;
+        let mut replies = Vec::with_capacity(batch.len());
+        for op in batch {
+            let (f, reply) = op(begun);
+            failed |= f;
+            replies.push(reply);
+        }
+        let commit = match wtx {
+            Err(e) => Err(format!("begin write: {e}")),
+            Ok(w) if failed => {
+                // One write failed half-way: keep none of the batch.
+                let _ = w.abort();
+                Err("a write in the same commit failed; nothing was stored".into())
+            }
+            Ok(w) => w.commit().map_err(|e| format!("commit: {e}")),
+        };
+        for reply in replies {
+            reply(commit.clone());
+        }
+    }
+}
+
+fn get_row(tx: &WriteTransaction, id: &str) -> Result<Option<Row>, StoreError> {
+    let t = tx.open_table(JOBS).map_err(backend)?;
+    let v = t.get(id).map_err(backend)?;
+    v.map(|v| decode(id, v.value())).transpose()
+}
+
+fn bump(tx: &WriteTransaction, key: &str, delta: i64) -> Result<(), StoreError> {
+    let mut t = tx.open_table(COUNTS).map_err(backend)?;
+    let n = t.get(key).map_err(backend)?.map_or(0, |v| v.value());
+    t.insert(key, n.saturating_add_signed(delta))
+        .map_err(backend)?;
+    Ok(())
+}
+
+/// Writes a row, moving its index entry and counts from `before`.
+fn put_row(tx: &WriteTransaction, before: Option<JobStatus>, row: &Row) -> Result<(), StoreError> {
+    let mut job = row.job.clone();
+    if let Some(result) = job.result.take() {
+        let bytes = serde_json::to_vec(&result).map_err(backend)?;
+        let mut t = tx.open_table(RESULTS).map_err(backend)?;
+        t.insert(job.id.as_str(), bytes.as_slice())
+            .map_err(backend)?;
+    }
+    let stored = Row { job, ..row.clone() };
+    let bytes = serde_json::to_vec(&stored).map_err(backend)?;
+    let id = row.job.id.as_str();
+    {
+        let mut t = tx.open_table(JOBS).map_err(backend)?;
+        t.insert(id, bytes.as_slice()).map_err(backend)?;
+    }
+    let now = row.job.status;
+    if before != Some(now) {
+        let mut idx = tx.open_table(BY_STATUS).map_err(backend)?;
+        if let Some(b) = before {
+            idx.remove(index_key(b, id).as_str()).map_err(backend)?;
+        }
+        idx.insert(index_key(now, id).as_str(), ())
+            .map_err(backend)?;
+        drop(idx);
+        if let Some(b) = before {
+            bump(tx, b.as_str(), -1)?;
+        }
+        bump(tx, now.as_str(), 1)?;
+    }
+    Ok(())
+}
+
+/// Ids of one status in id order, starting after `after`, at most `limit`.
+fn ids_of<T: ReadableTable<&'static str, ()>>(
+    idx: &T,
+    status: JobStatus,
+    after: Option<&str>,
+    limit: usize,
+) -> Result<Vec<String>, StoreError> {
+    let (lo, hi) = status_range(status);
+    let start = after.map_or(lo.clone(), |a| index_key(status, a));
+    let mut out = Vec::new();
+    for item in idx.range(start.as_str()..hi.as_str()).map_err(backend)? {
+        let (k, _) = item.map_err(backend)?;
+        let id = &k.value()[lo.len()..];
+        if after.is_some_and(|a| id <= a) {
+            continue;
+        }
+        out.push(id.to_string());
+        if out.len() == limit {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// Requeues (or ends, if a cancel was asked) every running job.
+fn recover(tx: &WriteTransaction) -> Result<(), StoreError> {
+    let running = {
+        let idx = tx.open_table(BY_STATUS).map_err(backend)?;
+        ids_of(&idx, JobStatus::Running, None, usize::MAX)?
+    };
+    for id in running {
+        let Some(mut row) = get_row(tx, &id)? else {
+            continue;
+        };
+        row.requeue_or_cancel();
+        put_row(tx, Some(JobStatus::Running), &row)?;
+    }
+    Ok(())
+}
+
+/// The row of a claim that still holds.
+fn held(tx: &WriteTransaction, id: &str, attempt: u32) -> Result<Option<Row>, StoreError> {
+    Ok(get_row(tx, id)?.filter(|r| r.job.status == JobStatus::Running && r.attempt == attempt))
+}
+
+fn cancel_in(tx: &WriteTransaction, id: &str) -> Result<Option<Cancelled>, StoreError> {
+    let Some(mut row) = get_row(tx, id)? else {
+        return Ok(None);
+    };
+    let before = row.job.status;
+    if row.cancel() {
+        put_row(tx, Some(before), &row)?;
+    }
+    Ok(Some(Cancelled {
+        before,
+        job: row.job,
+    }))
+}
+
+impl Store for RedbStore {
+    fn create(
+        &self,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Created, StoreError> {
+        let sweep_bytes = sweep
+            .map(|s| serde_json::to_vec(s).map(|b| (s.id.clone(), b)))
+            .transpose()
+            .map_err(backend)?;
+        let jobs = jobs.to_vec();
+        let created = self.write(move |tx| {
+            let queued = {
+                let t = tx.open_table(COUNTS).map_err(backend)?;
+                let v = t.get(JobStatus::Queued.as_str()).map_err(backend)?;
+                v.map_or(0, |v| v.value())
+            };
+            if queued + jobs.len() as u64 > max_queue as u64 {
+                return Ok(Created::QueueFull { queued });
+            }
+            for job in jobs {
+                let row = Row {
+                    job,
+                    owner: None,
+                    attempt: 0,
+                    lease_until_ms: 0,
+                };
+                put_row(tx, None, &row)?;
+            }
+            if let Some((id, bytes)) = &sweep_bytes {
+                let mut t = tx.open_table(SWEEPS).map_err(backend)?;
+                t.insert(id.as_str(), bytes.as_slice()).map_err(backend)?;
+                drop(t);
+                bump(tx, "sweeps", 1)?;
+            }
+            Ok(Created::Yes)
+        })?;
+        if created == Created::Yes {
+            self.signals.work();
+        }
+        Ok(created)
+    }
+
+    fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError> {
+        Ok(self.get_jobs(&[id.to_string()])?.pop())
+    }
+
+    fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError> {
+        self.read(|tx| {
+            let t = tx.open_table(JOBS).map_err(backend)?;
+            let r = tx.open_table(RESULTS).map_err(backend)?;
+            let mut out = Vec::with_capacity(ids.len());
+            for id in ids {
+                let Some(v) = t.get(id.as_str()).map_err(backend)? else {
+                    continue;
+                };
+                let mut job = decode::<Row>(id, v.value())?.job;
+                if let Some(res) = r.get(id.as_str()).map_err(backend)? {
+                    job.result = Some(decode(id, res.value())?);
+                }
+                out.push(job);
+            }
+            Ok(out)
+        })
+    }
+
+    fn get_sweep(&self, id: &str) -> Result<Option<SweepRecord>, StoreError> {
+        self.read(|tx| {
+            let t = tx.open_table(SWEEPS).map_err(backend)?;
+            let v = t.get(id).map_err(backend)?;
+            v.map(|v| decode(id, v.value())).transpose()
+        })
+    }
+
+    fn list_jobs(
+        &self,
+        status: Option<JobStatus>,
+        after: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError> {
+        self.read(|tx| {
+            let t = tx.open_table(JOBS).map_err(backend)?;
+            let mut out = Vec::with_capacity(limit.min(1024));
+            let mut push = |id: &str, bytes: &[u8]| -> Result<(), StoreError> {
+                out.push(decode::<Row>(id, bytes)?.job);
+                Ok(())
+            };
+            match status {
+                Some(s) => {
+                    let idx = tx.open_table(BY_STATUS).map_err(backend)?;
+                    for id in ids_of(&idx, s, after, limit)? {
+                        if let Some(v) = t.get(id.as_str()).map_err(backend)? {
+                            push(&id, v.value())?;
+                        }
+                    }
+                }
+                None => {
+                    let range = match after {
+                        Some(a) => t.range::<&str>((
+                            std::ops::Bound::Excluded(a),
+                            std::ops::Bound::Unbounded,
+                        )),
+                        None => t.range::<&str>(..),
+                    };
+                    for item in range.map_err(backend)?.take(limit) {
+                        let (k, v) = item.map_err(backend)?;
+                        push(k.value(), v.value())?;
+                    }
+                }
+            }
+            Ok(out)
+        })
+    }
+
+    fn counts(&self) -> Result<Counts, StoreError> {
+        self.read(|tx| {
+            let t = tx.open_table(COUNTS).map_err(backend)?;
+            let get = |k: &str| -> Result<u64, StoreError> {
+                Ok(t.get(k).map_err(backend)?.map_or(0, |v| v.value()))
+            };
+            let mut c = Counts {
+                sweeps: get("sweeps")?,
+                ..Counts::default()
+            };
+            for s in JobStatus::ALL {
+                c.jobs.insert(s, get(s.as_str())?);
+            }
+            Ok(c)
+        })
+    }
+
+    fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Claim>, StoreError> {
+        let owner = owner.to_string();
+        self.write(move |tx| {
+            let now = now_ms();
+            let (queued, running) = {
+                let idx = tx.open_table(BY_STATUS).map_err(backend)?;
+                (
+                    ids_of(&idx, JobStatus::Queued, None, 1)?,
+                    ids_of(&idx, JobStatus::Running, None, usize::MAX)?,
+                )
+            };
+            // Expired leases first: their jobs are the oldest claimed.
+            let mut pick = None;
+            for id in running {
+                let Some(mut row) = get_row(tx, &id)? else {
+                    continue;
+                };
+                if row.lease_until_ms >= now {
+                    continue;
+                }
+                if row.job.cancel_requested {
+                    row.requeue_or_cancel();
+                    put_row(tx, Some(JobStatus::Running), &row)?;
+                    continue;
+                }
+                pick = Some(row);
+                break;
+            }
+            if pick.is_none() {
+                if let Some(id) = queued.first() {
+                    pick = get_row(tx, id)?;
+                }
+            }
+            let Some(mut row) = pick else {
+                return Ok(None);
+            };
+            let before = row.job.status;
+            row.claim(owner, now + lease.as_millis() as u64);
+            put_row(tx, Some(before), &row)?;
+            Ok(Some(Claim {
+                job: row.job,
+                attempt: row.attempt,
+            }))
+        })
+    }
+
+    fn heartbeat(
+        &self,
+        id: &str,
+        attempt: u32,
+        progress: Progress,
+        lease: Duration,
+    ) -> Result<Beat, StoreError> {
+        let id = id.to_string();
+        let beat = self.write(move |tx| {
+            let Some(mut row) = held(tx, &id, attempt)? else {
+                return Ok(Beat {
+                    held: false,
+                    cancel_requested: false,
+                });
+            };
+            row.lease_until_ms = now_ms() + lease.as_millis() as u64;
+            row.job.progress = progress;
+            put_row(tx, Some(JobStatus::Running), &row)?;
+            Ok(Beat {
+                held: true,
+                cancel_requested: row.job.cancel_requested,
+            })
+        })?;
+        self.signals.changed();
+        Ok(beat)
+    }
+
+    fn finish(&self, id: &str, attempt: u32, job: &JobRecord) -> Result<bool, StoreError> {
+        let id = id.to_string();
+        let job = job.clone();
+        let done = self.write(move |tx| {
+            let Some(mut row) = held(tx, &id, attempt)? else {
+                return Ok(false);
+            };
+            row.finish(job);
+            put_row(tx, Some(JobStatus::Running), &row)?;
+            Ok(true)
+        })?;
+        self.signals.changed();
+        Ok(done)
+    }
+
+    fn release(&self, id: &str, attempt: u32) -> Result<bool, StoreError> {
+        let id = id.to_string();
+        let released = self.write(move |tx| {
+            let Some(mut row) = held(tx, &id, attempt)? else {
+                return Ok(false);
+            };
+            row.requeue_or_cancel();
+            put_row(tx, Some(JobStatus::Running), &row)?;
+            Ok(true)
+        })?;
+        self.signals.work();
+        Ok(released)
+    }
+
+    fn cancel_job(&self, id: &str) -> Result<Option<Cancelled>, StoreError> {
+        let key = id.to_string();
+        let c = self.write(move |tx| cancel_in(tx, &key))?;
+        self.signals.cancel(id);
+        Ok(c)
+    }
+
+    fn cancel_sweep(&self, id: &str) -> Result<bool, StoreError> {
+        let key = id.to_string();
+        let flagged = self.write(move |tx| {
+            let mut sweep: SweepRecord = {
+                let t = tx.open_table(SWEEPS).map_err(backend)?;
+                let v = t.get(key.as_str()).map_err(backend)?;
+                match v {
+                    Some(v) => decode(&key, v.value())?,
+                    None => return Ok(None),
+                }
+            };
+            sweep.cancel_requested = true;
+            let bytes = serde_json::to_vec(&sweep).map_err(backend)?;
+            tx.open_table(SWEEPS)
+                .map_err(backend)?
+                .insert(key.as_str(), bytes.as_slice())
+                .map_err(backend)?;
+            let mut running = Vec::new();
+            for p in &sweep.points {
+                if let Some(c) = cancel_in(tx, &p.job_id)? {
+                    if c.before == JobStatus::Running {
+                        running.push(p.job_id.clone());
+                    }
+                }
+            }
+            Ok(Some(running))
+        })?;
+        let Some(running) = flagged else {
+            return Ok(false);
+        };
+        for id in running {
+            self.signals.cancel(&id);
+        }
+        self.signals.changed();
+        Ok(true)
+    }
+
+    fn signals(&self) -> &Arc<Signals> {
+        &self.signals
+    }
+
+    fn describe(&self) -> String {
+        format!("redb {}", self.path.display())
+    }
+}
