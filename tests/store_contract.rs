@@ -1,0 +1,344 @@
+//! The store contract, run against both backends: the embedded redb store
+//! and PostgreSQL (a throwaway cluster; skipped with a printed line when
+//! PostgreSQL is not installed, unless FILAMENT_REQUIRE_PG is set).
+//!
+//! Each contract is one function over `&dyn Store`, called once per
+//! backend: a sweep and its jobs are created together and counted by the
+//! store; the queue limit stores nothing; claims take the oldest job and
+//! never the same job twice, even from concurrent threads; heartbeat,
+//! finish and release are fenced by the attempt number; a lease that
+//! expires is reclaimed within two lease periods; cancels end queued jobs
+//! and flag running ones; lists page by cursor with a status filter.
+
+#[path = "support/pg.rs"]
+mod pg;
+
+use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, SweepRecord};
+use filament::service::store::{Created, PgStore, RedbStore, Store};
+use std::collections::HashSet;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+fn spec() -> filament::sim::SpecInput {
+    serde_json::from_value(serde_json::json!({
+        "drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0
+    }))
+    .expect("spec")
+}
+
+fn jobs(n: usize, sweep: Option<&str>) -> Vec<JobRecord> {
+    (0..n)
+        .map(|_| JobRecord::new(spec(), 20, sweep.map(str::to_string)))
+        .collect()
+}
+
+fn sweep_of(id: &str, jobs: &[JobRecord]) -> SweepRecord {
+    SweepRecord {
+        id: id.to_string(),
+        created_at: "2026-01-01T00:00:00.000Z".into(),
+        base: spec(),
+        vary: serde_json::json!({"sp": [1.0]}),
+        points: jobs
+            .iter()
+            .map(|j| SweepPoint {
+                job_id: j.id.clone(),
+                sp: 4.0,
+                amplitude: Some(0.1),
+                max_angle_deg: None,
+                drag_ratio: 1.5,
+            })
+            .collect(),
+        cancel_requested: false,
+    }
+}
+
+const LEASE: Duration = Duration::from_secs(30);
+
+/// Runs `check` against a fresh redb store and a fresh PostgreSQL database.
+fn both(name: &str, check: impl Fn(&dyn Store)) {
+    let dir = std::env::temp_dir().join(format!("filament-contract-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    {
+        let redb = RedbStore::open(&dir).expect("open redb");
+        check(&redb);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Some(c) = pg::cluster(name) {
+        let url = c.new_database(name);
+        let store = PgStore::connect(&url).unwrap_or_else(|e| panic!("connect {url}: {e}"));
+        check(&store);
+    }
+}
+
+#[test]
+fn sweep_and_jobs_are_created_together_and_counted() {
+    both("create", |s| {
+        let js = jobs(3, Some("swp-a"));
+        let sw = sweep_of("swp-a", &js);
+        assert_eq!(s.create(Some(&sw), &js, 100).expect("create"), Created::Yes);
+        let got = s.get_sweep("swp-a").expect("get").expect("stored");
+        assert_eq!(got, sw);
+        let ids: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
+        let back = s.get_jobs(&ids).expect("get jobs");
+        assert_eq!(back, js, "jobs read back as written, in the order asked");
+        let c = s.counts().expect("counts");
+        assert_eq!((c.get(JobStatus::Queued), c.sweeps), (3, 1));
+        assert!(s.get_job("job-none").expect("get").is_none());
+    });
+}
+
+#[test]
+fn queue_limit_stores_nothing() {
+    both("limit", |s| {
+        assert_eq!(s.create(None, &jobs(2, None), 3).expect("c"), Created::Yes);
+        let js = jobs(2, Some("swp-b"));
+        let r = s.create(Some(&sweep_of("swp-b", &js)), &js, 3).expect("c");
+        assert_eq!(r, Created::QueueFull { queued: 2 });
+        assert!(s.get_sweep("swp-b").expect("get").is_none());
+        assert!(s.get_job(&js[0].id).expect("get").is_none());
+        assert_eq!(s.counts().expect("counts").get(JobStatus::Queued), 2);
+    });
+}
+
+#[test]
+fn claims_take_the_oldest_and_never_one_job_twice() {
+    both("claims", |s| {
+        let js = jobs(24, None);
+        s.create(None, &js, 100).expect("create");
+        let first = s.claim("w", LEASE).expect("claim").expect("a job");
+        assert_eq!(first.job.id, js[0].id, "the oldest job first");
+        assert_eq!((first.job.status, first.attempt), (JobStatus::Running, 1));
+        let claimed = std::sync::Mutex::new(vec![first.job.id.clone()]);
+        std::thread::scope(|scope| {
+            for t in 0..4 {
+                let claimed = &claimed;
+                scope.spawn(move || {
+                    while let Some(c) = s.claim(&format!("w{t}"), LEASE).expect("claim") {
+                        claimed.lock().expect("lock").push(c.job.id);
+                    }
+                });
+            }
+        });
+        let claimed = claimed.into_inner().expect("lock");
+        let unique: HashSet<&String> = claimed.iter().collect();
+        assert_eq!(
+            (claimed.len(), unique.len()),
+            (24, 24),
+            "each job claimed once"
+        );
+        assert_eq!(s.counts().expect("counts").get(JobStatus::Running), 24);
+    });
+}
+
+#[test]
+fn writes_are_fenced_by_the_attempt_number() {
+    both("fencing", |s| {
+        let js = jobs(1, None);
+        s.create(None, &js, 10).expect("create");
+        let short = Duration::from_millis(200);
+        let a = s.claim("a", short).expect("claim").expect("job");
+        std::thread::sleep(Duration::from_millis(400));
+        let b = s
+            .claim("b", LEASE)
+            .expect("claim")
+            .expect("the expired job");
+        assert_eq!((b.job.id.as_str(), b.attempt), (js[0].id.as_str(), 2));
+        let p = Progress {
+            fraction: 0.5,
+            cycles_done: 10,
+            max_cycles: 20,
+        };
+        assert!(
+            !s.heartbeat(&a.job.id, a.attempt, p, LEASE)
+                .expect("beat")
+                .held
+        );
+        assert!(
+            s.heartbeat(&b.job.id, b.attempt, p, LEASE)
+                .expect("beat")
+                .held
+        );
+        assert_eq!(s.get_job(&b.job.id).expect("get").expect("job").progress, p);
+        let mut done = a.job.clone();
+        done.status = JobStatus::Succeeded;
+        done.result = Some(serde_json::json!({"from": "a"}));
+        assert!(
+            !s.finish(&a.job.id, a.attempt, &done).expect("finish"),
+            "a's claim is gone"
+        );
+        assert!(!s.release(&a.job.id, a.attempt).expect("release"));
+        done.result = Some(serde_json::json!({"from": "b", "x": 0.1 + 0.2}));
+        assert!(s.finish(&b.job.id, b.attempt, &done).expect("finish"));
+        let stored = s.get_job(&b.job.id).expect("get").expect("job");
+        assert_eq!(stored.result, done.result, "b's result, bit for bit");
+        assert_eq!(stored.status, JobStatus::Succeeded);
+        assert!(
+            !s.finish(&b.job.id, b.attempt, &done).expect("again"),
+            "final is final"
+        );
+        assert!(s.claim("c", LEASE).expect("claim").is_none());
+    });
+}
+
+#[test]
+fn an_expired_lease_is_reclaimed_within_two_lease_periods() {
+    both("lease", |s| {
+        s.create(None, &jobs(1, None), 10).expect("create");
+        let lease = Duration::from_secs(1);
+        let a = s.claim("dead", lease).expect("claim").expect("job");
+        let start = Instant::now();
+        let b = loop {
+            if let Some(b) = s.claim("alive", lease).expect("claim") {
+                break b;
+            }
+            assert!(
+                start.elapsed() < 2 * lease,
+                "not reclaimed within two leases"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        let took = start.elapsed();
+        assert_eq!((b.job.id, b.attempt), (a.job.id, 2));
+        assert!(
+            took >= lease - Duration::from_millis(100),
+            "reclaimed before expiry: {took:?}"
+        );
+    });
+}
+
+#[test]
+fn release_requeues_and_cancels_end_or_flag() {
+    both("cancel", |s| {
+        let js = jobs(3, None);
+        s.create(None, &js, 10).expect("create");
+        let c = s.claim("w", LEASE).expect("claim").expect("job");
+        assert!(s.release(&c.job.id, c.attempt).expect("release"));
+        let back = s.get_job(&c.job.id).expect("get").expect("job");
+        assert_eq!((back.status, back.started_at), (JobStatus::Queued, None));
+        let c = s.claim("w", LEASE).expect("claim").expect("job again");
+        assert_eq!((c.job.id.as_str(), c.attempt), (js[0].id.as_str(), 2));
+
+        let r = s.cancel_job(&js[0].id).expect("cancel").expect("known");
+        assert_eq!(
+            (r.before, r.job.status, r.job.cancel_requested),
+            (JobStatus::Running, JobStatus::Running, true)
+        );
+        let beat = s
+            .heartbeat(&c.job.id, c.attempt, Progress::default(), LEASE)
+            .expect("beat");
+        assert!(beat.held && beat.cancel_requested);
+        let q = s.cancel_job(&js[1].id).expect("cancel").expect("known");
+        assert_eq!(
+            (q.before, q.job.status),
+            (JobStatus::Queued, JobStatus::Cancelled)
+        );
+        let again = s.cancel_job(&js[1].id).expect("cancel").expect("known");
+        assert_eq!(again.before, JobStatus::Cancelled);
+        assert!(s.cancel_job("job-none").expect("cancel").is_none());
+        // The one left queued is claimed; the cancelled one never is.
+        let n = s.claim("w", LEASE).expect("claim").expect("job");
+        assert_eq!(n.job.id, js[2].id);
+        assert!(s.claim("w", LEASE).expect("claim").is_none());
+    });
+}
+
+#[test]
+fn sweep_cancel_ends_queued_points_and_flags_running_ones() {
+    both("sweep-cancel", |s| {
+        let js = jobs(3, Some("swp-c"));
+        s.create(Some(&sweep_of("swp-c", &js)), &js, 10)
+            .expect("create");
+        let c = s.claim("w", LEASE).expect("claim").expect("job");
+        assert!(s.cancel_sweep("swp-c").expect("cancel"));
+        assert!(!s.cancel_sweep("swp-none").expect("cancel"));
+        assert!(
+            s.get_sweep("swp-c")
+                .expect("get")
+                .expect("sweep")
+                .cancel_requested
+        );
+        let ids: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
+        let st: Vec<(JobStatus, bool)> = s
+            .get_jobs(&ids)
+            .expect("get")
+            .iter()
+            .map(|j| (j.status, j.cancel_requested))
+            .collect();
+        assert_eq!(
+            st,
+            vec![
+                (JobStatus::Running, true),
+                (JobStatus::Cancelled, false),
+                (JobStatus::Cancelled, false)
+            ]
+        );
+        assert_eq!(c.job.id, js[0].id);
+    });
+}
+
+#[test]
+fn lists_page_by_cursor_with_a_status_filter() {
+    both("list", |s| {
+        let js = jobs(7, None);
+        s.create(None, &js, 100).expect("create");
+        for _ in 0..2 {
+            s.claim("w", LEASE).expect("claim").expect("job");
+        }
+        let mut seen = Vec::new();
+        let mut after: Option<String> = None;
+        loop {
+            let page = s.list_jobs(None, after.as_deref(), 3).expect("list");
+            if page.is_empty() {
+                break;
+            }
+            assert!(
+                page.iter().all(|j| j.result.is_none()),
+                "no results in lists"
+            );
+            after = page.last().map(|j| j.id.clone());
+            seen.extend(page.into_iter().map(|j| j.id));
+        }
+        let all: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
+        assert_eq!(seen, all, "every job once, in creation order");
+        let queued = s
+            .list_jobs(Some(JobStatus::Queued), None, 100)
+            .expect("list");
+        assert_eq!(
+            queued.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
+            all[2..].to_vec()
+        );
+        let after2 = s
+            .list_jobs(Some(JobStatus::Queued), Some(&all[3]), 2)
+            .expect("list");
+        assert_eq!(
+            after2.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
+            all[4..6].to_vec()
+        );
+        let running = s
+            .list_jobs(Some(JobStatus::Running), None, 100)
+            .expect("list");
+        assert_eq!(running.len(), 2);
+    });
+}
+
+#[test]
+fn signals_wake_a_waiting_worker() {
+    both("signals", |s| {
+        // Let PostgreSQL's LISTEN connection settle (it wakes once when it
+        // connects, in case it missed something).
+        std::thread::sleep(Duration::from_millis(1000));
+        let signals = Arc::clone(s.signals());
+        let waiter = std::thread::spawn(move || {
+            let start = Instant::now();
+            signals.wait_for_work(Duration::from_secs(20));
+            start.elapsed()
+        });
+        std::thread::sleep(Duration::from_millis(300));
+        s.create(None, &jobs(1, None), 10).expect("create");
+        let waited = waiter.join().expect("waiter");
+        assert!(
+            waited < Duration::from_secs(20),
+            "woken by the submission, not the timeout: {waited:?}"
+        );
+    });
+}

@@ -1,0 +1,251 @@
+//! A throwaway PostgreSQL cluster for tests: `initdb` into a temporary
+//! directory, a free loopback port, the unix socket in that directory,
+//! trust authentication, fsync off. Run as the `postgres` user when the
+//! tests run as root (PostgreSQL refuses to run as root). Debian keeps
+//! `initdb` and `pg_ctl` off the PATH: `pg_config --bindir` says where.
+//!
+//! One cluster per test binary, started on first use; a watchdog shell
+//! stops it and removes its directory once the test process is gone (a
+//! static is never dropped). Each caller gets its own database.
+//!
+//! Without PostgreSQL the tests that need it print a line and pass,
+//! unless `FILAMENT_REQUIRE_PG` is set (CI sets it), when they panic.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
+
+pub struct Cluster {
+    bindir: PathBuf,
+    dir: PathBuf,
+    pub port: u16,
+    as_postgres: bool,
+}
+
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false)
+}
+
+fn bindir() -> Option<PathBuf> {
+    let out = Command::new("pg_config").arg("--bindir").output().ok()?;
+    let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    dir.join("initdb").exists().then_some(dir)
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .unwrap_or_else(|e| panic!("a free port: {e}"))
+}
+
+impl Cluster {
+    fn command(&self, tool: &str) -> Command {
+        let path = self.bindir.join(tool);
+        if self.as_postgres {
+            let mut c = Command::new("runuser");
+            c.args(["-u", "postgres", "--"]).arg(path);
+            c
+        } else {
+            Command::new(path)
+        }
+    }
+
+    #[track_caller]
+    fn run(&self, tool: &str, args: &[&str]) {
+        let out = self
+            .command(tool)
+            .args(args)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap_or_else(|e| panic!("run {tool}: {e}"));
+        assert!(
+            out.status.success(),
+            "{tool} {args:?}: measured {}, expected success (stderr {})",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+
+    fn start_new() -> Cluster {
+        let bindir = bindir().unwrap_or_else(|| panic!("no PostgreSQL (pg_config --bindir)"));
+        let as_postgres = is_root();
+        let dir = std::env::temp_dir().join(format!(
+            "filament-pg-{}-{}",
+            std::process::id(),
+            free_port()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("mkdir {}: {e}", dir.display()));
+        if as_postgres {
+            let st = Command::new("chown")
+                .args(["postgres:postgres"])
+                .arg(&dir)
+                .status()
+                .unwrap_or_else(|e| panic!("chown: {e}"));
+            assert!(st.success(), "chown postgres {}", dir.display());
+        }
+        let c = Cluster {
+            bindir,
+            dir,
+            port: free_port(),
+            as_postgres,
+        };
+        let data = c.data();
+        c.run(
+            "initdb",
+            &[
+                "-D",
+                &data,
+                "-A",
+                "trust",
+                "-U",
+                "postgres",
+                "--no-sync",
+                "-E",
+                "UTF8",
+            ],
+        );
+        c.start();
+        c.watchdog();
+        c
+    }
+
+    fn data(&self) -> String {
+        self.dir.join("data").display().to_string()
+    }
+
+    /// Starts the server (again) and waits until it accepts connections.
+    pub fn start(&self) {
+        let opts = format!(
+            "-p {} -c listen_addresses=127.0.0.1 -c unix_socket_directories={} -c fsync=off \
+             -c max_connections=200",
+            self.port,
+            self.dir.display()
+        );
+        let log = self.dir.join("log").display().to_string();
+        self.run(
+            "pg_ctl",
+            &["-D", &self.data(), "-o", &opts, "-l", &log, "-w", "start"],
+        );
+    }
+
+    /// Fast shutdown: clients are disconnected, the server stops.
+    pub fn stop_fast(&self) {
+        self.run("pg_ctl", &["-D", &self.data(), "-m", "fast", "-w", "stop"]);
+    }
+
+    /// Stops the cluster and removes its directory once this process ends.
+    fn watchdog(&self) {
+        let stop = format!(
+            "{}{} -D {} -m immediate stop",
+            if self.as_postgres {
+                "runuser -u postgres -- "
+            } else {
+                ""
+            },
+            self.bindir.join("pg_ctl").display(),
+            self.data()
+        );
+        let script = format!(
+            "while kill -0 {pid} 2>/dev/null; do sleep 1; done; {stop} >/dev/null 2>&1; rm -rf {dir}",
+            pid = std::process::id(),
+            dir = self.dir.display()
+        );
+        let _ = Command::new("sh")
+            .args(["-c", &script])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn();
+    }
+
+    /// A new empty database's URL.
+    pub fn new_database(&self, tag: &str) -> String {
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let name = format!(
+            "t_{}_{}",
+            tag.replace(|c: char| !c.is_ascii_alphanumeric(), "_"),
+            N.fetch_add(1, Ordering::SeqCst)
+        );
+        self.database(&name)
+    }
+
+    /// The URL of database `name`, created if it does not exist.
+    pub fn database(&self, name: &str) -> String {
+        let port = self.port.to_string();
+        let out = self
+            .command("psql")
+            .args(["-h", "127.0.0.1", "-p", &port, "-U", "postgres", "-tAc"])
+            .arg(format!(
+                "SELECT 1 FROM pg_database WHERE datname = '{name}'"
+            ))
+            .output()
+            .unwrap_or_else(|e| panic!("psql: {e}"));
+        if String::from_utf8_lossy(&out.stdout).trim() != "1" {
+            self.run(
+                "psql",
+                &[
+                    "-h",
+                    "127.0.0.1",
+                    "-p",
+                    &port,
+                    "-U",
+                    "postgres",
+                    "-qc",
+                    &format!("CREATE DATABASE {name}"),
+                ],
+            );
+        }
+        format!("postgres://postgres@127.0.0.1:{}/{name}", self.port)
+    }
+}
+
+/// The shared cluster of this test binary, or None (with a printed line)
+/// when PostgreSQL is not installed and `FILAMENT_REQUIRE_PG` is unset.
+pub fn cluster(test: &str) -> Option<&'static Cluster> {
+    static CLUSTER: OnceLock<Option<Cluster>> = OnceLock::new();
+    let c = CLUSTER.get_or_init(|| bindir().map(|_| Cluster::start_new()));
+    if c.is_none() {
+        if std::env::var_os("FILAMENT_REQUIRE_PG").is_some() {
+            panic!("{test}: FILAMENT_REQUIRE_PG is set but PostgreSQL is not installed (pg_config --bindir)");
+        }
+        println!("{test}: skipped: PostgreSQL is not installed (pg_config --bindir)");
+    }
+    c.as_ref()
+}
+
+/// A cluster of its own, for a test that stops and starts it.
+pub fn own_cluster(test: &str) -> Option<Cluster> {
+    cluster(test)?;
+    Some(Cluster::start_new())
+}
+
+/// The data directory as a database name, for tests that restart a
+/// server on "the same data" (its database).
+pub fn database_for(dir: &Path) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in dir.display().to_string().bytes() {
+        h = (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3);
+    }
+    format!("d_{h:016x}")
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let _ = self
+            .command("pg_ctl")
+            .args(["-D", &self.data(), "-m", "immediate", "stop"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
