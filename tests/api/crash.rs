@@ -16,9 +16,9 @@ use serde_json::{json, Value};
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
-const POINTS: usize = 40;
+pub(crate) const POINTS: usize = 40;
 
-fn sweep() -> Value {
+pub(crate) fn sweep() -> Value {
     json!({
         "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30,
                  "steps_per_cycle": 150, "tolerance": 1e-6},
@@ -44,7 +44,7 @@ impl Rng {
 }
 
 /// The jobs of sweep `id` as listed by GET /v1/jobs: (id, status, finished_at).
-fn listed(server: &Server, id: &str) -> Vec<(String, String, String)> {
+pub(crate) fn listed(server: &Server, id: &str) -> Vec<(String, String, String)> {
     let r = server.get("/v1/jobs?page_size=1000");
     check_eq("GET /v1/jobs status", r.status, 200);
     let list = r.json();
@@ -68,7 +68,7 @@ fn listed(server: &Server, id: &str) -> Vec<(String, String, String)> {
 }
 
 /// The exact cycle_averages and cycles of each row's job, in row order.
-fn results(server: &Server, sweep: &Value) -> Vec<(Raw, Raw)> {
+pub(crate) fn results(server: &Server, sweep: &Value) -> Vec<(Raw, Raw)> {
     row_ids(sweep)
         .iter()
         .map(|jid| {
@@ -79,7 +79,7 @@ fn results(server: &Server, sweep: &Value) -> Vec<(Raw, Raw)> {
         .collect()
 }
 
-fn row_ids(sweep: &Value) -> Vec<String> {
+pub(crate) fn row_ids(sweep: &Value) -> Vec<String> {
     sweep["rows"]
         .as_array()
         .cloned()

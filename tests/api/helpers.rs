@@ -338,26 +338,56 @@ pub fn spawn_server(data_dir: &Path, extra_args: &[&str]) -> Server {
     spawn_server_env(data_dir, extra_args, &[])
 }
 
+/// The `--store` of the backend under test: none for redb (the default),
+/// or with `FILAMENT_TEST_STORE=postgres` the database standing for
+/// `data_dir` in the shared throwaway cluster.
+pub fn store_args(data_dir: &Path) -> Vec<String> {
+    match std::env::var("FILAMENT_TEST_STORE").as_deref() {
+        Ok("postgres") => {
+            let cluster = crate::pg::cluster("FILAMENT_TEST_STORE=postgres")
+                .unwrap_or_else(|| panic!("FILAMENT_TEST_STORE=postgres needs PostgreSQL"));
+            let url = cluster.database(&crate::pg::database_for(data_dir));
+            vec!["--store".into(), url]
+        }
+        _ => Vec::new(),
+    }
+}
+
 /// [`spawn_server`] with these environment variables set (and
 /// `FILAMENT_TOKEN` removed unless given, whatever the test's own
 /// environment holds).
 pub fn spawn_server_env(data_dir: &Path, extra_args: &[&str], env: &[(&str, &str)]) -> Server {
+    let mut args: Vec<String> = vec![
+        "--addr".into(),
+        "127.0.0.1:0".into(),
+        "--data".into(),
+        data_dir.display().to_string(),
+        "--workers".into(),
+        "2".into(),
+    ];
+    args.extend(store_args(data_dir));
+    args.extend(extra_args.iter().map(|a| a.to_string()));
+    spawn_process("serve", &args, env)
+}
+
+/// Starts `filament SUBCOMMAND ARGS...` and waits (at most 20 s) for its
+/// first stderr line, "filament: listening on http://127.0.0.1:PORT" for
+/// `serve`, "filament: worker running" for `worker`.
+pub fn spawn_process(subcommand: &str, args: &[String], env: &[(&str, &str)]) -> Server {
     let mut cmd = Command::new(BIN);
     cmd.env_remove("FILAMENT_TOKEN");
+    cmd.env_remove("FILAMENT_STORE");
     for (k, v) in env {
         cmd.env(k, v);
     }
     let mut child = cmd
-        .arg("serve")
-        .args(["--addr", "127.0.0.1:0", "--data"])
-        .arg(data_dir)
-        .args(["--workers", "2"])
-        .args(extra_args)
+        .arg(subcommand)
+        .args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap_or_else(|e| panic!("spawn {BIN} serve: {e}"));
+        .unwrap_or_else(|e| panic!("spawn {BIN} {subcommand}: {e}"));
     let stderr = child.stderr.take().expect("piped stderr");
     let log = Arc::new(Mutex::new(Vec::new()));
     let (tx, rx) = mpsc::channel();
@@ -374,6 +404,13 @@ pub fn spawn_server_env(data_dir: &Path, extra_args: &[&str], env: &[(&str, &str
             );
         }
     };
+    if subcommand == "worker" && line.starts_with("filament: worker running") {
+        return Server {
+            child: Some(child),
+            addr: String::new(),
+            log,
+        };
+    }
     let port = line
         .strip_prefix("filament: listening on http://127.0.0.1:")
         .and_then(|rest| rest.split(|c: char| !c.is_ascii_digit()).next())

@@ -1,8 +1,15 @@
 //! Integration tests of the HTTP service (`filament serve`), each run
 //! against a real child process on an ephemeral loopback port with its own
 //! temporary data directory; one module per behaviour.
+//!
+//! With `FILAMENT_TEST_STORE=postgres` every server keeps its jobs in a
+//! throwaway PostgreSQL cluster instead (one database per data directory,
+//! so a restart on "the same data" finds its jobs again); `scale` runs
+//! several processes on one PostgreSQL whatever that variable says.
 
 mod helpers;
+#[path = "../support/pg.rs"]
+mod pg;
 
 mod access;
 mod cancel;
@@ -13,6 +20,7 @@ mod job_lifecycle;
 mod limits;
 mod numerical;
 mod restart;
+mod scale;
 mod shutdown;
 mod sweep;
 mod validation;
