@@ -2,7 +2,8 @@
 //! directory, a free loopback port, the unix socket in that directory,
 //! trust authentication, fsync off. Run as the `postgres` user when the
 //! tests run as root (PostgreSQL refuses to run as root). Debian keeps
-//! `initdb` and `pg_ctl` off the PATH: `pg_config --bindir` says where.
+//! `initdb` and `pg_ctl` off the PATH: `pg_config --bindir` says where
+//! (or `/usr/lib/postgresql/N/bin`).
 //!
 //! One cluster per test binary, started on first use; a watchdog shell
 //! stops it and removes its directory once the test process is gone (a
@@ -33,10 +34,33 @@ fn is_root() -> bool {
         .unwrap_or(false)
 }
 
+/// Where `initdb` is: `pg_config --bindir`, or else the newest
+/// `/usr/lib/postgresql/N/bin` (Debian's server package alone does not put
+/// pg_config on the PATH).
 fn bindir() -> Option<PathBuf> {
-    let out = Command::new("pg_config").arg("--bindir").output().ok()?;
-    let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
-    dir.join("initdb").exists().then_some(dir)
+    let from_pg_config = Command::new("pg_config")
+        .arg("--bindir")
+        .output()
+        .ok()
+        .map(|o| PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()));
+    let mut debian: Vec<PathBuf> = std::fs::read_dir("/usr/lib/postgresql")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.path().join("bin"))
+                .collect()
+        })
+        .unwrap_or_default();
+    debian.sort_by_key(|p| {
+        p.parent()
+            .and_then(|v| v.file_name())
+            .and_then(|v| v.to_str())
+            .and_then(|v| v.parse::<u32>().ok())
+            .unwrap_or(0)
+    });
+    from_pg_config
+        .into_iter()
+        .chain(debian.into_iter().rev())
+        .find(|d| d.join("initdb").exists())
 }
 
 fn free_port() -> u16 {
