@@ -44,10 +44,8 @@ pub const OP_TIMEOUT: Duration = Duration::from_secs(5);
 /// The database's clock in milliseconds since the epoch.
 const NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
 
-/// Arbitrary keys of the advisory locks that serialise migrations and the
-/// queue-length check of submissions.
+/// An arbitrary key of the advisory lock that serialises migrations.
 const MIGRATION_LOCK: i64 = 0x0f11_a3e7_0001;
-const INTAKE_LOCK: i64 = 0x0f11_a3e7_0002;
 
 /// The schema, one entry per version; never edit an applied one, add one.
 pub const MIGRATIONS: &[(i32, &str)] = &[(
@@ -147,7 +145,7 @@ impl PgStore {
         let pool = {
             let _guard = rt.enter();
             Pool::builder(manager)
-                .max_size(16)
+                .max_size(32)
                 .runtime(deadpool_postgres::Runtime::Tokio1)
                 .wait_timeout(Some(OP_TIMEOUT))
                 .create_timeout(Some(OP_TIMEOUT))
@@ -196,11 +194,14 @@ impl PgStore {
         })
     }
 
-    /// Runs `f` in one transaction on a pooled connection.
+    /// Runs `f` in one transaction on a pooled connection, then sends the
+    /// notifications it noted. They go after the commit, each on its own:
+    /// a transaction that notifies takes a database-wide lock at commit,
+    /// which would make every commit (and its fsync) wait for the others.
     fn tx<T>(
         &self,
-        f: impl for<'a> FnOnce(
-            &'a deadpool_postgres::Transaction<'a>,
+        f: impl for<'a, 'b> FnOnce(
+            &'a Tx<'b>,
         ) -> std::pin::Pin<
             Box<dyn Future<Output = Result<T, StoreError>> + Send + 'a>,
         >,
@@ -208,9 +209,22 @@ impl PgStore {
         let pool = self.pool.clone();
         self.run(async move {
             let mut client = pool.get().await.map_err(pg)?;
-            let tx = client.transaction().await.map_err(pg)?;
-            let out = f(&tx).await?;
-            tx.commit().await.map_err(pg)?;
+            let (out, notes) = {
+                let tx = Tx {
+                    tx: client.transaction().await.map_err(pg)?,
+                    notes: std::sync::Mutex::new(Vec::new()),
+                };
+                let out = f(&tx).await?;
+                let Tx { tx, notes } = tx;
+                tx.commit().await.map_err(pg)?;
+                (out, notes.into_inner().unwrap_or_else(|p| p.into_inner()))
+            };
+            for payload in notes {
+                // A lost notification costs latency only: waiters poll.
+                let _ = client
+                    .execute("SELECT pg_notify('filament', $1)", &[&payload])
+                    .await;
+            }
             Ok(out)
         })
     }
@@ -309,20 +323,32 @@ where
     }
 }
 
-async fn notify(c: &impl GenericClient, payload: &str) -> Result<(), StoreError> {
-    c.execute("SELECT pg_notify('filament', $1)", &[&payload])
-        .await
-        .map_err(pg)?;
-    Ok(())
+/// A transaction and the notifications to send once it has committed.
+struct Tx<'a> {
+    tx: deadpool_postgres::Transaction<'a>,
+    notes: std::sync::Mutex<Vec<String>>,
+}
+
+impl<'a> std::ops::Deref for Tx<'a> {
+    type Target = deadpool_postgres::Transaction<'a>;
+    fn deref(&self) -> &Self::Target {
+        &self.tx
+    }
+}
+
+impl Tx<'_> {
+    /// Sends `NOTIFY filament, payload` after the commit.
+    fn notify(&self, payload: impl Into<String>) {
+        self.notes
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(payload.into());
+    }
 }
 
 /// The row of `id`, locked for this transaction; with `attempt`, only
 /// while that claim holds.
-async fn locked_row(
-    c: &impl GenericClient,
-    id: &str,
-    attempt: Option<u32>,
-) -> Result<Option<Row>, StoreError> {
+async fn locked_row(c: &Tx<'_>, id: &str, attempt: Option<u32>) -> Result<Option<Row>, StoreError> {
     let r = match attempt {
         None => {
             c.query_opt("SELECT row_json FROM jobs WHERE id = $1 FOR UPDATE", &[&id])
@@ -343,11 +369,7 @@ async fn locked_row(
 
 /// Writes a row's record and claim; its lease runs `lease` from the
 /// database's now (none if `lease` is None).
-async fn put_row(
-    c: &impl GenericClient,
-    row: &Row,
-    lease: Option<Duration>,
-) -> Result<(), StoreError> {
+async fn put_row(c: &Tx<'_>, row: &Row, lease: Option<Duration>) -> Result<(), StoreError> {
     let mut stored = row.clone();
     let result = stored.job.result.take().map(|r| encode(&r)).transpose()?;
     let bytes = encode(&stored)?;
@@ -374,7 +396,7 @@ async fn put_row(
     Ok(())
 }
 
-async fn cancel_in(c: &impl GenericClient, id: &str) -> Result<Option<Cancelled>, StoreError> {
+async fn cancel_in(c: &Tx<'_>, id: &str) -> Result<Option<Cancelled>, StoreError> {
     let Some(mut row) = locked_row(c, id, None).await? else {
         return Ok(None);
     };
@@ -395,7 +417,7 @@ async fn cancel_in(c: &impl GenericClient, id: &str) -> Result<Option<Cancelled>
             .await
             .map_err(pg)?;
         }
-        notify(c, &format!("cancel:{id}")).await?;
+        c.notify(format!("cancel:{id}"));
     }
     Ok(Some(Cancelled {
         before,
@@ -429,11 +451,10 @@ impl Store for PgStore {
             .collect::<Result<Vec<_>, _>>()?;
         self.tx(move |tx| {
             Box::pin(async move {
-                // One submission at a time checks the queue's length, so
-                // that concurrent ones cannot overfill it together.
-                tx.execute("SELECT pg_advisory_xact_lock($1)", &[&INTAKE_LOCK])
-                    .await
-                    .map_err(pg)?;
+                // Not serialised across submissions (that would make every
+                // submission wait for the one before it to commit): the
+                // limit can be passed by at most the submissions that
+                // commit at the same instant.
                 let queued: i64 = tx
                     .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
                     .await
@@ -445,7 +466,7 @@ impl Store for PgStore {
                     });
                 }
                 let insert = tx
-                    .prepare(
+                    .prepare_cached(
                         "INSERT INTO jobs (id, status, sweep_id, row_json) \
                          VALUES ($1, 'queued', $2, $3)",
                     )
@@ -464,7 +485,7 @@ impl Store for PgStore {
                     .await
                     .map_err(pg)?;
                 }
-                notify(tx, "work").await?;
+                tx.notify("work");
                 Ok(Created::Yes)
             })
         })
@@ -629,7 +650,7 @@ impl Store for PgStore {
                 };
                 row.job.progress = progress;
                 put_row(tx, &row, Some(lease)).await?;
-                notify(tx, "changed").await?;
+                tx.notify("changed");
                 Ok(Beat {
                     held: true,
                     cancel_requested: row.job.cancel_requested,
@@ -648,7 +669,7 @@ impl Store for PgStore {
                 };
                 row.finish(job);
                 put_row(tx, &row, None).await?;
-                notify(tx, "changed").await?;
+                tx.notify("changed");
                 Ok(true)
             })
         })
@@ -663,7 +684,7 @@ impl Store for PgStore {
                 };
                 row.requeue_or_cancel();
                 put_row(tx, &row, None).await?;
-                notify(tx, "work").await?;
+                tx.notify("work");
                 Ok(true)
             })
         })
