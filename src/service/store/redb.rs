@@ -40,9 +40,18 @@ const COUNTS: TableDefinition<&str, u64> = TableDefinition::new("counts");
 const MAX_BATCH: usize = 512;
 
 type Reply = Box<dyn FnOnce(Result<(), String>) + Send>;
+type Run = Box<dyn FnOnce(Option<&WriteTransaction>) -> (bool, Reply) + Send>;
 /// One write: runs inside the batch's transaction (None if none could be
 /// begun) and says whether it failed; its reply is sent after the commit.
-type Op = Box<dyn FnOnce(Option<&WriteTransaction>) -> (bool, Reply) + Send>;
+struct Op {
+    run: Run,
+    /// Must be on disk before its caller goes on. Claims and heartbeats
+    /// need not: if the process dies, opening the file requeues every
+    /// running job anyway, so losing them loses nothing. A batch of only
+    /// such writes commits without an fsync (the next durable commit
+    /// carries it to disk).
+    durable: bool,
+}
 
 /// The embedded one-file store.
 pub struct RedbStore {
@@ -109,8 +118,24 @@ impl RedbStore {
         &self,
         f: impl FnOnce(&WriteTransaction) -> Result<T, StoreError> + Send + 'static,
     ) -> Result<T, StoreError> {
+        self.write_as(true, f)
+    }
+
+    /// [`RedbStore::write`] of a claim or heartbeat, which need no fsync.
+    fn write_lazy<T: Send + 'static>(
+        &self,
+        f: impl FnOnce(&WriteTransaction) -> Result<T, StoreError> + Send + 'static,
+    ) -> Result<T, StoreError> {
+        self.write_as(false, f)
+    }
+
+    fn write_as<T: Send + 'static>(
+        &self,
+        durable: bool,
+        f: impl FnOnce(&WriteTransaction) -> Result<T, StoreError> + Send + 'static,
+    ) -> Result<T, StoreError> {
         let (tx, rx) = mpsc::sync_channel::<Result<T, StoreError>>(1);
-        let op: Op = Box::new(move |wtx| {
+        let run: Run = Box::new(move |wtx: Option<&WriteTransaction>| {
             let r = match wtx {
                 Some(w) => f(w),
                 None => Err(StoreError::Backend("no write transaction".into())),
@@ -127,7 +152,7 @@ impl RedbStore {
             (failed, reply)
         });
         self.ops
-            .send(op)
+            .send(Op { run, durable })
             .map_err(|_| StoreError::Backend("the committer has stopped".into()))?;
         rx.recv()
             .map_err(|_| StoreError::Backend("the committer dropped a write".into()))?
@@ -153,12 +178,16 @@ fn committer(db: &Database, rx: &mpsc::Receiver<Op>) {
                 Err(_) => break,
             }
         }
-        let wtx = db.begin_write();
+        let durable = batch.iter().any(|op| op.durable);
+        let mut wtx = db.begin_write();
+        if let (Ok(w), false) = (wtx.as_mut(), durable) {
+            w.set_durability(redb::Durability::None);
+        }
         let begun = wtx.as_ref().ok();
         let mut failed = false;
         let mut replies = Vec::with_capacity(batch.len());
         for op in batch {
-            let (f, reply) = op(begun);
+            let (f, reply) = (op.run)(begun);
             failed |= f;
             replies.push(reply);
         }
@@ -416,8 +445,29 @@ impl Store for RedbStore {
     }
 
     fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Claim>, StoreError> {
+        // Idle workers ask often: answer "nothing" from a read, which
+        // costs no commit, when nothing is queued and no lease has expired.
+        let claimable = self.read(|tx| {
+            let idx = tx.open_table(BY_STATUS).map_err(backend)?;
+            if !ids_of(&idx, JobStatus::Queued, None, 1)?.is_empty() {
+                return Ok(true);
+            }
+            let t = tx.open_table(JOBS).map_err(backend)?;
+            let now = now_ms();
+            for id in ids_of(&idx, JobStatus::Running, None, usize::MAX)? {
+                if let Some(v) = t.get(id.as_str()).map_err(backend)? {
+                    if decode::<Row>(&id, v.value())?.lease_until_ms < now {
+                        return Ok(true);
+                    }
+                }
+            }
+            Ok(false)
+        })?;
+        if !claimable {
+            return Ok(None);
+        }
         let owner = owner.to_string();
-        self.write(move |tx| {
+        self.write_lazy(move |tx| {
             let now = now_ms();
             let (queued, running) = {
                 let idx = tx.open_table(BY_STATUS).map_err(backend)?;
@@ -469,7 +519,7 @@ impl Store for RedbStore {
         lease: Duration,
     ) -> Result<Beat, StoreError> {
         let id = id.to_string();
-        let beat = self.write(move |tx| {
+        let beat = self.write_lazy(move |tx| {
             let Some(mut row) = held(tx, &id, attempt)? else {
                 return Ok(Beat {
                     held: false,
