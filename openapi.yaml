@@ -44,7 +44,7 @@ info:
     | 422 | `too_many_points` | a sweep expands to more points than the service accepts (2000 by default) |
     | 422 | `too_costly` | a job's (or a sweep point's) estimated cost beads x steps_per_cycle x cycles is above the service's cap (`--max-cost`, 1e11 by default); `field` is `beads` (`base.beads` in a sweep) |
     | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
-    | 503 | `unavailable` | the service cannot serve the request now: the store is unavailable, or it is shutting down (a submission while it drains, with `Retry-After`) |
+    | 503 | `unavailable` | the service cannot serve the request now: the store is unavailable (a shared PostgreSQL that is down or unreachable: answered within a few seconds, and the service recovers by itself once the database is back), or it is shutting down (a submission while it drains, with `Retry-After`) |
 
     **Limits** (flags of `filament serve`, defaults in brackets): body size
     (`--max-body-bytes`, 1 MiB), points per sweep (`--max-sweep-points`,
@@ -125,6 +125,8 @@ paths:
                 filament_sweeps_total 2
         '401':
           $ref: '#/components/responses/Unauthorized'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/jobs:
     post:
       tags: [jobs]
