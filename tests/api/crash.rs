@@ -79,6 +79,25 @@ pub(crate) fn results(server: &Server, sweep: &Value) -> Vec<(Raw, Raw)> {
         .collect()
 }
 
+/// Each point's cycle_averages and cycles are the exact JSON text of the
+/// same point of `reference` (`what` names it in the message).
+#[track_caller]
+pub(crate) fn check_same_results(got: &[(Raw, Raw)], reference: &[(Raw, Raw)], what: &str) {
+    check_eq("points with results", got.len(), reference.len());
+    for (i, (g, e)) in got.iter().zip(reference).enumerate() {
+        check(
+            g == e,
+            &format!(
+                "point {i}: cycle_averages and cycles vs {what} (first difference {:?})",
+                g.0.first_difference(&e.0)
+                    .or_else(|| g.1.first_difference(&e.1))
+            ),
+            g,
+            "identical JSON",
+        );
+    }
+}
+
 pub(crate) fn row_ids(sweep: &Value) -> Vec<String> {
     sweep["rows"]
         .as_array()
@@ -174,19 +193,7 @@ fn sweep_survives_three_sigkills() {
             );
         }
     }
-    let got = results(&server, &end);
-    for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
-        check(
-            g == e,
-            &format!(
-                "point {i}: cycle_averages and cycles vs the uninterrupted run (first difference {:?})",
-                g.0.first_difference(&e.0)
-                    .or_else(|| g.1.first_difference(&e.1))
-            ),
-            g,
-            "identical JSON",
-        );
-    }
+    check_same_results(&results(&server, &end), &expected, "the uninterrupted run");
     let took = began.elapsed();
     println!("reference run {ref_time:?}, whole test {took:?}");
     check(

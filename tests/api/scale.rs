@@ -14,7 +14,7 @@
 //!   10 s (never a 500, never a hang); once it is started again the sweep
 //!   completes, nothing lost or duplicated, results as above.
 
-use crate::crash::{listed, results, row_ids, sweep, POINTS};
+use crate::crash::{check_same_results, listed, results, row_ids, sweep, POINTS};
 use crate::helpers::*;
 use crate::pg;
 use serde_json::json;
@@ -87,19 +87,7 @@ fn check_complete(server: &Server, id: &str) {
     for (jid, status, _) in &jobs {
         check_eq(&format!("status of {jid}"), status.as_str(), "succeeded");
     }
-    let got = results(server, &end);
-    for (i, (g, e)) in got.iter().zip(reference()).enumerate() {
-        check(
-            g == e,
-            &format!(
-                "point {i} vs the one-process run (first difference {:?})",
-                g.0.first_difference(&e.0)
-                    .or_else(|| g.1.first_difference(&e.1))
-            ),
-            g,
-            "identical JSON",
-        );
-    }
+    check_same_results(&results(server, &end), reference(), "a one-process run");
 }
 
 fn running_jobs(server: &Server) -> usize {
