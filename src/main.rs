@@ -189,6 +189,11 @@ fn parse_serve(args: &[String]) -> Result<ServeConfig, String> {
 }
 
 fn dispatch(args: &[String]) -> Result<String, String> {
+    if matches!(args.first().map(String::as_str), Some("serve" | "worker"))
+        && args.iter().any(|a| a == "--help" || a == "-h")
+    {
+        return Ok(USAGE.to_string());
+    }
     match args.first().map(String::as_str) {
         Some("serve") => {
             filament::service::serve(parse_serve(&args[1..])?)?;

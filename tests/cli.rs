@@ -600,3 +600,50 @@ fn paper_integrator_refuses_a_step_above_its_bound() {
         "stability bound: measured {bound:e}, expected a positive value far below dt = {dt:e}"
     );
 }
+
+#[test]
+fn serve_and_worker_help_document_the_store_flags_and_bad_values_fail() {
+    for sub in ["serve", "worker"] {
+        let out = run_args(&[sub, "--help"]);
+        assert!(
+            out.status.success(),
+            "filament {sub} --help: {:?}",
+            out.status
+        );
+        let help = text(&out.stdout);
+        for needle in [
+            "--store",
+            "FILAMENT_STORE",
+            "--lease-seconds",
+            "--workers 0",
+            "filament worker",
+        ] {
+            assert!(
+                help.contains(needle),
+                "filament {sub} --help: measured no {needle:?} in {help:?}"
+            );
+        }
+    }
+    for (args, flag) in [
+        (&["worker", "--lease-seconds", "0"][..], "--lease-seconds"),
+        (&["worker", "--workers", "0"][..], "--workers"),
+        (&["worker", "--wokers", "2"][..], "--wokers"),
+        (&["serve", "--lease-seconds", "soon"][..], "--lease-seconds"),
+        (&["serve", "--workers", "-1"][..], "--workers"),
+    ] {
+        let line = failure_line(&format!("filament {args:?}"), &run_args(args));
+        assert!(
+            line.contains(flag),
+            "filament {args:?}: measured {line:?}, expected a line naming {flag}"
+        );
+    }
+    // A PostgreSQL that is not there: a one-line failure naming it.
+    let line = failure_line(
+        "filament worker --store postgres://nobody@127.0.0.1:1/none",
+        &run_args(&["worker", "--store", "postgres://nobody@127.0.0.1:1/none"]),
+    );
+    assert!(
+        line.contains("postgres"),
+        "unreachable store: measured {line:?}, expected a line naming postgres"
+    );
+}

@@ -6,8 +6,9 @@
 //! Invariants:
 //! - every status change is committed to the store before it is visible;
 //! - no store I/O happens under a lock of this process;
-//! - once [`Service::begin_drain`] has returned, submissions get 503 and
-//!   this process's workers claim no job; [`Service::release_unfinished`]
+//! - once [`Service::begin_drain`] has returned, submissions that arrive
+//!   get 503 and this process's workers claim no job (one already past the
+//!   check is stored queued and runs on the next start or elsewhere); [`Service::release_unfinished`]
 //!   gives the jobs still running here back to the queue.
 
 use crate::service::error::ApiError;
