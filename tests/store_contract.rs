@@ -342,3 +342,29 @@ fn signals_wake_a_waiting_worker() {
         );
     });
 }
+
+#[test]
+fn tls_when_the_url_says_sslmode_require() {
+    let Some((cluster, ca)) = pg::own_tls_cluster("tls_when_the_url_says_sslmode_require") else {
+        return;
+    };
+    let url = cluster.new_database("tls");
+    // The server takes TCP over TLS only: a plain connection is refused...
+    let plain = PgStore::connect(&url);
+    assert!(
+        plain.is_err(),
+        "a plain connection to a TLS-only server was accepted"
+    );
+    // ...and one that asks for TLS, trusting the test CA, works.
+    std::env::set_var("PGSSLROOTCERT", &ca);
+    let store = PgStore::connect(&format!("{url}?sslmode=require"))
+        .unwrap_or_else(|e| panic!("connect with sslmode=require: {e}"));
+    store
+        .create(None, &jobs(1, None), 10)
+        .expect("create over TLS");
+    let c = store
+        .claim("w", LEASE)
+        .expect("claim over TLS")
+        .expect("a job");
+    assert_eq!(c.attempt, 1);
+}

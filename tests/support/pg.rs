@@ -99,12 +99,21 @@ impl Cluster {
     }
 
     fn start_new() -> Cluster {
+        let c = Cluster::init();
+        c.start();
+        c.watchdog();
+        c
+    }
+
+    /// initdb into a new directory; not started.
+    fn init() -> Cluster {
         let bindir = bindir().unwrap_or_else(|| panic!("no PostgreSQL (pg_config --bindir)"));
         let as_postgres = is_root();
+        static CLUSTERS: AtomicUsize = AtomicUsize::new(0);
         let dir = std::env::temp_dir().join(format!(
             "filament-pg-{}-{}",
             std::process::id(),
-            free_port()
+            CLUSTERS.fetch_add(1, Ordering::SeqCst)
         ));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("mkdir {}: {e}", dir.display()));
@@ -137,8 +146,6 @@ impl Cluster {
                 "UTF8",
             ],
         );
-        c.start();
-        c.watchdog();
         c
     }
 
@@ -148,16 +155,34 @@ impl Cluster {
 
     /// Starts the server (again) and waits until it accepts connections.
     pub fn start(&self) {
-        let opts = format!(
+        let mut opts = format!(
             "-p {} -c listen_addresses=127.0.0.1 -c unix_socket_directories={} -c fsync=off \
              -c max_connections=200",
             self.port,
             self.dir.display()
         );
-        let log = self.dir.join("log").display().to_string();
-        self.run(
-            "pg_ctl",
-            &["-D", &self.data(), "-o", &opts, "-l", &log, "-w", "start"],
+        if self.dir.join("server.crt").exists() {
+            opts.push_str(&format!(
+                " -c ssl=on -c ssl_cert_file={0}/server.crt -c ssl_key_file={0}/server.key",
+                self.dir.display()
+            ));
+        }
+        let log = self.dir.join("log");
+        let out = self
+            .command("pg_ctl")
+            .args(["-D", &self.data(), "-o", &opts, "-l"])
+            .arg(&log)
+            .args(["-w", "start"])
+            .stdin(Stdio::null())
+            .output()
+            .unwrap_or_else(|e| panic!("run pg_ctl: {e}"));
+        assert!(
+            out.status.success(),
+            "pg_ctl start {opts} in {}: measured {} (stderr {}), expected success (server log: {})",
+            self.dir.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stderr),
+            std::fs::read_to_string(&log).unwrap_or_default()
         );
     }
 
@@ -250,6 +275,48 @@ pub fn cluster(test: &str) -> Option<&'static Cluster> {
 pub fn own_cluster(test: &str) -> Option<Cluster> {
     cluster(test)?;
     Some(Cluster::start_new())
+}
+
+/// A cluster of its own that takes TCP connections over TLS only, with a
+/// server certificate for 127.0.0.1 signed by a test CA; the CA's PEM file.
+pub fn own_tls_cluster(test: &str) -> Option<(Cluster, PathBuf)> {
+    cluster(test)?;
+    let c = Cluster::init();
+    let d = c.dir.display().to_string();
+    let script = format!(
+        "set -e; cd {d}
+         openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes \
+           -keyout ca.key -out ca.crt -days 2 -subj /CN=filament-test-ca \
+           -addext basicConstraints=critical,CA:TRUE -addext keyUsage=critical,keyCertSign
+         openssl req -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes \
+           -keyout server.key -out server.csr -subj /CN=127.0.0.1
+         printf 'subjectAltName=IP:127.0.0.1\nbasicConstraints=CA:FALSE\nextendedKeyUsage=serverAuth\n' > ext
+         openssl x509 -req -in server.csr -CA ca.crt -CAkey ca.key -CAcreateserial \
+           -out server.crt -days 2 -extfile ext
+         chmod 600 server.key
+         printf 'local all all trust\nhostssl all all 127.0.0.1/32 trust\n' > data/pg_hba.conf"
+    );
+    let out = Command::new("sh")
+        .args(["-c", &script])
+        .output()
+        .unwrap_or_else(|e| panic!("sh: {e}"));
+    assert!(
+        out.status.success(),
+        "test certificates: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    if c.as_postgres {
+        let st = Command::new("chown")
+            .args(["-R", "postgres:postgres"])
+            .arg(&c.dir)
+            .status()
+            .unwrap_or_else(|e| panic!("chown: {e}"));
+        assert!(st.success(), "chown -R postgres {}", c.dir.display());
+    }
+    c.start();
+    c.watchdog();
+    let ca = c.dir.join("ca.crt");
+    Some((c, ca))
 }
 
 /// The data directory as a database name, for tests that restart a
