@@ -176,13 +176,16 @@ fn work(ctx: &Ctx, index: usize) {
     let mut paused = false;
     while !ctx.draining.load(Ordering::SeqCst) {
         match ctx.store.claim(&owner, ctx.lease) {
-            Ok(Some(claim)) => {
-                paused = false;
-                run(ctx, claim);
-            }
-            Ok(None) => {
-                paused = false;
-                signals.wait_for_work(IDLE_POLL);
+            Ok(claimed) => {
+                if paused {
+                    tracing::info!("store reachable again: worker resumed");
+                    eprintln!("filament: store reachable again; worker resumed");
+                    paused = false;
+                }
+                match claimed {
+                    Some(claim) => run(ctx, claim),
+                    None => signals.wait_for_work(IDLE_POLL),
+                }
             }
             Err(e) => {
                 if !paused {

@@ -202,3 +202,69 @@ fn postgres_stopped_mid_sweep_gives_503_then_completes() {
         POINTS,
     );
 }
+
+/// A job that runs until cancelled (about 0.4 s a cycle, never converges).
+const LONG: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12}"#;
+
+#[test]
+fn sigterm_gives_a_workers_running_job_back_to_the_queue() {
+    let Some(cluster) = pg::cluster("sigterm_gives_a_workers_running_job_back_to_the_queue") else {
+        return;
+    };
+    let _cpu = cpu_heavy();
+    let url = cluster.new_database("drain");
+    let api = serve_api_only(&url);
+    let mut first = spawn_process(
+        "worker",
+        &[
+            "--store".into(),
+            url.clone(),
+            "--workers".into(),
+            "1".into(),
+            "--drain-seconds".into(),
+            "1".into(),
+        ],
+        &[],
+    );
+    let id = submit_job(&api, LONG);
+    let path = format!("/v1/jobs/{id}");
+    poll_until(&api, &path, DEADLINE, "the job running", |j| {
+        j["status"] == "running"
+    });
+    first.terminate();
+    let exit = first.wait_exit(Duration::from_secs(10));
+    check(
+        exit.is_some_and(|s| s.success()),
+        "worker exit after SIGTERM with --drain-seconds 1",
+        (exit, first.log()),
+        "exit 0 within 10 s",
+    );
+    let back = api.get(&path).json();
+    check_eq(
+        "status once the worker is gone",
+        back["status"].as_str(),
+        Some("queued"),
+    );
+    check(
+        back.get("started_at").is_none(),
+        "started_at of the job given back",
+        &back,
+        "absent",
+    );
+    let _second = worker(&url, "5");
+    poll_until(
+        &api,
+        &path,
+        DEADLINE,
+        "the job running on another worker",
+        |j| j["status"] == "running",
+    );
+    let c = api.post(&format!("{path}/cancel"), "");
+    check_eq("cancel of the long job", c.status, 200);
+    let end = wait_for_job(&api, &id, DEADLINE);
+    check_eq(
+        "status after the cancel",
+        end["status"].as_str(),
+        Some("cancelled"),
+    );
+}
