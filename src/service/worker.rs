@@ -7,7 +7,8 @@
 //!   [`HEARTBEAT`] by one thread, whatever a cycle's length, with the job's
 //!   progress; a heartbeat that finds the claim gone stops the job (its
 //!   result is never written), one that finds a cancel request stops it
-//!   within a cycle (the cancel also arrives at once through [`Signals`]);
+//!   within a cycle (the cancel also arrives at once through
+//!   [`Signals`](crate::service::store::Signals));
 //! - a job's outcome is committed with `finish`, fenced by the claim's
 //!   attempt number; while the store is unreachable the worker retries
 //!   (paused) and keeps the lease alive;
