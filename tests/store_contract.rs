@@ -235,10 +235,22 @@ fn release_requeues_and_cancels_end_or_flag() {
         let again = s.cancel_job(&js[1].id).expect("cancel").expect("known");
         assert_eq!(again.before, JobStatus::Cancelled);
         assert!(s.cancel_job("job-none").expect("cancel").is_none());
-        // The one left queued is claimed; the cancelled one never is.
+        // The one left queued is claimed; the cancelled one never is, and
+        // the running one flagged for cancel stays with its worker.
         let n = s.claim("w", LEASE).expect("claim").expect("job");
         assert_eq!(n.job.id, js[2].id);
         assert!(s.claim("w", LEASE).expect("claim").is_none());
+        let flagged = s.get_job(&js[0].id).expect("get").expect("job");
+        assert_eq!(
+            (flagged.status, flagged.cancel_requested),
+            (JobStatus::Running, true)
+        );
+        assert!(
+            s.heartbeat(&c.job.id, c.attempt, Progress::default(), LEASE)
+                .expect("beat")
+                .held,
+            "the cancel left the claim with its worker"
+        );
     });
 }
 
@@ -367,4 +379,29 @@ fn tls_when_the_url_says_sslmode_require() {
         .expect("claim over TLS")
         .expect("a job");
     assert_eq!(c.attempt, 1);
+}
+
+#[test]
+fn a_cancel_leaves_a_running_job_with_its_worker() {
+    both("cancel-keeps-lease", |s| {
+        let js = jobs(1, None);
+        s.create(None, &js, 10).expect("create");
+        let c = s.claim("w", LEASE).expect("claim").expect("job");
+        s.cancel_job(&c.job.id).expect("cancel").expect("known");
+        // No one else may take it (its lease holds) until its worker ends it.
+        assert!(s.claim("other", LEASE).expect("claim").is_none());
+        let flagged = s.get_job(&c.job.id).expect("get").expect("job");
+        assert_eq!(
+            (flagged.status, flagged.cancel_requested),
+            (JobStatus::Running, true)
+        );
+        let mut end = c.job.clone();
+        end.status = JobStatus::Cancelled;
+        assert!(s.finish(&c.job.id, c.attempt, &end).expect("finish"));
+        let done = s.get_job(&c.job.id).expect("get").expect("job");
+        assert_eq!(
+            (done.status, done.cancel_requested),
+            (JobStatus::Cancelled, true)
+        );
+    });
 }

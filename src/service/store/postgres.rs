@@ -367,17 +367,36 @@ async fn locked_row(c: &Tx<'_>, id: &str, attempt: Option<u32>) -> Result<Option
     r.map(|r| decode::<Row>(id, r.get(0))).transpose()
 }
 
-/// Writes a row's record and claim; its lease runs `lease` from the
-/// database's now (none if `lease` is None).
-async fn put_row(c: &Tx<'_>, row: &Row, lease: Option<Duration>) -> Result<(), StoreError> {
+/// What a write does to a row's lease.
+#[derive(Debug, Clone, Copy)]
+enum Lease {
+    /// No lease (not running, or given back).
+    Clear,
+    /// As it was (a cancel flag on a running job).
+    Keep,
+    /// From the database's now on, this long.
+    For(Duration),
+}
+
+/// Writes a row's record and claim, and its lease as `lease` says (the
+/// `lease_until_ms` column is the lease's truth, timed by the database's
+/// clock; the record's copy is not used here).
+async fn put_row(c: &Tx<'_>, row: &Row, lease: Lease) -> Result<(), StoreError> {
     let mut stored = row.clone();
     let result = stored.job.result.take().map(|r| encode(&r)).transpose()?;
     let bytes = encode(&stored)?;
-    let lease_ms = lease.map_or(-1, |l| l.as_millis() as i64);
+    // -2 keeps the lease, -1 clears it, n >= 0 runs n ms from now.
+    let lease_ms: i64 = match lease {
+        Lease::Keep => -2,
+        Lease::Clear => -1,
+        Lease::For(d) => d.as_millis() as i64,
+    };
     let sql = format!(
         "UPDATE jobs SET status = $2, attempt = $3, row_json = $4, \
          result = coalesce($5, result), \
-         lease_until_ms = CASE WHEN $6::bigint < 0 THEN 0 ELSE {NOW_MS} + $6::bigint END \
+         lease_until_ms = CASE WHEN $6::bigint = -2 THEN lease_until_ms \
+                               WHEN $6::bigint < 0 THEN 0 \
+                               ELSE {NOW_MS} + $6::bigint END \
          WHERE id = $1"
     );
     c.execute(
@@ -402,21 +421,14 @@ async fn cancel_in(c: &Tx<'_>, id: &str) -> Result<Option<Cancelled>, StoreError
     };
     let before = row.job.status;
     if row.cancel() {
-        put_row(
-            c,
-            &row,
-            (before == JobStatus::Running).then_some(Duration::ZERO),
-        )
-        .await?;
-        // A running job keeps its lease: rewrite it as it was.
-        if before == JobStatus::Running {
-            c.execute(
-                "UPDATE jobs SET lease_until_ms = $2 WHERE id = $1",
-                &[&id, &(row.lease_until_ms as i64)],
-            )
-            .await
-            .map_err(pg)?;
-        }
+        // A running job keeps its lease: its worker stops within a cycle
+        // and finishes it; nobody else may take it meanwhile.
+        let lease = if before == JobStatus::Running {
+            Lease::Keep
+        } else {
+            Lease::Clear
+        };
+        put_row(c, &row, lease).await?;
         c.notify(format!("cancel:{id}"));
     }
     Ok(Some(Cancelled {
@@ -618,11 +630,11 @@ impl Store for PgStore {
                     if row.job.status == JobStatus::Running && row.job.cancel_requested {
                         // Its worker is gone and a cancel was asked: end it.
                         row.requeue_or_cancel();
-                        put_row(tx, &row, None).await?;
+                        put_row(tx, &row, Lease::Clear).await?;
                         continue;
                     }
                     row.claim(owner, 0);
-                    put_row(tx, &row, Some(lease)).await?;
+                    put_row(tx, &row, Lease::For(lease)).await?;
                     return Ok(Some(Claim {
                         attempt: row.attempt,
                         job: row.job,
@@ -649,7 +661,7 @@ impl Store for PgStore {
                     });
                 };
                 row.job.progress = progress;
-                put_row(tx, &row, Some(lease)).await?;
+                put_row(tx, &row, Lease::For(lease)).await?;
                 tx.notify("changed");
                 Ok(Beat {
                     held: true,
@@ -668,7 +680,7 @@ impl Store for PgStore {
                     return Ok(false);
                 };
                 row.finish(job);
-                put_row(tx, &row, None).await?;
+                put_row(tx, &row, Lease::Clear).await?;
                 tx.notify("changed");
                 Ok(true)
             })
@@ -683,7 +695,7 @@ impl Store for PgStore {
                     return Ok(false);
                 };
                 row.requeue_or_cancel();
-                put_row(tx, &row, None).await?;
+                put_row(tx, &row, Lease::Clear).await?;
                 tx.notify("work");
                 Ok(true)
             })
