@@ -14,6 +14,7 @@
 //!   10 s (never a 500, never a hang); once it is started again the sweep
 //!   completes, nothing lost or duplicated, results as above.
 
+use crate::cancel::LONG;
 use crate::crash::{check_same_results, listed, results, row_ids, sweep, POINTS};
 use crate::helpers::*;
 use crate::pg;
@@ -202,9 +203,6 @@ fn postgres_stopped_mid_sweep_gives_503_then_completes() {
         POINTS,
     );
 }
-
-/// A job that runs until cancelled (about 0.4 s a cycle, never converges).
-const LONG: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12}"#;
 
 #[test]
 fn sigterm_gives_a_workers_running_job_back_to_the_queue() {
