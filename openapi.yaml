@@ -44,7 +44,7 @@ info:
     | 422 | `too_many_points` | a sweep expands to more points than the service accepts (2000 by default) |
     | 422 | `too_costly` | a job's (or a sweep point's) estimated cost beads x steps_per_cycle x cycles is above the service's cap (`--max-cost`, 1e11 by default); `field` is `beads` (`base.beads` in a sweep) |
     | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
-    | 503 | `unavailable` | the service cannot serve the request now: the store is unavailable, or it is shutting down (a submission while it drains, with `Retry-After`) |
+    | 503 | `unavailable` | the service cannot serve the request now: the store is unavailable (a shared PostgreSQL that is down or unreachable: answered within a few seconds, and the service recovers by itself once the database is back), or it is shutting down (a submission while it drains, with `Retry-After`) |
 
     **Limits** (flags of `filament serve`, defaults in brackets): body size
     (`--max-body-bytes`, 1 MiB), points per sweep (`--max-sweep-points`,
@@ -143,6 +143,8 @@ paths:
                 filament_http_request_duration_seconds_count{method="GET",route="/v1/jobs/{id}",status="200"} 12
         '401':
           $ref: '#/components/responses/Unauthorized'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/jobs:
     post:
       tags: [jobs]
@@ -193,7 +195,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Job'
               example:
-                id: job-00062a1f3c9d8e0001
+                id: job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01
                 status: queued
                 progress: {fraction: 0.0, cycles_done: 0, max_cycles: 20}
                 created_at: '2024-12-13T01:20:00Z'
@@ -354,7 +356,7 @@ paths:
                 data: {"fraction":0.1,"cycles_done":2,"max_cycles":20}
 
                 event: end
-                data: {"id":"job-00062a1f3c9d8e0001","status":"succeeded","progress":{"fraction":1.0,"cycles_done":4,"max_cycles":20},"created_at":"2024-12-13T01:20:00Z","started_at":"2024-12-13T01:20:00Z","finished_at":"2024-12-13T01:20:01Z"}
+                data: {"id":"job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01","status":"succeeded","progress":{"fraction":1.0,"cycles_done":4,"max_cycles":20},"created_at":"2024-12-13T01:20:00Z","started_at":"2024-12-13T01:20:00Z","finished_at":"2024-12-13T01:20:01Z"}
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
@@ -491,9 +493,9 @@ paths:
                 description: One header line, then one line per point (see above).
               example: |
                 index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged
-                0,job-00062a1f3c9e100003,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true
-                1,job-00062a1f3c9e100004,running,3,,60,1.5,,,,,,,,
-                2,job-00062a1f3c9e100005,queued,4,,60,1.5,,,,,,,,
+                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true
+                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,running,3,,60,1.5,,,,,,,,
+                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
         '401':
@@ -698,12 +700,12 @@ components:
       description: Path of the new job, /v1/jobs/{id}.
       schema:
         type: string
-        example: /v1/jobs/job-00062a1f3c9d8e0001
+        example: /v1/jobs/job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01
     SweepLocation:
       description: Path of the new sweep, /v1/sweeps/{id}.
       schema:
         type: string
-        example: /v1/sweeps/swp-00062a1f3c9e100002
+        example: /v1/sweeps/swp-0193c1b2e4f17b4d8e3f6a7b8c9d0e12
     RetryAfter:
       description: Seconds to wait before retrying.
       schema:

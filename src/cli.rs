@@ -16,13 +16,17 @@ use std::io::Read;
 /// Runs the parsed command line: sets up logging, then the subcommand.
 pub fn execute(cli: &Cli) -> Result<String, String> {
     let default_level = match cli.command {
-        Command::Serve(_) => "info",
+        Command::Serve(_) | Command::Worker(_) => "info",
         _ => "warn",
     };
     logging::init(&cli.log, default_level)?;
     match &cli.command {
         Command::Serve(s) => {
             crate::service::serve(s.config()?)?;
+            Ok(String::new())
+        }
+        Command::Worker(w) => {
+            crate::service::run_workers(w.config())?;
             Ok(String::new())
         }
         Command::Run(r) => run_spec(&r.spec),

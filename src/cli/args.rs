@@ -11,10 +11,12 @@
 //! - `filament serve` on an address other than loopback needs a token or
 //!   an explicit `--allow-anonymous` ([`ServeArgs::config`]).
 //!
-//! Flags that a later subcommand shares (such as the store of `serve` and a
-//! worker) belong in a `#[command(flatten)]` group like [`LogArgs`].
+//! Flags that subcommands share belong in a `#[command(flatten)]` group
+//! like [`LogArgs`] and [`StoreArgs`] (the store of `serve` and `worker`).
 
 use crate::service::jobs::Limits;
+use crate::service::store::StoreSpec;
+use crate::service::worker::{WorkerConfig, DEFAULT_LEASE};
 use crate::service::{access, Access, ServeConfig};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
@@ -67,6 +69,11 @@ pub enum LogFormat {
 pub enum Command {
     /// Serve the HTTP API (jobs, sweeps, plots, theory) until Ctrl-C or SIGTERM.
     Serve(ServeArgs),
+    /// Simulation workers with no HTTP, on a shared store, until Ctrl-C or
+    /// SIGTERM: pair with `filament serve --workers 0` (API only) on one
+    /// PostgreSQL (--store). On SIGTERM they claim nothing more, wait for
+    /// running jobs and give the rest back to the queue.
+    Worker(WorkerArgs),
     /// Run one job spec and print its result as JSON on stdout.
     ///
     /// A bad spec or a failed run prints one line on stderr naming the field
@@ -91,11 +98,12 @@ pub struct ServeArgs {
     /// FILAMENT_TOKEN), or --allow-anonymous.
     #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
-    /// Directory of the store (one redb file).
-    #[arg(long, value_name = "DIR", default_value = "filament-data")]
-    pub data: PathBuf,
-    /// Simulation workers (jobs run at once) [default: one per core].
-    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = positive)]
+    #[command(flatten)]
+    pub store: StoreArgs,
+    /// Simulation workers in this process (jobs run at once) [default: one
+    /// per core]; --workers 0 serves the API only, for `filament worker`
+    /// processes on a shared --store.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = whole)]
     pub workers: Option<usize>,
     /// Most jobs waiting for a worker; beyond it a submission gets 429.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = positive, default_value_t = Limits::default().max_queue)]
@@ -141,6 +149,67 @@ pub struct ServeArgs {
     pub drain_seconds: u64,
 }
 
+/// Where jobs live, and how long a claim on one lasts; shared by `serve`
+/// and `worker`.
+#[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Store")]
+pub struct StoreArgs {
+    /// Directory of the embedded store (one redb file, one process).
+    #[arg(long, value_name = "DIR", default_value = "filament-data")]
+    pub data: PathBuf,
+    /// A PostgreSQL URL, postgres://USER@HOST:PORT/DB (add ?sslmode=require
+    /// for TLS), shared by any number of serve and worker processes on any
+    /// hosts; when given it takes precedence over --data.
+    #[arg(long, env = "FILAMENT_STORE", value_name = "URL")]
+    pub store: Option<String>,
+    /// Seconds a claim on a job lasts without a heartbeat: the job of a
+    /// worker that died runs elsewhere after this long.
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = seconds, default_value_t = DEFAULT_LEASE.as_secs_f64())]
+    pub lease_seconds: f64,
+}
+
+impl StoreArgs {
+    fn spec(&self) -> StoreSpec {
+        match self.store.as_deref().filter(|s| !s.is_empty()) {
+            Some(url) => StoreSpec::parse(url),
+            None => StoreSpec::Redb(self.data.clone()),
+        }
+    }
+
+    fn lease(&self) -> Duration {
+        Duration::from_secs_f64(self.lease_seconds)
+    }
+}
+
+/// `filament worker`.
+#[derive(Debug, Args)]
+#[command(args_override_self = true)]
+pub struct WorkerArgs {
+    #[command(flatten)]
+    pub store: StoreArgs,
+    /// Simulation workers in this process (jobs run at once) [default: one
+    /// per core].
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = positive)]
+    pub workers: Option<usize>,
+    /// On SIGTERM, seconds to wait for running jobs before giving them back
+    /// to the queue.
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = seconds, default_value_t = 30.0)]
+    pub drain_seconds: f64,
+}
+
+impl WorkerArgs {
+    /// The workers' configuration.
+    pub fn config(&self) -> WorkerConfig {
+        let defaults = WorkerConfig::default();
+        WorkerConfig {
+            store: self.store.spec(),
+            workers: self.workers.unwrap_or(defaults.workers),
+            lease: self.store.lease(),
+            drain: Duration::from_secs_f64(self.drain_seconds),
+        }
+    }
+}
+
 /// One `--cors-origin` value: one origin or a comma list.
 #[derive(Debug, Clone)]
 pub struct Origins(pub Vec<String>);
@@ -154,6 +223,18 @@ fn positive(s: &str) -> Result<usize, String> {
         .ok()
         .filter(|n| *n > 0)
         .ok_or_else(|| "must be a positive integer".to_string())
+}
+
+fn whole(s: &str) -> Result<usize, String> {
+    s.parse::<usize>()
+        .map_err(|_| "must be a whole number (0: API only)".to_string())
+}
+
+fn seconds(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .ok_or_else(|| "must be a positive number of seconds".to_string())
 }
 
 fn cap(s: &str) -> Result<f64, String> {
@@ -193,8 +274,9 @@ impl ServeArgs {
         let defaults = ServeConfig::default();
         Ok(ServeConfig {
             addr: self.addr,
-            data_dir: self.data.clone(),
+            store: self.store.spec(),
             workers: self.workers.unwrap_or(defaults.workers),
+            lease: self.store.lease(),
             limits: Limits {
                 max_queue: self.max_queue,
                 max_sweep_points: self.max_sweep_points,
