@@ -923,7 +923,7 @@ components:
           default: 1.5
         beads:
           type: integer
-          description: Number of beads n (n - 1 rigid links of length L / (n - 1)); default ceil(120 (1 + 0.3 Sp)) clamped to [100, 1000].
+          description: Number of beads n (n - 1 rigid links of length L / (n - 1)); default ceil(120 x (1 + 0.3 Sp)) clamped to [100, 1000].
           minimum: 3
           maximum: 2000
         integrator:
@@ -1259,7 +1259,7 @@ components:
           $ref: '#/components/schemas/CycleAverages'
         cycles:
           type: array
-          description: Every cycle's averages, in order (the last equals cycle_averages).
+          description: Every cycle's averages of the main run, in order (the last is the main run's own; cycle_averages carries the extrapolated values unless error_estimate.reported is raw).
           items:
             $ref: '#/components/schemas/CycleAverage'
         numerics:
