@@ -159,8 +159,14 @@ pub struct StoreArgs {
     pub data: PathBuf,
     /// A PostgreSQL URL, postgres://USER@HOST:PORT/DB (add ?sslmode=require
     /// for TLS), shared by any number of serve and worker processes on any
-    /// hosts; when given it takes precedence over --data.
-    #[arg(long, env = "FILAMENT_STORE", value_name = "URL")]
+    /// hosts; when given it takes precedence over --data. (Its value, which
+    /// may hold a password, is never shown in this help.)
+    #[arg(
+        long,
+        env = "FILAMENT_STORE",
+        hide_env_values = true,
+        value_name = "URL"
+    )]
     pub store: Option<String>,
     /// Seconds a claim on a job lasts without a heartbeat: the job of a
     /// worker that died runs elsewhere after this long.
