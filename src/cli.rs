@@ -16,7 +16,10 @@ use std::io::Read;
 /// Runs the parsed command line: sets up logging, then the subcommand.
 pub fn execute(cli: &Cli) -> Result<String, String> {
     let default_level = match cli.command {
-        Command::Serve(_) | Command::Worker(_) => "info",
+        // The program's own events at info; libraries' (tokio_postgres
+        // reports server NOTICEs at info) only from warn, so that the
+        // "listening on" line stays the first on stderr.
+        Command::Serve(_) | Command::Worker(_) => "warn,filament=info",
         _ => "warn",
     };
     logging::init(&cli.log, default_level)?;

@@ -48,7 +48,9 @@ pub struct Cli {
 pub struct LogArgs {
     /// Log filter: a level (error, warn, info, debug, trace) or tracing
     /// directives such as `filament=debug,tower_http=info`. Overrides
-    /// RUST_LOG; without either, `info` for serve and `warn` otherwise.
+    /// RUST_LOG; without either, `warn,filament=info` for serve and
+    /// worker (this program's events at info, libraries' from warn) and
+    /// `warn` otherwise.
     #[arg(long, global = true, value_name = "LEVEL", value_parser = parse_filter)]
     pub log: Option<String>,
     /// Log line format on stderr.

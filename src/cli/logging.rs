@@ -2,7 +2,7 @@
 //! lifecycle) on stderr, as text or one JSON object per line.
 //!
 //! The filter is `--log` when given, else `RUST_LOG`, else the command's
-//! default (`info` for `serve`). stdout stays the command's output alone.
+//! default (`warn,filament=info` for `serve` and `worker`). stdout stays the command's output alone.
 
 use crate::cli::args::{LogArgs, LogFormat};
 use std::io::IsTerminal;
