@@ -103,6 +103,20 @@ const CLOSE_GRACE: Duration = Duration::from_secs(2);
 /// back to the queue. Blocks; builds its own tokio runtime.
 pub fn serve(cfg: ServeConfig) -> Result<(), String> {
     let store = store::open(&cfg.store).map_err(|e| e.to_string())?;
+    // Bound and announced before the workers start: the "listening" line
+    // stays the first on stderr (scripts and tests read the port from it),
+    // ahead of any job a restarted worker picks up at once.
+    let std_listener =
+        std::net::TcpListener::bind(cfg.addr).map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
+    std_listener
+        .set_nonblocking(true)
+        .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
+    let local = std_listener.local_addr().map_err(|e| e.to_string())?;
+    eprintln!(
+        "filament: listening on http://{local} ({}, {} workers)",
+        cfg.store.display(),
+        cfg.workers
+    );
     let svc = Service::start_with(store, cfg.workers, cfg.lease, cfg.limits)
         .map_err(|e| e.to_string())?;
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -110,17 +124,8 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
         .build()
         .map_err(|e| format!("runtime: {e}"))?;
     let result = rt.block_on(async move {
-        let listener = tokio::net::TcpListener::bind(cfg.addr)
-            .await
+        let listener = tokio::net::TcpListener::from_std(std_listener)
             .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
-        let local = listener.local_addr().map_err(|e| e.to_string())?;
-        // A plain line, always the first on stderr: scripts and tests read
-        // the port from it whatever the log filter.
-        eprintln!(
-            "filament: listening on http://{local} ({}, {} workers)",
-            cfg.store.display(),
-            cfg.workers
-        );
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let app = app_with(Arc::clone(&svc), &cfg.access);
         let server = tokio::spawn(async move {
