@@ -86,7 +86,9 @@ fn hard(h0: f64, sp: f64) -> bool {
 /// Fewest beads of a quick scene: below about 80 the bead model is not yet
 /// in its first-order range (measured at Sp 10, h0 0.01, 100 steps: the
 /// observed order in n is 0.50 at 61 beads, 0.68 at 81), and the error
-/// estimate then reports the raw values, 4.5 % from the theory there.
+/// estimate then reports the raw values, 4.5 % from the theory there. The
+/// count grows as 6 Sp + 21 up to 201 (Sp 30: order 0.45 at 141 beads, raw
+/// 6.7 % off; 0.70 at 201, extrapolated within 0.01 %).
 const QUICK_MIN_BEADS: usize = 81;
 
 /// (beads, steps per cycle) of a scene. Below Sp 2 the steps follow the
@@ -99,7 +101,7 @@ fn resolution(mode: Mode, sp: f64, hard: bool) -> (usize, usize) {
     let small_sp = default_steps_per_cycle(sp);
     match mode {
         Mode::Quick => (
-            ((4.0 * sp).ceil() as usize + 21).clamp(QUICK_MIN_BEADS, 141),
+            ((6.0 * sp).ceil() as usize + 21).clamp(QUICK_MIN_BEADS, 201),
             (100 * factor).max(small_sp / 2),
         ),
         Mode::Full => (

@@ -20,7 +20,7 @@
 //! (`model::default_beads`, sized for 1 % on its own) and 200 steps per
 //! cycle (800 for large amplitudes at high Sp, where the end angle nears
 //! 90 degrees and the time error grows; below Sp 2 the implicit
-//! integrator's default rule); `--quick` takes 4 Sp + 21 beads (81 to 141)
+//! integrator's default rule); `--quick` takes 6 Sp + 21 beads (81 to 201)
 //! and 100 steps (400; half the default rule below Sp 2), which the
 //! extrapolation still brings within about 1 % at small amplitude.
 
@@ -293,7 +293,7 @@ fn index_md(
          estimate did not trust it (then the raw value and its error); the main run's raw \
          value and its own error estimate are in the CSVs. Resolution: {}.\n",
         if opts.quick {
-            "quick: 4 Sp + 21 beads (81 to 141), 100 steps per cycle (400 for large amplitudes \
+            "quick: 6 Sp + 21 beads (81 to 201), 100 steps per cycle (400 for large amplitudes \
              at high Sp; half the implicit default below Sp 2)"
         } else {
             "the default bead count 120 (1 + 0.3 Sp) (at most 1000), 200 steps per cycle \
