@@ -220,12 +220,14 @@ paths:
     get:
       tags: [jobs]
       operationId: listJobs
-      summary: List jobs (summaries, paged).
+      summary: List jobs (with their specs, paged).
       description: |
         Jobs in creation order (oldest first), at most `page_size` per page.
         When more remain the answer has `next_page_token`; pass it back as
         `page_token` (with the same `status` filter) for the next page.
-        Jobs that belong to a sweep are listed too (with `sweep_id`).
+        Jobs that belong to a sweep are listed too (with `sweep_id`). Each
+        entry carries the job's `spec` as submitted (as GET /v1/jobs/{id}
+        has it) but not its `result`.
       parameters:
         - name: status
           in: query
@@ -250,7 +252,7 @@ paths:
             type: string
       responses:
         '200':
-          description: One page of job summaries.
+          description: One page of jobs (each with its spec, without its result).
           content:
             application/json:
               schema:
@@ -1229,6 +1231,16 @@ components:
               $ref: '#/components/schemas/JobSpec'
             result:
               $ref: '#/components/schemas/RunResult'
+    JobListEntry:
+      description: A job as listed, its summary and its spec (never its result).
+      allOf:
+        - $ref: '#/components/schemas/JobSummary'
+        - type: object
+          required: [spec]
+          additionalProperties: true
+          properties:
+            spec:
+              $ref: '#/components/schemas/JobSpec'
     JobList:
       type: object
       description: One page of jobs.
@@ -1237,9 +1249,9 @@ components:
       properties:
         jobs:
           type: array
-          description: Job summaries in this page.
+          description: The jobs of this page, each with its spec and without its result.
           items:
-            $ref: '#/components/schemas/JobSummary'
+            $ref: '#/components/schemas/JobListEntry'
         next_page_token:
           type: string
           description: Token for the next page; present only when more jobs remain.

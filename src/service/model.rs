@@ -108,12 +108,23 @@ impl JobRecord {
         }
     }
 
-    /// The job without its spec and result (for lists and events).
+    /// The job without its spec and result (for events).
     pub fn summary(&self) -> serde_json::Value {
+        self.without(&["spec", "result"])
+    }
+
+    /// The job with its spec but without its result (for lists: the spec
+    /// says what a job is, the result can be megabytes).
+    pub fn list_entry(&self) -> serde_json::Value {
+        self.without(&["result"])
+    }
+
+    fn without(&self, keys: &[&str]) -> serde_json::Value {
         let mut v = serde_json::to_value(self).unwrap_or_default();
         if let Some(o) = v.as_object_mut() {
-            o.remove("spec");
-            o.remove("result");
+            for k in keys {
+                o.remove(*k);
+            }
         }
         v
     }

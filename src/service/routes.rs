@@ -152,7 +152,7 @@ pub async fn jobs_list(
         s.list_jobs(status, page_size, token.as_deref())
     })
     .await?;
-    let mut body = json!({"jobs": jobs.iter().map(JobRecord::summary).collect::<Vec<_>>()});
+    let mut body = json!({"jobs": jobs.iter().map(JobRecord::list_entry).collect::<Vec<_>>()});
     if let Some(n) = next {
         body["next_page_token"] = Value::String(n);
     }

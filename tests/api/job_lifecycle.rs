@@ -103,6 +103,17 @@ fn list_filters_by_status_and_pages() {
         summary["status"].as_str(),
         Some("succeeded"),
     );
+    check_eq(
+        "spec in the listing (as GET /v1/jobs/{id} has it)",
+        &summary["spec"],
+        &job["spec"],
+    );
+    check(
+        summary.get("result").is_none(),
+        "result in the listing",
+        summary,
+        "absent",
+    );
 
     let ok = server.get("/v1/jobs?status=succeeded");
     check_eq("GET ?status=succeeded status", ok.status, 200);
