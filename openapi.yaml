@@ -145,6 +145,23 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '503':
           $ref: '#/components/responses/Unavailable'
+  /openapi.yaml:
+    get:
+      tags: [service]
+      operationId: openapi
+      summary: This contract (the openapi.yaml the server was built with).
+      description: |
+        Needs the bearer token when the service has one, like every route
+        but /healthz.
+      responses:
+        '200':
+          description: The OpenAPI 3 document, as YAML.
+          content:
+            application/yaml:
+              schema:
+                type: string
+        '401':
+          $ref: '#/components/responses/Unauthorized'
   /v1/jobs:
     post:
       tags: [jobs]
@@ -468,11 +485,18 @@ paths:
       description: |
         JSON by default. `?format=csv`, or `Accept: text/csv` without a
         `format` parameter, gives the rows as CSV: the header line
-        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged`
+        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported`
         then one line per point in `index` order, with an empty cell where a
-        value is absent (a point not yet succeeded has no averages; a
-        torque given by angle has no amplitude; a heave has no
-        max_angle_deg). `converged` is `true` or `false`.
+        value is absent (a point not yet succeeded has no averages and no
+        error estimate; a torque given by angle has no amplitude; a heave
+        has no max_angle_deg; a point run with `error_estimate: false` has
+        no `*_error` nor `reported`). `converged` is `true` or `false`.
+        `error_code` and `error_message` say why a failed point failed.
+        `velocity_error`, `power_error` and `efficiency_error` are the
+        estimated absolute errors of the reported values (the result's
+        `error_estimate.velocity`, `.power`, `.efficiency`), `reported`
+        which values are reported (`raw` or `extrapolated`). A cell that
+        holds a comma, a quote or a line break is quoted (RFC 4180).
       parameters:
         - name: format
           in: query
@@ -494,10 +518,10 @@ paths:
                 type: string
                 description: One header line, then one line per point (see above).
               example: |
-                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged
-                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true
-                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,running,3,,60,1.5,,,,,,,,
-                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,
+                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported
+                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true,,,2.1e-5,0.004,3e-7,extrapolated
+                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,step_above_bound,"the step 0.25 of the paper integrator is above its stability bound, use at least 182619 steps_per_cycle",,,,
+                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
         '401':
@@ -1628,6 +1652,25 @@ components:
         error:
           type: string
           description: Why the point failed (its error code and message); present when failed.
+        error_code:
+          type: string
+          description: The failed point's error code (as its job's `error.code`); present when failed.
+        error_message:
+          type: string
+          description: The failed point's error message (as its job's `error.message`); present when failed.
+        velocity_error:
+          type: number
+          description: Estimated absolute error of `velocity`, lengths per cycle (`error_estimate.velocity` of the result); present when succeeded with an error estimate.
+        power_error:
+          type: number
+          description: Estimated absolute error of `power`, units of k^2 / (xi_perp L^5); present when succeeded with an error estimate.
+        efficiency_error:
+          type: number
+          description: Estimated absolute error of `efficiency`, dimensionless; present when succeeded with an error estimate.
+        reported:
+          type: string
+          enum: [raw, extrapolated]
+          description: Which values the averages are (`error_estimate.reported` of the result); present when succeeded with an error estimate.
     Theory:
       type: object
       description: Cycle averages of the exact linear theory.

@@ -39,7 +39,8 @@ from typing import Any, Callable, Dict, List, Optional
 DEFAULT_URL = "http://127.0.0.1:8080"
 FINAL = ("succeeded", "failed", "cancelled")
 CSV_HEADER = ("index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,"
-              "velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged")
+              "velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,"
+              "error_code,error_message,velocity_error,power_error,efficiency_error,reported")
 
 
 class Unreachable(Exception):
@@ -194,12 +195,17 @@ def selftest() -> None:
     u = Unreachable("http://127.0.0.1:9/v1/sweeps", "[Errno 111] Connection refused")
     assert "http://127.0.0.1:9/v1/sweeps" in u.describe() and "filament serve" in u.describe()
     text = (CSV_HEADER + "\n"
-            "0,j0,succeeded,2,,60,1.5,-0.0408,-0.0406,0.004,0.1,9.56,0.000753,9,true\n"
-            "1,j1,running,3,,60,1.5,,,,,,,,\n")
+            "0,j0,succeeded,2,,60,1.5,-0.0408,-0.0406,0.004,0.1,9.56,0.000753,9,true,,,"
+            "2e-05,0.004,3e-07,extrapolated\n"
+            "1,j1,running,3,,60,1.5,,,,,,,,,,,,,,\n"
+            "2,j2,failed,4,,60,1.5,,,,,,,,,step_above_bound,\"above the bound, use 9\",,,,\n")
     rows = parse_csv(text)
-    assert len(rows) == 2 and rows[0]["job_id"] == "j0" and rows[0]["converged"] == "true"
+    assert len(rows) == 3 and rows[0]["job_id"] == "j0" and rows[0]["converged"] == "true"
     assert rows[0]["amplitude"] is None and float(rows[0]["velocity"] or "nan") == -0.0408
+    assert float(rows[0]["velocity_error"] or "nan") == 2e-05 and rows[0]["reported"] == "extrapolated"
     assert rows[1]["velocity"] is None and rows[1]["status"] == "running"
+    assert rows[2]["error_code"] == "step_above_bound"
+    assert rows[2]["error_message"] == "above the bound, use 9" and rows[2]["velocity_error"] is None
     try:
         parse_csv("a,b\n1,2\n")
         raise AssertionError("bad header accepted")

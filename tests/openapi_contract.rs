@@ -525,6 +525,11 @@ async fn responses_of_every_operation_match_the_contract() {
     assert_eq!(s, 400);
     let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
     assert_eq!(s, 200);
+    let (s, _, yaml) = h.call("GET", "/openapi.yaml", "/openapi.yaml", None).await;
+    assert!(
+        s == 200 && serde_norway::from_str::<Value>(&yaml).ok() == Some(h.doc.clone()),
+        "GET /openapi.yaml -> {s}: not the contract"
+    );
     let (s, _, m) = h.call("GET", "/metrics", "/metrics", None).await;
     assert!(
         s == 200 && m.contains("filament_jobs{status=\"succeeded\"} 3"),

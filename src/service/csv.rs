@@ -5,7 +5,8 @@ use crate::service::model::JobStatus;
 use serde_json::{json, Map, Value};
 
 /// Columns of the CSV, in order; every row object uses the same names.
-pub const COLUMNS: [&str; 15] = [
+/// New columns go at the end, so that readers by position keep working.
+pub const COLUMNS: [&str; 21] = [
     "index",
     "job_id",
     "status",
@@ -21,10 +22,24 @@ pub const COLUMNS: [&str; 15] = [
     "efficiency",
     "cycles_run",
     "converged",
+    "error_code",
+    "error_message",
+    "velocity_error",
+    "power_error",
+    "efficiency_error",
+    "reported",
 ];
 
-/// The cycle-average columns: the tail of [`COLUMNS`].
-const AVERAGES: &[&str] = COLUMNS.split_at(7).1;
+/// The cycle-average columns, from the result's `cycle_averages`.
+const AVERAGES: &[&str] = COLUMNS.split_at(7).1.split_at(8).0;
+
+/// The error-estimate columns and the `error_estimate` key each is read from.
+const ESTIMATES: [(&str, &str); 4] = [
+    ("velocity_error", "velocity"),
+    ("power_error", "power"),
+    ("efficiency_error", "efficiency"),
+    ("reported", "reported"),
+];
 
 /// One row per point: varied values, status, and the cycle averages when
 /// the point succeeded (absent otherwise, never null).
@@ -48,27 +63,45 @@ pub fn sweep_rows(view: &SweepView) -> Vec<Value> {
             }
             row.insert("drag_ratio".into(), json!(p.drag_ratio));
             if job.status == JobStatus::Succeeded {
-                if let Some(c) = job.result.as_ref().and_then(|r| r.get("cycle_averages")) {
+                let result = job.result.as_ref();
+                if let Some(c) = result.and_then(|r| r.get("cycle_averages")) {
                     for k in AVERAGES {
                         if let Some(v) = c.get(k) {
                             row.insert((*k).into(), v.clone());
                         }
                     }
                 }
+                // Absent with `error_estimate: false`: the cells stay empty.
+                if let Some(e) = result.and_then(|r| r.get("error_estimate")) {
+                    for (col, key) in ESTIMATES {
+                        if let Some(v) = e.get(key) {
+                            row.insert(col.into(), v.clone());
+                        }
+                    }
+                }
             }
             if let Some(e) = &job.error {
                 row.insert("error".into(), json!(format!("{}: {}", e.code, e.message)));
+                row.insert("error_code".into(), json!(e.code));
+                row.insert("error_message".into(), json!(e.message));
             }
             Value::Object(row)
         })
         .collect()
 }
 
+/// One CSV cell: RFC 4180 quoting when the text needs it (an error
+/// message may hold commas, quotes or line breaks; numbers never do).
 fn cell(v: Option<&Value>) -> String {
-    match v {
-        None => String::new(),
+    let text = match v {
+        None => return String::new(),
         Some(Value::String(s)) => s.clone(),
         Some(other) => other.to_string(),
+    };
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
     }
 }
 
@@ -82,4 +115,23 @@ pub fn sweep_csv(view: &SweepView) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_are_quoted_only_when_needed() {
+        assert_eq!(cell(None), "");
+        assert_eq!(cell(Some(&json!(1.5))), "1.5");
+        assert_eq!(cell(Some(&json!("raw"))), "raw");
+        assert_eq!(cell(Some(&json!("a, \"b\"\nc"))), "\"a, \"\"b\"\"\nc\"");
+    }
+
+    #[test]
+    fn averages_are_the_cycle_average_columns() {
+        assert_eq!(AVERAGES.first(), Some(&"velocity"));
+        assert_eq!(AVERAGES.last(), Some(&"converged"));
+    }
 }

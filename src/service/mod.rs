@@ -74,6 +74,7 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
     let routes = Router::new()
         .route("/healthz", get(routes::health))
         .route("/metrics", get(routes::metrics))
+        .route("/openapi.yaml", get(routes::openapi))
         .route("/v1/jobs", post(routes::jobs_create).get(routes::jobs_list))
         .route("/v1/jobs/{id}", get(routes::jobs_get))
         .route("/v1/jobs/{id}/cancel", post(routes::jobs_cancel))

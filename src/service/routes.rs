@@ -71,6 +71,16 @@ pub async fn health() -> Json<Value> {
     Json(crate::service::telemetry::health())
 }
 
+/// The HTTP contract this binary was built with, so that a client (or
+/// schemathesis) can read it from the server it talks to.
+pub async fn openapi() -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/yaml")],
+        include_str!("../../openapi.yaml"),
+    )
+        .into_response()
+}
+
 /// The service's gauges and counters, then the build and request metrics
 /// of this router.
 pub async fn metrics(

@@ -16,6 +16,7 @@ mod cancel;
 mod crash;
 mod errors;
 mod events;
+mod forget;
 mod job_lifecycle;
 mod lab_client;
 mod limits;

@@ -1,17 +1,41 @@
 //! Behaviour checked: a sweep over sp x drag_ratio (8 points) answers 202,
 //! ends "succeeded" with progress {done: 8, total: 8}, and its CSV (by
 //! `?format=csv` and by `Accept: text/csv`) has the documented header and
-//! one 15-cell row per point in expansion order (drag_ratio fastest); each
+//! one 21-cell row per point in expansion order (drag_ratio fastest); each
 //! row's averages are exactly (as f64 parsed from the text) those of its job
 //! at `GET /v1/jobs/{job_id}`, and agree to 1e-12 relative with a separate
 //! single job of the same point's spec. A sweep with an invalid point is 422
 //! naming `vary.amplitude`; one over `--max-sweep-points` is 422
-//! `too_many_points`; neither creates any job.
+//! `too_many_points`; neither creates any job. The error-estimate cells
+//! are bit-identical to the job's `error_estimate`; a failed point's
+//! `error_code` and `error_message` (quoted as RFC 4180 says) are its
+//! job's error.
 
 use crate::helpers::*;
 use serde_json::json;
 
-const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged";
+const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported";
+
+/// The cells of one CSV line, RFC 4180 quotes removed (an error message
+/// may hold commas and quotes).
+fn cells(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        let cur = out.last_mut().expect("one cell at least");
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                cur.push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(String::new()),
+            _ => cur.push(c),
+        }
+    }
+    out
+}
 
 fn base() -> serde_json::Value {
     json!({"drive": {"kind": "heave", "amplitude": 0.05}, "beads": 30, "steps_per_cycle": 100, "cycles": 30, "sp": 4.0})
@@ -19,16 +43,13 @@ fn base() -> serde_json::Value {
 
 /// Parses the CSV into rows of cells, checking the header and cell counts.
 #[track_caller]
-fn csv_rows(text: &str, how: &str) -> Vec<Vec<String>> {
+fn csv_rows(text: &str, how: &str, count: usize) -> Vec<Vec<String>> {
     let mut lines = text.lines();
     check_eq(&format!("CSV header ({how})"), lines.next(), Some(HEADER));
-    let rows: Vec<Vec<String>> = lines
-        .filter(|l| !l.is_empty())
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
-    check_eq(&format!("CSV data rows ({how})"), rows.len(), 8);
+    let rows: Vec<Vec<String>> = lines.filter(|l| !l.is_empty()).map(cells).collect();
+    check_eq(&format!("CSV data rows ({how})"), rows.len(), count);
     for (i, r) in rows.iter().enumerate() {
-        check_eq(&format!("cells in CSV row {i} ({how}): {r:?}"), r.len(), 15);
+        check_eq(&format!("cells in CSV row {i} ({how}): {r:?}"), r.len(), 21);
     }
     rows
 }
@@ -75,8 +96,8 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
         by_accept.text(),
         by_query.text(),
     );
-    csv_rows(&by_accept.text(), "Accept: text/csv");
-    let rows = csv_rows(&by_query.text(), "?format=csv");
+    csv_rows(&by_accept.text(), "Accept: text/csv", 8);
+    let rows = csv_rows(&by_query.text(), "?format=csv", 8);
 
     let expected_points: Vec<(f64, f64)> = [1.5, 2.0, 3.0, 4.0]
         .iter()
@@ -166,6 +187,26 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
                 other => panic!("converged: measured {other:?}, expected a boolean"),
             },
         );
+        check_eq(
+            &format!("row {i} error_code, error_message (succeeded)"),
+            (row[15].as_str(), row[16].as_str()),
+            ("", ""),
+        );
+        let est = job.at(&["result", "error_estimate"]);
+        for (col, key) in [(17, "velocity"), (18, "power"), (19, "efficiency")] {
+            let (m, e) = (num(&row[col], key), est.at(&[key]).f64());
+            check(
+                m.to_bits() == e.to_bits() && m > 0.0,
+                &format!("row {i} {key}_error: CSV vs its job's error_estimate"),
+                m,
+                &format!("{e:e} (bit-identical, > 0)"),
+            );
+        }
+        check_eq(
+            &format!("row {i} reported: CSV vs job"),
+            Some(row[20].as_str()),
+            est.at(&["reported"]).as_str(),
+        );
 
         let mut spec = base();
         spec["sp"] = json!(sp);
@@ -211,4 +252,51 @@ fn invalid_and_oversized_sweeps_are_rejected() {
 
     let jobs = server.get("/v1/jobs").json();
     check_eq("jobs created by rejected sweeps", &jobs["jobs"], &json!([]));
+}
+
+#[test]
+fn failed_points_say_why_in_the_csv() {
+    let dir = TempDir::new("sweep-failed");
+    let server = spawn_server(dir.path(), &[]);
+    // Refused when each run starts: the step is above the paper
+    // integrator's stability bound.
+    let base = json!({"drive": {"kind": "heave", "amplitude": 0.5}, "sp": 4.0, "beads": 40,
+                      "integrator": "paper", "steps_per_cycle": 4, "error_estimate": false});
+    let sweep = json!({"base": base, "vary": {"sp": [3, 4]}});
+    let id = submit_sweep(&server, &sweep.to_string());
+    let done = wait_for_sweep(&server, &id, DEADLINE);
+    check_eq("sweep status", done["status"].as_str(), Some("failed"));
+    let r = server.get(&format!("/v1/sweeps/{id}?format=csv"));
+    check_eq("status of the CSV GET", r.status, 200);
+    let rows = csv_rows(&r.text(), "failed points", 2);
+    for (i, row) in rows.iter().enumerate() {
+        let job = server.get(&format!("/v1/jobs/{}", row[1])).json();
+        check_eq(&format!("row {i} status"), row[2].as_str(), "failed");
+        check_eq(
+            &format!("row {i} error_code"),
+            Some(row[15].as_str()),
+            job["error"]["code"].as_str(),
+        );
+        check_eq(
+            &format!("row {i} error_code is the cause"),
+            row[15].as_str(),
+            "step_above_bound",
+        );
+        check_eq(
+            &format!("row {i} error_message"),
+            Some(row[16].as_str()),
+            job["error"]["message"].as_str(),
+        );
+        check(
+            row[16].contains("steps_per_cycle"),
+            &format!("row {i} error_message names the fix"),
+            &row[16],
+            "the steps_per_cycle needed",
+        );
+        check_eq(
+            &format!("row {i} averages and estimates of a failed point"),
+            row[7..15].iter().chain(&row[17..]).all(String::is_empty),
+            true,
+        );
+    }
 }
