@@ -475,6 +475,51 @@ paths:
           $ref: '#/components/responses/QueueFull'
         '503':
           $ref: '#/components/responses/Unavailable'
+    get:
+      tags: [sweeps]
+      operationId: listSweeps
+      summary: List sweeps (newest first, paged, without their rows).
+      description: |
+        Sweeps newest first, at most `page_size` per page, each with its
+        derived `status` and `progress` (as GET /v1/sweeps/{id} has them)
+        but not its `rows`. When more remain the answer has
+        `next_page_token`; pass it back as `page_token` (with the same
+        `status` filter) for the next page.
+      parameters:
+        - name: status
+          in: query
+          required: false
+          description: Only sweeps with this (derived) status.
+          schema:
+            $ref: '#/components/schemas/Status'
+        - name: page_size
+          in: query
+          required: false
+          description: Most sweeps in one page.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 1000
+            default: 100
+        - name: page_token
+          in: query
+          required: false
+          description: Opaque token from a previous page's `next_page_token`.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: One page of sweeps.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepList'
+        '400':
+          $ref: '#/components/responses/InvalidParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/sweeps/{id}:
     parameters:
       - $ref: '#/components/parameters/SweepId'
@@ -1551,6 +1596,56 @@ components:
           type: array
           description: Instantaneous drive power (work over the last step / dt), units of k^2 / (xi_perp L^5).
           items: {type: number}
+    SweepSummary:
+      type: object
+      description: A sweep as listed, without its rows; `status` as in `Sweep`.
+      required: [id, status, progress, created_at, base, vary]
+      additionalProperties: true
+      properties:
+        id:
+          type: string
+          description: Opaque sweep id.
+        status:
+          $ref: '#/components/schemas/Status'
+        progress:
+          type: object
+          description: Points ended so far.
+          required: [done, total]
+          additionalProperties: true
+          properties:
+            done:
+              type: integer
+              description: Points that have ended (succeeded, failed or cancelled).
+              minimum: 0
+            total:
+              type: integer
+              description: Points in the sweep.
+              minimum: 1
+        created_at:
+          type: string
+          format: date-time
+          description: When the sweep was submitted (RFC 3339, UTC).
+        base:
+          allOf:
+            - $ref: '#/components/schemas/JobSpec'
+          description: The base spec as submitted.
+        vary:
+          type: object
+          description: The `vary` object as submitted.
+    SweepList:
+      type: object
+      description: One page of sweeps, newest first.
+      required: [sweeps]
+      additionalProperties: true
+      properties:
+        sweeps:
+          type: array
+          description: The sweeps of this page.
+          items:
+            $ref: '#/components/schemas/SweepSummary'
+        next_page_token:
+          type: string
+          description: Token for the next page; present only when more sweeps remain.
     Sweep:
       type: object
       description: |

@@ -525,6 +525,17 @@ async fn responses_of_every_operation_match_the_contract() {
     assert_eq!(s, 400);
     let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
     assert_eq!(s, 200);
+    let (s, v, _) = h
+        .call("GET", "/v1/sweeps?page_size=1", "/v1/sweeps", None)
+        .await;
+    assert!(
+        s == 200 && v["sweeps"].as_array().is_some_and(|a| a.len() == 1),
+        "{v}"
+    );
+    let (s, _, _) = h
+        .call("GET", "/v1/sweeps?status=done", "/v1/sweeps", None)
+        .await;
+    assert_eq!(s, 400);
     let (s, _, yaml) = h.call("GET", "/openapi.yaml", "/openapi.yaml", None).await;
     assert!(
         s == 200 && serde_norway::from_str::<Value>(&yaml).ok() == Some(h.doc.clone()),

@@ -8,13 +8,15 @@
 //! never the same job twice, even from concurrent threads; heartbeat,
 //! finish and release are fenced by the attempt number; a lease that
 //! expires is reclaimed within two lease periods; cancels end queued jobs
-//! and flag running ones; lists page by cursor with a status filter.
+//! and flag running ones; lists page by cursor with a status filter;
+//! sweeps list newest first, paged, with their derived status counted by
+//! the store and filtered by it.
 
 #[path = "support/pg.rs"]
 mod pg;
 
 use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, SweepRecord};
-use filament::service::store::{Created, PgStore, RedbStore, Store};
+use filament::service::store::{Created, PgStore, RedbStore, Store, SweepEntry};
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -330,6 +332,83 @@ fn lists_page_by_cursor_with_a_status_filter() {
             .list_jobs(Some(JobStatus::Running), None, 100)
             .expect("list");
         assert_eq!(running.len(), 2);
+    });
+}
+
+/// Ends a job a worker holds with `status`.
+fn end_claimed(s: &dyn Store, status: JobStatus) {
+    let c = s.claim("w", LEASE).expect("claim").expect("a queued job");
+    let mut done = c.job.clone();
+    done.status = status;
+    assert!(s.finish(&c.job.id, c.attempt, &done).expect("finish"));
+}
+
+fn ids_and_status(page: &[SweepEntry]) -> Vec<(String, JobStatus)> {
+    page.iter()
+        .map(|e| (e.record.id.clone(), e.status()))
+        .collect()
+}
+
+#[test]
+fn sweeps_list_newest_first_by_derived_status() {
+    both("sweep-list", |s| {
+        let create = |id: &str, n: usize| {
+            let js = jobs(n, Some(id));
+            s.create(Some(&sweep_of(id, &js)), &js, 100)
+                .expect("create");
+        };
+        create("swp-1", 1);
+        end_claimed(s, JobStatus::Succeeded);
+        create("swp-2", 2);
+        end_claimed(s, JobStatus::Failed);
+        end_claimed(s, JobStatus::Succeeded);
+        create("swp-3", 2);
+        s.claim("w", LEASE).expect("claim").expect("job");
+        create("swp-4", 2);
+        assert!(s.cancel_sweep("swp-4").expect("cancel"));
+        create("swp-5", 3);
+
+        use JobStatus::*;
+        let expected: Vec<(String, JobStatus)> = [
+            ("swp-5", Queued),
+            ("swp-4", Cancelled),
+            ("swp-3", Running),
+            ("swp-2", Failed),
+            ("swp-1", Succeeded),
+        ]
+        .iter()
+        .map(|(id, st)| (id.to_string(), *st))
+        .collect();
+        let all = s.list_sweeps(None, None, 100).expect("list");
+        assert_eq!(ids_and_status(&all), expected, "newest first");
+        let progress: Vec<(usize, usize)> =
+            all.iter().map(|e| (e.tally.done, e.tally.total)).collect();
+        assert_eq!(progress, vec![(0, 3), (2, 2), (0, 2), (2, 2), (1, 1)]);
+        assert_eq!(all[0].record.points.len(), 3, "the record as stored");
+
+        let mut seen = Vec::new();
+        let mut before: Option<String> = None;
+        loop {
+            let page = s.list_sweeps(None, before.as_deref(), 2).expect("list");
+            if page.is_empty() {
+                break;
+            }
+            assert!(page.len() <= 2);
+            before = page.last().map(|e| e.record.id.clone());
+            seen.extend(ids_and_status(&page));
+        }
+        assert_eq!(seen, expected, "pages by cursor, every sweep once");
+
+        for (id, st) in &expected {
+            let only = s.list_sweeps(Some(*st), None, 100).expect("list");
+            assert_eq!(ids_and_status(&only), vec![(id.clone(), *st)], "{st:?}");
+        }
+        let older = s
+            .list_sweeps(Some(Running), Some("swp-3"), 100)
+            .expect("list");
+        assert!(older.is_empty(), "the filter and the cursor together");
+        let limited = s.list_sweeps(None, Some("swp-4"), 1).expect("list");
+        assert_eq!(ids_and_status(&limited), expected[2..3].to_vec());
     });
 }
 

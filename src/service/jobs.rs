@@ -12,8 +12,10 @@
 //!   gives the jobs still running here back to the queue.
 
 use crate::service::error::ApiError;
-use crate::service::model::{new_id, now_rfc3339, JobRecord, JobStatus, SweepPoint, SweepRecord};
-use crate::service::store::{Created, Store, StoreError};
+use crate::service::model::{
+    new_id, now_rfc3339, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally,
+};
+use crate::service::store::{Created, Store, StoreError, SweepEntry};
 use crate::service::sweep::{expand, SweepInput};
 use crate::service::worker::Workers;
 use crate::sim::model::DriveInput;
@@ -106,23 +108,7 @@ pub struct SweepView {
 impl SweepView {
     /// Derived status of the whole sweep.
     pub fn status(&self) -> JobStatus {
-        let done = self.jobs.iter().filter(|j| j.status.is_final()).count();
-        let all = |s: JobStatus| self.jobs.iter().all(|j| j.status == s);
-        if all(JobStatus::Succeeded) {
-            JobStatus::Succeeded
-        } else if done == self.jobs.len() {
-            if self.record.cancel_requested {
-                JobStatus::Cancelled
-            } else if self.jobs.iter().any(|j| j.status == JobStatus::Failed) {
-                JobStatus::Failed
-            } else {
-                JobStatus::Cancelled
-            }
-        } else if all(JobStatus::Queued) {
-            JobStatus::Queued
-        } else {
-            JobStatus::Running
-        }
+        SweepTally::of(self.jobs.iter().map(|j| j.status)).status(self.record.cancel_requested)
     }
 
     pub fn done(&self) -> usize {
@@ -343,6 +329,24 @@ impl Service {
             None
         };
         Ok((out.into_iter().map(|r| self.overlaid(r)).collect(), next))
+    }
+
+    /// A page of sweeps, newest first, before `token`, with the next token.
+    pub fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        page_size: usize,
+        token: Option<&str>,
+    ) -> Result<(Vec<SweepEntry>, Option<String>), ApiError> {
+        let mut out = self.store.list_sweeps(status, token, page_size + 1)?;
+        let more = out.len() > page_size;
+        out.truncate(page_size);
+        let next = if more {
+            out.last().map(|e| e.record.id.clone())
+        } else {
+            None
+        };
+        Ok((out, next))
     }
 
     pub fn sweep(&self, id: &str) -> Result<SweepView, ApiError> {

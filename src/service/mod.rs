@@ -81,6 +81,7 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
         .route("/v1/jobs/{id}/events", get(routes::jobs_events))
         .route("/v1/jobs/{id}/waveform.svg", get(routes::jobs_waveform))
         .route("/v1/sweeps", post(routes::sweeps_create))
+        .route("/v1/sweeps", get(routes::sweeps_list))
         .route("/v1/sweeps/{id}", get(routes::sweeps_get))
         .route("/v1/sweeps/{id}/cancel", post(routes::sweeps_cancel))
         .route("/v1/sweeps/{id}/plot.svg", get(routes::sweeps_plot))

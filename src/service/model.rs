@@ -46,6 +46,52 @@ impl JobStatus {
     }
 }
 
+/// A sweep's points counted by status: what its derived status and
+/// progress come from. Both stores and [`crate::service::jobs::SweepView`]
+/// use it, so that a listed sweep and a fetched one agree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SweepTally {
+    pub total: usize,
+    pub queued: usize,
+    pub succeeded: usize,
+    pub failed: usize,
+    /// Succeeded, failed or cancelled.
+    pub done: usize,
+}
+
+impl SweepTally {
+    pub fn of(statuses: impl IntoIterator<Item = JobStatus>) -> SweepTally {
+        let mut t = SweepTally::default();
+        for s in statuses {
+            t.total += 1;
+            t.queued += usize::from(s == JobStatus::Queued);
+            t.succeeded += usize::from(s == JobStatus::Succeeded);
+            t.failed += usize::from(s == JobStatus::Failed);
+            t.done += usize::from(s.is_final());
+        }
+        t
+    }
+
+    /// The sweep's status: succeeded when every point did; once every
+    /// point has ended, cancelled after a sweep cancel, else failed if one
+    /// failed, else cancelled; queued until a point starts; else running.
+    pub fn status(&self, cancel_requested: bool) -> JobStatus {
+        if self.succeeded == self.total {
+            JobStatus::Succeeded
+        } else if self.done == self.total {
+            if !cancel_requested && self.failed > 0 {
+                JobStatus::Failed
+            } else {
+                JobStatus::Cancelled
+            }
+        } else if self.queued == self.total {
+            JobStatus::Queued
+        } else {
+            JobStatus::Running
+        }
+    }
+}
+
 /// How far a job has come.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct Progress {

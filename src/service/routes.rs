@@ -121,10 +121,15 @@ pub async fn jobs_cancel(
     Ok(Json(job_json(&rec)))
 }
 
-pub async fn jobs_list(
-    State(svc): State<AppState>,
-    Query(q): Query<HashMap<String, String>>,
-) -> Result<Json<Value>, ApiError> {
+/// A list's query: `status`, `page_size` (1 to 1000, default 100) and
+/// `page_token`, nothing else.
+struct ListQuery {
+    status: Option<JobStatus>,
+    page_size: usize,
+    token: Option<String>,
+}
+
+fn list_query(q: &HashMap<String, String>) -> Result<ListQuery, ApiError> {
     for k in q.keys() {
         if !["status", "page_size", "page_token"].contains(&k.as_str()) {
             return Err(ApiError::bad_parameter(
@@ -157,16 +162,62 @@ pub async fn jobs_list(
             })?,
         None => 100,
     };
-    let token = q.get("page_token").cloned();
-    let (jobs, next) = blocking(&svc, move |s| {
-        s.list_jobs(status, page_size, token.as_deref())
+    Ok(ListQuery {
+        status,
+        page_size,
+        token: q.get("page_token").cloned(),
     })
-    .await?;
-    let mut body = json!({"jobs": jobs.iter().map(JobRecord::list_entry).collect::<Vec<_>>()});
+}
+
+/// `{key: items}`, with `next_page_token` when more remain.
+fn page(key: &str, items: Vec<Value>, next: Option<String>) -> Json<Value> {
+    let mut body = json!({ key: items });
     if let Some(n) = next {
         body["next_page_token"] = Value::String(n);
     }
-    Ok(Json(body))
+    Json(body)
+}
+
+pub async fn jobs_list(
+    State(svc): State<AppState>,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Json<Value>, ApiError> {
+    let l = list_query(&q)?;
+    let (jobs, next) = blocking(&svc, move |s| {
+        s.list_jobs(l.status, l.page_size, l.token.as_deref())
+    })
+    .await?;
+    Ok(page(
+        "jobs",
+        jobs.iter().map(JobRecord::list_entry).collect(),
+        next,
+    ))
+}
+
+/// Sweeps newest first, without their rows (`GET /v1/sweeps/{id}` has them).
+pub async fn sweeps_list(
+    State(svc): State<AppState>,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Json<Value>, ApiError> {
+    let l = list_query(&q)?;
+    let (sweeps, next) = blocking(&svc, move |s| {
+        s.list_sweeps(l.status, l.page_size, l.token.as_deref())
+    })
+    .await?;
+    let items = sweeps
+        .iter()
+        .map(|e| {
+            json!({
+                "id": e.record.id,
+                "status": e.status(),
+                "progress": {"done": e.tally.done, "total": e.tally.total},
+                "created_at": e.record.created_at,
+                "base": e.record.base,
+                "vary": e.record.vary,
+            })
+        })
+        .collect();
+    Ok(page("sweeps", items, next))
 }
 
 /// Server-sent progress events until the job ends.

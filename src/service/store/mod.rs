@@ -32,7 +32,7 @@ mod redb;
 pub use self::postgres::PgStore;
 pub use self::redb::RedbStore;
 
-use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
@@ -90,6 +90,19 @@ pub struct Cancelled {
     pub job: JobRecord,
 }
 
+/// A sweep as listed: its record and its points counted by status.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepEntry {
+    pub record: SweepRecord,
+    pub tally: SweepTally,
+}
+
+impl SweepEntry {
+    pub fn status(&self) -> JobStatus {
+        self.tally.status(self.record.cancel_requested)
+    }
+}
+
 /// Jobs by status and sweeps, counted by the store.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Counts {
@@ -126,6 +139,14 @@ pub trait Store: Send + Sync {
         after: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError>;
+    /// At most `limit` sweeps with ids before `before`, newest first, of
+    /// one derived status ([`SweepTally::status`]) if given.
+    fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<SweepEntry>, StoreError>;
     fn counts(&self) -> Result<Counts, StoreError>;
     /// Takes the oldest queued job, or one whose lease has expired, for
     /// `owner` until now + `lease`; None when there is none.

@@ -27,8 +27,10 @@
 //! and rayon workers), so the store owns a small tokio runtime and blocks
 //! on it.
 
-use super::{backend, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError};
-use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use super::{
+    backend, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError, SweepEntry,
+};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use deadpool_postgres::GenericClient;
 use deadpool_postgres::{Manager, ManagerConfig, Pool, RecyclingMethod};
 use std::future::Future;
@@ -48,9 +50,10 @@ const NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
 const MIGRATION_LOCK: i64 = 0x0f11_a3e7_0001;
 
 /// The schema, one entry per version; never edit an applied one, add one.
-pub const MIGRATIONS: &[(i32, &str)] = &[(
-    1,
-    "CREATE TABLE jobs (
+pub const MIGRATIONS: &[(i32, &str)] = &[
+    (
+        1,
+        "CREATE TABLE jobs (
         id text PRIMARY KEY,
         status text NOT NULL,
         sweep_id text,
@@ -61,7 +64,41 @@ pub const MIGRATIONS: &[(i32, &str)] = &[(
     );
     CREATE INDEX jobs_status_id ON jobs (status, id);
     CREATE TABLE sweeps (id text PRIMARY KEY, record bytea NOT NULL);",
-)];
+    ),
+    // Listing sweeps counts each one's points by status.
+    (2, "CREATE INDEX jobs_sweep_id ON jobs (sweep_id, status);"),
+];
+
+/// Sweeps newest first before $1 (empty: from the newest), with their
+/// points counted by status and the derived status computed as
+/// [`SweepTally::status`] does, filtered by $2 (NULL: any), at most $3.
+/// The sweep's cancel flag lives in its record's JSON.
+const LIST_SWEEPS: &str = "
+    WITH t AS (
+        SELECT s.id, s.record,
+               coalesce(convert_from(s.record, 'UTF8')::jsonb->>'cancel_requested', '') = 'true'
+                   AS cancel_requested,
+               count(j.id) AS total,
+               count(j.id) FILTER (WHERE j.status = 'queued') AS queued,
+               count(j.id) FILTER (WHERE j.status = 'succeeded') AS succeeded,
+               count(j.id) FILTER (WHERE j.status = 'failed') AS failed,
+               count(j.id) FILTER (WHERE j.status IN ('succeeded', 'failed', 'cancelled'))
+                   AS done
+        FROM sweeps s LEFT JOIN jobs j ON j.sweep_id = s.id
+        WHERE $1 = '' OR s.id < $1
+        GROUP BY s.id, s.record
+    ), d AS (
+        SELECT *, CASE
+            WHEN succeeded = total THEN 'succeeded'
+            WHEN done = total THEN
+                CASE WHEN NOT cancel_requested AND failed > 0 THEN 'failed' ELSE 'cancelled' END
+            WHEN queued = total THEN 'queued'
+            ELSE 'running' END AS status
+        FROM t
+    )
+    SELECT id, record, total, queued, succeeded, failed, done FROM d
+    WHERE $2::text IS NULL OR status = $2
+    ORDER BY id DESC LIMIT $3";
 
 /// The PostgreSQL store.
 pub struct PgStore {
@@ -571,6 +608,41 @@ impl Store for PgStore {
                 .map(|r| {
                     let id: &str = r.get(0);
                     decode::<Row>(id, r.get(1)).map(|row| row.job)
+                })
+                .collect()
+        })
+    }
+
+    fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<SweepEntry>, StoreError> {
+        let pool = self.pool.clone();
+        let status = status.map(|s| s.as_str().to_string());
+        let before = before.unwrap_or("").to_string();
+        let limit = limit.min(i64::MAX as usize) as i64;
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let rows = c
+                .query(LIST_SWEEPS, &[&before, &status, &limit])
+                .await
+                .map_err(pg)?;
+            rows.iter()
+                .map(|r| {
+                    let id: &str = r.get(0);
+                    let n = |i: usize| r.get::<_, i64>(i).max(0) as usize;
+                    Ok(SweepEntry {
+                        record: decode(id, r.get(1))?,
+                        tally: SweepTally {
+                            total: n(2),
+                            queued: n(3),
+                            succeeded: n(4),
+                            failed: n(5),
+                            done: n(6),
+                        },
+                    })
                 })
                 .collect()
         })

@@ -22,8 +22,9 @@
 
 use super::{
     backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError,
+    SweepEntry,
 };
-use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -421,6 +422,47 @@ impl Store for RedbStore {
                         let (k, v) = item.map_err(backend)?;
                         push(k.value(), v.value())?;
                     }
+                }
+            }
+            Ok(out)
+        })
+    }
+
+    fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<SweepEntry>, StoreError> {
+        self.read(|tx| {
+            let sweeps = tx.open_table(SWEEPS).map_err(backend)?;
+            let jobs = tx.open_table(JOBS).map_err(backend)?;
+            let range = match before {
+                Some(b) => sweeps.range::<&str>(..b),
+                None => sweeps.range::<&str>(..),
+            };
+            let mut out = Vec::new();
+            // Newest first: ids sort by creation time. A status filter
+            // reads each sweep's points, as the derived status needs them.
+            for item in range.map_err(backend)?.rev() {
+                if out.len() >= limit {
+                    break;
+                }
+                let (k, v) = item.map_err(backend)?;
+                let record: SweepRecord = decode(k.value(), v.value())?;
+                let mut statuses = Vec::with_capacity(record.points.len());
+                for p in &record.points {
+                    let id = p.job_id.as_str();
+                    if let Some(row) = jobs.get(id).map_err(backend)? {
+                        statuses.push(decode::<Row>(id, row.value())?.job.status);
+                    }
+                }
+                let entry = SweepEntry {
+                    tally: SweepTally::of(statuses),
+                    record,
+                };
+                if status.is_none_or(|s| entry.status() == s) {
+                    out.push(entry);
                 }
             }
             Ok(out)
