@@ -302,6 +302,26 @@ paths:
           $ref: '#/components/responses/NotFound'
         '503':
           $ref: '#/components/responses/Unavailable'
+    delete:
+      tags: [jobs]
+      operationId: deleteJob
+      summary: Delete an ended job and its result.
+      description: |
+        Only a job that has ended (succeeded, failed or cancelled) and is
+        no sweep's point: 409 `conflict` while it is queued or running
+        (cancel it first), and for a sweep's point (delete the sweep,
+        which takes its points with it).
+      responses:
+        '204':
+          description: Deleted; GET /v1/jobs/{id} is 404 from now on.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/DeleteConflict'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/jobs/{id}/cancel:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -575,6 +595,25 @@ paths:
           $ref: '#/components/responses/NotFound'
         '503':
           $ref: '#/components/responses/Unavailable'
+    delete:
+      tags: [sweeps]
+      operationId: deleteSweep
+      summary: Delete a sweep whose points have all ended, with its points.
+      description: |
+        The sweep and every point's job go in one transaction. 409
+        `conflict` while a point is queued or running (cancel the sweep
+        first).
+      responses:
+        '204':
+          description: Deleted, with its points' jobs.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/DeleteConflict'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/sweeps/{id}/cancel:
     parameters:
       - $ref: '#/components/parameters/SweepId'
@@ -837,6 +876,14 @@ components:
             $ref: '#/components/schemas/Error'
           example:
             error: {code: conflict, message: 'job has already succeeded'}
+    DeleteConflict:
+      description: Nothing was deleted (code `conflict`) because the job or a sweep's point is queued or running (cancel it first), or the job is a sweep's point (delete the sweep).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: conflict, message: 'job job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01 is running: only an ended job can be deleted; cancel it first (POST /v1/jobs/job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01/cancel) and delete it once it has ended'}
     PayloadTooLarge:
       description: The body is above the service's size limit (code `payload_too_large`).
       content:

@@ -338,6 +338,12 @@ impl Harness {
     }
 }
 
+/// A job that runs until it is cancelled.
+fn long_spec() -> Value {
+    json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 200,
+           "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12})
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn responses_of_every_operation_match_the_contract() {
     let mut h = Harness::new();
@@ -395,9 +401,9 @@ async fn responses_of_every_operation_match_the_contract() {
         .await;
     assert_eq!(s, 404);
     // A long job, cancelled while it runs.
-    let long = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 200,
-                      "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12});
-    let (_, lj, _) = h.call("POST", "/v1/jobs", "/v1/jobs", Some(long)).await;
+    let (_, lj, _) = h
+        .call("POST", "/v1/jobs", "/v1/jobs", Some(long_spec()))
+        .await;
     let lid = lj["id"].as_str().expect("id").to_string();
     let (s, _, _) = h
         .call(
@@ -546,6 +552,41 @@ async fn responses_of_every_operation_match_the_contract() {
         s == 200 && m.contains("filament_jobs{status=\"succeeded\"} 3"),
         "{m}"
     );
+    // Deletes last: the metrics above count what they remove.
+    let point = sw["rows"][0]["job_id"].as_str().expect("point").to_string();
+    let (s, _, _) = h
+        .call(
+            "DELETE",
+            &format!("/v1/jobs/{point}"),
+            "/v1/jobs/{id}",
+            None,
+        )
+        .await;
+    assert_eq!(s, 409, "a sweep's point");
+    let (_, lj, _) = h
+        .call("POST", "/v1/jobs", "/v1/jobs", Some(long_spec()))
+        .await;
+    let lid = lj["id"].as_str().expect("id").to_string();
+    let (s, _, _) = h
+        .call("DELETE", &format!("/v1/jobs/{lid}"), "/v1/jobs/{id}", None)
+        .await;
+    assert_eq!(s, 409, "a queued or running job");
+    h.call(
+        "POST",
+        &format!("/v1/jobs/{lid}/cancel"),
+        "/v1/jobs/{id}/cancel",
+        None,
+    )
+    .await;
+    for (uri, route) in [
+        (format!("/v1/jobs/{id}"), "/v1/jobs/{id}"),
+        (format!("/v1/sweeps/{sid}"), "/v1/sweeps/{id}"),
+    ] {
+        let (s, _, body) = h.call("DELETE", &uri, route, None).await;
+        assert!(s == 204 && body.is_empty(), "DELETE {uri}: {s} {body}");
+        let (s, _, _) = h.call("DELETE", &uri, route, None).await;
+        assert_eq!(s, 404, "DELETE {uri} again");
+    }
     eprintln!("{} responses checked against openapi.yaml", h.checked.len());
     assert!(h.checked.len() >= 20);
 }

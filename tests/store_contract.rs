@@ -10,13 +10,15 @@
 //! expires is reclaimed within two lease periods; cancels end queued jobs
 //! and flag running ones; lists page by cursor with a status filter;
 //! sweeps list newest first, paged, with their derived status counted by
-//! the store and filtered by it.
+//! the store and filtered by it; deletes take only ended jobs and sweeps
+//! (a sweep with its points, a sweep's point never alone) and leave the
+//! counts, lists and queue as if they had never been.
 
 #[path = "support/pg.rs"]
 mod pg;
 
 use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, SweepRecord};
-use filament::service::store::{Created, PgStore, RedbStore, Store, SweepEntry};
+use filament::service::store::{Created, Deleted, PgStore, RedbStore, Store, SweepEntry};
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -409,6 +411,88 @@ fn sweeps_list_newest_first_by_derived_status() {
         assert!(older.is_empty(), "the filter and the cursor together");
         let limited = s.list_sweeps(None, Some("swp-4"), 1).expect("list");
         assert_eq!(ids_and_status(&limited), expected[2..3].to_vec());
+    });
+}
+
+#[test]
+fn deletes_take_only_what_has_ended() {
+    both("delete", |s| {
+        let lone = jobs(2, None);
+        s.create(None, &lone, 100).expect("create");
+        end_claimed(s, JobStatus::Succeeded); // lone[0]
+        assert_eq!(s.delete_job("job-none").expect("delete"), Deleted::NotFound);
+        assert_eq!(
+            s.delete_job(&lone[1].id).expect("delete"),
+            Deleted::NotEnded(JobStatus::Queued)
+        );
+        let running = s.claim("w", LEASE).expect("claim").expect("lone[1]");
+        assert_eq!(
+            s.delete_job(&lone[1].id).expect("delete"),
+            Deleted::NotEnded(JobStatus::Running)
+        );
+        assert_eq!(s.delete_job(&lone[0].id).expect("delete"), Deleted::Yes);
+        assert_eq!(s.get_job(&lone[0].id).expect("get"), None);
+        assert_eq!(s.delete_job(&lone[0].id).expect("again"), Deleted::NotFound);
+
+        let pts = jobs(2, Some("swp-d"));
+        s.create(Some(&sweep_of("swp-d", &pts)), &pts, 100)
+            .expect("create");
+        end_claimed(s, JobStatus::Failed); // pts[0]
+        assert_eq!(
+            s.delete_job(&pts[0].id).expect("delete"),
+            Deleted::InSweep("swp-d".into()),
+            "an ended point goes only with its sweep"
+        );
+        assert_eq!(
+            s.delete_sweep("swp-d").expect("delete"),
+            Deleted::NotEnded(JobStatus::Running)
+        );
+        assert_eq!(
+            s.delete_sweep("swp-none").expect("delete"),
+            Deleted::NotFound
+        );
+        assert!(s.cancel_sweep("swp-d").expect("cancel"));
+        assert_eq!(s.delete_sweep("swp-d").expect("delete"), Deleted::Yes);
+        assert_eq!(s.get_sweep("swp-d").expect("get"), None);
+        let ids: Vec<String> = pts.iter().map(|j| j.id.clone()).collect();
+        assert!(
+            s.get_jobs(&ids).expect("get").is_empty(),
+            "its points went too"
+        );
+        assert!(s.list_sweeps(None, None, 100).expect("list").is_empty());
+
+        let left: Vec<String> = s
+            .list_jobs(None, None, 100)
+            .expect("list")
+            .into_iter()
+            .map(|j| j.id)
+            .collect();
+        assert_eq!(
+            left,
+            vec![lone[1].id.clone()],
+            "only the running job is left"
+        );
+        let c = s.counts().expect("counts");
+        assert_eq!(
+            (
+                c.get(JobStatus::Running),
+                c.get(JobStatus::Succeeded),
+                c.sweeps
+            ),
+            (1, 0, 0)
+        );
+        assert_eq!(c.jobs.values().sum::<u64>(), 1);
+        assert!(
+            s.claim("w", LEASE).expect("claim").is_none(),
+            "nothing queued"
+        );
+        let mut done = running.job.clone();
+        done.status = JobStatus::Succeeded;
+        assert!(s
+            .finish(&running.job.id, running.attempt, &done)
+            .expect("finish"));
+        assert_eq!(s.delete_job(&running.job.id).expect("delete"), Deleted::Yes);
+        assert!(s.list_jobs(None, None, 100).expect("list").is_empty());
     });
 }
 

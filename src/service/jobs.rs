@@ -15,7 +15,7 @@ use crate::service::error::ApiError;
 use crate::service::model::{
     new_id, now_rfc3339, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally,
 };
-use crate::service::store::{Created, Store, StoreError, SweepEntry};
+use crate::service::store::{Created, Deleted, Store, StoreError, SweepEntry};
 use crate::service::sweep::{expand, SweepInput};
 use crate::service::worker::Workers;
 use crate::sim::model::DriveInput;
@@ -388,6 +388,44 @@ impl Service {
         }
         tracing::info!(sweep = %id, "cancel requested");
         self.sweep(id)
+    }
+
+    /// Deletes an ended job and its result; 409 while it is queued or
+    /// running, or when it is a sweep's point.
+    pub fn delete_job(&self, id: &str) -> Result<(), ApiError> {
+        match self.store.delete_job(id)? {
+            Deleted::Yes => {
+                tracing::info!(job = %id, "job deleted");
+                Ok(())
+            }
+            Deleted::NotFound => Err(ApiError::not_found("job", id)),
+            Deleted::NotEnded(s) => Err(ApiError::conflict(format!(
+                "job {id} is {}: only an ended job can be deleted; cancel it first \
+                 (POST /v1/jobs/{id}/cancel) and delete it once it has ended",
+                s.as_str()
+            ))),
+            Deleted::InSweep(sweep) => Err(ApiError::conflict(format!(
+                "job {id} is a point of sweep {sweep}: delete the sweep \
+                 (DELETE /v1/sweeps/{sweep}), which deletes its points"
+            ))),
+        }
+    }
+
+    /// Deletes a sweep whose points have all ended, with its points; 409
+    /// while one is queued or running.
+    pub fn delete_sweep(&self, id: &str) -> Result<(), ApiError> {
+        match self.store.delete_sweep(id)? {
+            Deleted::Yes => {
+                tracing::info!(sweep = %id, "sweep deleted");
+                Ok(())
+            }
+            Deleted::NotFound | Deleted::InSweep(_) => Err(ApiError::not_found("sweep", id)),
+            Deleted::NotEnded(s) => Err(ApiError::conflict(format!(
+                "sweep {id} is {}: only a sweep whose points have all ended can be deleted; \
+                 cancel it first (POST /v1/sweeps/{id}/cancel) and delete it once it has ended",
+                s.as_str()
+            ))),
+        }
     }
 
     /// Prometheus text exposition.

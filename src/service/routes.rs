@@ -113,6 +113,22 @@ pub async fn jobs_get(
     Ok(Json(job_json(&rec)))
 }
 
+pub async fn jobs_delete(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    blocking(&svc, move |s| s.delete_job(&id)).await?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
+pub async fn sweeps_delete(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    blocking(&svc, move |s| s.delete_sweep(&id)).await?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
 pub async fn jobs_cancel(
     State(svc): State<AppState>,
     Path(id): Path<String>,

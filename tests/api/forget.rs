@@ -2,7 +2,11 @@
 //! the repository's contract byte for byte as YAML, behind the token like
 //! every route but `/healthz`. `GET /v1/sweeps` lists sweeps newest first
 //! without their rows, with the status and progress `GET /v1/sweeps/{id}`
-//! has, filters by that status and pages by `page_token`.
+//! has, filters by that status and pages by `page_token`. `DELETE` of an
+//! ended job or sweep is 204 and it is gone (404 after, gone from the
+//! lists, a sweep's points with it); 409 `conflict` while it is queued or
+//! running, saying to cancel first; 409 for a sweep's point, saying to
+//! delete the sweep; 404 for an unknown id.
 
 use crate::helpers::*;
 use serde_json::{json, Value};
@@ -146,4 +150,131 @@ fn openapi_yaml_is_served_behind_the_token() {
         r.text().len(),
         "the file's text",
     );
+}
+
+#[test]
+fn ended_jobs_and_sweeps_are_deleted_running_ones_refused() {
+    let _cpu = cpu_heavy();
+    let dir = TempDir::new("delete");
+    let server = spawn_server(dir.path(), &["--workers", "1"]);
+    let done = submit_job(&server, SMALL);
+    wait_for_job(&server, &done, DEADLINE);
+    let sweep = submit_sweep(&server, &sweep_of(SMALL));
+    let view = wait_for_sweep(&server, &sweep, DEADLINE);
+    let points: Vec<String> = view["rows"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|r| r["job_id"].as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default();
+    check_eq("points of the sweep", points.len(), 2);
+
+    // One worker: the first long job runs, the second waits in the queue.
+    let running = submit_job(&server, crate::cancel::LONG);
+    let queued = submit_job(&server, crate::cancel::LONG);
+    poll_until(
+        &server,
+        &format!("/v1/jobs/{running}"),
+        DEADLINE,
+        "the first long job running",
+        |j| j["status"] == "running",
+    );
+    for (id, status) in [(&running, "running"), (&queued, "queued")] {
+        let r = server.request("DELETE", &format!("/v1/jobs/{id}"), &[], None);
+        let e = check_error(&r, 409, "conflict", None);
+        let msg = e["message"].as_str().unwrap_or_default();
+        check(
+            msg.contains(status) && msg.contains("cancel"),
+            &format!("message of the 409 for a {status} job"),
+            msg,
+            "its status and to cancel first",
+        );
+        check_eq(
+            &format!("the {status} job after the refused DELETE"),
+            server.get(&format!("/v1/jobs/{id}")).status,
+            200,
+        );
+    }
+
+    let r = server.request("DELETE", &format!("/v1/jobs/{}", points[0]), &[], None);
+    let e = check_error(&r, 409, "conflict", None);
+    let msg = e["message"].as_str().unwrap_or_default();
+    check(
+        msg.contains(&sweep) && msg.contains("DELETE /v1/sweeps/"),
+        "message of the 409 for a sweep's point",
+        msg,
+        "to delete its sweep",
+    );
+
+    let r = server.request("DELETE", &format!("/v1/jobs/{done}"), &[], None);
+    check_eq("DELETE of an ended job", r.status, 204);
+    check_eq("its body", r.body.len(), 0);
+    check_error(
+        &server.get(&format!("/v1/jobs/{done}")),
+        404,
+        "not_found",
+        None,
+    );
+    let r = server.request("DELETE", &format!("/v1/jobs/{done}"), &[], None);
+    check_error(&r, 404, "not_found", None);
+
+    let r = server.request("DELETE", &format!("/v1/sweeps/{sweep}"), &[], None);
+    check_eq("DELETE of an ended sweep", r.status, 204);
+    check_error(
+        &server.get(&format!("/v1/sweeps/{sweep}")),
+        404,
+        "not_found",
+        None,
+    );
+    for p in &points {
+        check_error(
+            &server.get(&format!("/v1/jobs/{p}")),
+            404,
+            "not_found",
+            None,
+        );
+    }
+    check_eq(
+        "GET /v1/sweeps after the delete",
+        listed_ids(&server.get("/v1/sweeps").json()),
+        Vec::<String>::new(),
+    );
+    let left: Vec<String> = server.get("/v1/jobs").json()["jobs"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|j| j["id"].as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default();
+    check_eq("jobs left", left, vec![running.clone(), queued.clone()]);
+    check_error(
+        &server.request("DELETE", "/v1/sweeps/swp-none", &[], None),
+        404,
+        "not_found",
+        None,
+    );
+
+    // A running sweep is refused too, and deleted once cancelled.
+    let long_sweep = submit_sweep(&server, &sweep_of(crate::cancel::LONG));
+    let r = server.request("DELETE", &format!("/v1/sweeps/{long_sweep}"), &[], None);
+    let e = check_error(&r, 409, "conflict", None);
+    check(
+        e["message"].as_str().is_some_and(|m| m.contains("cancel")),
+        "message of the 409 for an unfinished sweep",
+        &e,
+        "to cancel first",
+    );
+    for id in [&running, &queued] {
+        server.post(&format!("/v1/jobs/{id}/cancel"), "");
+    }
+    server.post(&format!("/v1/sweeps/{long_sweep}/cancel"), "");
+    wait_for_sweep(&server, &long_sweep, DEADLINE);
+    let r = server.request("DELETE", &format!("/v1/sweeps/{long_sweep}"), &[], None);
+    check_eq("DELETE of the cancelled sweep", r.status, 204);
+    wait_for_job(&server, &running, DEADLINE);
+    let r = server.request("DELETE", &format!("/v1/jobs/{running}"), &[], None);
+    check_eq("DELETE of the cancelled job", r.status, 204);
 }

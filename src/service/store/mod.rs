@@ -90,6 +90,19 @@ pub struct Cancelled {
     pub job: JobRecord,
 }
 
+/// The outcome of a delete request.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Deleted {
+    /// Gone, with its result (and a sweep's points with it).
+    Yes,
+    NotFound,
+    /// Nothing deleted: the job (or the sweep, derived) has this status,
+    /// queued or running.
+    NotEnded(JobStatus),
+    /// Nothing deleted: the job is a point of this sweep.
+    InSweep(String),
+}
+
 /// A sweep as listed: its record and its points counted by status.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepEntry {
@@ -172,6 +185,12 @@ pub trait Store: Send + Sync {
     /// Flags the sweep and cancels each of its unfinished points as
     /// [`Store::cancel_job`] does, in one transaction; false if unknown.
     fn cancel_sweep(&self, id: &str) -> Result<bool, StoreError>;
+    /// Deletes an ended job that is no sweep's point, with its result, in
+    /// one transaction.
+    fn delete_job(&self, id: &str) -> Result<Deleted, StoreError>;
+    /// Deletes a sweep whose points have all ended, and its points, in one
+    /// transaction.
+    fn delete_sweep(&self, id: &str) -> Result<Deleted, StoreError>;
     /// What this process hears from the store.
     fn signals(&self) -> &Arc<Signals>;
     /// A short name for logs ("redb /path", "postgres host:port/db").

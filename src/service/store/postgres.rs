@@ -28,7 +28,8 @@
 //! on it.
 
 use super::{
-    backend, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError, SweepEntry,
+    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Row, Signals, Store, StoreError,
+    SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use deadpool_postgres::GenericClient;
@@ -818,6 +819,69 @@ impl Store for PgStore {
             self.signals.cancel(&p);
         }
         Ok(true)
+    }
+
+    fn delete_job(&self, id: &str) -> Result<Deleted, StoreError> {
+        let id = id.to_string();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(row) = locked_row(tx, &id, None).await? else {
+                    return Ok(Deleted::NotFound);
+                };
+                if let Some(s) = &row.job.sweep_id {
+                    return Ok(Deleted::InSweep(s.clone()));
+                }
+                if !row.job.status.is_final() {
+                    return Ok(Deleted::NotEnded(row.job.status));
+                }
+                tx.execute("DELETE FROM jobs WHERE id = $1", &[&id])
+                    .await
+                    .map_err(pg)?;
+                tx.notify("changed");
+                Ok(Deleted::Yes)
+            })
+        })
+    }
+
+    fn delete_sweep(&self, id: &str) -> Result<Deleted, StoreError> {
+        let id = id.to_string();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(r) = tx
+                    .query_opt("SELECT record FROM sweeps WHERE id = $1 FOR UPDATE", &[&id])
+                    .await
+                    .map_err(pg)?
+                else {
+                    return Ok(Deleted::NotFound);
+                };
+                let sweep: SweepRecord = decode(&id, r.get(0))?;
+                // Locked, so that no point is claimed between the check
+                // and the delete (a claim skips locked rows).
+                let rows = tx
+                    .query(
+                        "SELECT id, status FROM jobs WHERE sweep_id = $1 FOR UPDATE",
+                        &[&id],
+                    )
+                    .await
+                    .map_err(pg)?;
+                let statuses = rows
+                    .iter()
+                    .map(|r| status_of(r.get(0), r.get(1)))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let tally = SweepTally::of(statuses);
+                if tally.done < tally.total {
+                    return Ok(Deleted::NotEnded(tally.status(sweep.cancel_requested)));
+                }
+                tx.execute("DELETE FROM jobs WHERE sweep_id = $1", &[&id])
+                    .await
+                    .map_err(pg)?;
+                tx.execute("DELETE FROM sweeps WHERE id = $1", &[&id])
+                    .await
+                    .map_err(pg)?;
+                tx.notify("changed");
+                Ok(Deleted::Yes)
+            })
+        })
     }
 
     fn signals(&self) -> &Arc<Signals> {

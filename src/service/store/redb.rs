@@ -21,8 +21,8 @@
 //! a previous process left running (its owner is gone for sure).
 
 use super::{
-    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError,
-    SweepEntry,
+    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Row, Signals, Store,
+    StoreError, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
@@ -252,6 +252,24 @@ fn put_row(tx: &WriteTransaction, before: Option<JobStatus>, row: &Row) -> Resul
         bump(tx, now.as_str(), 1)?;
     }
     Ok(())
+}
+
+/// Removes a row, its result, its index entry and its count.
+fn remove_row(tx: &WriteTransaction, row: &Row) -> Result<(), StoreError> {
+    let id = row.job.id.as_str();
+    tx.open_table(JOBS)
+        .map_err(backend)?
+        .remove(id)
+        .map_err(backend)?;
+    tx.open_table(RESULTS)
+        .map_err(backend)?
+        .remove(id)
+        .map_err(backend)?;
+    tx.open_table(BY_STATUS)
+        .map_err(backend)?
+        .remove(index_key(row.job.status, id).as_str())
+        .map_err(backend)?;
+    bump(tx, row.job.status.as_str(), -1)
 }
 
 /// Ids of one status in id order, starting after `after`, at most `limit`.
@@ -651,6 +669,58 @@ impl Store for RedbStore {
         }
         self.signals.changed();
         Ok(true)
+    }
+
+    fn delete_job(&self, id: &str) -> Result<Deleted, StoreError> {
+        let key = id.to_string();
+        let d = self.write(move |tx| {
+            let Some(row) = get_row(tx, &key)? else {
+                return Ok(Deleted::NotFound);
+            };
+            if let Some(s) = &row.job.sweep_id {
+                return Ok(Deleted::InSweep(s.clone()));
+            }
+            if !row.job.status.is_final() {
+                return Ok(Deleted::NotEnded(row.job.status));
+            }
+            remove_row(tx, &row)?;
+            Ok(Deleted::Yes)
+        })?;
+        self.signals.changed();
+        Ok(d)
+    }
+
+    fn delete_sweep(&self, id: &str) -> Result<Deleted, StoreError> {
+        let key = id.to_string();
+        let d = self.write(move |tx| {
+            let sweep: SweepRecord = {
+                let t = tx.open_table(SWEEPS).map_err(backend)?;
+                let v = t.get(key.as_str()).map_err(backend)?;
+                match v {
+                    Some(v) => decode(&key, v.value())?,
+                    None => return Ok(Deleted::NotFound),
+                }
+            };
+            let mut rows = Vec::with_capacity(sweep.points.len());
+            for p in &sweep.points {
+                rows.extend(get_row(tx, &p.job_id)?);
+            }
+            let tally = SweepTally::of(rows.iter().map(|r| r.job.status));
+            if tally.done < tally.total {
+                return Ok(Deleted::NotEnded(tally.status(sweep.cancel_requested)));
+            }
+            for row in &rows {
+                remove_row(tx, row)?;
+            }
+            tx.open_table(SWEEPS)
+                .map_err(backend)?
+                .remove(key.as_str())
+                .map_err(backend)?;
+            bump(tx, "sweeps", -1)?;
+            Ok(Deleted::Yes)
+        })?;
+        self.signals.changed();
+        Ok(d)
     }
 
     fn signals(&self) -> &Arc<Signals> {
