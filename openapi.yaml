@@ -33,16 +33,17 @@ info:
     | status | code | when |
     |---|---|---|
     | 400 | `malformed_json` | the body is not syntactically valid JSON |
-    | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value |
+    | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value, or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters |
     | 401 | `unauthorized` | the service requires a bearer token and none or a wrong one was sent |
     | 404 | `not_found` | no such route, job or sweep |
     | 405 | `method_not_allowed` | the route exists but not with this method |
-    | 409 | `conflict` | the request conflicts with the resource's state (cancel after the end) |
+    | 409 | `conflict` | the request conflicts with the resource's state (cancel after the end; delete while queued or running, or of a sweep's point) |
     | 413 | `payload_too_large` | the body is above the service's size limit (1 MiB by default) |
     | 422 | `invalid_field` | a spec field is missing, has the wrong JSON type or broke a rule (range, combination); `field` names it |
     | 422 | `unknown_field` | the spec has a field the service does not know; `field` names it |
     | 422 | `too_many_points` | a sweep expands to more points than the service accepts (2000 by default) |
     | 422 | `too_costly` | a job's (or a sweep point's) estimated cost beads x steps_per_cycle x cycles is above the service's cap (`--max-cost`, 1e11 by default); `field` is `beads` (`base.beads` in a sweep) |
+    | 422 | `idempotency_mismatch` | the `Idempotency-Key` was sent before with another body; `field` is `Idempotency-Key` |
     | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
     | 503 | `unavailable` | the service cannot serve the request now: the store is unavailable (a shared PostgreSQL that is down or unreachable: answered within a few seconds, and the service recovers by itself once the database is back), or it is shutting down (a submission while it drains, with `Retry-After`) |
 
@@ -179,6 +180,8 @@ paths:
         run (e.g. the paper integrator with a step above its stability
         bound) is accepted: the job then fails with an `error.code` such as
         `step_above_bound`.
+      parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
         required: true
         content:
@@ -445,6 +448,8 @@ paths:
         one job per point. The answer is the new sweep, status `queued`, one
         row per point. An error names the sweep's field (`vary.sp`,
         `base.beads`, ...).
+      parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
         required: true
         content:
@@ -805,6 +810,21 @@ components:
       description: Sweep id, as returned by POST /v1/sweeps (opaque string).
       schema:
         type: string
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      required: false
+      description: |
+        Makes a retry safe: the same key with the same body (as JSON, its
+        whitespace aside) answers 202 with the resource the first request
+        created, as it stands, and creates nothing; the same key with
+        another body is 422 `idempotency_mismatch`. Keys are kept for at
+        least 24 hours, one set per route. At most 255 characters (400
+        `invalid_parameter` otherwise).
+      schema:
+        type: string
+        minLength: 1
+        maxLength: 255
   headers:
     JobLocation:
       description: Path of the new job, /v1/jobs/{id}.
@@ -823,7 +843,7 @@ components:
         minimum: 0
   responses:
     MalformedJson:
-      description: The body is not syntactically valid JSON (code `malformed_json`).
+      description: The body is not syntactically valid JSON (code `malformed_json`), or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters (code `invalid_parameter`).
       content:
         application/json:
           schema:
@@ -893,7 +913,7 @@ components:
           example:
             error: {code: payload_too_large, message: 'request body is too large'}
     InvalidSpec:
-      description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`), or the job's estimated cost is above the service's cap (`too_costly`, field `beads`); `field` is its dotted path.
+      description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`), or the job's estimated cost is above the service's cap (`too_costly`, field `beads`); `field` is its dotted path. Or the `Idempotency-Key` was sent before with another body (`idempotency_mismatch`, field `Idempotency-Key`).
       content:
         application/json:
           schema:
@@ -908,6 +928,9 @@ components:
             too_costly:
               value:
                 error: {code: too_costly, message: 'the estimated cost beads x steps_per_cycle x cycles = 2000 x 1000000 x 400 = 8e11 bead-steps is above the service''s cap of 1e11 (--max-cost); lower beads, steps_per_cycle or cycles', field: beads}
+            idempotency_mismatch:
+              value:
+                error: {code: idempotency_mismatch, message: 'Idempotency-Key retry-1 was used with another body; send the same body to get the same resource, or a new key for a new submission', field: Idempotency-Key}
     InvalidSweep:
       description: |
         A base or vary field broke a rule (`invalid_field`), is not known
@@ -915,6 +938,8 @@ components:
         service accepts (`too_many_points`), or a point's estimated cost is
         above the service's cap (`too_costly`, field `base.beads`). `field`
         is the dotted path, e.g. `base.drive.amplitude` or `vary.sp.steps`.
+        Or the `Idempotency-Key` was sent before with another body
+        (`idempotency_mismatch`, field `Idempotency-Key`).
       content:
         application/json:
           schema:
@@ -984,6 +1009,7 @@ components:
                 - unknown_field
                 - too_many_points
                 - too_costly
+                - idempotency_mismatch
                 - queue_full
                 - unavailable
             message:

@@ -552,6 +552,45 @@ async fn responses_of_every_operation_match_the_contract() {
         s == 200 && m.contains("filament_jobs{status=\"succeeded\"} 3"),
         "{m}"
     );
+    // A keyed retry, its mismatch and a bad key (no job is created: the
+    // 202 answers with the first job, which is `id`'s kind of small job).
+    let mut keyed = Vec::new();
+    for body in [
+        spec.clone(),
+        spec.clone(),
+        json!({"drive": {"kind": "heave", "amplitude": 0.2}, "sp": 4.0}),
+    ] {
+        let (s, v, _) = h
+            .call_with(
+                "POST",
+                "/v1/jobs",
+                "/v1/jobs",
+                Some(body),
+                &[("Idempotency-Key", "k1")],
+            )
+            .await;
+        keyed.push((s, v["id"].clone()));
+    }
+    assert_eq!(keyed[0].0, 202);
+    assert_eq!(keyed[1], keyed[0], "the same key and body");
+    assert_eq!(keyed[2].0, 422, "another body");
+    let long_key = "k".repeat(300);
+    let (s, _, _) = h
+        .call_with(
+            "POST",
+            "/v1/sweeps",
+            "/v1/sweeps",
+            Some(json!({})),
+            &[("Idempotency-Key", &long_key)],
+        )
+        .await;
+    assert_eq!(s, 422, "the body is checked first");
+    let kid = keyed[0].1.as_str().expect("id").to_string();
+    h.wait_job(&kid).await;
+    let (s, _, _) = h
+        .call("DELETE", &format!("/v1/jobs/{kid}"), "/v1/jobs/{id}", None)
+        .await;
+    assert_eq!(s, 204);
     // Deletes last: the metrics above count what they remove.
     let point = sw["rows"][0]["job_id"].as_str().expect("point").to_string();
     let (s, _, _) = h

@@ -12,13 +12,17 @@
 //! sweeps list newest first, paged, with their derived status counted by
 //! the store and filtered by it; deletes take only ended jobs and sweeps
 //! (a sweep with its points, a sweep's point never alone) and leave the
-//! counts, lists and queue as if they had never been.
+//! counts, lists and queue as if they had never been; a keyed submission
+//! creates once per key until the key expires, and a full queue stores no
+//! key.
 
 #[path = "support/pg.rs"]
 mod pg;
 
 use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, SweepRecord};
-use filament::service::store::{Created, Deleted, PgStore, RedbStore, Store, SweepEntry};
+use filament::service::store::{
+    Created, Deleted, Keyed, PgStore, RedbStore, Store, Submitted, SweepEntry, IDEMPOTENCY_TTL,
+};
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -493,6 +497,89 @@ fn deletes_take_only_what_has_ended() {
             .expect("finish"));
         assert_eq!(s.delete_job(&running.job.id).expect("delete"), Deleted::Yes);
         assert!(s.list_jobs(None, None, 100).expect("list").is_empty());
+    });
+}
+
+#[test]
+fn keyed_submissions_create_once_per_key_until_it_expires() {
+    both("keyed", |s| {
+        let keyed = |key: &str, hash: &str, js: &[JobRecord]| Keyed {
+            key: key.to_string(),
+            body_hash: hash.to_string(),
+            resource_id: js[0].id.clone(),
+        };
+        let a = jobs(1, None);
+        let ka = keyed("jobs:k1", "h1", &a);
+        assert_eq!(
+            s.create_keyed(&ka, IDEMPOTENCY_TTL, None, &a, 100)
+                .expect("create"),
+            Submitted::New(Created::Yes)
+        );
+        let b = jobs(1, None);
+        let kb = keyed("jobs:k1", "h2", &b);
+        assert_eq!(
+            s.create_keyed(&kb, IDEMPOTENCY_TTL, None, &b, 100)
+                .expect("again"),
+            Submitted::Existing(ka.clone()),
+            "the first submission's id and hash"
+        );
+        assert_eq!(s.get_job(&b[0].id).expect("get"), None, "nothing created");
+        let other = keyed("sweeps:k1", "h1", &b);
+        assert_eq!(
+            s.create_keyed(&other, IDEMPOTENCY_TTL, None, &b, 100)
+                .expect("other scope"),
+            Submitted::New(Created::Yes)
+        );
+
+        // Expired: the key names the new submission from then on.
+        std::thread::sleep(Duration::from_millis(120));
+        let c = jobs(1, None);
+        let kc = keyed("jobs:k1", "h3", &c);
+        let short = Duration::from_millis(50);
+        assert_eq!(
+            s.create_keyed(&kc, short, None, &c, 100).expect("expired"),
+            Submitted::New(Created::Yes)
+        );
+        assert_eq!(
+            s.create_keyed(&kb, IDEMPOTENCY_TTL, None, &b, 100)
+                .expect("after"),
+            Submitted::Existing(kc)
+        );
+
+        // A full queue stores neither the jobs nor the key.
+        let queued = s.counts().expect("counts").get(JobStatus::Queued) as usize;
+        let d = jobs(2, None);
+        let kd = keyed("jobs:k2", "h4", &d);
+        assert_eq!(
+            s.create_keyed(&kd, IDEMPOTENCY_TTL, None, &d, queued + 1)
+                .expect("full"),
+            Submitted::New(Created::QueueFull {
+                queued: queued as u64
+            })
+        );
+        assert_eq!(
+            s.create_keyed(&kd, IDEMPOTENCY_TTL, None, &d, 100)
+                .expect("room"),
+            Submitted::New(Created::Yes)
+        );
+        let sw = jobs(2, Some("swp-k"));
+        let ks = keyed("sweeps:k3", "h5", &sw);
+        let ks = Keyed {
+            resource_id: "swp-k".into(),
+            ..ks
+        };
+        assert_eq!(
+            s.create_keyed(
+                &ks,
+                IDEMPOTENCY_TTL,
+                Some(&sweep_of("swp-k", &sw)),
+                &sw,
+                100
+            )
+            .expect("sweep"),
+            Submitted::New(Created::Yes)
+        );
+        assert!(s.get_sweep("swp-k").expect("get").is_some());
     });
 }
 

@@ -46,6 +46,20 @@ impl ApiError {
         ApiError::new(StatusCode::BAD_REQUEST, "invalid_parameter", message).with_field(name)
     }
 
+    /// An `Idempotency-Key` sent again with another body: the key names
+    /// the first submission, so this one cannot be answered with it.
+    pub fn idempotency_mismatch(key: &str) -> Self {
+        ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "idempotency_mismatch",
+            format!(
+                "Idempotency-Key {key} was used with another body; send the same body to get \
+                 the same resource, or a new key for a new submission"
+            ),
+        )
+        .with_field("Idempotency-Key")
+    }
+
     pub fn conflict(message: impl Into<String>) -> Self {
         ApiError::new(StatusCode::CONFLICT, "conflict", message)
     }

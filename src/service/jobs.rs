@@ -15,7 +15,9 @@ use crate::service::error::ApiError;
 use crate::service::model::{
     new_id, now_rfc3339, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally,
 };
-use crate::service::store::{Created, Deleted, Store, StoreError, SweepEntry};
+use crate::service::store::{
+    Created, Deleted, Keyed, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
+};
 use crate::service::sweep::{expand, SweepInput};
 use crate::service::worker::Workers;
 use crate::sim::model::DriveInput;
@@ -97,6 +99,13 @@ pub struct Service {
     draining: AtomicBool,
     cycles_total: Arc<AtomicU64>,
     pub limits: Limits,
+}
+
+/// A submission's `Idempotency-Key` and the hash of its body.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Idempotency {
+    pub key: String,
+    pub body_hash: String,
 }
 
 /// A sweep with its points' current state.
@@ -200,25 +209,69 @@ impl Service {
         self.workers.release_all()
     }
 
-    /// Validates, stores and queues a job.
-    pub fn submit(self: &Arc<Self>, spec: SpecInput) -> Result<JobRecord, ApiError> {
+    /// Stores a submission, under its key when it has one: None when it
+    /// was created, the id of the key's earlier submission when the key
+    /// was sent before with the same body.
+    fn store_submission(
+        &self,
+        scope: &str,
+        idem: Option<&Idempotency>,
+        resource_id: &str,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+    ) -> Result<Option<String>, ApiError> {
+        let max = self.limits.max_queue;
+        let created = match idem {
+            None => self.store.create(sweep, jobs, max)?,
+            Some(i) => {
+                let keyed = Keyed {
+                    key: format!("{scope}:{}", i.key),
+                    body_hash: i.body_hash.clone(),
+                    resource_id: resource_id.to_string(),
+                };
+                match self
+                    .store
+                    .create_keyed(&keyed, IDEMPOTENCY_TTL, sweep, jobs, max)?
+                {
+                    Submitted::New(c) => c,
+                    Submitted::Existing(k) if k.body_hash == i.body_hash => {
+                        return Ok(Some(k.resource_id))
+                    }
+                    Submitted::Existing(_) => return Err(ApiError::idempotency_mismatch(&i.key)),
+                }
+            }
+        };
+        match created {
+            Created::Yes => Ok(None),
+            Created::QueueFull { queued } => Err(queue_full(queued, max)),
+        }
+    }
+
+    /// Validates, stores and queues a job; with a key sent before with the
+    /// same body, the job that submission created, as it stands.
+    pub fn submit(
+        self: &Arc<Self>,
+        spec: SpecInput,
+        idem: Option<&Idempotency>,
+    ) -> Result<JobRecord, ApiError> {
         let scene = Scene::from_input(&spec)?;
         self.limits.check(&scene, "")?;
         self.check_intake()?;
         let rec = JobRecord::new(spec, scene.cycles, None);
-        match self
-            .store
-            .create(None, std::slice::from_ref(&rec), self.limits.max_queue)?
-        {
-            Created::Yes => {
+        match self.store_submission("jobs", idem, &rec.id, None, std::slice::from_ref(&rec))? {
+            None => {
                 tracing::info!(job = %rec.id, "job queued");
                 Ok(rec)
             }
-            Created::QueueFull { queued } => Err(queue_full(queued, self.limits.max_queue)),
+            Some(id) => self.job(&id),
         }
     }
     /// Validates, stores and queues every point of a sweep.
-    pub fn submit_sweep(self: &Arc<Self>, input: SweepInput) -> Result<SweepView, ApiError> {
+    pub fn submit_sweep(
+        self: &Arc<Self>,
+        input: SweepInput,
+        idem: Option<&Idempotency>,
+    ) -> Result<SweepView, ApiError> {
         let points = expand(&input, self.limits.max_sweep_points).map_err(|e| {
             let too_many = e.field == "vary" && e.message.contains("points");
             let mut a = ApiError::from(e);
@@ -266,15 +319,12 @@ impl Service {
                 .collect(),
             cancel_requested: false,
         };
-        match self
-            .store
-            .create(Some(&record), &jobs, self.limits.max_queue)?
-        {
-            Created::Yes => {
+        match self.store_submission("sweeps", idem, &record.id, Some(&record), &jobs)? {
+            None => {
                 tracing::info!(sweep = %record.id, points = jobs.len(), "sweep queued");
                 Ok(SweepView { record, jobs })
             }
-            Created::QueueFull { queued } => Err(queue_full(queued, self.limits.max_queue)),
+            Some(id) => self.sweep(&id),
         }
     }
 

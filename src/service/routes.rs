@@ -2,7 +2,7 @@
 //! blocking thread (it touches the store), serialise the answer.
 
 use crate::service::error::ApiError;
-use crate::service::jobs::{Service, SweepView};
+use crate::service::jobs::{Idempotency, Service, SweepView};
 use crate::service::model::{JobRecord, JobStatus};
 use crate::service::sweep::SweepInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
@@ -15,6 +15,7 @@ use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::{json, Value};
+use sha2::Digest;
 use std::collections::HashMap;
 use std::convert::Infallible;
 use std::sync::Arc;
@@ -40,11 +41,9 @@ async fn blocking<T: Send + 'static>(
         })?
 }
 
-/// A JSON body, with every failure (too large, not JSON, wrong shape) as ApiError.
-fn parse_body<T: serde::de::DeserializeOwned>(
-    body: Result<Bytes, BytesRejection>,
-) -> Result<T, ApiError> {
-    let bytes = body.map_err(|r| {
+/// The body's bytes, with every failure (too large, unreadable) as ApiError.
+fn body_bytes(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
+    body.map_err(|r| {
         if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
             ApiError::new(
                 StatusCode::PAYLOAD_TOO_LARGE,
@@ -54,8 +53,41 @@ fn parse_body<T: serde::de::DeserializeOwned>(
         } else {
             ApiError::new(StatusCode::BAD_REQUEST, "malformed_json", r.body_text())
         }
-    })?;
-    crate::sim::model::parse_json(&bytes).map_err(|e| ApiError::from_json(&e))
+    })
+}
+
+/// A JSON body, with every failure (too large, not JSON, wrong shape) as ApiError.
+fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    crate::sim::model::parse_json(bytes).map_err(|e| ApiError::from_json(&e))
+}
+
+/// Most bytes of an `Idempotency-Key`.
+const MAX_KEY_LEN: usize = 255;
+
+/// The request's `Idempotency-Key`, if any, with the hash of its (valid
+/// JSON) body: the hash of the JSON value, so that the same body sent with
+/// other whitespace is the same body.
+fn idempotency(headers: &HeaderMap, body: &[u8]) -> Result<Option<Idempotency>, ApiError> {
+    let Some(v) = headers.get("idempotency-key") else {
+        return Ok(None);
+    };
+    let key = v
+        .to_str()
+        .ok()
+        .filter(|k| !k.is_empty() && k.len() <= MAX_KEY_LEN)
+        .ok_or_else(|| {
+            ApiError::bad_parameter(
+                "Idempotency-Key",
+                format!("must be 1 to {MAX_KEY_LEN} visible ASCII characters"),
+            )
+        })?;
+    let value: Value = parse_json(body)?;
+    let canonical = serde_json::to_vec(&value).unwrap_or_default();
+    let digest = sha2::Sha256::digest(&canonical);
+    Ok(Some(Idempotency {
+        key: key.to_string(),
+        body_hash: digest.iter().map(|b| format!("{b:02x}")).collect(),
+    }))
 }
 
 fn created(location: String, body: Value) -> Response {
@@ -94,10 +126,13 @@ pub async fn metrics(
 
 pub async fn jobs_create(
     State(svc): State<AppState>,
+    headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
-    let spec: SpecInput = parse_body(body)?;
-    let rec = blocking(&svc, move |s| s.submit(spec)).await?;
+    let bytes = body_bytes(body)?;
+    let spec: SpecInput = parse_json(&bytes)?;
+    let idem = idempotency(&headers, &bytes)?;
+    let rec = blocking(&svc, move |s| s.submit(spec, idem.as_ref())).await?;
     Ok(created(format!("/v1/jobs/{}", rec.id), job_json(&rec)))
 }
 
@@ -283,10 +318,13 @@ pub async fn jobs_events(
 
 pub async fn sweeps_create(
     State(svc): State<AppState>,
+    headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
-    let input: SweepInput = parse_body(body)?;
-    let view = blocking(&svc, move |s| s.submit_sweep(input)).await?;
+    let bytes = body_bytes(body)?;
+    let input: SweepInput = parse_json(&bytes)?;
+    let idem = idempotency(&headers, &bytes)?;
+    let view = blocking(&svc, move |s| s.submit_sweep(input, idem.as_ref())).await?;
     Ok(created(
         format!("/v1/sweeps/{}", view.record.id),
         sweep_json(&view),

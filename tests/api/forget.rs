@@ -6,7 +6,10 @@
 //! ended job or sweep is 204 and it is gone (404 after, gone from the
 //! lists, a sweep's points with it); 409 `conflict` while it is queued or
 //! running, saying to cancel first; 409 for a sweep's point, saying to
-//! delete the sweep; 404 for an unknown id.
+//! delete the sweep; 404 for an unknown id. An `Idempotency-Key` sent
+//! again with the same body (whitespace aside) answers 202 with the same
+//! job or sweep and creates nothing; with another body 422
+//! `idempotency_mismatch`; a key per route.
 
 use crate::helpers::*;
 use serde_json::{json, Value};
@@ -277,4 +280,102 @@ fn ended_jobs_and_sweeps_are_deleted_running_ones_refused() {
     wait_for_job(&server, &running, DEADLINE);
     let r = server.request("DELETE", &format!("/v1/jobs/{running}"), &[], None);
     check_eq("DELETE of the cancelled job", r.status, 204);
+}
+
+fn keyed_post(server: &Server, path: &str, key: &str, body: &str) -> Response {
+    server.request(
+        "POST",
+        path,
+        &[
+            ("Idempotency-Key", key),
+            ("Content-Type", "application/json"),
+        ],
+        Some(body.as_bytes()),
+    )
+}
+
+fn count(server: &Server, list: &str) -> usize {
+    let v = server.get(&format!("/v1/{list}?page_size=1000")).json();
+    v[list].as_array().map_or(0, Vec::len)
+}
+
+#[test]
+fn an_idempotency_key_returns_the_same_resource() {
+    let dir = TempDir::new("idempotency");
+    let server = spawn_server(dir.path(), &[]);
+    let first = keyed_post(&server, "/v1/jobs", "retry-1", SMALL);
+    let id = created_id(&first, "jobs");
+    let spaced = SMALL.replace(", ", " ,  ");
+    for (what, body) in [
+        ("the same body", SMALL),
+        ("the same body, respaced", &spaced),
+    ] {
+        let again = keyed_post(&server, "/v1/jobs", "retry-1", body);
+        check_eq(&format!("status of a retry with {what}"), again.status, 202);
+        check_eq(
+            &format!("id of a retry with {what}"),
+            again.json()["id"].as_str(),
+            Some(id.as_str()),
+        );
+        check_eq(
+            &format!("Location of a retry with {what}"),
+            again.header("location"),
+            first.header("location"),
+        );
+    }
+    check_eq(
+        "jobs after three keyed submissions",
+        count(&server, "jobs"),
+        1,
+    );
+    let other = SMALL.replace("\"sp\": 4.0", "\"sp\": 5.0");
+    let r = keyed_post(&server, "/v1/jobs", "retry-1", &other);
+    check_error(&r, 422, "idempotency_mismatch", Some("Idempotency-Key"));
+    check_eq("jobs after a mismatched retry", count(&server, "jobs"), 1);
+    let second = created_id(&keyed_post(&server, "/v1/jobs", "retry-2", SMALL), "jobs");
+    check(
+        second != id,
+        "a new key makes a new job",
+        &second,
+        "another id",
+    );
+    let unkeyed = created_id(&server.post("/v1/jobs", SMALL), "jobs");
+    check(
+        unkeyed != id,
+        "no key makes a new job",
+        &unkeyed,
+        "another id",
+    );
+    check_eq("jobs in the end", count(&server, "jobs"), 3);
+
+    let sweep = sweep_of(SMALL);
+    let s1 = created_id(
+        &keyed_post(&server, "/v1/sweeps", "retry-1", &sweep),
+        "sweeps",
+    );
+    let again = keyed_post(&server, "/v1/sweeps", "retry-1", &sweep);
+    check_eq("status of a sweep retry", again.status, 202);
+    check_eq(
+        "id of a sweep retry",
+        again.json()["id"].as_str(),
+        Some(s1.as_str()),
+    );
+    check_eq("sweeps after a keyed retry", count(&server, "sweeps"), 1);
+    check_eq(
+        "jobs with the sweep's two points",
+        count(&server, "jobs"),
+        5,
+    );
+    let r = keyed_post(
+        &server,
+        "/v1/sweeps",
+        "retry-1",
+        &sweep_of(crate::cancel::LONG),
+    );
+    check_error(&r, 422, "idempotency_mismatch", Some("Idempotency-Key"));
+
+    let long_key = "k".repeat(256);
+    let r = keyed_post(&server, "/v1/jobs", &long_key, SMALL);
+    check_error(&r, 400, "invalid_parameter", Some("Idempotency-Key"));
+    check_eq("jobs after a refused key", count(&server, "jobs"), 5);
 }

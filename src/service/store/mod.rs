@@ -80,6 +80,30 @@ pub enum Created {
     },
 }
 
+/// How long an `Idempotency-Key` is remembered, at least.
+pub const IDEMPOTENCY_TTL: Duration = Duration::from_secs(24 * 3600);
+
+/// A submission under an `Idempotency-Key`, as the store keeps it.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Keyed {
+    /// The route's scope and the client's key (`jobs:KEY`, `sweeps:KEY`),
+    /// so that one key on both routes names two submissions.
+    pub key: String,
+    /// SHA-256 (hex) of the body's JSON value.
+    pub body_hash: String,
+    /// The job or sweep the submission created.
+    pub resource_id: String,
+}
+
+/// The outcome of a keyed submission.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Submitted {
+    /// The key was new (or expired): as [`Store::create`] answers.
+    New(Created),
+    /// The key is stored: nothing was created; this is what it names.
+    Existing(Keyed),
+}
+
 /// The outcome of a cancel request on one job.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cancelled {
@@ -140,6 +164,20 @@ pub trait Store: Send + Sync {
         jobs: &[JobRecord],
         max_queue: usize,
     ) -> Result<Created, StoreError>;
+    /// [`Store::create`] under an idempotency key, in the same
+    /// transaction: when `keyed.key` is stored and younger than `ttl`,
+    /// nothing is created and the stored entry is returned; otherwise the
+    /// jobs are created and the key stored with them (not when the queue
+    /// is full). Keys older than `ttl` are removed on the way (lazily: no
+    /// timer is needed, and a key is never dropped before `ttl`).
+    fn create_keyed(
+        &self,
+        keyed: &Keyed,
+        ttl: Duration,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Submitted, StoreError>;
     fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError>;
     /// The jobs of these ids, in that order (missing ones left out).
     fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError>;

@@ -28,8 +28,8 @@
 //! on it.
 
 use super::{
-    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Row, Signals, Store, StoreError,
-    SweepEntry,
+    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, Row, Signals, Store,
+    StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use deadpool_postgres::GenericClient;
@@ -68,6 +68,16 @@ pub const MIGRATIONS: &[(i32, &str)] = &[
     ),
     // Listing sweeps counts each one's points by status.
     (2, "CREATE INDEX jobs_sweep_id ON jobs (sweep_id, status);"),
+    (
+        3,
+        "CREATE TABLE idempotency_keys (
+        key text PRIMARY KEY,
+        body_hash text NOT NULL,
+        resource_id text NOT NULL,
+        created_ms bigint NOT NULL
+    );
+    CREATE INDEX idempotency_keys_created ON idempotency_keys (created_ms);",
+    ),
 ];
 
 /// Sweeps newest first before $1 (empty: from the newest), with their
@@ -475,6 +485,72 @@ async fn cancel_in(c: &Tx<'_>, id: &str) -> Result<Option<Cancelled>, StoreError
     }))
 }
 
+/// A sweep (id, record) and jobs (id, sweep id, row) encoded for insertion.
+type Encoded = (
+    Option<(String, Vec<u8>)>,
+    Vec<(String, Option<String>, Vec<u8>)>,
+);
+
+fn encode_create(sweep: Option<&SweepRecord>, jobs: &[JobRecord]) -> Result<Encoded, StoreError> {
+    let sweep = sweep
+        .map(|s| encode(s).map(|b| (s.id.clone(), b)))
+        .transpose()?;
+    let rows = jobs
+        .iter()
+        .map(|j| {
+            let row = Row::new(j.clone());
+            encode(&row).map(|b| (j.id.clone(), j.sweep_id.clone(), b))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((sweep, rows))
+}
+
+/// Inserts a sweep and its jobs, queued, unless the queue would exceed
+/// `max_queue`.
+async fn create_in(
+    tx: &Tx<'_>,
+    sweep: Option<&(String, Vec<u8>)>,
+    rows: &[(String, Option<String>, Vec<u8>)],
+    max_queue: usize,
+) -> Result<Created, StoreError> {
+    // Not serialised across submissions (that would make every
+    // submission wait for the one before it to commit): the
+    // limit can be passed by at most the submissions that
+    // commit at the same instant.
+    let queued: i64 = tx
+        .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
+        .await
+        .map_err(pg)?
+        .get(0);
+    if queued as u64 + rows.len() as u64 > max_queue as u64 {
+        return Ok(Created::QueueFull {
+            queued: queued as u64,
+        });
+    }
+    let insert = tx
+        .prepare_cached(
+            "INSERT INTO jobs (id, status, sweep_id, row_json) \
+             VALUES ($1, 'queued', $2, $3)",
+        )
+        .await
+        .map_err(pg)?;
+    for (id, sweep_id, bytes) in rows {
+        tx.execute(&insert, &[id, sweep_id, bytes])
+            .await
+            .map_err(pg)?;
+    }
+    if let Some((id, bytes)) = sweep {
+        tx.execute(
+            "INSERT INTO sweeps (id, record) VALUES ($1, $2)",
+            &[id, bytes],
+        )
+        .await
+        .map_err(pg)?;
+    }
+    tx.notify("work");
+    Ok(Created::Yes)
+}
+
 fn status_of(key: &str, s: &str) -> Result<JobStatus, StoreError> {
     JobStatus::parse(s).ok_or_else(|| StoreError::Corrupt {
         key: key.to_string(),
@@ -489,54 +565,62 @@ impl Store for PgStore {
         jobs: &[JobRecord],
         max_queue: usize,
     ) -> Result<Created, StoreError> {
-        let sweep = sweep
-            .map(|s| encode(s).map(|b| (s.id.clone(), b)))
-            .transpose()?;
-        let rows = jobs
-            .iter()
-            .map(|j| {
-                let row = Row::new(j.clone());
-                encode(&row).map(|b| (j.id.clone(), j.sweep_id.clone(), b))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let (sweep, rows) = encode_create(sweep, jobs)?;
+        self.tx(move |tx| {
+            Box::pin(async move { create_in(tx, sweep.as_ref(), &rows, max_queue).await })
+        })
+    }
+
+    fn create_keyed(
+        &self,
+        keyed: &Keyed,
+        ttl: Duration,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Submitted, StoreError> {
+        let (sweep, rows) = encode_create(sweep, jobs)?;
+        let keyed = keyed.clone();
+        let ttl_ms = ttl.as_millis().min(i64::MAX as u128) as i64;
         self.tx(move |tx| {
             Box::pin(async move {
-                // Not serialised across submissions (that would make every
-                // submission wait for the one before it to commit): the
-                // limit can be passed by at most the submissions that
-                // commit at the same instant.
-                let queued: i64 = tx
-                    .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
-                    .await
-                    .map_err(pg)?
-                    .get(0);
-                if queued as u64 + rows.len() as u64 > max_queue as u64 {
-                    return Ok(Created::QueueFull {
-                        queued: queued as u64,
-                    });
-                }
-                let insert = tx
-                    .prepare_cached(
-                        "INSERT INTO jobs (id, status, sweep_id, row_json) \
-                         VALUES ($1, 'queued', $2, $3)",
+                let expire =
+                    format!("DELETE FROM idempotency_keys WHERE created_ms < {NOW_MS} - $1");
+                tx.execute(expire.as_str(), &[&ttl_ms]).await.map_err(pg)?;
+                // A concurrent submission with the same key waits here for
+                // the other to commit, then finds its key.
+                let insert = format!(
+                    "INSERT INTO idempotency_keys (key, body_hash, resource_id, created_ms) \
+                     VALUES ($1, $2, $3, {NOW_MS}) ON CONFLICT (key) DO NOTHING"
+                );
+                let n = tx
+                    .execute(
+                        insert.as_str(),
+                        &[&keyed.key, &keyed.body_hash, &keyed.resource_id],
                     )
                     .await
                     .map_err(pg)?;
-                for (id, sweep_id, bytes) in &rows {
-                    tx.execute(&insert, &[id, sweep_id, bytes])
+                if n == 0 {
+                    let r = tx
+                        .query_one(
+                            "SELECT body_hash, resource_id FROM idempotency_keys WHERE key = $1",
+                            &[&keyed.key],
+                        )
+                        .await
+                        .map_err(pg)?;
+                    return Ok(Submitted::Existing(Keyed {
+                        key: keyed.key,
+                        body_hash: r.get(0),
+                        resource_id: r.get(1),
+                    }));
+                }
+                let created = create_in(tx, sweep.as_ref(), &rows, max_queue).await?;
+                if created != Created::Yes {
+                    tx.execute("DELETE FROM idempotency_keys WHERE key = $1", &[&keyed.key])
                         .await
                         .map_err(pg)?;
                 }
-                if let Some((id, bytes)) = &sweep {
-                    tx.execute(
-                        "INSERT INTO sweeps (id, record) VALUES ($1, $2)",
-                        &[id, bytes],
-                    )
-                    .await
-                    .map_err(pg)?;
-                }
-                tx.notify("work");
-                Ok(Created::Yes)
+                Ok(Submitted::New(created))
             })
         })
     }

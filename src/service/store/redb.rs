@@ -21,8 +21,8 @@
 //! a previous process left running (its owner is gone for sure).
 
 use super::{
-    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Row, Signals, Store,
-    StoreError, SweepEntry,
+    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, Row, Signals, Store,
+    StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
@@ -36,6 +36,24 @@ const RESULTS: TableDefinition<&str, &[u8]> = TableDefinition::new("results");
 const SWEEPS: TableDefinition<&str, &[u8]> = TableDefinition::new("sweeps");
 const BY_STATUS: TableDefinition<&str, ()> = TableDefinition::new("by_status");
 const COUNTS: TableDefinition<&str, u64> = TableDefinition::new("counts");
+/// Idempotency keys: key -> [`StoredKey`].
+const IDEM: TableDefinition<&str, &[u8]> = TableDefinition::new("idempotency");
+/// "created_ms (20 digits)/key" -> (): the keys by age, to expire them.
+const IDEM_BY_TIME: TableDefinition<&str, ()> = TableDefinition::new("idempotency_by_time");
+
+/// Most expired keys removed by one keyed submission (bounds its work;
+/// every submission removes some, so they cannot pile up).
+const EXPIRE_BATCH: usize = 64;
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct StoredKey {
+    keyed: Keyed,
+    created_ms: u64,
+}
+
+fn time_key(ms: u64, key: &str) -> String {
+    format!("{ms:020}/{key}")
+}
 
 /// Most writes in one group commit (bounds one transaction's size).
 const MAX_BATCH: usize = 512;
@@ -96,6 +114,8 @@ impl RedbStore {
             tx.open_table(SWEEPS).map_err(backend)?;
             tx.open_table(BY_STATUS).map_err(backend)?;
             tx.open_table(COUNTS).map_err(backend)?;
+            tx.open_table(IDEM).map_err(backend)?;
+            tx.open_table(IDEM_BY_TIME).map_err(backend)?;
             recover(&tx)?;
         }
         tx.commit().map_err(backend)?;
@@ -254,6 +274,56 @@ fn put_row(tx: &WriteTransaction, before: Option<JobStatus>, row: &Row) -> Resul
     Ok(())
 }
 
+/// A sweep's record (encoded) and jobs, stored queued in `tx` unless the
+/// queue would exceed `max_queue`.
+fn create_in(
+    tx: &WriteTransaction,
+    sweep: Option<&(String, Vec<u8>)>,
+    jobs: Vec<JobRecord>,
+    max_queue: usize,
+) -> Result<Created, StoreError> {
+    let queued = {
+        let t = tx.open_table(COUNTS).map_err(backend)?;
+        let v = t.get(JobStatus::Queued.as_str()).map_err(backend)?;
+        v.map_or(0, |v| v.value())
+    };
+    if queued + jobs.len() as u64 > max_queue as u64 {
+        return Ok(Created::QueueFull { queued });
+    }
+    for job in jobs {
+        put_row(tx, None, &Row::new(job))?;
+    }
+    if let Some((id, bytes)) = sweep {
+        let mut t = tx.open_table(SWEEPS).map_err(backend)?;
+        t.insert(id.as_str(), bytes.as_slice()).map_err(backend)?;
+        drop(t);
+        bump(tx, "sweeps", 1)?;
+    }
+    Ok(Created::Yes)
+}
+
+/// Removes up to [`EXPIRE_BATCH`] keys created before `cutoff_ms`.
+fn expire_keys(tx: &WriteTransaction, cutoff_ms: u64) -> Result<(), StoreError> {
+    let old: Vec<String> = {
+        let t = tx.open_table(IDEM_BY_TIME).map_err(backend)?;
+        let hi = time_key(cutoff_ms, "");
+        let mut out = Vec::new();
+        for item in t.range(..hi.as_str()).map_err(backend)?.take(EXPIRE_BATCH) {
+            out.push(item.map_err(backend)?.0.value().to_string());
+        }
+        out
+    };
+    let mut by_time = tx.open_table(IDEM_BY_TIME).map_err(backend)?;
+    let mut keys = tx.open_table(IDEM).map_err(backend)?;
+    for tk in old {
+        by_time.remove(tk.as_str()).map_err(backend)?;
+        if let Some((_, key)) = tk.split_once('/') {
+            keys.remove(key).map_err(backend)?;
+        }
+    }
+    Ok(())
+}
+
 /// Removes a row, its result, its index entry and its count.
 fn remove_row(tx: &WriteTransaction, row: &Row) -> Result<(), StoreError> {
     let id = row.job.id.as_str();
@@ -343,36 +413,68 @@ impl Store for RedbStore {
             .transpose()
             .map_err(backend)?;
         let jobs = jobs.to_vec();
-        let created = self.write(move |tx| {
-            let queued = {
-                let t = tx.open_table(COUNTS).map_err(backend)?;
-                let v = t.get(JobStatus::Queued.as_str()).map_err(backend)?;
-                v.map_or(0, |v| v.value())
-            };
-            if queued + jobs.len() as u64 > max_queue as u64 {
-                return Ok(Created::QueueFull { queued });
-            }
-            for job in jobs {
-                let row = Row {
-                    job,
-                    owner: None,
-                    attempt: 0,
-                    lease_until_ms: 0,
-                };
-                put_row(tx, None, &row)?;
-            }
-            if let Some((id, bytes)) = &sweep_bytes {
-                let mut t = tx.open_table(SWEEPS).map_err(backend)?;
-                t.insert(id.as_str(), bytes.as_slice()).map_err(backend)?;
-                drop(t);
-                bump(tx, "sweeps", 1)?;
-            }
-            Ok(Created::Yes)
-        })?;
+        let created = self.write(move |tx| create_in(tx, sweep_bytes.as_ref(), jobs, max_queue))?;
         if created == Created::Yes {
             self.signals.work();
         }
         Ok(created)
+    }
+
+    fn create_keyed(
+        &self,
+        keyed: &Keyed,
+        ttl: Duration,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Submitted, StoreError> {
+        let sweep_bytes = sweep
+            .map(|s| serde_json::to_vec(s).map(|b| (s.id.clone(), b)))
+            .transpose()
+            .map_err(backend)?;
+        let jobs = jobs.to_vec();
+        let keyed = keyed.clone();
+        let out = self.write(move |tx| {
+            let now = now_ms();
+            let cutoff = now.saturating_sub(ttl.as_millis() as u64);
+            expire_keys(tx, cutoff)?;
+            let found: Option<StoredKey> = {
+                let t = tx.open_table(IDEM).map_err(backend)?;
+                let v = t.get(keyed.key.as_str()).map_err(backend)?;
+                v.map(|v| decode(&keyed.key, v.value())).transpose()?
+            };
+            match found {
+                Some(k) if k.created_ms >= cutoff => return Ok(Submitted::Existing(k.keyed)),
+                Some(k) => {
+                    tx.open_table(IDEM_BY_TIME)
+                        .map_err(backend)?
+                        .remove(time_key(k.created_ms, &k.keyed.key).as_str())
+                        .map_err(backend)?;
+                }
+                None => {}
+            }
+            let created = create_in(tx, sweep_bytes.as_ref(), jobs, max_queue)?;
+            if created == Created::Yes {
+                let stored = StoredKey {
+                    keyed: keyed.clone(),
+                    created_ms: now,
+                };
+                let bytes = serde_json::to_vec(&stored).map_err(backend)?;
+                tx.open_table(IDEM)
+                    .map_err(backend)?
+                    .insert(keyed.key.as_str(), bytes.as_slice())
+                    .map_err(backend)?;
+                tx.open_table(IDEM_BY_TIME)
+                    .map_err(backend)?
+                    .insert(time_key(now, &keyed.key).as_str(), ())
+                    .map_err(backend)?;
+            }
+            Ok(Submitted::New(created))
+        })?;
+        if out == Submitted::New(Created::Yes) {
+            self.signals.work();
+        }
+        Ok(out)
     }
 
     fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError> {
