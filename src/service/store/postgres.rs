@@ -551,6 +551,20 @@ async fn create_in(
     Ok(Created::Yes)
 }
 
+/// A list's parameters as SQL takes them: the status's name (NULL: any),
+/// the cursor ('' : none) and the limit.
+fn page_params(
+    status: Option<JobStatus>,
+    cursor: Option<&str>,
+    limit: usize,
+) -> (Option<String>, String, i64) {
+    (
+        status.map(|s| s.as_str().to_string()),
+        cursor.unwrap_or("").to_string(),
+        limit.min(i64::MAX as usize) as i64,
+    )
+}
+
 fn status_of(key: &str, s: &str) -> Result<JobStatus, StoreError> {
     JobStatus::parse(s).ok_or_else(|| StoreError::Corrupt {
         key: key.to_string(),
@@ -675,9 +689,7 @@ impl Store for PgStore {
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError> {
         let pool = self.pool.clone();
-        let status = status.map(|s| s.as_str().to_string());
-        let after = after.unwrap_or("").to_string();
-        let limit = limit.min(i64::MAX as usize) as i64;
+        let (status, after, limit) = page_params(status, after, limit);
         self.run(async move {
             let c = pool.get().await.map_err(pg)?;
             let rows = c
@@ -705,9 +717,7 @@ impl Store for PgStore {
         limit: usize,
     ) -> Result<Vec<SweepEntry>, StoreError> {
         let pool = self.pool.clone();
-        let status = status.map(|s| s.as_str().to_string());
-        let before = before.unwrap_or("").to_string();
-        let limit = limit.min(i64::MAX as usize) as i64;
+        let (status, before, limit) = page_params(status, before, limit);
         self.run(async move {
             let c = pool.get().await.map_err(pg)?;
             let rows = c
