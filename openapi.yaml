@@ -160,7 +160,10 @@ paths:
           content:
             application/yaml:
               schema:
-                type: string
+                type: object
+                description: The document (a YAML mapping; schema tools read it parsed).
+                required: [openapi, info, paths]
+                additionalProperties: true
         '401':
           $ref: '#/components/responses/Unauthorized'
   /v1/jobs:
