@@ -33,16 +33,17 @@ info:
     | status | code | when |
     |---|---|---|
     | 400 | `malformed_json` | the body is not syntactically valid JSON |
-    | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value |
+    | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value, or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters |
     | 401 | `unauthorized` | the service requires a bearer token and none or a wrong one was sent |
     | 404 | `not_found` | no such route, job or sweep |
     | 405 | `method_not_allowed` | the route exists but not with this method |
-    | 409 | `conflict` | the request conflicts with the resource's state (cancel after the end) |
+    | 409 | `conflict` | the request conflicts with the resource's state (cancel after the end; delete while queued or running, or of a sweep's point) |
     | 413 | `payload_too_large` | the body is above the service's size limit (1 MiB by default) |
     | 422 | `invalid_field` | a spec field is missing, has the wrong JSON type or broke a rule (range, combination); `field` names it |
     | 422 | `unknown_field` | the spec has a field the service does not know; `field` names it |
     | 422 | `too_many_points` | a sweep expands to more points than the service accepts (2000 by default) |
     | 422 | `too_costly` | a job's (or a sweep point's) estimated cost beads x steps_per_cycle x cycles is above the service's cap (`--max-cost`, 1e11 by default); `field` is `beads` (`base.beads` in a sweep) |
+    | 422 | `idempotency_mismatch` | the `Idempotency-Key` was sent before with another body; `field` is `Idempotency-Key` |
     | 429 | `queue_full` | the job queue is full; retry after `Retry-After` seconds |
     | 503 | `unavailable` | the service cannot serve the request now: the store is unavailable (a shared PostgreSQL that is down or unreachable: answered within a few seconds, and the service recovers by itself once the database is back), or it is shutting down (a submission while it drains, with `Retry-After`) |
 
@@ -145,6 +146,26 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '503':
           $ref: '#/components/responses/Unavailable'
+  /openapi.yaml:
+    get:
+      tags: [service]
+      operationId: openapi
+      summary: This contract (the openapi.yaml the server was built with).
+      description: |
+        Needs the bearer token when the service has one, like every route
+        but /healthz.
+      responses:
+        '200':
+          description: The OpenAPI 3 document, as YAML.
+          content:
+            application/yaml:
+              schema:
+                type: object
+                description: The document (a YAML mapping; schema tools read it parsed).
+                required: [openapi, info, paths]
+                additionalProperties: true
+        '401':
+          $ref: '#/components/responses/Unauthorized'
   /v1/jobs:
     post:
       tags: [jobs]
@@ -162,6 +183,8 @@ paths:
         run (e.g. the paper integrator with a step above its stability
         bound) is accepted: the job then fails with an `error.code` such as
         `step_above_bound`.
+      parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
         required: true
         content:
@@ -220,12 +243,14 @@ paths:
     get:
       tags: [jobs]
       operationId: listJobs
-      summary: List jobs (summaries, paged).
+      summary: List jobs (with their specs, paged).
       description: |
         Jobs in creation order (oldest first), at most `page_size` per page.
         When more remain the answer has `next_page_token`; pass it back as
         `page_token` (with the same `status` filter) for the next page.
-        Jobs that belong to a sweep are listed too (with `sweep_id`).
+        Jobs that belong to a sweep are listed too (with `sweep_id`). Each
+        entry carries the job's `spec` as submitted (as GET /v1/jobs/{id}
+        has it) but not its `result`.
       parameters:
         - name: status
           in: query
@@ -250,7 +275,7 @@ paths:
             type: string
       responses:
         '200':
-          description: One page of job summaries.
+          description: One page of jobs (each with its spec, without its result).
           content:
             application/json:
               schema:
@@ -281,6 +306,26 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+    delete:
+      tags: [jobs]
+      operationId: deleteJob
+      summary: Delete an ended job and its result.
+      description: |
+        Only a job that has ended (succeeded, failed or cancelled) and is
+        no sweep's point: 409 `conflict` while it is queued or running
+        (cancel it first), and for a sweep's point (delete the sweep,
+        which takes its points with it).
+      responses:
+        '204':
+          description: Deleted; GET /v1/jobs/{id} is 404 from now on.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/DeleteConflict'
         '503':
           $ref: '#/components/responses/Unavailable'
   /v1/jobs/{id}/cancel:
@@ -406,6 +451,8 @@ paths:
         one job per point. The answer is the new sweep, status `queued`, one
         row per point. An error names the sweep's field (`vary.sp`,
         `base.beads`, ...).
+      parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
         required: true
         content:
@@ -456,6 +503,51 @@ paths:
           $ref: '#/components/responses/QueueFull'
         '503':
           $ref: '#/components/responses/Unavailable'
+    get:
+      tags: [sweeps]
+      operationId: listSweeps
+      summary: List sweeps (newest first, paged, without their rows).
+      description: |
+        Sweeps newest first, at most `page_size` per page, each with its
+        derived `status` and `progress` (as GET /v1/sweeps/{id} has them)
+        but not its `rows`. When more remain the answer has
+        `next_page_token`; pass it back as `page_token` (with the same
+        `status` filter) for the next page.
+      parameters:
+        - name: status
+          in: query
+          required: false
+          description: Only sweeps with this (derived) status.
+          schema:
+            $ref: '#/components/schemas/Status'
+        - name: page_size
+          in: query
+          required: false
+          description: Most sweeps in one page.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 1000
+            default: 100
+        - name: page_token
+          in: query
+          required: false
+          description: Opaque token from a previous page's `next_page_token`.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: One page of sweeps.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepList'
+        '400':
+          $ref: '#/components/responses/InvalidParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/sweeps/{id}:
     parameters:
       - $ref: '#/components/parameters/SweepId'
@@ -466,11 +558,18 @@ paths:
       description: |
         JSON by default. `?format=csv`, or `Accept: text/csv` without a
         `format` parameter, gives the rows as CSV: the header line
-        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged`
+        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported`
         then one line per point in `index` order, with an empty cell where a
-        value is absent (a point not yet succeeded has no averages; a
-        torque given by angle has no amplitude; a heave has no
-        max_angle_deg). `converged` is `true` or `false`.
+        value is absent (a point not yet succeeded has no averages and no
+        error estimate; a torque given by angle has no amplitude; a heave
+        has no max_angle_deg; a point run with `error_estimate: false` has
+        no `*_error` nor `reported`). `converged` is `true` or `false`.
+        `error_code` and `error_message` say why a failed point failed.
+        `velocity_error`, `power_error` and `efficiency_error` are the
+        estimated absolute errors of the reported values (the result's
+        `error_estimate.velocity`, `.power`, `.efficiency`), `reported`
+        which values are reported (`raw` or `extrapolated`). A cell that
+        holds a comma, a quote or a line break is quoted (RFC 4180).
       parameters:
         - name: format
           in: query
@@ -492,16 +591,35 @@ paths:
                 type: string
                 description: One header line, then one line per point (see above).
               example: |
-                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged
-                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true
-                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,running,3,,60,1.5,,,,,,,,
-                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,
+                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported
+                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true,,,2.1e-5,0.004,3e-7,extrapolated
+                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,step_above_bound,"the step 0.25 of the paper integrator is above its stability bound, use at least 182619 steps_per_cycle",,,,
+                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+    delete:
+      tags: [sweeps]
+      operationId: deleteSweep
+      summary: Delete a sweep whose points have all ended, with its points.
+      description: |
+        The sweep and every point's job go in one transaction. 409
+        `conflict` while a point is queued or running (cancel the sweep
+        first).
+      responses:
+        '204':
+          description: Deleted, with its points' jobs.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/DeleteConflict'
         '503':
           $ref: '#/components/responses/Unavailable'
   /v1/sweeps/{id}/cancel:
@@ -695,6 +813,21 @@ components:
       description: Sweep id, as returned by POST /v1/sweeps (opaque string).
       schema:
         type: string
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      required: false
+      description: |
+        Makes a retry safe: the same key with the same body (as JSON, its
+        whitespace aside) answers 202 with the resource the first request
+        created, as it stands, and creates nothing; the same key with
+        another body is 422 `idempotency_mismatch`. Keys are kept for at
+        least 24 hours, one set per route. At most 255 characters (400
+        `invalid_parameter` otherwise).
+      schema:
+        type: string
+        minLength: 1
+        maxLength: 255
   headers:
     JobLocation:
       description: Path of the new job, /v1/jobs/{id}.
@@ -713,7 +846,7 @@ components:
         minimum: 0
   responses:
     MalformedJson:
-      description: The body is not syntactically valid JSON (code `malformed_json`).
+      description: The body is not syntactically valid JSON (code `malformed_json`), or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters (code `invalid_parameter`).
       content:
         application/json:
           schema:
@@ -766,6 +899,14 @@ components:
             $ref: '#/components/schemas/Error'
           example:
             error: {code: conflict, message: 'job has already succeeded'}
+    DeleteConflict:
+      description: Nothing was deleted (code `conflict`) because the job or a sweep's point is queued or running (cancel it first), or the job is a sweep's point (delete the sweep).
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+          example:
+            error: {code: conflict, message: 'job job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01 is running: only an ended job can be deleted; cancel it first (POST /v1/jobs/job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01/cancel) and delete it once it has ended'}
     PayloadTooLarge:
       description: The body is above the service's size limit (code `payload_too_large`).
       content:
@@ -775,7 +916,7 @@ components:
           example:
             error: {code: payload_too_large, message: 'request body is too large'}
     InvalidSpec:
-      description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`), or the job's estimated cost is above the service's cap (`too_costly`, field `beads`); `field` is its dotted path.
+      description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`), or the job's estimated cost is above the service's cap (`too_costly`, field `beads`); `field` is its dotted path. Or the `Idempotency-Key` was sent before with another body (`idempotency_mismatch`, field `Idempotency-Key`).
       content:
         application/json:
           schema:
@@ -790,6 +931,9 @@ components:
             too_costly:
               value:
                 error: {code: too_costly, message: 'the estimated cost beads x steps_per_cycle x cycles = 2000 x 1000000 x 400 = 8e11 bead-steps is above the service''s cap of 1e11 (--max-cost); lower beads, steps_per_cycle or cycles', field: beads}
+            idempotency_mismatch:
+              value:
+                error: {code: idempotency_mismatch, message: 'Idempotency-Key retry-1 was used with another body; send the same body to get the same resource, or a new key for a new submission', field: Idempotency-Key}
     InvalidSweep:
       description: |
         A base or vary field broke a rule (`invalid_field`), is not known
@@ -797,6 +941,8 @@ components:
         service accepts (`too_many_points`), or a point's estimated cost is
         above the service's cap (`too_costly`, field `base.beads`). `field`
         is the dotted path, e.g. `base.drive.amplitude` or `vary.sp.steps`.
+        Or the `Idempotency-Key` was sent before with another body
+        (`idempotency_mismatch`, field `Idempotency-Key`).
       content:
         application/json:
           schema:
@@ -866,6 +1012,7 @@ components:
                 - unknown_field
                 - too_many_points
                 - too_costly
+                - idempotency_mismatch
                 - queue_full
                 - unavailable
             message:
@@ -1229,6 +1376,16 @@ components:
               $ref: '#/components/schemas/JobSpec'
             result:
               $ref: '#/components/schemas/RunResult'
+    JobListEntry:
+      description: A job as listed, its summary and its spec (never its result).
+      allOf:
+        - $ref: '#/components/schemas/JobSummary'
+        - type: object
+          required: [spec]
+          additionalProperties: true
+          properties:
+            spec:
+              $ref: '#/components/schemas/JobSpec'
     JobList:
       type: object
       description: One page of jobs.
@@ -1237,9 +1394,9 @@ components:
       properties:
         jobs:
           type: array
-          description: Job summaries in this page.
+          description: The jobs of this page, each with its spec and without its result.
           items:
-            $ref: '#/components/schemas/JobSummary'
+            $ref: '#/components/schemas/JobListEntry'
         next_page_token:
           type: string
           description: Token for the next page; present only when more jobs remain.
@@ -1515,6 +1672,56 @@ components:
           type: array
           description: Instantaneous drive power (work over the last step / dt), units of k^2 / (xi_perp L^5).
           items: {type: number}
+    SweepSummary:
+      type: object
+      description: A sweep as listed, without its rows; `status` as in `Sweep`.
+      required: [id, status, progress, created_at, base, vary]
+      additionalProperties: true
+      properties:
+        id:
+          type: string
+          description: Opaque sweep id.
+        status:
+          $ref: '#/components/schemas/Status'
+        progress:
+          type: object
+          description: Points ended so far.
+          required: [done, total]
+          additionalProperties: true
+          properties:
+            done:
+              type: integer
+              description: Points that have ended (succeeded, failed or cancelled).
+              minimum: 0
+            total:
+              type: integer
+              description: Points in the sweep.
+              minimum: 1
+        created_at:
+          type: string
+          format: date-time
+          description: When the sweep was submitted (RFC 3339, UTC).
+        base:
+          allOf:
+            - $ref: '#/components/schemas/JobSpec'
+          description: The base spec as submitted.
+        vary:
+          type: object
+          description: The `vary` object as submitted.
+    SweepList:
+      type: object
+      description: One page of sweeps, newest first.
+      required: [sweeps]
+      additionalProperties: true
+      properties:
+        sweeps:
+          type: array
+          description: The sweeps of this page.
+          items:
+            $ref: '#/components/schemas/SweepSummary'
+        next_page_token:
+          type: string
+          description: Token for the next page; present only when more sweeps remain.
     Sweep:
       type: object
       description: |
@@ -1616,6 +1823,25 @@ components:
         error:
           type: string
           description: Why the point failed (its error code and message); present when failed.
+        error_code:
+          type: string
+          description: The failed point's error code (as its job's `error.code`); present when failed.
+        error_message:
+          type: string
+          description: The failed point's error message (as its job's `error.message`); present when failed.
+        velocity_error:
+          type: number
+          description: Estimated absolute error of `velocity`, lengths per cycle (`error_estimate.velocity` of the result); present when succeeded with an error estimate.
+        power_error:
+          type: number
+          description: Estimated absolute error of `power`, units of k^2 / (xi_perp L^5); present when succeeded with an error estimate.
+        efficiency_error:
+          type: number
+          description: Estimated absolute error of `efficiency`, dimensionless; present when succeeded with an error estimate.
+        reported:
+          type: string
+          enum: [raw, extrapolated]
+          description: Which values the averages are (`error_estimate.reported` of the result); present when succeeded with an error estimate.
     Theory:
       type: object
       description: Cycle averages of the exact linear theory.

@@ -338,6 +338,12 @@ impl Harness {
     }
 }
 
+/// A job that runs until it is cancelled.
+fn long_spec() -> Value {
+    json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 200,
+           "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12})
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn responses_of_every_operation_match_the_contract() {
     let mut h = Harness::new();
@@ -395,9 +401,9 @@ async fn responses_of_every_operation_match_the_contract() {
         .await;
     assert_eq!(s, 404);
     // A long job, cancelled while it runs.
-    let long = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 200,
-                      "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12});
-    let (_, lj, _) = h.call("POST", "/v1/jobs", "/v1/jobs", Some(long)).await;
+    let (_, lj, _) = h
+        .call("POST", "/v1/jobs", "/v1/jobs", Some(long_spec()))
+        .await;
     let lid = lj["id"].as_str().expect("id").to_string();
     let (s, _, _) = h
         .call(
@@ -525,11 +531,101 @@ async fn responses_of_every_operation_match_the_contract() {
     assert_eq!(s, 400);
     let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
     assert_eq!(s, 200);
+    let (s, v, _) = h
+        .call("GET", "/v1/sweeps?page_size=1", "/v1/sweeps", None)
+        .await;
+    assert!(
+        s == 200 && v["sweeps"].as_array().is_some_and(|a| a.len() == 1),
+        "{v}"
+    );
+    let (s, _, _) = h
+        .call("GET", "/v1/sweeps?status=done", "/v1/sweeps", None)
+        .await;
+    assert_eq!(s, 400);
+    let (s, _, yaml) = h.call("GET", "/openapi.yaml", "/openapi.yaml", None).await;
+    assert!(
+        s == 200 && serde_norway::from_str::<Value>(&yaml).ok() == Some(h.doc.clone()),
+        "GET /openapi.yaml -> {s}: not the contract"
+    );
     let (s, _, m) = h.call("GET", "/metrics", "/metrics", None).await;
     assert!(
         s == 200 && m.contains("filament_jobs{status=\"succeeded\"} 3"),
         "{m}"
     );
+    // A keyed retry, its mismatch and a bad key (no job is created: the
+    // 202 answers with the first job, which is `id`'s kind of small job).
+    let mut keyed = Vec::new();
+    for body in [
+        spec.clone(),
+        spec.clone(),
+        json!({"drive": {"kind": "heave", "amplitude": 0.2}, "sp": 4.0}),
+    ] {
+        let (s, v, _) = h
+            .call_with(
+                "POST",
+                "/v1/jobs",
+                "/v1/jobs",
+                Some(body),
+                &[("Idempotency-Key", "k1")],
+            )
+            .await;
+        keyed.push((s, v["id"].clone()));
+    }
+    assert_eq!(keyed[0].0, 202);
+    assert_eq!(keyed[1], keyed[0], "the same key and body");
+    assert_eq!(keyed[2].0, 422, "another body");
+    let long_key = "k".repeat(300);
+    let (s, _, _) = h
+        .call_with(
+            "POST",
+            "/v1/sweeps",
+            "/v1/sweeps",
+            Some(json!({})),
+            &[("Idempotency-Key", &long_key)],
+        )
+        .await;
+    assert_eq!(s, 422, "the body is checked first");
+    let kid = keyed[0].1.as_str().expect("id").to_string();
+    h.wait_job(&kid).await;
+    let (s, _, _) = h
+        .call("DELETE", &format!("/v1/jobs/{kid}"), "/v1/jobs/{id}", None)
+        .await;
+    assert_eq!(s, 204);
+    // Deletes last: the metrics above count what they remove.
+    let point = sw["rows"][0]["job_id"].as_str().expect("point").to_string();
+    let (s, _, _) = h
+        .call(
+            "DELETE",
+            &format!("/v1/jobs/{point}"),
+            "/v1/jobs/{id}",
+            None,
+        )
+        .await;
+    assert_eq!(s, 409, "a sweep's point");
+    let (_, lj, _) = h
+        .call("POST", "/v1/jobs", "/v1/jobs", Some(long_spec()))
+        .await;
+    let lid = lj["id"].as_str().expect("id").to_string();
+    let (s, _, _) = h
+        .call("DELETE", &format!("/v1/jobs/{lid}"), "/v1/jobs/{id}", None)
+        .await;
+    assert_eq!(s, 409, "a queued or running job");
+    h.call(
+        "POST",
+        &format!("/v1/jobs/{lid}/cancel"),
+        "/v1/jobs/{id}/cancel",
+        None,
+    )
+    .await;
+    for (uri, route) in [
+        (format!("/v1/jobs/{id}"), "/v1/jobs/{id}"),
+        (format!("/v1/sweeps/{sid}"), "/v1/sweeps/{id}"),
+    ] {
+        let (s, _, body) = h.call("DELETE", &uri, route, None).await;
+        assert!(s == 204 && body.is_empty(), "DELETE {uri}: {s} {body}");
+        let (s, _, _) = h.call("DELETE", &uri, route, None).await;
+        assert_eq!(s, 404, "DELETE {uri} again");
+    }
     eprintln!("{} responses checked against openapi.yaml", h.checked.len());
     assert!(h.checked.len() >= 20);
 }

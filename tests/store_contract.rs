@@ -8,13 +8,21 @@
 //! never the same job twice, even from concurrent threads; heartbeat,
 //! finish and release are fenced by the attempt number; a lease that
 //! expires is reclaimed within two lease periods; cancels end queued jobs
-//! and flag running ones; lists page by cursor with a status filter.
+//! and flag running ones; lists page by cursor with a status filter;
+//! sweeps list newest first, paged, with their derived status counted by
+//! the store and filtered by it; deletes take only ended jobs and sweeps
+//! (a sweep with its points, a sweep's point never alone) and leave the
+//! counts, lists and queue as if they had never been; a keyed submission
+//! creates once per key until the key expires, and a full queue stores no
+//! key.
 
 #[path = "support/pg.rs"]
 mod pg;
 
 use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, SweepRecord};
-use filament::service::store::{Created, PgStore, RedbStore, Store};
+use filament::service::store::{
+    Created, Deleted, Keyed, PgStore, RedbStore, Store, Submitted, SweepEntry, IDEMPOTENCY_TTL,
+};
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -330,6 +338,248 @@ fn lists_page_by_cursor_with_a_status_filter() {
             .list_jobs(Some(JobStatus::Running), None, 100)
             .expect("list");
         assert_eq!(running.len(), 2);
+    });
+}
+
+/// Ends a job a worker holds with `status`.
+fn end_claimed(s: &dyn Store, status: JobStatus) {
+    let c = s.claim("w", LEASE).expect("claim").expect("a queued job");
+    let mut done = c.job.clone();
+    done.status = status;
+    assert!(s.finish(&c.job.id, c.attempt, &done).expect("finish"));
+}
+
+fn ids_and_status(page: &[SweepEntry]) -> Vec<(String, JobStatus)> {
+    page.iter()
+        .map(|e| (e.record.id.clone(), e.status()))
+        .collect()
+}
+
+#[test]
+fn sweeps_list_newest_first_by_derived_status() {
+    both("sweep-list", |s| {
+        let create = |id: &str, n: usize| {
+            let js = jobs(n, Some(id));
+            s.create(Some(&sweep_of(id, &js)), &js, 100)
+                .expect("create");
+        };
+        create("swp-1", 1);
+        end_claimed(s, JobStatus::Succeeded);
+        create("swp-2", 2);
+        end_claimed(s, JobStatus::Failed);
+        end_claimed(s, JobStatus::Succeeded);
+        create("swp-3", 2);
+        s.claim("w", LEASE).expect("claim").expect("job");
+        create("swp-4", 2);
+        assert!(s.cancel_sweep("swp-4").expect("cancel"));
+        create("swp-5", 3);
+
+        use JobStatus::*;
+        let expected: Vec<(String, JobStatus)> = [
+            ("swp-5", Queued),
+            ("swp-4", Cancelled),
+            ("swp-3", Running),
+            ("swp-2", Failed),
+            ("swp-1", Succeeded),
+        ]
+        .iter()
+        .map(|(id, st)| (id.to_string(), *st))
+        .collect();
+        let all = s.list_sweeps(None, None, 100).expect("list");
+        assert_eq!(ids_and_status(&all), expected, "newest first");
+        let progress: Vec<(usize, usize)> =
+            all.iter().map(|e| (e.tally.done, e.tally.total)).collect();
+        assert_eq!(progress, vec![(0, 3), (2, 2), (0, 2), (2, 2), (1, 1)]);
+        assert_eq!(all[0].record.points.len(), 3, "the record as stored");
+
+        let mut seen = Vec::new();
+        let mut before: Option<String> = None;
+        loop {
+            let page = s.list_sweeps(None, before.as_deref(), 2).expect("list");
+            if page.is_empty() {
+                break;
+            }
+            assert!(page.len() <= 2);
+            before = page.last().map(|e| e.record.id.clone());
+            seen.extend(ids_and_status(&page));
+        }
+        assert_eq!(seen, expected, "pages by cursor, every sweep once");
+
+        for (id, st) in &expected {
+            let only = s.list_sweeps(Some(*st), None, 100).expect("list");
+            assert_eq!(ids_and_status(&only), vec![(id.clone(), *st)], "{st:?}");
+        }
+        let older = s
+            .list_sweeps(Some(Running), Some("swp-3"), 100)
+            .expect("list");
+        assert!(older.is_empty(), "the filter and the cursor together");
+        let limited = s.list_sweeps(None, Some("swp-4"), 1).expect("list");
+        assert_eq!(ids_and_status(&limited), expected[2..3].to_vec());
+    });
+}
+
+#[test]
+fn deletes_take_only_what_has_ended() {
+    both("delete", |s| {
+        let lone = jobs(2, None);
+        s.create(None, &lone, 100).expect("create");
+        end_claimed(s, JobStatus::Succeeded); // lone[0]
+        assert_eq!(s.delete_job("job-none").expect("delete"), Deleted::NotFound);
+        assert_eq!(
+            s.delete_job(&lone[1].id).expect("delete"),
+            Deleted::NotEnded(JobStatus::Queued)
+        );
+        let running = s.claim("w", LEASE).expect("claim").expect("lone[1]");
+        assert_eq!(
+            s.delete_job(&lone[1].id).expect("delete"),
+            Deleted::NotEnded(JobStatus::Running)
+        );
+        assert_eq!(s.delete_job(&lone[0].id).expect("delete"), Deleted::Yes);
+        assert_eq!(s.get_job(&lone[0].id).expect("get"), None);
+        assert_eq!(s.delete_job(&lone[0].id).expect("again"), Deleted::NotFound);
+
+        let pts = jobs(2, Some("swp-d"));
+        s.create(Some(&sweep_of("swp-d", &pts)), &pts, 100)
+            .expect("create");
+        end_claimed(s, JobStatus::Failed); // pts[0]
+        assert_eq!(
+            s.delete_job(&pts[0].id).expect("delete"),
+            Deleted::InSweep("swp-d".into()),
+            "an ended point goes only with its sweep"
+        );
+        assert_eq!(
+            s.delete_sweep("swp-d").expect("delete"),
+            Deleted::NotEnded(JobStatus::Running)
+        );
+        assert_eq!(
+            s.delete_sweep("swp-none").expect("delete"),
+            Deleted::NotFound
+        );
+        assert!(s.cancel_sweep("swp-d").expect("cancel"));
+        assert_eq!(s.delete_sweep("swp-d").expect("delete"), Deleted::Yes);
+        assert_eq!(s.get_sweep("swp-d").expect("get"), None);
+        let ids: Vec<String> = pts.iter().map(|j| j.id.clone()).collect();
+        assert!(
+            s.get_jobs(&ids).expect("get").is_empty(),
+            "its points went too"
+        );
+        assert!(s.list_sweeps(None, None, 100).expect("list").is_empty());
+
+        let left: Vec<String> = s
+            .list_jobs(None, None, 100)
+            .expect("list")
+            .into_iter()
+            .map(|j| j.id)
+            .collect();
+        assert_eq!(
+            left,
+            vec![lone[1].id.clone()],
+            "only the running job is left"
+        );
+        let c = s.counts().expect("counts");
+        assert_eq!(
+            (
+                c.get(JobStatus::Running),
+                c.get(JobStatus::Succeeded),
+                c.sweeps
+            ),
+            (1, 0, 0)
+        );
+        assert_eq!(c.jobs.values().sum::<u64>(), 1);
+        assert!(
+            s.claim("w", LEASE).expect("claim").is_none(),
+            "nothing queued"
+        );
+        let mut done = running.job.clone();
+        done.status = JobStatus::Succeeded;
+        assert!(s
+            .finish(&running.job.id, running.attempt, &done)
+            .expect("finish"));
+        assert_eq!(s.delete_job(&running.job.id).expect("delete"), Deleted::Yes);
+        assert!(s.list_jobs(None, None, 100).expect("list").is_empty());
+    });
+}
+
+#[test]
+fn keyed_submissions_create_once_per_key_until_it_expires() {
+    both("keyed", |s| {
+        let keyed = |key: &str, hash: &str, js: &[JobRecord]| Keyed {
+            key: key.to_string(),
+            body_hash: hash.to_string(),
+            resource_id: js[0].id.clone(),
+        };
+        let a = jobs(1, None);
+        let ka = keyed("jobs:k1", "h1", &a);
+        assert_eq!(
+            s.create_keyed(&ka, IDEMPOTENCY_TTL, None, &a, 100)
+                .expect("create"),
+            Submitted::New(Created::Yes)
+        );
+        let b = jobs(1, None);
+        let kb = keyed("jobs:k1", "h2", &b);
+        assert_eq!(
+            s.create_keyed(&kb, IDEMPOTENCY_TTL, None, &b, 100)
+                .expect("again"),
+            Submitted::Existing(ka.clone()),
+            "the first submission's id and hash"
+        );
+        assert_eq!(s.get_job(&b[0].id).expect("get"), None, "nothing created");
+        let other = keyed("sweeps:k1", "h1", &b);
+        assert_eq!(
+            s.create_keyed(&other, IDEMPOTENCY_TTL, None, &b, 100)
+                .expect("other scope"),
+            Submitted::New(Created::Yes)
+        );
+
+        // Expired: the key names the new submission from then on.
+        std::thread::sleep(Duration::from_millis(120));
+        let c = jobs(1, None);
+        let kc = keyed("jobs:k1", "h3", &c);
+        let short = Duration::from_millis(50);
+        assert_eq!(
+            s.create_keyed(&kc, short, None, &c, 100).expect("expired"),
+            Submitted::New(Created::Yes)
+        );
+        assert_eq!(
+            s.create_keyed(&kb, IDEMPOTENCY_TTL, None, &b, 100)
+                .expect("after"),
+            Submitted::Existing(kc)
+        );
+
+        // A full queue stores neither the jobs nor the key.
+        let queued = s.counts().expect("counts").get(JobStatus::Queued) as usize;
+        let d = jobs(2, None);
+        let kd = keyed("jobs:k2", "h4", &d);
+        assert_eq!(
+            s.create_keyed(&kd, IDEMPOTENCY_TTL, None, &d, queued + 1)
+                .expect("full"),
+            Submitted::New(Created::QueueFull {
+                queued: queued as u64
+            })
+        );
+        assert_eq!(
+            s.create_keyed(&kd, IDEMPOTENCY_TTL, None, &d, 100)
+                .expect("room"),
+            Submitted::New(Created::Yes)
+        );
+        let sw = jobs(2, Some("swp-k"));
+        let ks = keyed("sweeps:k3", "h5", &sw);
+        let ks = Keyed {
+            resource_id: "swp-k".into(),
+            ..ks
+        };
+        assert_eq!(
+            s.create_keyed(
+                &ks,
+                IDEMPOTENCY_TTL,
+                Some(&sweep_of("swp-k", &sw)),
+                &sw,
+                100
+            )
+            .expect("sweep"),
+            Submitted::New(Created::Yes)
+        );
+        assert!(s.get_sweep("swp-k").expect("get").is_some());
     });
 }
 

@@ -12,8 +12,12 @@
 //!   gives the jobs still running here back to the queue.
 
 use crate::service::error::ApiError;
-use crate::service::model::{new_id, now_rfc3339, JobRecord, JobStatus, SweepPoint, SweepRecord};
-use crate::service::store::{Created, Store, StoreError};
+use crate::service::model::{
+    new_id, now_rfc3339, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally,
+};
+use crate::service::store::{
+    Created, Deleted, Keyed, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
+};
 use crate::service::sweep::{expand, SweepInput};
 use crate::service::worker::Workers;
 use crate::sim::model::DriveInput;
@@ -97,6 +101,13 @@ pub struct Service {
     pub limits: Limits,
 }
 
+/// A submission's `Idempotency-Key` and the hash of its body.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Idempotency {
+    pub key: String,
+    pub body_hash: String,
+}
+
 /// A sweep with its points' current state.
 pub struct SweepView {
     pub record: SweepRecord,
@@ -106,23 +117,7 @@ pub struct SweepView {
 impl SweepView {
     /// Derived status of the whole sweep.
     pub fn status(&self) -> JobStatus {
-        let done = self.jobs.iter().filter(|j| j.status.is_final()).count();
-        let all = |s: JobStatus| self.jobs.iter().all(|j| j.status == s);
-        if all(JobStatus::Succeeded) {
-            JobStatus::Succeeded
-        } else if done == self.jobs.len() {
-            if self.record.cancel_requested {
-                JobStatus::Cancelled
-            } else if self.jobs.iter().any(|j| j.status == JobStatus::Failed) {
-                JobStatus::Failed
-            } else {
-                JobStatus::Cancelled
-            }
-        } else if all(JobStatus::Queued) {
-            JobStatus::Queued
-        } else {
-            JobStatus::Running
-        }
+        SweepTally::of(self.jobs.iter().map(|j| j.status)).status(self.record.cancel_requested)
     }
 
     pub fn done(&self) -> usize {
@@ -214,25 +209,69 @@ impl Service {
         self.workers.release_all()
     }
 
-    /// Validates, stores and queues a job.
-    pub fn submit(self: &Arc<Self>, spec: SpecInput) -> Result<JobRecord, ApiError> {
+    /// Stores a submission, under its key when it has one: None when it
+    /// was created, the id of the key's earlier submission when the key
+    /// was sent before with the same body.
+    fn store_submission(
+        &self,
+        scope: &str,
+        idem: Option<&Idempotency>,
+        resource_id: &str,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+    ) -> Result<Option<String>, ApiError> {
+        let max = self.limits.max_queue;
+        let created = match idem {
+            None => self.store.create(sweep, jobs, max)?,
+            Some(i) => {
+                let keyed = Keyed {
+                    key: format!("{scope}:{}", i.key),
+                    body_hash: i.body_hash.clone(),
+                    resource_id: resource_id.to_string(),
+                };
+                match self
+                    .store
+                    .create_keyed(&keyed, IDEMPOTENCY_TTL, sweep, jobs, max)?
+                {
+                    Submitted::New(c) => c,
+                    Submitted::Existing(k) if k.body_hash == i.body_hash => {
+                        return Ok(Some(k.resource_id))
+                    }
+                    Submitted::Existing(_) => return Err(ApiError::idempotency_mismatch(&i.key)),
+                }
+            }
+        };
+        match created {
+            Created::Yes => Ok(None),
+            Created::QueueFull { queued } => Err(queue_full(queued, max)),
+        }
+    }
+
+    /// Validates, stores and queues a job; with a key sent before with the
+    /// same body, the job that submission created, as it stands.
+    pub fn submit(
+        self: &Arc<Self>,
+        spec: SpecInput,
+        idem: Option<&Idempotency>,
+    ) -> Result<JobRecord, ApiError> {
         let scene = Scene::from_input(&spec)?;
         self.limits.check(&scene, "")?;
         self.check_intake()?;
         let rec = JobRecord::new(spec, scene.cycles, None);
-        match self
-            .store
-            .create(None, std::slice::from_ref(&rec), self.limits.max_queue)?
-        {
-            Created::Yes => {
+        match self.store_submission("jobs", idem, &rec.id, None, std::slice::from_ref(&rec))? {
+            None => {
                 tracing::info!(job = %rec.id, "job queued");
                 Ok(rec)
             }
-            Created::QueueFull { queued } => Err(queue_full(queued, self.limits.max_queue)),
+            Some(id) => self.job(&id),
         }
     }
     /// Validates, stores and queues every point of a sweep.
-    pub fn submit_sweep(self: &Arc<Self>, input: SweepInput) -> Result<SweepView, ApiError> {
+    pub fn submit_sweep(
+        self: &Arc<Self>,
+        input: SweepInput,
+        idem: Option<&Idempotency>,
+    ) -> Result<SweepView, ApiError> {
         let points = expand(&input, self.limits.max_sweep_points).map_err(|e| {
             let too_many = e.field == "vary" && e.message.contains("points");
             let mut a = ApiError::from(e);
@@ -280,15 +319,12 @@ impl Service {
                 .collect(),
             cancel_requested: false,
         };
-        match self
-            .store
-            .create(Some(&record), &jobs, self.limits.max_queue)?
-        {
-            Created::Yes => {
+        match self.store_submission("sweeps", idem, &record.id, Some(&record), &jobs)? {
+            None => {
                 tracing::info!(sweep = %record.id, points = jobs.len(), "sweep queued");
                 Ok(SweepView { record, jobs })
             }
-            Created::QueueFull { queued } => Err(queue_full(queued, self.limits.max_queue)),
+            Some(id) => self.sweep(&id),
         }
     }
 
@@ -345,6 +381,24 @@ impl Service {
         Ok((out.into_iter().map(|r| self.overlaid(r)).collect(), next))
     }
 
+    /// A page of sweeps, newest first, before `token`, with the next token.
+    pub fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        page_size: usize,
+        token: Option<&str>,
+    ) -> Result<(Vec<SweepEntry>, Option<String>), ApiError> {
+        let mut out = self.store.list_sweeps(status, token, page_size + 1)?;
+        let more = out.len() > page_size;
+        out.truncate(page_size);
+        let next = if more {
+            out.last().map(|e| e.record.id.clone())
+        } else {
+            None
+        };
+        Ok((out, next))
+    }
+
     pub fn sweep(&self, id: &str) -> Result<SweepView, ApiError> {
         let record = self
             .store
@@ -384,6 +438,44 @@ impl Service {
         }
         tracing::info!(sweep = %id, "cancel requested");
         self.sweep(id)
+    }
+
+    /// Deletes an ended job and its result; 409 while it is queued or
+    /// running, or when it is a sweep's point.
+    pub fn delete_job(&self, id: &str) -> Result<(), ApiError> {
+        match self.store.delete_job(id)? {
+            Deleted::Yes => {
+                tracing::info!(job = %id, "job deleted");
+                Ok(())
+            }
+            Deleted::NotFound => Err(ApiError::not_found("job", id)),
+            Deleted::NotEnded(s) => Err(ApiError::conflict(format!(
+                "job {id} is {}: only an ended job can be deleted; cancel it first \
+                 (POST /v1/jobs/{id}/cancel) and delete it once it has ended",
+                s.as_str()
+            ))),
+            Deleted::InSweep(sweep) => Err(ApiError::conflict(format!(
+                "job {id} is a point of sweep {sweep}: delete the sweep \
+                 (DELETE /v1/sweeps/{sweep}), which deletes its points"
+            ))),
+        }
+    }
+
+    /// Deletes a sweep whose points have all ended, with its points; 409
+    /// while one is queued or running.
+    pub fn delete_sweep(&self, id: &str) -> Result<(), ApiError> {
+        match self.store.delete_sweep(id)? {
+            Deleted::Yes => {
+                tracing::info!(sweep = %id, "sweep deleted");
+                Ok(())
+            }
+            Deleted::NotFound | Deleted::InSweep(_) => Err(ApiError::not_found("sweep", id)),
+            Deleted::NotEnded(s) => Err(ApiError::conflict(format!(
+                "sweep {id} is {}: only a sweep whose points have all ended can be deleted; \
+                 cancel it first (POST /v1/sweeps/{id}/cancel) and delete it once it has ended",
+                s.as_str()
+            ))),
+        }
     }
 
     /// Prometheus text exposition.

@@ -32,7 +32,7 @@ mod redb;
 pub use self::postgres::PgStore;
 pub use self::redb::RedbStore;
 
-use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
@@ -80,6 +80,30 @@ pub enum Created {
     },
 }
 
+/// How long an `Idempotency-Key` is remembered, at least.
+pub const IDEMPOTENCY_TTL: Duration = Duration::from_secs(24 * 3600);
+
+/// A submission under an `Idempotency-Key`, as the store keeps it.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Keyed {
+    /// The route's scope and the client's key (`jobs:KEY`, `sweeps:KEY`),
+    /// so that one key on both routes names two submissions.
+    pub key: String,
+    /// SHA-256 (hex) of the body's JSON value.
+    pub body_hash: String,
+    /// The job or sweep the submission created.
+    pub resource_id: String,
+}
+
+/// The outcome of a keyed submission.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Submitted {
+    /// The key was new (or expired): as [`Store::create`] answers.
+    New(Created),
+    /// The key is stored: nothing was created; this is what it names.
+    Existing(Keyed),
+}
+
 /// The outcome of a cancel request on one job.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cancelled {
@@ -88,6 +112,32 @@ pub struct Cancelled {
     /// The record after the request (cancelled if it was queued; running
     /// with `cancel_requested` if it was running; unchanged if final).
     pub job: JobRecord,
+}
+
+/// The outcome of a delete request.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Deleted {
+    /// Gone, with its result (and a sweep's points with it).
+    Yes,
+    NotFound,
+    /// Nothing deleted: the job (or the sweep, derived) has this status,
+    /// queued or running.
+    NotEnded(JobStatus),
+    /// Nothing deleted: the job is a point of this sweep.
+    InSweep(String),
+}
+
+/// A sweep as listed: its record and its points counted by status.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepEntry {
+    pub record: SweepRecord,
+    pub tally: SweepTally,
+}
+
+impl SweepEntry {
+    pub fn status(&self) -> JobStatus {
+        self.tally.status(self.record.cancel_requested)
+    }
 }
 
 /// Jobs by status and sweeps, counted by the store.
@@ -114,6 +164,20 @@ pub trait Store: Send + Sync {
         jobs: &[JobRecord],
         max_queue: usize,
     ) -> Result<Created, StoreError>;
+    /// [`Store::create`] under an idempotency key, in the same
+    /// transaction: when `keyed.key` is stored and younger than `ttl`,
+    /// nothing is created and the stored entry is returned; otherwise the
+    /// jobs are created and the key stored with them (not when the queue
+    /// is full). Keys older than `ttl` are removed on the way (lazily: no
+    /// timer is needed, and a key is never dropped before `ttl`).
+    fn create_keyed(
+        &self,
+        keyed: &Keyed,
+        ttl: Duration,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Submitted, StoreError>;
     fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError>;
     /// The jobs of these ids, in that order (missing ones left out).
     fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError>;
@@ -126,6 +190,14 @@ pub trait Store: Send + Sync {
         after: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError>;
+    /// At most `limit` sweeps with ids before `before`, newest first, of
+    /// one derived status ([`SweepTally::status`]) if given.
+    fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<SweepEntry>, StoreError>;
     fn counts(&self) -> Result<Counts, StoreError>;
     /// Takes the oldest queued job, or one whose lease has expired, for
     /// `owner` until now + `lease`; None when there is none.
@@ -151,6 +223,12 @@ pub trait Store: Send + Sync {
     /// Flags the sweep and cancels each of its unfinished points as
     /// [`Store::cancel_job`] does, in one transaction; false if unknown.
     fn cancel_sweep(&self, id: &str) -> Result<bool, StoreError>;
+    /// Deletes an ended job that is no sweep's point, with its result, in
+    /// one transaction.
+    fn delete_job(&self, id: &str) -> Result<Deleted, StoreError>;
+    /// Deletes a sweep whose points have all ended, and its points, in one
+    /// transaction.
+    fn delete_sweep(&self, id: &str) -> Result<Deleted, StoreError>;
     /// What this process hears from the store.
     fn signals(&self) -> &Arc<Signals>;
     /// A short name for logs ("redb /path", "postgres host:port/db").

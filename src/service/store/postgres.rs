@@ -27,8 +27,11 @@
 //! and rayon workers), so the store owns a small tokio runtime and blocks
 //! on it.
 
-use super::{backend, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError};
-use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use super::{
+    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, Row, Signals, Store,
+    StoreError, Submitted, SweepEntry,
+};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use deadpool_postgres::GenericClient;
 use deadpool_postgres::{Manager, ManagerConfig, Pool, RecyclingMethod};
 use std::future::Future;
@@ -48,9 +51,10 @@ const NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
 const MIGRATION_LOCK: i64 = 0x0f11_a3e7_0001;
 
 /// The schema, one entry per version; never edit an applied one, add one.
-pub const MIGRATIONS: &[(i32, &str)] = &[(
-    1,
-    "CREATE TABLE jobs (
+pub const MIGRATIONS: &[(i32, &str)] = &[
+    (
+        1,
+        "CREATE TABLE jobs (
         id text PRIMARY KEY,
         status text NOT NULL,
         sweep_id text,
@@ -61,7 +65,51 @@ pub const MIGRATIONS: &[(i32, &str)] = &[(
     );
     CREATE INDEX jobs_status_id ON jobs (status, id);
     CREATE TABLE sweeps (id text PRIMARY KEY, record bytea NOT NULL);",
-)];
+    ),
+    // Listing sweeps counts each one's points by status.
+    (2, "CREATE INDEX jobs_sweep_id ON jobs (sweep_id, status);"),
+    (
+        3,
+        "CREATE TABLE idempotency_keys (
+        key text PRIMARY KEY,
+        body_hash text NOT NULL,
+        resource_id text NOT NULL,
+        created_ms bigint NOT NULL
+    );
+    CREATE INDEX idempotency_keys_created ON idempotency_keys (created_ms);",
+    ),
+];
+
+/// Sweeps newest first before $1 (empty: from the newest), with their
+/// points counted by status and the derived status computed as
+/// [`SweepTally::status`] does, filtered by $2 (NULL: any), at most $3.
+/// The sweep's cancel flag lives in its record's JSON.
+const LIST_SWEEPS: &str = "
+    WITH t AS (
+        SELECT s.id, s.record,
+               coalesce(convert_from(s.record, 'UTF8')::jsonb->>'cancel_requested', '') = 'true'
+                   AS cancel_requested,
+               count(j.id) AS total,
+               count(j.id) FILTER (WHERE j.status = 'queued') AS queued,
+               count(j.id) FILTER (WHERE j.status = 'succeeded') AS succeeded,
+               count(j.id) FILTER (WHERE j.status = 'failed') AS failed,
+               count(j.id) FILTER (WHERE j.status IN ('succeeded', 'failed', 'cancelled'))
+                   AS done
+        FROM sweeps s LEFT JOIN jobs j ON j.sweep_id = s.id
+        WHERE $1 = '' OR s.id < $1
+        GROUP BY s.id, s.record
+    ), d AS (
+        SELECT *, CASE
+            WHEN succeeded = total THEN 'succeeded'
+            WHEN done = total THEN
+                CASE WHEN NOT cancel_requested AND failed > 0 THEN 'failed' ELSE 'cancelled' END
+            WHEN queued = total THEN 'queued'
+            ELSE 'running' END AS status
+        FROM t
+    )
+    SELECT id, record, total, queued, succeeded, failed, done FROM d
+    WHERE $2::text IS NULL OR status = $2
+    ORDER BY id DESC LIMIT $3";
 
 /// The PostgreSQL store.
 pub struct PgStore {
@@ -437,6 +485,86 @@ async fn cancel_in(c: &Tx<'_>, id: &str) -> Result<Option<Cancelled>, StoreError
     }))
 }
 
+/// A sweep (id, record) and jobs (id, sweep id, row) encoded for insertion.
+type Encoded = (
+    Option<(String, Vec<u8>)>,
+    Vec<(String, Option<String>, Vec<u8>)>,
+);
+
+fn encode_create(sweep: Option<&SweepRecord>, jobs: &[JobRecord]) -> Result<Encoded, StoreError> {
+    let sweep = sweep
+        .map(|s| encode(s).map(|b| (s.id.clone(), b)))
+        .transpose()?;
+    let rows = jobs
+        .iter()
+        .map(|j| {
+            let row = Row::new(j.clone());
+            encode(&row).map(|b| (j.id.clone(), j.sweep_id.clone(), b))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((sweep, rows))
+}
+
+/// Inserts a sweep and its jobs, queued, unless the queue would exceed
+/// `max_queue`.
+async fn create_in(
+    tx: &Tx<'_>,
+    sweep: Option<&(String, Vec<u8>)>,
+    rows: &[(String, Option<String>, Vec<u8>)],
+    max_queue: usize,
+) -> Result<Created, StoreError> {
+    // Not serialised across submissions (that would make every
+    // submission wait for the one before it to commit): the
+    // limit can be passed by at most the submissions that
+    // commit at the same instant.
+    let queued: i64 = tx
+        .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
+        .await
+        .map_err(pg)?
+        .get(0);
+    if queued as u64 + rows.len() as u64 > max_queue as u64 {
+        return Ok(Created::QueueFull {
+            queued: queued as u64,
+        });
+    }
+    let insert = tx
+        .prepare_cached(
+            "INSERT INTO jobs (id, status, sweep_id, row_json) \
+             VALUES ($1, 'queued', $2, $3)",
+        )
+        .await
+        .map_err(pg)?;
+    for (id, sweep_id, bytes) in rows {
+        tx.execute(&insert, &[id, sweep_id, bytes])
+            .await
+            .map_err(pg)?;
+    }
+    if let Some((id, bytes)) = sweep {
+        tx.execute(
+            "INSERT INTO sweeps (id, record) VALUES ($1, $2)",
+            &[id, bytes],
+        )
+        .await
+        .map_err(pg)?;
+    }
+    tx.notify("work");
+    Ok(Created::Yes)
+}
+
+/// A list's parameters as SQL takes them: the status's name (NULL: any),
+/// the cursor ('' : none) and the limit.
+fn page_params(
+    status: Option<JobStatus>,
+    cursor: Option<&str>,
+    limit: usize,
+) -> (Option<String>, String, i64) {
+    (
+        status.map(|s| s.as_str().to_string()),
+        cursor.unwrap_or("").to_string(),
+        limit.min(i64::MAX as usize) as i64,
+    )
+}
+
 fn status_of(key: &str, s: &str) -> Result<JobStatus, StoreError> {
     JobStatus::parse(s).ok_or_else(|| StoreError::Corrupt {
         key: key.to_string(),
@@ -451,54 +579,62 @@ impl Store for PgStore {
         jobs: &[JobRecord],
         max_queue: usize,
     ) -> Result<Created, StoreError> {
-        let sweep = sweep
-            .map(|s| encode(s).map(|b| (s.id.clone(), b)))
-            .transpose()?;
-        let rows = jobs
-            .iter()
-            .map(|j| {
-                let row = Row::new(j.clone());
-                encode(&row).map(|b| (j.id.clone(), j.sweep_id.clone(), b))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let (sweep, rows) = encode_create(sweep, jobs)?;
+        self.tx(move |tx| {
+            Box::pin(async move { create_in(tx, sweep.as_ref(), &rows, max_queue).await })
+        })
+    }
+
+    fn create_keyed(
+        &self,
+        keyed: &Keyed,
+        ttl: Duration,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Submitted, StoreError> {
+        let (sweep, rows) = encode_create(sweep, jobs)?;
+        let keyed = keyed.clone();
+        let ttl_ms = ttl.as_millis().min(i64::MAX as u128) as i64;
         self.tx(move |tx| {
             Box::pin(async move {
-                // Not serialised across submissions (that would make every
-                // submission wait for the one before it to commit): the
-                // limit can be passed by at most the submissions that
-                // commit at the same instant.
-                let queued: i64 = tx
-                    .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
-                    .await
-                    .map_err(pg)?
-                    .get(0);
-                if queued as u64 + rows.len() as u64 > max_queue as u64 {
-                    return Ok(Created::QueueFull {
-                        queued: queued as u64,
-                    });
-                }
-                let insert = tx
-                    .prepare_cached(
-                        "INSERT INTO jobs (id, status, sweep_id, row_json) \
-                         VALUES ($1, 'queued', $2, $3)",
+                let expire =
+                    format!("DELETE FROM idempotency_keys WHERE created_ms < {NOW_MS} - $1");
+                tx.execute(expire.as_str(), &[&ttl_ms]).await.map_err(pg)?;
+                // A concurrent submission with the same key waits here for
+                // the other to commit, then finds its key.
+                let insert = format!(
+                    "INSERT INTO idempotency_keys (key, body_hash, resource_id, created_ms) \
+                     VALUES ($1, $2, $3, {NOW_MS}) ON CONFLICT (key) DO NOTHING"
+                );
+                let n = tx
+                    .execute(
+                        insert.as_str(),
+                        &[&keyed.key, &keyed.body_hash, &keyed.resource_id],
                     )
                     .await
                     .map_err(pg)?;
-                for (id, sweep_id, bytes) in &rows {
-                    tx.execute(&insert, &[id, sweep_id, bytes])
+                if n == 0 {
+                    let r = tx
+                        .query_one(
+                            "SELECT body_hash, resource_id FROM idempotency_keys WHERE key = $1",
+                            &[&keyed.key],
+                        )
+                        .await
+                        .map_err(pg)?;
+                    return Ok(Submitted::Existing(Keyed {
+                        key: keyed.key,
+                        body_hash: r.get(0),
+                        resource_id: r.get(1),
+                    }));
+                }
+                let created = create_in(tx, sweep.as_ref(), &rows, max_queue).await?;
+                if created != Created::Yes {
+                    tx.execute("DELETE FROM idempotency_keys WHERE key = $1", &[&keyed.key])
                         .await
                         .map_err(pg)?;
                 }
-                if let Some((id, bytes)) = &sweep {
-                    tx.execute(
-                        "INSERT INTO sweeps (id, record) VALUES ($1, $2)",
-                        &[id, bytes],
-                    )
-                    .await
-                    .map_err(pg)?;
-                }
-                tx.notify("work");
-                Ok(Created::Yes)
+                Ok(Submitted::New(created))
             })
         })
     }
@@ -553,9 +689,7 @@ impl Store for PgStore {
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError> {
         let pool = self.pool.clone();
-        let status = status.map(|s| s.as_str().to_string());
-        let after = after.unwrap_or("").to_string();
-        let limit = limit.min(i64::MAX as usize) as i64;
+        let (status, after, limit) = page_params(status, after, limit);
         self.run(async move {
             let c = pool.get().await.map_err(pg)?;
             let rows = c
@@ -571,6 +705,39 @@ impl Store for PgStore {
                 .map(|r| {
                     let id: &str = r.get(0);
                     decode::<Row>(id, r.get(1)).map(|row| row.job)
+                })
+                .collect()
+        })
+    }
+
+    fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<SweepEntry>, StoreError> {
+        let pool = self.pool.clone();
+        let (status, before, limit) = page_params(status, before, limit);
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let rows = c
+                .query(LIST_SWEEPS, &[&before, &status, &limit])
+                .await
+                .map_err(pg)?;
+            rows.iter()
+                .map(|r| {
+                    let id: &str = r.get(0);
+                    let n = |i: usize| r.get::<_, i64>(i).max(0) as usize;
+                    Ok(SweepEntry {
+                        record: decode(id, r.get(1))?,
+                        tally: SweepTally {
+                            total: n(2),
+                            queued: n(3),
+                            succeeded: n(4),
+                            failed: n(5),
+                            done: n(6),
+                        },
+                    })
                 })
                 .collect()
         })
@@ -746,6 +913,69 @@ impl Store for PgStore {
             self.signals.cancel(&p);
         }
         Ok(true)
+    }
+
+    fn delete_job(&self, id: &str) -> Result<Deleted, StoreError> {
+        let id = id.to_string();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(row) = locked_row(tx, &id, None).await? else {
+                    return Ok(Deleted::NotFound);
+                };
+                if let Some(s) = &row.job.sweep_id {
+                    return Ok(Deleted::InSweep(s.clone()));
+                }
+                if !row.job.status.is_final() {
+                    return Ok(Deleted::NotEnded(row.job.status));
+                }
+                tx.execute("DELETE FROM jobs WHERE id = $1", &[&id])
+                    .await
+                    .map_err(pg)?;
+                tx.notify("changed");
+                Ok(Deleted::Yes)
+            })
+        })
+    }
+
+    fn delete_sweep(&self, id: &str) -> Result<Deleted, StoreError> {
+        let id = id.to_string();
+        self.tx(move |tx| {
+            Box::pin(async move {
+                let Some(r) = tx
+                    .query_opt("SELECT record FROM sweeps WHERE id = $1 FOR UPDATE", &[&id])
+                    .await
+                    .map_err(pg)?
+                else {
+                    return Ok(Deleted::NotFound);
+                };
+                let sweep: SweepRecord = decode(&id, r.get(0))?;
+                // Locked, so that no point is claimed between the check
+                // and the delete (a claim skips locked rows).
+                let rows = tx
+                    .query(
+                        "SELECT id, status FROM jobs WHERE sweep_id = $1 FOR UPDATE",
+                        &[&id],
+                    )
+                    .await
+                    .map_err(pg)?;
+                let statuses = rows
+                    .iter()
+                    .map(|r| status_of(r.get(0), r.get(1)))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let tally = SweepTally::of(statuses);
+                if tally.done < tally.total {
+                    return Ok(Deleted::NotEnded(tally.status(sweep.cancel_requested)));
+                }
+                tx.execute("DELETE FROM jobs WHERE sweep_id = $1", &[&id])
+                    .await
+                    .map_err(pg)?;
+                tx.execute("DELETE FROM sweeps WHERE id = $1", &[&id])
+                    .await
+                    .map_err(pg)?;
+                tx.notify("changed");
+                Ok(Deleted::Yes)
+            })
+        })
     }
 
     fn signals(&self) -> &Arc<Signals> {

@@ -21,9 +21,10 @@
 //! a previous process left running (its owner is gone for sure).
 
 use super::{
-    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Row, Signals, Store, StoreError,
+    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, Row, Signals, Store,
+    StoreError, Submitted, SweepEntry,
 };
-use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord};
+use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -35,6 +36,24 @@ const RESULTS: TableDefinition<&str, &[u8]> = TableDefinition::new("results");
 const SWEEPS: TableDefinition<&str, &[u8]> = TableDefinition::new("sweeps");
 const BY_STATUS: TableDefinition<&str, ()> = TableDefinition::new("by_status");
 const COUNTS: TableDefinition<&str, u64> = TableDefinition::new("counts");
+/// Idempotency keys: key -> [`StoredKey`].
+const IDEM: TableDefinition<&str, &[u8]> = TableDefinition::new("idempotency");
+/// "created_ms (20 digits)/key" -> (): the keys by age, to expire them.
+const IDEM_BY_TIME: TableDefinition<&str, ()> = TableDefinition::new("idempotency_by_time");
+
+/// Most expired keys removed by one keyed submission (bounds its work;
+/// every submission removes some, so they cannot pile up).
+const EXPIRE_BATCH: usize = 64;
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct StoredKey {
+    keyed: Keyed,
+    created_ms: u64,
+}
+
+fn time_key(ms: u64, key: &str) -> String {
+    format!("{ms:020}/{key}")
+}
 
 /// Most writes in one group commit (bounds one transaction's size).
 const MAX_BATCH: usize = 512;
@@ -95,6 +114,8 @@ impl RedbStore {
             tx.open_table(SWEEPS).map_err(backend)?;
             tx.open_table(BY_STATUS).map_err(backend)?;
             tx.open_table(COUNTS).map_err(backend)?;
+            tx.open_table(IDEM).map_err(backend)?;
+            tx.open_table(IDEM_BY_TIME).map_err(backend)?;
             recover(&tx)?;
         }
         tx.commit().map_err(backend)?;
@@ -253,6 +274,74 @@ fn put_row(tx: &WriteTransaction, before: Option<JobStatus>, row: &Row) -> Resul
     Ok(())
 }
 
+/// A sweep's record (encoded) and jobs, stored queued in `tx` unless the
+/// queue would exceed `max_queue`.
+fn create_in(
+    tx: &WriteTransaction,
+    sweep: Option<&(String, Vec<u8>)>,
+    jobs: Vec<JobRecord>,
+    max_queue: usize,
+) -> Result<Created, StoreError> {
+    let queued = {
+        let t = tx.open_table(COUNTS).map_err(backend)?;
+        let v = t.get(JobStatus::Queued.as_str()).map_err(backend)?;
+        v.map_or(0, |v| v.value())
+    };
+    if queued + jobs.len() as u64 > max_queue as u64 {
+        return Ok(Created::QueueFull { queued });
+    }
+    for job in jobs {
+        put_row(tx, None, &Row::new(job))?;
+    }
+    if let Some((id, bytes)) = sweep {
+        let mut t = tx.open_table(SWEEPS).map_err(backend)?;
+        t.insert(id.as_str(), bytes.as_slice()).map_err(backend)?;
+        drop(t);
+        bump(tx, "sweeps", 1)?;
+    }
+    Ok(Created::Yes)
+}
+
+/// Removes up to [`EXPIRE_BATCH`] keys created before `cutoff_ms`.
+fn expire_keys(tx: &WriteTransaction, cutoff_ms: u64) -> Result<(), StoreError> {
+    let old: Vec<String> = {
+        let t = tx.open_table(IDEM_BY_TIME).map_err(backend)?;
+        let hi = time_key(cutoff_ms, "");
+        let mut out = Vec::new();
+        for item in t.range(..hi.as_str()).map_err(backend)?.take(EXPIRE_BATCH) {
+            out.push(item.map_err(backend)?.0.value().to_string());
+        }
+        out
+    };
+    let mut by_time = tx.open_table(IDEM_BY_TIME).map_err(backend)?;
+    let mut keys = tx.open_table(IDEM).map_err(backend)?;
+    for tk in old {
+        by_time.remove(tk.as_str()).map_err(backend)?;
+        if let Some((_, key)) = tk.split_once('/') {
+            keys.remove(key).map_err(backend)?;
+        }
+    }
+    Ok(())
+}
+
+/// Removes a row, its result, its index entry and its count.
+fn remove_row(tx: &WriteTransaction, row: &Row) -> Result<(), StoreError> {
+    let id = row.job.id.as_str();
+    tx.open_table(JOBS)
+        .map_err(backend)?
+        .remove(id)
+        .map_err(backend)?;
+    tx.open_table(RESULTS)
+        .map_err(backend)?
+        .remove(id)
+        .map_err(backend)?;
+    tx.open_table(BY_STATUS)
+        .map_err(backend)?
+        .remove(index_key(row.job.status, id).as_str())
+        .map_err(backend)?;
+    bump(tx, row.job.status.as_str(), -1)
+}
+
 /// Ids of one status in id order, starting after `after`, at most `limit`.
 fn ids_of<T: ReadableTable<&'static str, ()>>(
     idx: &T,
@@ -324,36 +413,68 @@ impl Store for RedbStore {
             .transpose()
             .map_err(backend)?;
         let jobs = jobs.to_vec();
-        let created = self.write(move |tx| {
-            let queued = {
-                let t = tx.open_table(COUNTS).map_err(backend)?;
-                let v = t.get(JobStatus::Queued.as_str()).map_err(backend)?;
-                v.map_or(0, |v| v.value())
-            };
-            if queued + jobs.len() as u64 > max_queue as u64 {
-                return Ok(Created::QueueFull { queued });
-            }
-            for job in jobs {
-                let row = Row {
-                    job,
-                    owner: None,
-                    attempt: 0,
-                    lease_until_ms: 0,
-                };
-                put_row(tx, None, &row)?;
-            }
-            if let Some((id, bytes)) = &sweep_bytes {
-                let mut t = tx.open_table(SWEEPS).map_err(backend)?;
-                t.insert(id.as_str(), bytes.as_slice()).map_err(backend)?;
-                drop(t);
-                bump(tx, "sweeps", 1)?;
-            }
-            Ok(Created::Yes)
-        })?;
+        let created = self.write(move |tx| create_in(tx, sweep_bytes.as_ref(), jobs, max_queue))?;
         if created == Created::Yes {
             self.signals.work();
         }
         Ok(created)
+    }
+
+    fn create_keyed(
+        &self,
+        keyed: &Keyed,
+        ttl: Duration,
+        sweep: Option<&SweepRecord>,
+        jobs: &[JobRecord],
+        max_queue: usize,
+    ) -> Result<Submitted, StoreError> {
+        let sweep_bytes = sweep
+            .map(|s| serde_json::to_vec(s).map(|b| (s.id.clone(), b)))
+            .transpose()
+            .map_err(backend)?;
+        let jobs = jobs.to_vec();
+        let keyed = keyed.clone();
+        let out = self.write(move |tx| {
+            let now = now_ms();
+            let cutoff = now.saturating_sub(ttl.as_millis() as u64);
+            expire_keys(tx, cutoff)?;
+            let found: Option<StoredKey> = {
+                let t = tx.open_table(IDEM).map_err(backend)?;
+                let v = t.get(keyed.key.as_str()).map_err(backend)?;
+                v.map(|v| decode(&keyed.key, v.value())).transpose()?
+            };
+            match found {
+                Some(k) if k.created_ms >= cutoff => return Ok(Submitted::Existing(k.keyed)),
+                Some(k) => {
+                    tx.open_table(IDEM_BY_TIME)
+                        .map_err(backend)?
+                        .remove(time_key(k.created_ms, &k.keyed.key).as_str())
+                        .map_err(backend)?;
+                }
+                None => {}
+            }
+            let created = create_in(tx, sweep_bytes.as_ref(), jobs, max_queue)?;
+            if created == Created::Yes {
+                let stored = StoredKey {
+                    keyed: keyed.clone(),
+                    created_ms: now,
+                };
+                let bytes = serde_json::to_vec(&stored).map_err(backend)?;
+                tx.open_table(IDEM)
+                    .map_err(backend)?
+                    .insert(keyed.key.as_str(), bytes.as_slice())
+                    .map_err(backend)?;
+                tx.open_table(IDEM_BY_TIME)
+                    .map_err(backend)?
+                    .insert(time_key(now, &keyed.key).as_str(), ())
+                    .map_err(backend)?;
+            }
+            Ok(Submitted::New(created))
+        })?;
+        if out == Submitted::New(Created::Yes) {
+            self.signals.work();
+        }
+        Ok(out)
     }
 
     fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError> {
@@ -421,6 +542,47 @@ impl Store for RedbStore {
                         let (k, v) = item.map_err(backend)?;
                         push(k.value(), v.value())?;
                     }
+                }
+            }
+            Ok(out)
+        })
+    }
+
+    fn list_sweeps(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<SweepEntry>, StoreError> {
+        self.read(|tx| {
+            let sweeps = tx.open_table(SWEEPS).map_err(backend)?;
+            let jobs = tx.open_table(JOBS).map_err(backend)?;
+            let range = match before {
+                Some(b) => sweeps.range::<&str>(..b),
+                None => sweeps.range::<&str>(..),
+            };
+            let mut out = Vec::new();
+            // Newest first: ids sort by creation time. A status filter
+            // reads each sweep's points, as the derived status needs them.
+            for item in range.map_err(backend)?.rev() {
+                if out.len() >= limit {
+                    break;
+                }
+                let (k, v) = item.map_err(backend)?;
+                let record: SweepRecord = decode(k.value(), v.value())?;
+                let mut statuses = Vec::with_capacity(record.points.len());
+                for p in &record.points {
+                    let id = p.job_id.as_str();
+                    if let Some(row) = jobs.get(id).map_err(backend)? {
+                        statuses.push(decode::<Row>(id, row.value())?.job.status);
+                    }
+                }
+                let entry = SweepEntry {
+                    tally: SweepTally::of(statuses),
+                    record,
+                };
+                if status.is_none_or(|s| entry.status() == s) {
+                    out.push(entry);
                 }
             }
             Ok(out)
@@ -609,6 +771,58 @@ impl Store for RedbStore {
         }
         self.signals.changed();
         Ok(true)
+    }
+
+    fn delete_job(&self, id: &str) -> Result<Deleted, StoreError> {
+        let key = id.to_string();
+        let d = self.write(move |tx| {
+            let Some(row) = get_row(tx, &key)? else {
+                return Ok(Deleted::NotFound);
+            };
+            if let Some(s) = &row.job.sweep_id {
+                return Ok(Deleted::InSweep(s.clone()));
+            }
+            if !row.job.status.is_final() {
+                return Ok(Deleted::NotEnded(row.job.status));
+            }
+            remove_row(tx, &row)?;
+            Ok(Deleted::Yes)
+        })?;
+        self.signals.changed();
+        Ok(d)
+    }
+
+    fn delete_sweep(&self, id: &str) -> Result<Deleted, StoreError> {
+        let key = id.to_string();
+        let d = self.write(move |tx| {
+            let sweep: SweepRecord = {
+                let t = tx.open_table(SWEEPS).map_err(backend)?;
+                let v = t.get(key.as_str()).map_err(backend)?;
+                match v {
+                    Some(v) => decode(&key, v.value())?,
+                    None => return Ok(Deleted::NotFound),
+                }
+            };
+            let mut rows = Vec::with_capacity(sweep.points.len());
+            for p in &sweep.points {
+                rows.extend(get_row(tx, &p.job_id)?);
+            }
+            let tally = SweepTally::of(rows.iter().map(|r| r.job.status));
+            if tally.done < tally.total {
+                return Ok(Deleted::NotEnded(tally.status(sweep.cancel_requested)));
+            }
+            for row in &rows {
+                remove_row(tx, row)?;
+            }
+            tx.open_table(SWEEPS)
+                .map_err(backend)?
+                .remove(key.as_str())
+                .map_err(backend)?;
+            bump(tx, "sweeps", -1)?;
+            Ok(Deleted::Yes)
+        })?;
+        self.signals.changed();
+        Ok(d)
     }
 
     fn signals(&self) -> &Arc<Signals> {
