@@ -173,14 +173,16 @@ pub async fn jobs_cancel(
 }
 
 /// A list's query: `status`, `page_size` (1 to 1000, default 100) and
-/// `page_token`, nothing else.
+/// `page_token` (the last id of the previous page: `prefix` and 32 hex
+/// digits, so a mistyped token is a 400 rather than a silent empty or
+/// restarted page), nothing else.
 struct ListQuery {
     status: Option<JobStatus>,
     page_size: usize,
     token: Option<String>,
 }
 
-fn list_query(q: &HashMap<String, String>) -> Result<ListQuery, ApiError> {
+fn list_query(q: &HashMap<String, String>, prefix: &str) -> Result<ListQuery, ApiError> {
     for k in q.keys() {
         if !["status", "page_size", "page_token"].contains(&k.as_str()) {
             return Err(ApiError::bad_parameter(
@@ -213,10 +215,20 @@ fn list_query(q: &HashMap<String, String>) -> Result<ListQuery, ApiError> {
             })?,
         None => 100,
     };
+    let token = q.get("page_token").cloned();
+    if let Some(t) = &token {
+        let hex = t.strip_prefix(prefix).unwrap_or_default();
+        if hex.len() != 32 || !hex.bytes().all(|b| b.is_ascii_hexdigit()) {
+            return Err(ApiError::bad_parameter(
+                "page_token",
+                format!("not a token from a previous page's next_page_token; got {t}"),
+            ));
+        }
+    }
     Ok(ListQuery {
         status,
         page_size,
-        token: q.get("page_token").cloned(),
+        token,
     })
 }
 
@@ -233,7 +245,7 @@ pub async fn jobs_list(
     State(svc): State<AppState>,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Json<Value>, ApiError> {
-    let l = list_query(&q)?;
+    let l = list_query(&q, "job-")?;
     let (jobs, next) = blocking(&svc, move |s| {
         s.list_jobs(l.status, l.page_size, l.token.as_deref())
     })
@@ -250,7 +262,7 @@ pub async fn sweeps_list(
     State(svc): State<AppState>,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Json<Value>, ApiError> {
-    let l = list_query(&q)?;
+    let l = list_query(&q, "swp-")?;
     let (sweeps, next) = blocking(&svc, move |s| {
         s.list_sweeps(l.status, l.page_size, l.token.as_deref())
     })

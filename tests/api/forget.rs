@@ -124,6 +124,19 @@ fn sweeps_are_listed_newest_first_filtered_and_paged() {
         "invalid_parameter",
         Some("color"),
     );
+    // A mistyped token is refused, not taken as an empty or a first page.
+    for path in [
+        "/v1/sweeps?page_size=1&page_token=garbage",
+        "/v1/jobs?page_token=garbage",
+        "/v1/jobs?page_token=swp-0193c1b2e4f17b4d8e3f6a7b8c9d0e13",
+    ] {
+        check_error(
+            &server.get(path),
+            400,
+            "invalid_parameter",
+            Some("page_token"),
+        );
+    }
 }
 
 #[test]
