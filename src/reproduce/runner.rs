@@ -140,22 +140,14 @@ fn measured(e: &Estimated, wall_s: f64, max_cycles: usize) -> Measured {
         .companion_runs
         .iter()
         .all(|r| r.cycles_run < max_cycles);
-    let none = crate::sim::estimate::Triple {
+    let unknown = crate::sim::estimate::Triple {
         velocity: f64::INFINITY,
         power: f64::INFINITY,
         efficiency: f64::INFINITY,
     };
     let (err, raw_velocity, raw_err) = match &e.error_estimate {
-        Some(est) => (
-            crate::sim::estimate::Triple {
-                velocity: est.velocity,
-                power: est.power,
-                efficiency: est.efficiency,
-            },
-            est.raw.velocity,
-            est.raw_error.velocity,
-        ),
-        None => (none, c.velocity, f64::INFINITY),
+        Some(est) => (est.total(), est.raw.velocity, est.raw_error.velocity),
+        None => (unknown, c.velocity, f64::INFINITY),
     };
     Measured {
         velocity: c.velocity,

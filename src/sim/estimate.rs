@@ -119,6 +119,17 @@ pub struct ErrorEstimate {
     pub order_steps: Option<f64>,
 }
 
+impl ErrorEstimate {
+    /// The estimated errors of the reported velocity, power and efficiency.
+    pub fn total(&self) -> Triple {
+        Triple {
+            velocity: self.velocity,
+            power: self.power,
+            efficiency: self.efficiency,
+        }
+    }
+}
+
 /// Run time and resolution of one companion run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CompanionRun {
