@@ -1078,6 +1078,10 @@ components:
           description: Time integrator; `implicit` (BDF2, step set by accuracy only) or `paper` (the paper's damped Newton with a small mass, explicit).
           enum: [implicit, paper]
           default: implicit
+        discretisation:
+          type: string
+          description: How the filament is cut into beads (docs/model.md, "The discrete model"); `trapezoid` (end beads with half an interior bead's drag xi dl, bending constant k / dl; second order in 1 / n; the default with the implicit integrator) or `paper` (the paper's model, equal drag xi L / n on every bead, bending constant (n - 1/2) k / L; first order in 1 / n; the only one the paper integrator runs).
+          enum: [trapezoid, paper]
         steps_per_cycle:
           type: integer
           description: Time steps per drive period T = 2 pi / Sp^4; default for the implicit integrator 200, and below Sp 2 3000 / Sp^4 rounded up to a hundred, so that a step stays under half the slowest bending mode's relaxation time, down to Sp 0.7; below Sp 0.7 2000, where every mode relaxes within a step; half the stability bound for the paper's.

@@ -113,9 +113,10 @@ fn resolution(mode: Mode, sp: f64, hard: bool) -> (usize, usize) {
 
 fn spec(mode: Mode, sp: f64, drive: Value, ratio: f64, hard: bool, snaps: Option<usize>) -> Value {
     let (beads, steps) = resolution(mode, sp, hard);
+    // The paper's own model, whose resolutions `resolution` was tuned for.
     let mut s = json!({
         "drive": drive, "sp": sp, "drag_ratio": ratio, "beads": beads,
-        "steps_per_cycle": steps, "start": "linear"
+        "discretisation": "paper", "steps_per_cycle": steps, "start": "linear"
     });
     if let Some(k) = snaps {
         s["outputs"] = json!({"waveform": {"snapshots": k}});

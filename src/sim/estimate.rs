@@ -12,9 +12,10 @@
 //! refinement ratio, Richardson extrapolation gives the main run's error as
 //! (q_fine - q_main) r^p / (r^p - 1):
 //! - `time`: p = 2 (BDF2 and the paper's leapfrog are second order);
-//! - `space`: p = 1 (the paper's bead model, with equal drag xi L / n on
-//!   every bead, converges at first order in 1 / n; measured in
-//!   `tests/convergence_order.rs`), so the estimate is twice the change;
+//! - `space`: p the discretisation's order ([`Discretisation::order`]):
+//!   1 for the paper's bead model, with equal drag xi L / n on every bead,
+//!   so the estimate is twice the change; 2 for the trapezoid model, a
+//!   third of the change (both measured in `tests/convergence_order.rs`);
 //! - `transient`: the change of the cycle averages still to come, from the
 //!   geometric decay of successive cycle differences (`observe`).
 //!
@@ -22,10 +23,12 @@
 //! in the quantity's own unit), and `extrapolated` adds the two Richardson
 //! corrections to the main run's values. Efficiency's parts follow from
 //! those of velocity and power (eta ~ U^2 / P). What is left after
-//! extrapolation: in n the spread of the fine and coarse first-order
-//! extrapolations over 2^2 - 1 (they differ at second order), in dt half
-//! the correction, and in both the difference the observed order makes
-//! when it is not the assumed one.
+//! extrapolation: in n the spread of the fine and coarse order-p
+//! extrapolations over 2^(p+1) - 1 (they differ at the next order), in dt
+//! the spread of the (N/2, N) and (N, 2N) extrapolations over 2^3 - 1 but
+//! at least an eighth of the correction (half of it without the half-steps
+//! companion), and in both the difference the observed order makes when it
+//! is not the assumed one.
 //!
 //! Which values are reported: the extrapolated ones, unless they cannot be
 //! trusted ([`Ladders::distrust`]: a run that did not settle, differences
@@ -44,6 +47,8 @@
 //! it, which the result says (`met: false` and the reason).
 
 use crate::sim::error::SimError;
+#[cfg(doc)]
+use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
 use crate::sim::run::{run_with, Progress, RunResult};
 use serde::Serialize;
@@ -337,13 +342,16 @@ fn unsettled(r: &RunResult) -> [f64; 2] {
     [cap(r.remaining.0), cap(r.remaining.1)]
 }
 
-/// Accepted observed orders in n (expected 1) and in dt (expected 2).
-/// Richardson's step with the assumed order shrinks the error for any
-/// positive observed order when the convergence is monotone, and the
-/// estimate then adds the difference the observed order makes
-/// ([`order_mismatch`]); only orders this far off mean the runs are not in
-/// the asymptotic range at all.
-const ORDER_BEADS: (f64, f64) = (0.5, 3.0);
+/// Accepted observed orders in n, around the discretisation's order p:
+/// [p / 2, p + 2] ([0.5, 3] for the paper's model, [1, 4] for the trapezoid
+/// one), and in dt (expected 2). Richardson's step with the assumed order
+/// shrinks the error for any positive observed order when the convergence
+/// is monotone, and the estimate then adds the difference the observed
+/// order makes ([`order_mismatch`]); only orders this far off mean the runs
+/// are not in the asymptotic range at all.
+fn order_beads_range(p: f64) -> (f64, f64) {
+    (0.5 * p, p + 2.0)
+}
 const ORDER_STEPS: (f64, f64) = (0.5, 4.0);
 /// A difference counts as observed when it is this many times the two
 /// runs' settling noise.
@@ -440,7 +448,7 @@ impl Ladders {
     }
 
     /// Why the extrapolation cannot be trusted, if it cannot (module docs).
-    fn distrust(&self, r: &Runs) -> Option<String> {
+    fn distrust(&self, r: &Runs, beads_range: (f64, f64)) -> Option<String> {
         if !r.main.cycle_averages.converged {
             return Some("the main run did not settle".into());
         }
@@ -453,7 +461,7 @@ impl Ladders {
         (0..2).find_map(|i| {
             let what = |res| format!("{res} of the {}", named[i]);
             self.beads[i]
-                .distrust(ORDER_BEADS, &what("bead counts"))
+                .distrust(beads_range, &what("bead counts"))
                 .or_else(|| self.steps[i].distrust(ORDER_STEPS, &what("step counts")))
         })
     }
@@ -477,9 +485,17 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let dt_fine = by(&|i| vp(&r.time_fine)[i] - m[i]);
     let dn_fine = r.space_fine.as_ref().map(|f| by(&|i| vp(f)[i] - m[i]));
     // Richardson corrections of the main run (extrapolated minus main).
+    // In n the order is the discretisation's: q_fine - q_main is 1 / (2^p - 1)
+    // of the main run's error, q_main - q_coarse is 2^p / (2^p - 1) of it.
+    let p = scene.discretisation.order();
+    let beads_range = order_beads_range(p);
+    let rp = 2f64.powf(p) - 1.0;
     let t = by(&|i| dt_fine[i] * 4.0 / 3.0);
-    let s_fine = dn_fine.map(|d| by(&|i| 2.0 * d[i]));
-    let s_coarse = r.space_coarse.as_ref().map(|c| by(&|i| m[i] - vp(c)[i]));
+    let s_fine = dn_fine.map(|d| by(&|i| d[i] * (rp + 1.0) / rp));
+    let s_coarse = r
+        .space_coarse
+        .as_ref()
+        .map(|c| by(&|i| (m[i] - vp(c)[i]) / rp));
     let s = s_fine.or(s_coarse);
     let s0 = s.unwrap_or([0.0, 0.0]);
     let x = by(&|i| m[i] + t[i] + s0[i]);
@@ -489,20 +505,28 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     // The main run's errors, made larger where the observed convergence
     // says the assumed order understates them.
     let raw_t = by(&|i| lad.steps[i].raw_error(t[i], dt_fine[i], ORDER_STEPS.0));
-    let raw_s = s.map(|s| by(&|i| lad.beads[i].raw_error(s[i], dn(i), ORDER_BEADS.0)));
-    // Left after extrapolation. In n: the spread of the two first-order
-    // extrapolations over 2^2 - 1 (they differ at second order), or half
-    // the correction with one of them only; and, where the observed order
-    // is not 1, the difference it makes. In dt: half the correction, and
-    // likewise the observed order's difference.
+    let raw_s = s.map(|s| by(&|i| lad.beads[i].raw_error(s[i], dn(i), beads_range.0)));
+    // Left after extrapolation. In n: the spread of the two order-p
+    // extrapolations over 2^(p+1) - 1 (they differ at the next order), or
+    // half the correction with one of them only; and, where the observed
+    // order is not p, the difference it makes. In dt likewise: with the
+    // half-steps companion, the spread of the (N/2, N) and (N, 2N)
+    // extrapolations over 2^3 - 1, but never below an eighth of the
+    // correction (two extrapolations can agree by chance); half the
+    // correction without it.
     let s_left = match (s_fine, s_coarse) {
-        (Some(f), Some(c)) => by(&|i| (f[i] - c[i]) / 3.0),
+        (Some(f), Some(c)) => by(&|i| (f[i] - c[i]) / (2.0 * rp + 1.0)),
         (Some(one), None) | (None, Some(one)) => by(&|i| one[i] / 2.0),
         (None, None) => [0.0, 0.0],
     };
-    let s_left = by(&|i| s_left[i].abs() + order_mismatch(dn(i), 1.0, lad.beads[i].order()));
-    let t_left =
-        by(&|i| (t[i] / 2.0).abs() + order_mismatch(dt_fine[i], 2.0, lad.steps[i].order()));
+    let s_left = by(&|i| s_left[i].abs() + order_mismatch(dn(i), p, lad.beads[i].order()));
+    let t_spread = |i: usize| match &r.time_coarse {
+        Some(c) => ((t[i] - (m[i] - vp(c)[i]) / 3.0) / 7.0)
+            .abs()
+            .max(t[i].abs() / 8.0),
+        None => (t[i] / 2.0).abs(),
+    };
+    let t_left = by(&|i| t_spread(i) + order_mismatch(dt_fine[i], 2.0, lad.steps[i].order()));
     let raw_time = triple(scene, m, raw_t);
     let raw_space = raw_s.map(|s| triple(scene, m, s));
     let raw_total = sum(&[raw_time, raw_space.unwrap_or_default(), transient]);
@@ -510,7 +534,7 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let x_space = s.map(|_| triple(scene, x, s_left));
     let x_transient = triple(scene, x, [rv * x[0].abs(), rp * x[1].abs()]);
     let x_total = sum(&[x_time, x_space.unwrap_or_default(), x_transient]);
-    let reason = lad.distrust(r).or_else(|| {
+    let reason = lad.distrust(r, beads_range).or_else(|| {
         s.is_none()
             .then(|| "no space companion could run (too few or too many beads)".into())
     });
@@ -649,7 +673,8 @@ pub fn solve(
         let target = 0.4 * tol;
         let (mut next_beads, mut next_steps) = (beads, steps);
         if scene.adaptive_beads && sv > target {
-            let g = growth(sv, target, 2.0);
+            // What is left after extrapolation shrinks at the next order.
+            let g = growth(sv, target, s.discretisation.order() + 1.0);
             next_beads = ((((beads - 1) as f64) * g).ceil() as usize + 1).min(MAX_ESTIMATED_BEADS);
         }
         if scene.adaptive_steps && tv > target {

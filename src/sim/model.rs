@@ -118,6 +118,42 @@ pub enum IntegratorKind {
     Paper,
 }
 
+/// How the continuous filament is cut into beads (docs/model.md, "The
+/// discrete model"). Both have n beads joined by n - 1 rigid links of
+/// length dl = L / (n - 1) and the same bending energy form; they differ in
+/// the drag each bead carries and in the bending constant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Discretisation {
+    /// The trapezoid rule of the drag integral: xi dl on interior beads,
+    /// xi dl / 2 on the two end beads, and A = k / dl. Second order in 1 / n.
+    Trapezoid,
+    /// The paper's model: equal drag xi L / n on every bead, end beads
+    /// included, and A = (n - 1/2) k / L. First order in 1 / n.
+    Paper,
+}
+
+impl Discretisation {
+    /// The default for an integrator: the second-order model for the
+    /// implicit one; the paper's integrator keeps the paper's model (its
+    /// stability bound and mass are derived for equal drags).
+    pub fn default_for(integrator: IntegratorKind) -> Self {
+        match integrator {
+            IntegratorKind::Implicit => Discretisation::Trapezoid,
+            IntegratorKind::Paper => Discretisation::Paper,
+        }
+    }
+
+    /// Order of convergence of the cycle averages in 1 / n
+    /// (`tests/convergence_order.rs` measures both).
+    pub fn order(self) -> f64 {
+        match self {
+            Discretisation::Trapezoid => 2.0,
+            Discretisation::Paper => 1.0,
+        }
+    }
+}
+
 /// The initial shape.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -170,6 +206,9 @@ pub struct SpecInput {
     pub beads: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<IntegratorKind>,
+    /// How the filament is cut into beads (`trapezoid` or `paper`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub discretisation: Option<Discretisation>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steps_per_cycle: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -214,6 +253,7 @@ pub struct Scene {
     /// Number of beads n (n - 1 links of length L / (n - 1)).
     pub beads: usize,
     pub integrator: IntegratorKind,
+    pub discretisation: Discretisation,
     /// Time steps per drive period.
     pub steps_per_cycle: usize,
     /// Largest number of cycles to run.
@@ -424,6 +464,15 @@ impl Scene {
             MAX_BEADS,
         )?;
         let integrator = input.integrator.unwrap_or_default();
+        let discretisation = input
+            .discretisation
+            .unwrap_or_else(|| Discretisation::default_for(integrator));
+        if integrator == IntegratorKind::Paper && discretisation != Discretisation::Paper {
+            return Err(SpecError::new(
+                "discretisation",
+                "the paper's integrator runs the paper's discretisation only; use \"integrator\": \"implicit\" for \"trapezoid\"",
+            ));
+        }
         let mass = input.mass.map(|m| check_positive("mass", m)).transpose()?;
         let steps_per_cycle = match (input.steps_per_cycle, integrator) {
             (Some(s), _) => s,
@@ -465,6 +514,7 @@ impl Scene {
             drag_ratio,
             beads,
             integrator,
+            discretisation,
             steps_per_cycle,
             cycles,
             tolerance,
@@ -519,6 +569,7 @@ impl Scene {
             drag_ratio: lab.is_none().then_some(self.drag_ratio),
             beads: Some(self.beads),
             integrator: Some(self.integrator),
+            discretisation: Some(self.discretisation),
             steps_per_cycle: Some(self.steps_per_cycle),
             cycles: Some(self.cycles),
             tolerance: Some(self.tolerance),
@@ -549,14 +600,31 @@ impl Scene {
         1.0 / (self.beads - 1) as f64
     }
 
-    /// Bending constant A = (n - 1/2) k / L (the paper's choice).
+    /// Bending constant A of the energy A sum (1 - cos theta_i):
+    /// (n - 1/2) k / L in the paper's model, k / dl in the trapezoid one.
     pub fn bending_constant(&self) -> f64 {
-        self.beads as f64 - 0.5
+        match self.discretisation {
+            Discretisation::Paper => self.beads as f64 - 0.5,
+            Discretisation::Trapezoid => 1.0 / self.link_length(),
+        }
     }
 
-    /// Per-bead drag coefficients (parallel, perpendicular): xi L / n.
+    /// Drag coefficients (parallel, perpendicular) of an interior bead:
+    /// xi L / n (paper) or xi dl (trapezoid).
     pub fn bead_drag(&self) -> (f64, f64) {
-        let n = self.beads as f64;
-        (1.0 / self.drag_ratio / n, 1.0 / n)
+        let w = match self.discretisation {
+            Discretisation::Paper => 1.0 / self.beads as f64,
+            Discretisation::Trapezoid => self.link_length(),
+        };
+        (w / self.drag_ratio, w)
+    }
+
+    /// Drag of an end bead over that of an interior one: 1 in the paper's
+    /// model, 1/2 in the trapezoid rule.
+    pub fn end_drag_factor(&self) -> f64 {
+        match self.discretisation {
+            Discretisation::Paper => 1.0,
+            Discretisation::Trapezoid => 0.5,
+        }
     }
 }

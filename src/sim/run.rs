@@ -133,6 +133,7 @@ pub fn params_for(scene: &Scene) -> Params {
         dl: scene.link_length(),
         zeta_par,
         zeta_perp,
+        end_drag: scene.end_drag_factor(),
         bending: scene.bending_constant(),
         dt: scene.dt(),
     }

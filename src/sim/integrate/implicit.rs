@@ -48,9 +48,12 @@ const MAX_SPLITS: usize = 8;
 pub struct Params {
     pub beads: usize,
     pub dl: f64,
-    /// Per-bead drag coefficients.
+    /// Drag coefficients of an interior bead.
     pub zeta_par: f64,
     pub zeta_perp: f64,
+    /// Drag of the two end beads over that of an interior one (1 in the
+    /// paper's model, 1/2 in the trapezoid rule).
+    pub end_drag: f64,
     /// Bending constant A of the paper's energy.
     pub bending: f64,
     pub dt: f64,
@@ -188,7 +191,12 @@ impl Implicit {
             self.history[k] = a1 * self.r[k] + a2 * self.r_prev[k];
         }
         for i in 0..n {
-            self.drag[i] = drag_tensor(&self.r_new, i, self.p.zeta_par, self.p.zeta_perp);
+            let w = if i == 0 || i == n - 1 {
+                self.p.end_drag
+            } else {
+                1.0
+            };
+            self.drag[i] = drag_tensor(&self.r_new, i, w * self.p.zeta_par, w * self.p.zeta_perp);
             let k = self.ix(i);
             self.z[k] = self.r_new[2 * i];
             self.z[k + 1] = self.r_new[2 * i + 1];

@@ -71,6 +71,7 @@ pub fn default_steps_per_cycle(sp: f64, drag_ratio: f64, beads: usize, mass: Opt
         dl: 1.0 / (beads - 1) as f64,
         zeta_par: 1.0 / drag_ratio / beads as f64,
         zeta_perp: 1.0 / beads as f64,
+        end_drag: 1.0,
         bending: beads as f64 - 0.5,
         dt: 0.0,
     };
