@@ -5,13 +5,14 @@
 //!    heave h0 = 0.1, for both integrators on the same 40-bead model (and,
 //!    in the full run, 100 beads), each with its error against a fine
 //!    reference of that model, so the ratio is quoted at equal accuracy.
-//! 3. The whole `filament run` process for a 1 %-accurate answer (against
-//!    the continuum) on the same scene.
+//! 3. The speed targets (`targets`): whole `filament run` processes on the
+//!    scenes they name, and sweeps through a real `filament serve`.
 //!
 //! Speed is never asserted in tests (machines here are noisy); this table
 //! is where it is measured.
 
 pub mod precision;
+pub mod targets;
 
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::Paper;
@@ -38,7 +39,8 @@ fn heave_scene(
     let steps = steps.map_or(String::new(), |s| format!(r#", "steps_per_cycle": {s}"#));
     scene(&format!(
         r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4.0, "beads": {beads},
-            "integrator": "{integrator}", "tolerance": {tol:e}, "cycles": 200{steps}}}"#
+            "integrator": "{integrator}", "discretisation": "paper",
+            "tolerance": {tol:e}, "cycles": 200{steps}}}"#
     ))
 }
 
@@ -181,77 +183,6 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
     Ok(())
 }
 
-/// Median wall time of 7 `filament run` processes on `spec`, and the velocity.
-fn time_process(spec: &str) -> Result<(f64, f64), String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let path = std::env::temp_dir().join(format!("filament-bench-{}.json", std::process::id()));
-    std::fs::write(&path, spec).map_err(|e| e.to_string())?;
-    let mut times = Vec::new();
-    let mut answer = String::new();
-    for _ in 0..7 {
-        let t0 = Instant::now();
-        let o = std::process::Command::new(&exe)
-            .arg("run")
-            .arg(&path)
-            .output()
-            .map_err(|e| e.to_string())?;
-        times.push(t0.elapsed().as_secs_f64());
-        if !o.status.success() {
-            return Err(String::from_utf8_lossy(&o.stderr).into_owned());
-        }
-        answer = String::from_utf8_lossy(&o.stdout).into_owned();
-    }
-    let _ = std::fs::remove_file(&path);
-    let v: serde_json::Value = serde_json::from_str(&answer).map_err(|e| e.to_string())?;
-    let velocity = v["cycle_averages"]["velocity"]
-        .as_f64()
-        .ok_or("no velocity in the output")?;
-    Ok((median(times), velocity))
-}
-
-fn process_table(out: &mut String) -> Result<(), String> {
-    let fine_spec = |beads: usize| {
-        format!(
-            r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4.0, "beads": {beads}, "steps_per_cycle": 400, "tolerance": 1e-7, "start": "linear"}}"#
-        )
-    };
-    let fine = timed_run(&scene(&fine_spec(800))?, 1)?;
-    let coarse = timed_run(&scene(&fine_spec(400))?, 1)?;
-    // Continuum estimate: Richardson in n (first order) from 400 and 800 beads.
-    let continuum = 2.0 * fine.velocity - coarse.velocity;
-    writeln!(
-        out,
-        "\n## Whole process: `filament run` for a 1 %-accurate velocity (Sp 4, heave h0 = 0.1)\n"
-    )
-    .ok();
-    writeln!(out, "Continuum estimate {continuum:.6e} lengths/cycle (Richardson from 400 and 800 beads at 400 steps/cycle). The issue quotes about 5 s of wall time for PyElastica 1.0.0 on this scene at 1 % (not measured here).\n").ok();
-    writeln!(
-        out,
-        "| run | median wall time of 7 processes (s) | velocity error | vs 5 s |"
-    )
-    .ok();
-    writeln!(out, "|---|---:|---:|---:|").ok();
-    let base = r#""drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 100, "steps_per_cycle": 100, "tolerance": 1e-3, "start": "linear""#;
-    for (label, extra) in [
-        (
-            "main run only (`\"error_estimate\": false`)",
-            r#", "error_estimate": false"#,
-        ),
-        ("with the error estimate (the default)", ""),
-    ] {
-        let (wall, v) = time_process(&format!("{{{base}{extra}}}"))?;
-        writeln!(
-            out,
-            "| {label} | {wall:.4} | {:.2} % | {:.0}x |",
-            100.0 * (v / continuum - 1.0).abs(),
-            5.0 / wall
-        )
-        .ok();
-    }
-    writeln!(out, "\nSpec: `{{{base}}}`").ok();
-    Ok(())
-}
-
 /// "on CPU, N cores, date": where and when a table was measured.
 pub fn provenance() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
@@ -285,6 +216,6 @@ pub fn table(quick: bool) -> Result<String, String> {
     if !quick {
         converged_table(&mut out, 100, 1)?;
     }
-    process_table(&mut out)?;
+    targets::table(&mut out, quick)?;
     Ok(out)
 }
