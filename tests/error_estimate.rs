@@ -2,9 +2,12 @@
 //! Sp 1 to 30, amplitudes 0.01 to 0.6, torque by angle at 60 degrees), the
 //! estimated error of the reported velocity (the extrapolated value unless
 //! the estimate says why not) bounds its true error, measured against the
-//! extrapolated value of a run with 4x the links and 4x the steps, and
-//! overstates it no more than 10x. A tolerance-driven spec with no
-//! resolution fields meets its tolerance against a fine reference.
+//! extrapolated value of a run with 4x the links and 4x the steps. With the
+//! paper's model it overstates it no more than 10x. With the trapezoid
+//! model, whose extrapolated values are far better than what is left of
+//! the error can be told from three resolutions, no more than 100x on a
+//! smaller matrix. A tolerance-driven spec with no resolution fields meets
+//! its tolerance against a fine reference.
 
 mod common;
 use common::scene;
@@ -23,6 +26,22 @@ fn torque_angle(sp: f64, deg: f64) -> Value {
     json!({"drive": {"kind": "torque", "max_angle_deg": deg}, "sp": sp})
 }
 
+/// The discretisation a matrix runs, and how far its estimate may overstate.
+#[derive(Clone, Copy)]
+struct Model {
+    name: &'static str,
+    most_overstated: f64,
+}
+
+const PAPER: Model = Model {
+    name: "paper",
+    most_overstated: 10.0,
+};
+const TRAPEZOID: Model = Model {
+    name: "trapezoid",
+    most_overstated: 100.0,
+};
+
 fn at(d: &Value, beads: usize, steps: usize, tolerance: f64) -> Value {
     let mut s = d.clone();
     s["beads"] = json!(beads);
@@ -35,12 +54,15 @@ fn at(d: &Value, beads: usize, steps: usize, tolerance: f64) -> Value {
 
 /// Runs each scene at 30 + 2 Sp beads and 100 steps per cycle (half the
 /// default at Sp < 2, where fewer steps leave BDF2's asymptotic range) and checks
-/// that its estimated velocity error is between 1x and 10x the true error
-/// against a run with 4x the links and 4x the steps (its own reported,
-/// extrapolated value).
-fn check_scenes(scenes: &[Value]) {
+/// that its estimated velocity error is between 1x and the model's
+/// `most_overstated` times the true error against a run with 4x the links
+/// and 4x the steps (its own reported, extrapolated value).
+fn check_scenes(model: Model, scenes: &[Value]) {
     let mut failures = Vec::new();
     for d in scenes {
+        let mut d = d.clone();
+        d["discretisation"] = json!(model.name);
+        let d = &d;
         let sp = d["sp"].as_f64().unwrap_or_default();
         let beads = 30 + 2 * sp as usize;
         let steps = (default_steps_per_cycle(sp) / 2).max(100);
@@ -62,50 +84,79 @@ fn check_scenes(scenes: &[Value]) {
             truth / v.abs(),
             ref_est.velocity / v.abs(),
         );
-        if !(1.0..=10.0).contains(&ratio) {
+        if !(1.0..=model.most_overstated).contains(&ratio) {
             failures.push(format!("{d}: ratio {ratio:.2}"));
         }
     }
     assert!(
         failures.is_empty(),
-        "estimate not within 1x to 10x of the true error: {failures:#?}"
+        "estimate not within 1x to {}x of the true error: {failures:#?}",
+        model.most_overstated
     );
 }
 
 #[test]
 fn small_and_moderate_amplitudes() {
-    check_scenes(&[
-        heave(1.0, 0.1),
-        heave(2.0, 0.01),
-        heave(4.0, 0.1),
-        heave(8.0, 0.01),
-        torque(2.0, 0.5),
-        torque(8.0, 4.0),
-    ]);
+    check_scenes(
+        PAPER,
+        &[
+            heave(1.0, 0.1),
+            heave(2.0, 0.01),
+            heave(4.0, 0.1),
+            heave(8.0, 0.01),
+            torque(2.0, 0.5),
+            torque(8.0, 4.0),
+        ],
+    );
 }
 
 #[test]
 fn high_sperm_numbers() {
-    check_scenes(&[heave(20.0, 0.1), heave(30.0, 0.05), torque(16.0, 5.0)]);
+    check_scenes(
+        PAPER,
+        &[heave(20.0, 0.1), heave(30.0, 0.05), torque(16.0, 5.0)],
+    );
 }
 
 #[test]
 fn large_heave_amplitudes_at_sp4() {
-    check_scenes(&[heave(4.0, 0.4), heave(4.0, 0.5), heave(4.0, 0.6)]);
+    check_scenes(PAPER, &[heave(4.0, 0.4), heave(4.0, 0.5), heave(4.0, 0.6)]);
 }
 
 #[test]
 fn torque_by_angle_at_60_degrees() {
-    check_scenes(&[
-        torque_angle(2.0, 60.0),
-        torque_angle(3.0, 60.0),
-        torque_angle(4.0, 60.0),
-    ]);
+    check_scenes(
+        PAPER,
+        &[
+            torque_angle(2.0, 60.0),
+            torque_angle(3.0, 60.0),
+            torque_angle(4.0, 60.0),
+        ],
+    );
 }
 
 #[test]
 fn large_heave_amplitude_at_high_sp() {
-    check_scenes(&[heave(12.0, 0.25), heave(16.0, 0.25), heave(20.0, 0.25)]);
+    check_scenes(
+        PAPER,
+        &[heave(12.0, 0.25), heave(16.0, 0.25), heave(20.0, 0.25)],
+    );
+}
+
+#[test]
+fn trapezoid_model_across_the_matrix() {
+    check_scenes(
+        TRAPEZOID,
+        &[
+            heave(2.0, 0.01),
+            heave(4.0, 0.1),
+            heave(4.0, 0.5),
+            heave(20.0, 0.1),
+            heave(20.0, 0.25),
+            torque(8.0, 4.0),
+            torque_angle(3.0, 60.0),
+        ],
+    );
 }
 
 #[test]
@@ -127,18 +178,26 @@ fn tolerance_without_resolution_meets_it() {
         res.total_run_time_s
     );
     assert!(res.met, "{res:?}");
-    // Reference: Richardson in beads (first order) from 2x and 4x the chosen
-    // links, both at 4x the steps: finer than any run the estimate used.
+    // Reference: Richardson in beads (the chosen discretisation's order)
+    // from 2x and 4x the chosen links, both at 4x the steps: finer than any
+    // run the estimate used.
+    let model = e.run.spec.discretisation.expect("discretisation as run");
     let fine = |b: usize| {
         run(&scene(
             json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": b,
+            "discretisation": model,
             "steps_per_cycle": 4 * res.steps_per_cycle, "tolerance": 1e-8, "start": "linear"}),
         ))
         .expect("reference")
         .cycle_averages
     };
     let (a, b) = (fine(2 * (res.beads - 1) + 1), fine(4 * (res.beads - 1) + 1));
-    let (v_ref, p_ref) = (2.0 * b.velocity - a.velocity, 2.0 * b.power - a.power);
+    let k = 2f64.powf(model.order()) - 1.0;
+    let extrapolate = |coarse: f64, finer: f64| finer + (finer - coarse) / k;
+    let (v_ref, p_ref) = (
+        extrapolate(a.velocity, b.velocity),
+        extrapolate(a.power, b.power),
+    );
     let c = &e.run.cycle_averages;
     let (ev, ep) = (
         (c.velocity / v_ref - 1.0).abs(),

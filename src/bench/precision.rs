@@ -1,9 +1,12 @@
-//! `filament bench precision`: error against run time for both integrators.
+//! `filament bench precision`: error against run time for both integrators
+//! and both discretisations.
 //!
 //! For each scene (Sp 4 heave h0 = 0.1 and 0.01, Sp 16 heave h0 = 0.1) and
-//! each integrator, a ladder of resolutions is run with its error estimate;
-//! the true error of the velocity is taken against a reference: the
-//! extrapolated velocity of an implicit run far finer than the ladder. Each
+//! each method (the implicit integrator on the trapezoid model and on the
+//! paper's, the paper's integrator on the paper's), a ladder of resolutions
+//! is run with its error estimate; the true error of the velocity is taken
+//! against a reference: the extrapolated velocity of an implicit trapezoid
+//! run far finer than the ladder. Each
 //! run is timed on one thread (companions after the main run), so times
 //! compare like with like. Output: a Markdown table, a CSV and one SVG per
 //! scene (log error against log run time, a line per integrator, and a line
@@ -44,9 +47,33 @@ const SCENARIOS: [Scenario; 3] = [
     },
 ];
 
+/// An integrator on a discretisation, as the study names it.
+#[derive(Clone, Copy, PartialEq)]
+struct Method {
+    label: &'static str,
+    integrator: &'static str,
+    discretisation: &'static str,
+}
+
+const TRAPEZOID: Method = Method {
+    label: "implicit, trapezoid",
+    integrator: "implicit",
+    discretisation: "trapezoid",
+};
+const IMPLICIT_PAPER: Method = Method {
+    label: "implicit, paper's model",
+    integrator: "implicit",
+    discretisation: "paper",
+};
+const PAPER: Method = Method {
+    label: "paper's integrator",
+    integrator: "paper",
+    discretisation: "paper",
+};
+
 /// One measured point of the study.
 struct Row {
-    integrator: &'static str,
+    method: Method,
     beads: usize,
     steps: usize,
     run_time: f64,
@@ -59,17 +86,13 @@ struct Row {
     extrapolated_estimated: f64,
 }
 
-fn spec(
-    sc: &Scenario,
-    integrator: &str,
-    beads: usize,
-    steps: Option<usize>,
-) -> Result<Scene, String> {
+fn spec(sc: &Scenario, m: Method, beads: usize, steps: Option<usize>) -> Result<Scene, String> {
     let steps = steps.map_or(String::new(), |s| format!(r#", "steps_per_cycle": {s}"#));
     Scene::from_json(&format!(
         r#"{{"drive": {{"kind": "heave", "amplitude": {}}}, "sp": {}, "beads": {beads},
-            "integrator": "{integrator}", "tolerance": 1e-6, "cycles": 3000, "start": "linear"{steps}}}"#,
-        sc.h0, sc.sp
+            "integrator": "{}", "discretisation": "{}",
+            "tolerance": 1e-6, "cycles": 3000, "start": "linear"{steps}}}"#,
+        sc.h0, sc.sp, m.integrator, m.discretisation
     ))
     .map_err(|e| e.to_string())
 }
@@ -78,7 +101,7 @@ fn measure(scene: &Scene) -> Result<Estimated, String> {
     estimate_at(scene, &|_| true, Parallel::No).map_err(|e| e.to_string())
 }
 
-fn row(integrator: &'static str, e: &Estimated, reference: f64) -> Result<Row, String> {
+fn row(method: Method, e: &Estimated, reference: f64) -> Result<Row, String> {
     let est = e.error_estimate.as_ref().ok_or("no error estimate")?;
     let v = est.raw.velocity;
     let companions: f64 = e
@@ -90,7 +113,7 @@ fn row(integrator: &'static str, e: &Estimated, reference: f64) -> Result<Row, S
         .sum();
     let rel = |a: f64| (a / reference - 1.0).abs();
     Ok(Row {
-        integrator,
+        method,
         beads: e.run.numerics.beads,
         steps: e.run.numerics.steps_per_cycle,
         run_time: e.run.numerics.run_time_s,
@@ -150,7 +173,7 @@ fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Ve
     ));
     let r = measure(&spec(
         sc,
-        "implicit",
+        TRAPEZOID,
         rb.min(crate::sim::estimate::MAX_ESTIMATED_BEADS),
         Some(rs),
     )?)?;
@@ -161,19 +184,20 @@ fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Ve
         .extrapolated
         .velocity;
     let mut rows = Vec::new();
-    for (b, s) in implicit {
-        progress(&format!("{}: implicit {b} beads, {s} steps/cycle", sc.name));
-        rows.push(row(
-            "implicit",
-            &measure(&spec(sc, "implicit", b, Some(s))?)?,
-            reference,
-        )?);
+    for m in [TRAPEZOID, IMPLICIT_PAPER] {
+        for &(b, s) in &implicit {
+            progress(&format!(
+                "{}: {} {b} beads, {s} steps/cycle",
+                sc.name, m.label
+            ));
+            rows.push(row(m, &measure(&spec(sc, m, b, Some(s))?)?, reference)?);
+        }
     }
     for b in paper {
-        progress(&format!("{}: paper {b} beads", sc.name));
+        progress(&format!("{}: {} {b} beads", sc.name, PAPER.label));
         rows.push(row(
-            "paper",
-            &measure(&spec(sc, "paper", b, None)?)?,
+            PAPER,
+            &measure(&spec(sc, PAPER, b, None)?)?,
             reference,
         )?);
     }
@@ -181,11 +205,8 @@ fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Ve
 }
 
 fn plot(sc: &Scenario, rows: &[Row]) -> String {
-    let pick = |name: &str, f: &dyn Fn(&Row) -> (f64, f64)| -> Vec<(f64, f64)> {
-        rows.iter()
-            .filter(|r| r.integrator == name)
-            .map(f)
-            .collect()
+    let pick = |m: Method, f: &dyn Fn(&Row) -> (f64, f64)| -> Vec<(f64, f64)> {
+        rows.iter().filter(|r| r.method == m).map(f).collect()
     };
     loglog(
         &format!("Error against run time: {}", sc.name),
@@ -193,19 +214,29 @@ fn plot(sc: &Scenario, rows: &[Row]) -> String {
         "relative error of the velocity",
         &[
             Series {
-                name: "implicit".into(),
+                name: TRAPEZOID.label.into(),
                 color: "#1f77b4",
-                points: pick("implicit", &|r| (r.run_time, r.true_error)),
+                points: pick(TRAPEZOID, &|r| (r.run_time, r.true_error)),
             },
             Series {
-                name: "implicit, extrapolated".into(),
+                name: format!("{}, extrapolated", TRAPEZOID.label),
                 color: "#2ca02c",
-                points: pick("implicit", &|r| (r.total_time, r.extrapolated_true)),
+                points: pick(TRAPEZOID, &|r| (r.total_time, r.extrapolated_true)),
             },
             Series {
-                name: "paper".into(),
+                name: IMPLICIT_PAPER.label.into(),
+                color: "#9467bd",
+                points: pick(IMPLICIT_PAPER, &|r| (r.run_time, r.true_error)),
+            },
+            Series {
+                name: format!("{}, extrapolated", IMPLICIT_PAPER.label),
+                color: "#8c564b",
+                points: pick(IMPLICIT_PAPER, &|r| (r.total_time, r.extrapolated_true)),
+            },
+            Series {
+                name: PAPER.label.into(),
                 color: "#d62728",
-                points: pick("paper", &|r| (r.run_time, r.true_error)),
+                points: pick(PAPER, &|r| (r.run_time, r.true_error)),
             },
         ],
     )
@@ -214,7 +245,7 @@ fn plot(sc: &Scenario, rows: &[Row]) -> String {
 /// Runs the study, writes CSV and SVGs into `out`, returns the Markdown table.
 pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
-    let mut csv = String::from("scenario,integrator,beads,steps_per_cycle,run_time_s,total_time_s,velocity,reference_velocity,true_error,estimated_error,extrapolated_velocity,extrapolated_true_error,extrapolated_estimated_error\n");
+    let mut csv = String::from("scenario,integrator,discretisation,beads,steps_per_cycle,run_time_s,total_time_s,velocity,reference_velocity,true_error,estimated_error,extrapolated_velocity,extrapolated_true_error,extrapolated_estimated_error\n");
     let mut md = String::new();
     for sc in &SCENARIOS {
         let (reference, rows) = study(sc, quick, progress)?;
@@ -223,13 +254,13 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, S
             "\n### {} (reference velocity {reference:.7e} lengths/cycle)\n",
             sc.name
         );
-        let _ = writeln!(md, "| integrator | beads | steps/cycle | run time (s) | true error | estimated | with companions (s) | extrapolated: true error | estimated |");
+        let _ = writeln!(md, "| method | beads | steps/cycle | run time (s) | true error | estimated | with companions (s) | extrapolated: true error | estimated |");
         let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in &rows {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.4} | {:.2e} | {:.2e} |",
-                r.integrator,
+                r.method.label,
                 r.beads,
                 r.steps,
                 r.run_time,
@@ -241,9 +272,10 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, S
             );
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 sc.name,
-                r.integrator,
+                r.method.integrator,
+                r.method.discretisation,
                 r.beads,
                 r.steps,
                 r.run_time,

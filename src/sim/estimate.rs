@@ -616,19 +616,57 @@ pub fn estimate_at(
 }
 
 /// Starting resolution of a tolerance-driven solve: coarse, but with the
-/// drive's damping length L / Sp spanning a few links.
+/// drive's damping length L / Sp spanning a few links (three with the
+/// second-order trapezoid model, four with the paper's), and a step that
+/// keeps BDF2 out of the range where it is not asymptotic
+/// ([`crate::sim::model::default_steps_per_cycle`]).
 fn start_resolution(scene: &Scene) -> (usize, usize) {
+    let links_per_damping_length = match scene.discretisation {
+        crate::sim::model::Discretisation::Trapezoid => 3.0,
+        crate::sim::model::Discretisation::Paper => 4.0,
+    };
     let beads = if scene.adaptive_beads {
-        ((4.0 * scene.sp).ceil() as usize + 1).clamp(21, MAX_ESTIMATED_BEADS)
+        ((links_per_damping_length * scene.sp).ceil() as usize + 1).clamp(21, MAX_ESTIMATED_BEADS)
     } else {
         scene.beads
     };
     let steps = if scene.adaptive_steps {
-        50
+        start_steps(scene.sp)
     } else {
         scene.steps_per_cycle
     };
     (beads, steps)
+}
+
+/// Fewest steps per cycle a tolerance-driven solve starts at.
+const START_STEPS: usize = 50;
+
+/// 50 steps per cycle, unless a step is then between 0.5 and 3.1 times the
+/// slowest bending mode's relaxation time (2 pi 238 / (Sp^4 N), docs of
+/// `default_steps_per_cycle`): then enough steps to bring it to 0.5.
+fn start_steps(sp: f64) -> usize {
+    let ratio = |n: usize| 2.0 * std::f64::consts::PI * 238.0 / (sp.powi(4) * n as f64);
+    let x = ratio(START_STEPS);
+    if (0.5..3.1).contains(&x) {
+        ((START_STEPS as f64) * x / 0.5).ceil() as usize
+    } else {
+        START_STEPS
+    }
+}
+
+/// A run failure that a shorter step can cure.
+fn step_failure(e: &SimError) -> bool {
+    matches!(
+        e,
+        SimError::NoConvergence { .. }
+            | SimError::Singular { .. }
+            | SimError::NonFinite { .. }
+            | SimError::ConstraintDrift { .. }
+    )
+}
+
+fn can_refine_steps(scene: &Scene, steps: usize, iterations: usize) -> bool {
+    scene.adaptive_steps && steps < MAX_ADAPTIVE_STEPS && iterations < MAX_REFINEMENTS
 }
 
 /// Growth of a resolution with error `err` (relative) towards `target`, for order p.
@@ -659,7 +697,15 @@ pub fn solve(
         s.beads = beads;
         s.steps_per_cycle = steps;
         iterations += 1;
-        let runs = run_all(&s, monitor, parallel)?;
+        let runs = match run_all(&s, monitor, parallel) {
+            // A step too long for the nonlinear solve is a resolution the
+            // solver chose: refine the step and try again.
+            Err(e) if step_failure(&e) && can_refine_steps(scene, steps, iterations) => {
+                steps = (2 * steps).min(MAX_ADAPTIVE_STEPS);
+                continue;
+            }
+            other => other?,
+        };
         let est = assess(&s, &runs);
         let x = est.extrapolated;
         let rel = |e: f64, v: f64| e / v.abs().max(1e-300);
