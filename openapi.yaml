@@ -59,6 +59,12 @@ info:
     `Authorization: Bearer TOKEN` (401 `unauthorized` with
     `WWW-Authenticate: Bearer` otherwise). CORS is off unless origins are
     given (`--cors-origin`).
+
+    **The browser page** (`/`, `/sweeps/{id}`, `/jobs/{id}` and the
+    scripts and styles under `/assets/`) is HTML for people, not part of
+    this API, and not listed here: it holds no data, needs no token (it
+    prompts for one and sends it on its calls to this API), and is a
+    client of the operations below.
   license:
     name: MIT
 servers:
@@ -648,6 +654,54 @@ paths:
           $ref: '#/components/responses/Conflict'
         '503':
           $ref: '#/components/responses/Unavailable'
+  /v1/sweeps/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/SweepId'
+    get:
+      tags: [sweeps]
+      operationId: sweepEvents
+      summary: Server-sent events of a sweep's progress.
+      description: |
+        A `text/event-stream`, as for a job: events named `progress` (data:
+        a `SweepProgress` as JSON) at short intervals while points remain,
+        and a final event named `end` (data: the `SweepProgress` with a
+        final status) once every point has ended; the server then closes
+        the stream. A stream opened on a sweep that has ended sends only
+        the `end` event. The browser page follows a sweep with it.
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                type: object
+                description: |
+                  One server-sent event (the stream is a sequence of
+                  them). `event: progress` or `event: end`, with `data` a
+                  `SweepProgress` as JSON (see
+                  components.schemas.SweepProgress).
+                required: [event, data]
+                additionalProperties: true
+                properties:
+                  event:
+                    type: string
+                    description: Event name.
+                    enum: [progress, end]
+                  data:
+                    type: string
+                    description: JSON text of a SweepProgress.
+              example: |
+                event: progress
+                data: {"id":"swp-0193c1b2e4f07a3c9d2e5f6a7b8c9d01","status":"running","progress":{"done":1,"total":4}}
+
+                event: end
+                data: {"id":"swp-0193c1b2e4f07a3c9d2e5f6a7b8c9d01","status":"succeeded","progress":{"done":4,"total":4}}
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/sweeps/{id}/plot.svg:
     parameters:
       - $ref: '#/components/parameters/SweepId'
@@ -793,7 +847,8 @@ components:
       type: http
       scheme: bearer
       description: |
-        Needed on every route but /healthz when the service is started with
+        Needed on every route but /healthz (and the browser page, which is
+        not part of this API) when the service is started with
         an API token (`--token` or `FILAMENT_TOKEN`): send
         `Authorization: Bearer TOKEN`. Without it, or with a wrong token,
         the answer is 401 `unauthorized` with `WWW-Authenticate: Bearer`.
@@ -1722,6 +1777,31 @@ components:
         next_page_token:
           type: string
           description: Token for the next page; present only when more sweeps remain.
+    SweepProgress:
+      type: object
+      description: A sweep's status and points ended, as its event stream sends them; `status` as in `Sweep`.
+      required: [id, status, progress]
+      additionalProperties: true
+      properties:
+        id:
+          type: string
+          description: Opaque sweep id.
+        status:
+          $ref: '#/components/schemas/Status'
+        progress:
+          type: object
+          description: Points ended so far.
+          required: [done, total]
+          additionalProperties: true
+          properties:
+            done:
+              type: integer
+              description: Points that have ended (succeeded, failed or cancelled).
+              minimum: 0
+            total:
+              type: integer
+              description: Points in the sweep.
+              minimum: 1
     Sweep:
       type: object
       description: |

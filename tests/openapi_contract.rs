@@ -51,6 +51,73 @@ fn documented_routes(doc: &Value) -> Vec<(String, String)> {
     out
 }
 
+/// The browser page's routes (`src/service/page/mod.rs`): HTML, a script
+/// and a stylesheet for people, not API operations, so they are left out
+/// of `openapi.yaml` (and out of schemathesis, which would fuzz nothing
+/// there: they take no input and hold no data).
+fn page_routes() -> Vec<String> {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/src/service/page/mod.rs"
+    ))
+    .expect("page router source");
+    src.lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with(".route(\""))
+        .map(|l| l.split('"').nth(1).expect("quoted path").to_string())
+        .collect()
+}
+
+#[tokio::test]
+async fn page_routes_are_html_outside_the_api_and_need_no_token() {
+    let doc = spec_doc();
+    let routes = page_routes();
+    assert!(routes.len() >= 5, "page routes: {routes:?}");
+    let access = Access {
+        token: Some("tok".into()),
+        cors_origins: Vec::new(),
+    };
+    let h = Harness::with(Limits::default(), &access);
+    for route in &routes {
+        assert!(
+            !route.starts_with("/v1/"),
+            "{route}: a page route under /v1"
+        );
+        assert!(
+            doc["paths"].get(route).is_none(),
+            "{route}: a page route in openapi.yaml"
+        );
+        let uri = route.replace("{id}", "x-1");
+        let req = Request::builder()
+            .uri(&uri)
+            .body(Body::empty())
+            .expect("request");
+        let resp = h.app.clone().oneshot(req).await.expect("infallible");
+        let ctype = resp
+            .headers()
+            .get("content-type")
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or_default()
+            .to_string();
+        assert_eq!(resp.status(), StatusCode::OK, "GET {uri} without the token");
+        assert!(
+            ["text/html", "text/javascript", "text/css"]
+                .iter()
+                .any(|t| ctype.starts_with(t)),
+            "GET {uri}: {ctype}"
+        );
+    }
+    // Beside the page's paths, the API still wants the token.
+    for uri in ["/v1/sweeps", "/jobs/a/b", "/assets/other.js"] {
+        let req = Request::builder()
+            .uri(uri)
+            .body(Body::empty())
+            .expect("request");
+        let resp = h.app.clone().oneshot(req).await.expect("infallible");
+        assert_eq!(resp.status(), StatusCode::UNAUTHORIZED, "GET {uri}");
+    }
+}
+
 #[test]
 fn every_served_route_is_documented_and_every_documented_route_is_served() {
     let doc = spec_doc();
@@ -431,6 +498,25 @@ async fn responses_of_every_operation_match_the_contract() {
         }
         tokio::time::sleep(std::time::Duration::from_millis(50)).await;
     }
+    let (s, _, text) = h
+        .call(
+            "GET",
+            &format!("/v1/sweeps/{sid}/events"),
+            "/v1/sweeps/{id}/events",
+            None,
+        )
+        .await;
+    assert!(s == 200 && text.starts_with("event: end\n"), "{s}: {text}");
+    let data = text
+        .lines()
+        .find_map(|l| l.strip_prefix("data: "))
+        .expect("the end event's data");
+    let end: Value = serde_json::from_str(data).expect("JSON data");
+    let mut errs = Vec::new();
+    let schema = json!({"$ref": "#/components/schemas/SweepProgress"});
+    validate(&h.doc, &schema, &end, "$", &mut errs);
+    assert!(errs.is_empty(), "sweep end event {end}: {errs:?}");
+    assert_eq!(end["progress"], json!({"done": 2, "total": 2}), "{end}");
     let (s, _, csv) = h
         .call(
             "GET",

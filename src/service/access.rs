@@ -1,5 +1,5 @@
 //! Who may call the service: an optional bearer token (every route but
-//! `/healthz`) and optional CORS for named browser origins. Both are off
+//! `/healthz` and the browser page's, which hold no data: `page`) and optional CORS for named browser origins. Both are off
 //! unless `filament serve` is given `--token` (or `FILAMENT_TOKEN`) and
 //! `--cors-origin`; the default bind address is loopback either way.
 
@@ -125,7 +125,8 @@ fn bearer(headers: &HeaderMap) -> Option<&[u8]> {
 
 async fn require_token(State(token): State<Arc<[u8]>>, req: Request, next: Next) -> Response {
     let ok = bearer(req.headers()).is_some_and(|given| tokens_match(given, &token));
-    if ok || req.uri().path() == "/healthz" {
+    let path = req.uri().path();
+    if ok || path == "/healthz" || crate::service::page::is_page_path(path) {
         return next.run(req).await;
     }
     let mut resp = ApiError::new(

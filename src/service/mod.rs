@@ -8,6 +8,7 @@ pub mod csv;
 pub mod error;
 pub mod jobs;
 pub mod model;
+pub mod page;
 pub mod plots;
 pub mod routes;
 pub mod store;
@@ -87,7 +88,9 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
         .route("/v1/sweeps/{id}", delete(routes::sweeps_delete))
         .route("/v1/sweeps/{id}/cancel", post(routes::sweeps_cancel))
         .route("/v1/sweeps/{id}/plot.svg", get(routes::sweeps_plot))
+        .route("/v1/sweeps/{id}/events", get(routes::sweeps_events))
         .route("/v1/theory", get(routes::theory_get))
+        .merge(page::router())
         .fallback(routes::not_found)
         .method_not_allowed_fallback(routes::method_not_allowed)
         .layer(DefaultBodyLimit::max(limit))

@@ -283,31 +283,60 @@ pub async fn sweeps_list(
     Ok(page("sweeps", items, next))
 }
 
-/// Server-sent progress events until the job ends.
-pub async fn jobs_events(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
+/// What one look at a job or sweep found for its event stream: a
+/// `progress` event to send and keep watching, or the final `end` event.
+enum Tick {
+    Progress(String),
+    End(String),
+}
+
+fn job_tick(rec: &JobRecord) -> Tick {
+    if rec.status.is_final() {
+        Tick::End(rec.summary().to_string())
+    } else {
+        Tick::Progress(serde_json::to_string(&rec.progress).unwrap_or_default())
+    }
+}
+
+/// A sweep's progress as its event stream sends it: the status and the
+/// counts of `GET /v1/sweeps/{id}`, without the rows.
+fn sweep_tick(view: &SweepView) -> Tick {
+    let status = view.status();
+    let data = json!({
+        "id": view.record.id,
+        "status": status,
+        "progress": {"done": view.done(), "total": view.jobs.len()},
+    })
+    .to_string();
+    if status.is_final() {
+        Tick::End(data)
+    } else {
+        Tick::Progress(data)
+    }
+}
+
+/// Server-sent events from `look` (called on a blocking thread): one
+/// `progress` event per look until one says `end`, which is sent last.
+/// `look` runs once before the response, so that a missing id is a 404.
+async fn event_stream(
+    svc: AppState,
+    look: impl Fn(&AppState) -> Result<Tick, ApiError> + Clone + Send + Sync + 'static,
 ) -> Result<Response, ApiError> {
-    let first = {
-        let id = id.clone();
-        blocking(&svc, move |s| s.job(&id)).await?
-    };
+    let first = blocking(&svc, look.clone()).await?;
     let (tx, rx) = tokio::sync::mpsc::channel::<Result<Event, Infallible>>(16);
     // Woken by the store's change signals (NOTIFY with PostgreSQL), with
     // polling as the fallback.
     let mut changed = svc.store().signals().subscribe();
     tokio::spawn(async move {
-        let mut rec = first;
+        let mut tick = first;
         loop {
-            if rec.status.is_final() {
-                let _ = tx
-                    .send(Ok(Event::default()
-                        .event("end")
-                        .data(rec.summary().to_string())))
-                    .await;
-                return;
-            }
-            let data = serde_json::to_string(&rec.progress).unwrap_or_default();
+            let data = match tick {
+                Tick::End(data) => {
+                    let _ = tx.send(Ok(Event::default().event("end").data(data))).await;
+                    return;
+                }
+                Tick::Progress(data) => data,
+            };
             if tx
                 .send(Ok(Event::default().event("progress").data(data)))
                 .await
@@ -316,9 +345,8 @@ pub async fn jobs_events(
                 return; // the client went away
             }
             let _ = tokio::time::timeout(Duration::from_millis(250), changed.changed()).await;
-            let id = id.clone();
-            match blocking(&svc, move |s| s.job(&id)).await {
-                Ok(r) => rec = r,
+            match blocking(&svc, look.clone()).await {
+                Ok(t) => tick = t,
                 Err(_) => return,
             }
         }
@@ -326,6 +354,23 @@ pub async fn jobs_events(
     Ok(Sse::new(ReceiverStream::new(rx))
         .keep_alive(KeepAlive::default())
         .into_response())
+}
+
+/// Server-sent progress events until the job ends.
+pub async fn jobs_events(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    event_stream(svc, move |s| s.job(&id).map(|r| job_tick(&r))).await
+}
+
+/// Server-sent progress events of a sweep (points ended of all) until
+/// every point has ended: what the browser page follows.
+pub async fn sweeps_events(
+    State(svc): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    event_stream(svc, move |s| s.sweep(&id).map(|v| sweep_tick(&v))).await
 }
 
 pub async fn sweeps_create(

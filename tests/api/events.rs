@@ -3,7 +3,10 @@
 //! whose data is a JSON progress (fraction in [0, 1], non-decreasing), and
 //! it ends with one `event: end` whose data is the job summary with status
 //! "succeeded"; the server then closes the stream. For a finished job the
-//! stream is the `end` event alone.
+//! stream is the `end` event alone. `GET /v1/sweeps/{id}/events` does the
+//! same for a sweep: `progress` events with the points ended of all, never
+//! decreasing, then one `end` with every point ended and status
+//! "succeeded".
 
 use crate::helpers::*;
 use serde_json::Value;
@@ -35,13 +38,8 @@ fn events(text: &str) -> Vec<(String, String)> {
 }
 
 #[track_caller]
-fn stream(server: &Server, id: &str) -> (Response, Vec<(String, String)>) {
-    let r = server.request(
-        "GET",
-        &format!("/v1/jobs/{id}/events"),
-        &[("Accept", "text/event-stream")],
-        None,
-    );
+fn stream(server: &Server, path: &str) -> (Response, Vec<(String, String)>) {
+    let r = server.request("GET", path, &[("Accept", "text/event-stream")], None);
     check_eq(&format!("events status (body {})", r.text()), r.status, 200);
     let ct = r.header("content-type").unwrap_or_default();
     check(
@@ -85,7 +83,7 @@ fn events_stream_progress_then_end() {
     let dir = TempDir::new("events");
     let server = spawn_server(dir.path(), &[]);
     let id = submit_job(&server, SECOND);
-    let (r, ev) = stream(&server, &id);
+    let (r, ev) = stream(&server, &format!("/v1/jobs/{id}/events"));
     check(
         r.chunked,
         "transfer-encoding of the event stream",
@@ -128,7 +126,58 @@ fn events_stream_progress_then_end() {
         j["status"].as_str(),
         Some("succeeded"),
     );
-    let (_, ev) = stream(&server, &id);
+    let (_, ev) = stream(&server, &format!("/v1/jobs/{id}/events"));
     check_eq(&format!("events of a finished job ({ev:?})"), ev.len(), 1);
     check_end(&ev, &id, "finished job's");
+}
+
+#[test]
+fn sweep_events_stream_points_ended_then_end() {
+    let _cpu = cpu_heavy();
+    let dir = TempDir::new("sweep-events");
+    let server = spawn_server(dir.path(), &[]);
+    let sweep = format!(r#"{{"base": {SECOND}, "vary": {{"sp": [3.0, 4.0, 5.0]}}}}"#);
+    let id = submit_sweep(&server, &sweep);
+    let path = format!("/v1/sweeps/{id}/events");
+    let (_, ev) = stream(&server, &path);
+    let data: Vec<Value> = ev
+        .iter()
+        .map(|(_, d)| {
+            serde_json::from_str(d)
+                .unwrap_or_else(|e| panic!("sweep event data: measured {d:?} ({e}), expected JSON"))
+        })
+        .collect();
+    check(ev.len() >= 2, "sweep events", &ev, "progress, then end");
+    let mut prev = 0;
+    for (p, (name, _)) in data.iter().zip(&ev) {
+        let done = p["progress"]["done"].as_u64().unwrap_or(u64::MAX);
+        check(
+            done >= prev && done <= 3,
+            "points ended",
+            p,
+            &format!("{prev} to 3"),
+        );
+        check_eq("total points", p["progress"]["total"].as_u64(), Some(3));
+        check_eq("event's sweep id", p["id"].as_str(), Some(id.as_str()));
+        let last = name == "end";
+        check_eq(
+            &format!("an {name} event with {done} of 3 ended"),
+            done == 3,
+            last,
+        );
+        prev = done;
+    }
+    check_eq("first event", ev[0].0.as_str(), "progress");
+    check_eq("last event", ev[ev.len() - 1].0.as_str(), "end");
+    check_eq(
+        "end status",
+        data[data.len() - 1]["status"].as_str(),
+        Some("succeeded"),
+    );
+
+    let (_, ev) = stream(&server, &path);
+    check_eq(&format!("events of a finished sweep ({ev:?})"), ev.len(), 1);
+    check_eq("its one event", ev[0].0.as_str(), "end");
+    let r = server.get("/v1/sweeps/swp-00000000000000000000000000000000/events");
+    check_error(&r, 404, "not_found", None);
 }
