@@ -146,6 +146,20 @@ function setStatus(span, status) {
   span.className = `status status-${status}`;
 }
 
+// Cancel only while something runs, delete only once everything ended
+// (the API answers 409 otherwise).
+function syncButtons(status) {
+  const ended = TERMINAL.includes(status);
+  for (const id of ["cancel-sweep", "cancel-job"]) {
+    const b = document.getElementById(id);
+    if (b) b.disabled = ended;
+  }
+  for (const id of ["delete-sweep", "delete-job"]) {
+    const b = document.getElementById(id);
+    if (b) b.disabled = !ended;
+  }
+}
+
 function notice(text, bad) {
   return el("p", { class: bad ? "notice bad" : "notice", role: bad ? "alert" : "status" }, text);
 }
@@ -509,6 +523,8 @@ function actionButton(id, label, cls, act) {
       }
     } finally {
       b.disabled = false;
+      const status = document.querySelector("#sweep-status, #job-status");
+      if (status) syncButtons(status.textContent);
     }
   });
   return b;
@@ -550,6 +566,7 @@ async function sweepPage(id) {
       el("div", { class: "table-wrap" }, el("table", { id: "points" },
         el("thead", {}, el("tr", {}, ["#", "job", "status", key, "velocity", "efficiency", "error"]
           .map((h) => el("th", { scope: "col" }, h)))), rowsBody))));
+  syncButtons(view.status);
   let shown = -1;
   const redraw = async (done) => {
     if (done === shown) return;
@@ -565,6 +582,7 @@ async function sweepPage(id) {
     const v = JSON.parse(data);
     setStatus(document.getElementById("sweep-status"), v.status);
     setProgress(document.getElementById("sweep-progress"), v.progress.done, v.progress.total);
+    syncButtons(v.status);
     redraw(v.progress.done).catch(showActionError);
   }).catch(showActionError);
 }
@@ -652,6 +670,7 @@ async function jobPage(id) {
       el("div", { class: "plot-body", role: "img", "aria-label": "stroboscopic waveform over the last cycle" },
         el("p", { class: "muted" }, "The waveform appears when the job has succeeded.")),
       el("figcaption", {}, "Stroboscopic snapshots over the last cycle, coloured by phase."))) : "");
+  syncButtons(job.status);
   if (job.status === "succeeded" && wantsWaveform) await drawWaveform(id).catch(showActionError);
   if (TERMINAL.includes(job.status)) return;
   followEvents(`/v1/jobs/${encodeURIComponent(id)}/events`, (name, data) => {
