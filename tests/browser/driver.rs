@@ -11,16 +11,22 @@ use std::net::{TcpListener, TcpStream};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// Debian's `chromium` and `chromium-driver` packages.
-pub const CHROMIUM: &str = "/usr/bin/chromium";
-pub const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+/// Debian's `chromium` and `chromium-driver` packages, unless
+/// `FILAMENT_CHROMIUM` or `FILAMENT_CHROMEDRIVER` name others.
+fn chromium() -> String {
+    std::env::var("FILAMENT_CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into())
+}
+
+fn chromedriver() -> String {
+    std::env::var("FILAMENT_CHROMEDRIVER").unwrap_or_else(|_| "/usr/bin/chromedriver".into())
+}
 
 /// How long chromedriver may take to accept connections.
 const DRIVER_DEADLINE: Duration = Duration::from_secs(20);
 
 /// Whether the browser test can run here: None when it can, or why not.
 pub fn missing() -> Option<String> {
-    let absent: Vec<&str> = [CHROMIUM, CHROMEDRIVER]
+    let absent: Vec<String> = [chromium(), chromedriver()]
         .into_iter()
         .filter(|p| !std::path::Path::new(p).exists())
         .collect();
@@ -65,19 +71,19 @@ impl Browser {
     /// `width` x `height` CSS pixels.
     pub async fn start(width: u32, height: u32) -> Browser {
         let port = free_port();
-        let mut driver = Command::new(CHROMEDRIVER)
+        let mut driver = Command::new(chromedriver())
             .arg(format!("--port={port}"))
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
-            .unwrap_or_else(|e| panic!("spawn {CHROMEDRIVER}: {e}"));
+            .unwrap_or_else(|e| panic!("spawn {}: {e}", chromedriver()));
         wait_until_listening(port, &mut driver);
         let profile = TempDir::new("chromium-profile");
         let caps = json!({
             "browserName": "chrome",
             "goog:chromeOptions": {
-                "binary": CHROMIUM,
+                "binary": chromium(),
                 "args": [
                     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                     "--no-first-run", "--disable-background-networking",

@@ -9,6 +9,8 @@
 //!
 //! Without Chromium or chromedriver the test prints a line saying it
 //! skipped and passes, unless `FILAMENT_REQUIRE_BROWSER=1` (CI sets it).
+//! `FILAMENT_CHROMIUM` and `FILAMENT_CHROMEDRIVER` name other binaries
+//! than Debian's `/usr/bin/chromium` and `/usr/bin/chromedriver`.
 
 // Shared with tests/api/ (the server child process, the HTTP client, the
 // checks); this test uses part of them.
@@ -24,6 +26,7 @@ use driver::Browser;
 use fantoccini::Locator;
 use helpers::{check, check_eq, spawn_server, TempDir};
 use serde_json::Value;
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -45,7 +48,11 @@ fn browser_available(test: &str) -> bool {
     if std::env::var("FILAMENT_REQUIRE_BROWSER").as_deref() == Ok("1") {
         panic!("{test}: FILAMENT_REQUIRE_BROWSER=1 but {why} (apt-get install chromium chromium-driver)");
     }
-    println!("{test}: skipped: {why} (apt-get install chromium chromium-driver to run it)");
+    // Straight to the process's stderr: libtest captures println! and
+    // eprintln! of a passing test, and this line must be seen.
+    let line =
+        format!("{test}: skipped: {why} (apt-get install chromium chromium-driver to run it)\n");
+    let _ = std::io::stderr().lock().write_all(line.as_bytes());
     false
 }
 
@@ -57,8 +64,13 @@ fn artefact_dir() -> PathBuf {
     dir
 }
 
-/// Keeps a screenshot in `target/browser/`.
-fn save_png(png: &[u8], name: &str) {
+/// Keeps a screenshot of the window in `target/browser/NAME`.
+async fn screenshot(b: &Browser, name: &str) {
+    let png = b
+        .client
+        .screenshot()
+        .await
+        .unwrap_or_else(|e| panic!("screenshot {name}: {e}"));
     check(png.starts_with(b"\x89PNG"), name, png.len(), "a PNG");
     let path = artefact_dir().join(name);
     std::fs::write(&path, png).unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
@@ -253,19 +265,31 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         rows.as_u64(),
         Some(POINTS as u64),
     );
-    let png = b
-        .client
-        .screenshot()
-        .await
-        .unwrap_or_else(|e| panic!("screenshot: {e}"));
-    let shot = artefact_dir().join("sweep.png");
-    std::fs::write(&shot, &png).unwrap_or_else(|e| panic!("write {}: {e}", shot.display()));
+    screenshot(&b, "sweep.png").await;
+
+    // The list: the sweep and its points, newest first.
+    goto(&b, &format!("{base}/")).await;
+    let id = sweep_url.rsplit('/').next().unwrap_or_default().to_string();
+    let listed = wait_text(
+        &b,
+        "#sweeps tbody tr:first-child",
+        "the newest sweep",
+        |t| t.contains("succeeded"),
+    )
+    .await;
     check(
-        png.starts_with(b"\x89PNG"),
-        "screenshot",
-        png.len(),
-        "a PNG",
+        listed.contains(&id),
+        "the newest sweep listed",
+        &listed,
+        &id,
     );
+    let jobs = b
+        .eval("return document.querySelectorAll('#jobs tbody tr').length;")
+        .await;
+    check_eq("jobs listed", jobs.as_u64(), Some(POINTS as u64));
+    screenshot(&b, "list.png").await;
+    goto(&b, &sweep_url).await;
+    wait_text(&b, "#sweep-status", "sweep status", |t| t == "succeeded").await;
 
     // One point's job page, reached by its link.
     click(&b, "#points tbody tr:first-child a").await;
@@ -320,12 +344,7 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         &widths,
         "no horizontal scroll",
     );
-    let png = b
-        .client
-        .screenshot()
-        .await
-        .unwrap_or_else(|e| panic!("screenshot: {e}"));
-    save_png(&png, "sweep-phone.png");
+    screenshot(&b, "sweep-phone.png").await;
     b.client
         .set_window_size(1200, 1250)
         .await
@@ -353,7 +372,6 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         .poll("return location.pathname;", PAGE_DEADLINE, |v| v == "/")
         .await;
     check(ok, "page after delete", path, "/");
-    let id = sweep_url.rsplit('/').next().unwrap_or_default();
     check_eq(
         "GET the deleted sweep",
         server.get(&format!("/v1/sweeps/{id}")).status,
@@ -399,6 +417,11 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
     );
 }
 
+/// Waits for the list page's empty sweep list: the API answered.
+async fn empty_list(b: &Browser, what: &str) {
+    wait_text(b, "#sweeps", what, |t| t.contains("No sweeps yet")).await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_server_with_a_token_gets_it_from_the_prompt() {
     if !browser_available("browser token") {
@@ -423,10 +446,7 @@ async fn a_server_with_a_token_gets_it_from_the_prompt() {
     );
     fill(&b, "token-input", "s3cret-token").await;
     click(&b, "#token-form button").await;
-    wait_text(&b, "#sweeps", "the sweep list with the token", |t| {
-        t.contains("No sweeps yet")
-    })
-    .await;
+    empty_list(&b, "the sweep list with the token").await;
     let kept = b
         .eval("return sessionStorage.getItem('filament-token');")
         .await;
@@ -440,10 +460,7 @@ async fn a_server_with_a_token_gets_it_from_the_prompt() {
         .refresh()
         .await
         .unwrap_or_else(|e| panic!("reload: {e}"));
-    wait_text(&b, "#sweeps", "the sweep list after a reload", |t| {
-        t.contains("No sweeps yet")
-    })
-    .await;
+    empty_list(&b, "the sweep list after a reload").await;
     let hidden = b
         .eval("return document.getElementById('token-prompt').hidden;")
         .await;

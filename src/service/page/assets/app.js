@@ -119,6 +119,11 @@ function fmt(x, digits) {
   return a >= 1e4 || a < 1e-3 ? x.toExponential((digits || 4) - 1) : x.toPrecision(digits || 4);
 }
 
+// "2026-12-17T08:11:05.123Z" as "2026-12-17 08:11:05" (UTC, as the API).
+function when(t) {
+  return t ? el("time", { datetime: t, title: `${t} (UTC)` }, t.slice(0, 19).replace("T", " ")) : "";
+}
+
 function statusBadge(status, id) {
   return el("span", { class: `status status-${status}`, id }, status);
 }
@@ -236,8 +241,7 @@ const ADVANCED = [
   ["error_estimate", "Error estimate", "checkbox", true, ""],
 ];
 const OPTIONS = {
-  drive: [["heave", "heave (amplitude h0/L)"], ["torque", "torque (amplitude B L/k)"],
-          ["torque_angle", "torque (end angle, degrees)"]],
+  drive: [["heave", "heave"], ["torque", "torque"], ["torque_angle", "torque by end angle"]],
   vary: [["sp", "Sp"], ["amplitude", "amplitude or angle"], ["drag_ratio", "drag ratio"]],
   scale: [["linear", "linear"], ["log", "log"]],
   start: [["straight", "straight"], ["linear", "linear theory shape"]],
@@ -383,7 +387,7 @@ function sweepRow(s) {
     el("td", {}, progressCell(s.progress.done, s.progress.total)),
     el("td", {}, describeVary(s.vary)),
     el("td", {}, describeDrive(s.base && s.base.drive)),
-    el("td", { class: "muted" }, s.created_at));
+    el("td", { class: "muted" }, when(s.created_at)));
 }
 
 function jobRow(j) {
@@ -396,7 +400,7 @@ function jobRow(j) {
     el("td", {}, describeDrive(j.spec && j.spec.drive)),
     el("td", { class: "num" }, j.spec && j.spec.sp !== undefined ? `Sp ${fmt(j.spec.sp)}` : ""),
     el("td", {}, j.sweep_id ? el("a", { href: `/sweeps/${encodeURIComponent(j.sweep_id)}` }, "sweep") : ""),
-    el("td", { class: "muted" }, j.created_at));
+    el("td", { class: "muted" }, when(j.created_at)));
 }
 
 function table(id, heads, rows, empty) {
@@ -548,7 +552,7 @@ async function sweepPage(id) {
         el("dt", {}, "progress"), el("dd", {}, progressCell(view.progress.done, view.progress.total, "sweep-progress")),
         el("dt", {}, "varied"), el("dd", {}, describeVary(view.vary)),
         el("dt", {}, "drive"), el("dd", {}, describeDrive(view.base.drive)),
-        el("dt", {}, "created"), el("dd", {}, view.created_at)),
+        el("dt", {}, "created"), el("dd", {}, when(view.created_at))),
       el("div", { class: "actions" },
         actionButton("download-csv", "Download CSV", "secondary", () => downloadCsv(id)),
         actionButton("cancel-sweep", "Cancel", "secondary", async () => {
@@ -651,8 +655,8 @@ async function jobPage(id) {
       el("dl", { class: "facts" },
         el("dt", {}, "status"), el("dd", {}, statusBadge(job.status, "job-status")),
         el("dt", {}, "progress"), el("dd", {}, bar),
-        el("dt", {}, "created"), el("dd", {}, job.created_at),
-        job.finished_at ? [el("dt", {}, "finished"), el("dd", {}, job.finished_at)] : ""),
+        el("dt", {}, "created"), el("dd", {}, when(job.created_at)),
+        job.finished_at ? [el("dt", {}, "finished"), el("dd", {}, when(job.finished_at))] : ""),
       el("div", { class: "actions" },
         actionButton("cancel-job", "Cancel", "secondary", async () => {
           await postJson(`/v1/jobs/${encodeURIComponent(id)}/cancel`);
