@@ -23,6 +23,7 @@ mod pg;
 mod driver;
 
 use driver::Browser;
+use fantoccini::key::Key;
 use fantoccini::Locator;
 use helpers::{check, check_eq, spawn_server, TempDir};
 use serde_json::Value;
@@ -378,12 +379,20 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         404,
     );
 
-    // A heave amplitude above 1: the API's 422 names base.drive.amplitude,
-    // and the form shows it beside the amplitude input.
+    // A heave amplitude above 1, sent with Enter: the API's 422 names
+    // base.drive.amplitude, and the form shows it beside the amplitude
+    // input, which takes the focus.
     goto(&b, &format!("{base}/")).await;
     wait_text(&b, "#form-title", "form", |t| !t.is_empty()).await;
+    // Submitted from the keyboard: Enter in the field.
     fill(&b, "amplitude", "2").await;
-    click(&b, "#submit-sweep").await;
+    b.client
+        .find(Locator::Css("#amplitude"))
+        .await
+        .unwrap_or_else(|e| panic!("find #amplitude: {e}"))
+        .send_keys(&Key::Enter)
+        .await
+        .unwrap_or_else(|e| panic!("press Enter in #amplitude: {e}"));
     let msg = wait_text(&b, "#err-amplitude", "error beside the amplitude", |t| {
         !t.is_empty()
     })
@@ -398,6 +407,12 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         .eval("return document.getElementById('amplitude').getAttribute('aria-invalid');")
         .await;
     check_eq("amplitude aria-invalid", invalid.as_str(), Some("true"));
+    let focused = b.eval("return document.activeElement.id;").await;
+    check_eq(
+        "focus after the refusal",
+        focused.as_str(),
+        Some("amplitude"),
+    );
     let other = b
         .eval("return document.getElementById('err-sp').textContent;")
         .await;
