@@ -37,6 +37,11 @@ const SWEEP_DEADLINE: Duration = Duration::from_secs(120);
 /// How long a page may take to show what it loads.
 const PAGE_DEADLINE: Duration = Duration::from_secs(20);
 
+/// A sweep posted to the API, as a lab script would (two points of about
+/// two seconds each).
+const SCRIPT_SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 3, "beads": 20,
+  "steps_per_cycle": 100, "cycles": 120, "tolerance": 1e-9}, "vary": {"sp": [3, 4]}}"#;
+
 /// Points of the sweep the test submits.
 const POINTS: usize = 4;
 
@@ -289,6 +294,17 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         .await;
     check_eq("jobs listed", jobs.as_u64(), Some(POINTS as u64));
     screenshot(&b, "list.png").await;
+    // A sweep a lab script posts while the list is open appears on it and
+    // is followed to its end, without a reload.
+    b.eval("window.__notReloaded = true; return null;").await;
+    let posted = helpers::submit_sweep(&server, SCRIPT_SWEEP);
+    let row = format!("#sweeps tr[data-id=\"{posted}\"]");
+    wait_text(&b, &row, "the posted sweep on the open list", |t| {
+        t.contains("succeeded") && t.contains("2 / 2")
+    })
+    .await;
+    let still = b.eval("return window.__notReloaded === true;").await;
+    check_eq("list page not reloaded", still, Value::Bool(true));
     goto(&b, &sweep_url).await;
     wait_text(&b, "#sweep-status", "sweep status", |t| t == "succeeded").await;
 

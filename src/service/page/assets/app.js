@@ -60,9 +60,9 @@ async function postJson(path, value) {
 }
 
 // Reads a server-sent event stream, calling onEvent(name, data) for each
-// event; resolves when the server closes it.
-async function followEvents(path, onEvent) {
-  const r = await request(path, { headers: { Accept: "text/event-stream" } });
+// event; resolves when the server closes it, rejects when `signal` aborts.
+async function followEvents(path, onEvent, signal) {
+  const r = await request(path, { headers: { Accept: "text/event-stream" }, signal });
   const reader = r.body.pipeThrough(new TextDecoderStream()).getReader();
   let buffer = "";
   for (;;) {
@@ -410,25 +410,44 @@ function table(id, heads, rows, empty) {
     el("tbody", {}, rows)));
 }
 
-let listGeneration = 0;
+// New sweeps and jobs (a lab script's, another tab's) appear within this.
+const LIST_POLL_MS = 3000;
+
+// The list page's state: which drawing is current (a new one, after the
+// token prompt, retires the old one's timer), what it shows, and the event
+// streams it follows.
+const listState = { generation: 0, signature: "", streams: null };
 
 async function listPage() {
-  const generation = ++listGeneration;
-  const lists = el("div", { id: "lists" }, el("p", { class: "muted" }, "Loading…"));
-  setPage("sweeps and jobs", el("h1", {}, "Sweeps and jobs"), sweepForm(), lists);
-  await refreshLists(lists, generation);
+  const generation = ++listState.generation;
+  listState.signature = "";
+  const box = el("div", { id: "lists" }, el("p", { class: "muted" }, "Loading…"));
+  setPage("sweeps and jobs", el("h1", {}, "Sweeps and jobs"), sweepForm(), box);
+  await refreshLists(box, generation);
+  const timer = setInterval(() => {
+    if (generation !== listState.generation) return clearInterval(timer);
+    if (document.visibilityState === "visible") refreshLists(box, generation).catch(() => {});
+  }, LIST_POLL_MS);
 }
 
-async function refreshLists(lists, generation) {
+async function refreshLists(box, generation) {
   let sweeps, jobs;
   try {
     [sweeps, jobs] = await Promise.all([getJson("/v1/sweeps?page_size=50"), getJson("/v1/jobs?page_size=50")]);
   } catch (e) {
-    lists.replaceChildren(failure(e));
+    if (!listState.signature) box.replaceChildren(failure(e));
     return;
   }
-  if (generation !== listGeneration) return;
-  lists.replaceChildren(
+  if (generation !== listState.generation) return;
+  // Redrawn only when an item came, went or changed status (the event
+  // streams move the progress bars): a redraw moves the keyboard focus.
+  const signature = JSON.stringify([sweeps.sweeps.map((s) => [s.id, s.status]),
+    jobs.jobs.map((j) => [j.id, j.status])]);
+  if (signature === listState.signature) return;
+  listState.signature = signature;
+  const active = document.activeElement;
+  const focused = active && box.contains(active) ? active.getAttribute("href") : null;
+  box.replaceChildren(
     el("section", { class: "card", "aria-labelledby": "sweeps-title" },
       el("h2", { id: "sweeps-title" }, "Sweeps, newest first"),
       table("sweeps", ["sweep", "status", "progress", "varied", "drive", "created"],
@@ -437,24 +456,24 @@ async function refreshLists(lists, generation) {
       el("h2", { id: "jobs-title" }, "Jobs, newest first"),
       table("jobs", ["job", "status", "progress", "drive", "Sp", "", "created"],
         jobs.jobs.map(jobRow), "No jobs yet.")));
-  followLists(lists, generation, sweeps.sweeps, jobs.jobs);
+  const again = focused && box.querySelector(`a[href="${CSS.escape(focused)}"]`);
+  if (again) again.focus();
+  followLists(box, generation, sweeps.sweeps, jobs.jobs);
 }
 
 // Follows the unfinished sweeps and jobs on screen (at most MAX_STREAMS
-// at once) and reloads the lists when one of them ends.
-function followLists(lists, generation, sweeps, jobs) {
+// at once, the previous drawing's streams closed) and redraws the lists
+// when one of them ends.
+function followLists(box, generation, sweeps, jobs) {
+  if (listState.streams) listState.streams.abort();
+  const streams = new AbortController();
+  listState.streams = streams;
   const open = [
     ...sweeps.filter((s) => !TERMINAL.includes(s.status)).map((s) => ["sweeps", s.id]),
     ...jobs.filter((j) => !TERMINAL.includes(j.status) && !j.sweep_id).map((j) => ["jobs", j.id]),
   ].slice(0, MAX_STREAMS);
-  let reloaded = false;
-  const reload = () => {
-    if (reloaded || generation !== listGeneration) return;
-    reloaded = true;
-    refreshLists(lists, generation);
-  };
   for (const [kind, id] of open) {
-    const row = lists.querySelector(`#${kind} tr[data-id="${CSS.escape(id)}"]`);
+    const row = box.querySelector(`#${kind} tr[data-id="${CSS.escape(id)}"]`);
     if (!row) continue;
     followEvents(`/v1/${kind}/${encodeURIComponent(id)}/events`, (name, data) => {
       const v = JSON.parse(data);
@@ -466,8 +485,8 @@ function followLists(lists, generation, sweeps, jobs) {
         row.querySelector("progress").value = v.fraction;
         row.querySelector(".progress-text").textContent = `${Math.round(v.fraction * 100)} %`;
       }
-      if (name === "end") reload();
-    }).catch(() => {});
+      if (name === "end") refreshLists(box, generation).catch(() => {});
+    }, streams.signal).catch(() => {});
   }
 }
 
