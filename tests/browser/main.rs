@@ -4,8 +4,9 @@
 //! without a reload, its plots with one marker per point, a point's job
 //! page, a validation error beside its field, a phone-sized window without
 //! horizontal scrolling, the token prompt, and a browser console free of
-//! errors. The screenshots of the sweep page are kept as artefacts in
-//! `target/browser/`: `sweep.png` (a laptop) and `sweep-phone.png`.
+//! errors. The screenshots are kept as artefacts in `target/browser/`:
+//! `sweep.png` and `list.png` (a laptop), `sweep-phone.png` and
+//! `list-phone.png`.
 //!
 //! Without Chromium or chromedriver the test prints a line saying it
 //! skipped and passes, unless `FILAMENT_REQUIRE_BROWSER=1` (CI sets it).
@@ -352,16 +353,15 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         v.as_u64() == Some(POINTS as u64)
     })
     .await;
-    let widths = b
-        .eval("return [document.documentElement.scrollWidth, window.innerWidth];")
-        .await;
-    check(
-        widths[0].as_u64() <= widths[1].as_u64(),
-        "page width at 390 px (scrollWidth, innerWidth)",
-        &widths,
-        "no horizontal scroll",
-    );
+    no_sideways_scroll(&b, "the sweep page").await;
     screenshot(&b, "sweep-phone.png").await;
+    goto(&b, &format!("{base}/")).await;
+    wait_text(&b, "#sweeps tbody", "the list on a phone", |t| {
+        t.contains("succeeded")
+    })
+    .await;
+    no_sideways_scroll(&b, "the list page").await;
+    screenshot(&b, "list-phone.png").await;
     b.client
         .set_window_size(1200, 1250)
         .await
@@ -445,6 +445,20 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         "console errors beyond the 422",
         &unexpected,
         "none",
+    );
+}
+
+/// Whether the page fits the window's width (its tables scroll inside
+/// their own boxes).
+async fn no_sideways_scroll(b: &Browser, what: &str) {
+    let widths = b
+        .eval("return [document.documentElement.scrollWidth, window.innerWidth];")
+        .await;
+    check(
+        widths[0].as_u64() <= widths[1].as_u64(),
+        &format!("{what}'s width at 390 px (scrollWidth, innerWidth)"),
+        &widths,
+        "no horizontal scroll",
     );
 }
 
