@@ -41,7 +41,7 @@ pub struct Browser {
     driver: Child,
     port: u16,
     session: String,
-    _profile: TempDir,
+    profile: TempDir,
 }
 
 /// A port that was free a moment ago (chromedriver takes a port number,
@@ -92,6 +92,10 @@ impl Browser {
                     format!("--user-data-dir={}", profile.path().display()),
                     format!("--window-size={width},{height}"),
                 ],
+                "prefs": {
+                    "download.default_directory": profile.path().join("downloads"),
+                    "download.prompt_for_download": false,
+                },
             },
             "goog:loggingPrefs": {"browser": "ALL"},
         });
@@ -109,8 +113,13 @@ impl Browser {
             driver,
             port,
             session,
-            _profile: profile,
+            profile,
         }
+    }
+
+    /// Where the browser saves downloads (inside its throwaway profile).
+    pub fn downloads(&self) -> std::path::PathBuf {
+        self.profile.path().join("downloads")
     }
 
     /// The browser console's entries since the last call (chromedriver

@@ -1,7 +1,8 @@
 //! The browser page in a real headless Chromium (Debian's `chromium` and
 //! `chromium-driver`) against a real `filament serve` child process: a
 //! sweep submitted through the form, its progress followed to the end
-//! without a reload, its plots with one marker per point, a point's job
+//! without a reload, its plots with one marker per point, its CSV
+//! downloaded, a point's job
 //! page, a validation error beside its field, a phone-sized window without
 //! horizontal scrolling, the token prompt, and a browser console free of
 //! errors. The screenshots are kept as artefacts in `target/browser/`:
@@ -273,6 +274,7 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         Some(POINTS as u64),
     );
     screenshot(&b, "sweep.png").await;
+    csv_download(&b, &sweep_url).await;
 
     // The list: the sweep and its points, newest first.
     goto(&b, &format!("{base}/")).await;
@@ -446,6 +448,27 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         &unexpected,
         "none",
     );
+}
+
+/// Clicks "Download CSV" on the sweep page and reads the file the browser
+/// saved: the header and one line per point.
+async fn csv_download(b: &Browser, sweep_url: &str) {
+    click(b, "#download-csv").await;
+    let id = sweep_url.rsplit('/').next().unwrap_or_default();
+    let path = b.downloads().join(format!("{id}.csv"));
+    let start = std::time::Instant::now();
+    while !path.exists() && start.elapsed() < PAGE_DEADLINE {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let csv = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("the downloaded {}: {e}", path.display()));
+    check(
+        csv.starts_with("index,job_id,status,sp,"),
+        "downloaded CSV header",
+        csv.lines().next(),
+        "index,job_id,status,sp,...",
+    );
+    check_eq("downloaded CSV lines", csv.lines().count(), POINTS + 1);
 }
 
 /// Whether the page fits the window's width (its tables scroll inside
