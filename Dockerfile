@@ -2,7 +2,7 @@
 # The build steps are the ones CI runs (cargo build --release --locked).
 FROM rust:1-slim-bookworm AS build
 WORKDIR /src
-COPY Cargo.toml Cargo.lock build.rs ./
+COPY Cargo.toml Cargo.lock build.rs openapi.yaml ./
 COPY src ./src
 # No .git in the build context: pass the commit for `filament --version`,
 # /healthz and /metrics with --build-arg FILAMENT_GIT_COMMIT=$(git rev-parse --short HEAD).
