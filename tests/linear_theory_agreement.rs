@@ -111,7 +111,8 @@ fn paper_integrator_matches_linear_theory_at_sp4() {
     // either agrees with the continuum.
     let imp = run_ok(json!({
         "drive": {"kind": "heave", "amplitude": 0.01}, "sp": 4.0,
-        "beads": 40, "steps_per_cycle": 400, "tolerance": 1e-5, "start": "linear"
+        "beads": 40, "discretisation": "paper", "steps_per_cycle": 400,
+        "tolerance": 1e-5, "start": "linear"
     }));
     let d = rel(c.velocity, imp.cycle_averages.velocity);
     let dp = rel(c.power, imp.cycle_averages.power);

@@ -32,3 +32,25 @@ fn a_run_that_cannot_start_fails_with_its_cause() {
         }
     }
 }
+
+#[test]
+fn discretisation_defaults_to_the_integrators_and_the_paper_integrator_refuses_trapezoid() {
+    let scene = |extra: serde_json::Value| {
+        let mut s = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0});
+        for (k, v) in extra.as_object().expect("object") {
+            s[k] = v.clone();
+        }
+        Scene::from_json(&s.to_string())
+    };
+    use filament::sim::model::Discretisation;
+    let implicit = scene(json!({})).expect("valid");
+    assert_eq!(implicit.discretisation, Discretisation::Trapezoid);
+    assert_eq!(implicit.to_input().discretisation, Some(Discretisation::Trapezoid));
+    let paper = scene(json!({"integrator": "paper"})).expect("valid");
+    assert_eq!(paper.discretisation, Discretisation::Paper);
+    let e = scene(json!({"integrator": "paper", "discretisation": "trapezoid"}))
+        .expect_err("the paper integrator runs the paper's model only");
+    assert_eq!(e.field, "discretisation", "{e}");
+    let e = scene(json!({"discretisation": "simpson"})).expect_err("unknown variant");
+    assert_eq!(e.field, "discretisation", "{e}");
+}
