@@ -140,7 +140,7 @@ pub fn bench_precision(out: &str, quick: bool) -> Result<String, String> {
     Ok(format!(
         "## Error against run time{}\n\n{}\n{table}",
         if quick { " (--quick)" } else { "" },
-        crate::bench::provenance()
+        crate::provenance::provenance()
     ))
 }
 

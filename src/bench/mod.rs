@@ -13,6 +13,7 @@
 
 pub mod precision;
 
+use crate::provenance::provenance;
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::Paper;
 use crate::sim::integrate::{Forcing, Integrator};
@@ -250,24 +251,6 @@ fn process_table(out: &mut String) -> Result<(), String> {
     }
     writeln!(out, "\nSpec: `{{{base}}}`").ok();
     Ok(())
-}
-
-/// "on CPU, N cores, date": where and when a table was measured.
-pub fn provenance() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|m| m.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    format!(
-        "Measured on {cpu}, {cores} cores, {}.",
-        crate::service::model::now_rfc3339()
-    )
 }
 
 /// The whole table, as Markdown.

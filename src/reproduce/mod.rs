@@ -277,7 +277,7 @@ fn index_md(
         "{} Wall time {:.0} s for {} distinct runs (their wall times, each on one thread \
          with its companions, add up to {:.0} s; more than the cores' time when other work \
          shares the machine).\n",
-        crate::bench::provenance(),
+        crate::provenance::provenance(),
         wall_s,
         results.len(),
         results.summed_run_seconds()

@@ -11,10 +11,9 @@
 //!   check is stored queued and runs on the next start or elsewhere); [`Service::release_unfinished`]
 //!   gives the jobs still running here back to the queue.
 
+use crate::provenance::now_rfc3339;
 use crate::service::error::ApiError;
-use crate::service::model::{
-    new_id, now_rfc3339, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally,
-};
+use crate::service::model::{new_id, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally};
 use crate::service::store::{
     Created, Deleted, Keyed, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
 };

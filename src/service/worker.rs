@@ -17,7 +17,8 @@
 //!
 //! Simulation runs only on the rayon pool, never on tokio's threads.
 
-use crate::service::model::{now_rfc3339, JobError, JobRecord, JobStatus, Progress};
+use crate::provenance::now_rfc3339;
+use crate::service::model::{JobError, JobRecord, JobStatus, Progress};
 use crate::service::store::{Claim, Local, Store, StoreError};
 use crate::sim::estimate::Parallel;
 use crate::sim::{solve, Scene, SimError};

@@ -439,7 +439,7 @@ impl Row {
         self.lease_until_ms = 0;
         if self.job.cancel_requested {
             self.job.status = JobStatus::Cancelled;
-            self.job.finished_at = Some(crate::service::model::now_rfc3339());
+            self.job.finished_at = Some(crate::provenance::now_rfc3339());
         } else {
             self.job.status = JobStatus::Queued;
             self.job.started_at = None;
@@ -457,7 +457,7 @@ impl Row {
         self.attempt += 1;
         self.lease_until_ms = lease_until_ms;
         self.job.status = JobStatus::Running;
-        self.job.started_at = Some(crate::service::model::now_rfc3339());
+        self.job.started_at = Some(crate::provenance::now_rfc3339());
         self.job.progress.fraction = 0.0;
         self.job.progress.cycles_done = 0;
     }
@@ -468,7 +468,7 @@ impl Row {
         match self.job.status {
             JobStatus::Queued => {
                 self.job.status = JobStatus::Cancelled;
-                self.job.finished_at = Some(crate::service::model::now_rfc3339());
+                self.job.finished_at = Some(crate::provenance::now_rfc3339());
                 true
             }
             JobStatus::Running => {
