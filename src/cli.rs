@@ -1,20 +1,51 @@
 //! What the command-line subcommands do, apart from parsing arguments
 //! (the grammar is in [`args`]).
 //!
-//! Each returns the text to print on stdout, or a one-line message naming
-//! the field or the cause for stderr.
+//! Each returns the text to print on stdout, or a [`CliError`] whose
+//! message (folded onto one line by [`one_line`]) names the field or the
+//! cause for stderr.
 
 pub mod args;
 pub mod logging;
 pub mod progress;
 
-use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
-use crate::sim::{solve, Scene};
+use crate::reproduce::ReproduceError;
+use crate::service::ServiceError;
+use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, TheoryError};
+use crate::sim::{solve, Scene, SimError, SpecError};
 use args::{BenchStudy, Cli, Command};
 use std::io::Read;
 
+/// Why a subcommand failed; its message is what the binary prints.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A flag, or a combination of flags, that cannot be used.
+    #[error("{0}")]
+    Flag(String),
+    #[error("spec: cannot read {path}: {source}")]
+    ReadSpec {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    #[error("{code}: {0}", code = .0.code())]
+    Run(#[from] SimError),
+    #[error(transparent)]
+    Theory(#[from] TheoryError),
+    #[error("output: {0}")]
+    Output(#[from] serde_json::Error),
+    #[error(transparent)]
+    Service(#[from] ServiceError),
+    /// `filament bench` reports its failures as text (src/bench).
+    #[error("{0}")]
+    Bench(String),
+    #[error(transparent)]
+    Reproduce(#[from] ReproduceError),
+}
+
 /// Runs the parsed command line: sets up logging, then the subcommand.
-pub fn execute(cli: &Cli) -> Result<String, String> {
+pub fn execute(cli: &Cli) -> Result<String, CliError> {
     let default_level = match cli.command {
         // The program's own events at info; libraries' (tokio_postgres
         // reports server NOTICEs at info) only from warn, so that the
@@ -22,10 +53,10 @@ pub fn execute(cli: &Cli) -> Result<String, String> {
         Command::Serve(_) | Command::Worker(_) => "warn,filament=info",
         _ => "warn",
     };
-    logging::init(&cli.log, default_level)?;
+    logging::init(&cli.log, default_level).map_err(CliError::Flag)?;
     match &cli.command {
         Command::Serve(s) => {
-            crate::service::serve(s.config()?)?;
+            crate::service::serve(s.config().map_err(CliError::Flag)?)?;
             Ok(String::new())
         }
         Command::Worker(w) => {
@@ -73,25 +104,29 @@ pub fn one_line(msg: &str) -> String {
         })
 }
 
-fn read_spec(path: &str) -> Result<String, String> {
+fn read_spec(path: &str) -> Result<String, CliError> {
+    let failed = |name: &str| {
+        let path = name.to_string();
+        move |source| CliError::ReadSpec { path, source }
+    };
     if path == "-" {
         let mut s = String::new();
         std::io::stdin()
             .read_to_string(&mut s)
-            .map_err(|e| format!("spec: cannot read stdin: {e}"))?;
+            .map_err(failed("stdin"))?;
         Ok(s)
     } else {
-        std::fs::read_to_string(path).map_err(|e| format!("spec: cannot read {path}: {e}"))
+        std::fs::read_to_string(path).map_err(failed(path))
     }
 }
 
-fn to_json<T: serde::Serialize>(v: &T) -> Result<String, String> {
-    serde_json::to_string_pretty(v).map_err(|e| format!("output: {e}"))
+fn to_json<T: serde::Serialize>(v: &T) -> Result<String, CliError> {
+    Ok(serde_json::to_string_pretty(v)?)
 }
 
 /// `filament run SPEC`.
-pub fn run_spec(path: &str) -> Result<String, String> {
-    let scene = Scene::from_json(&read_spec(path)?).map_err(|e| e.to_string())?;
+pub fn run_spec(path: &str) -> Result<String, CliError> {
+    let scene = Scene::from_json(&read_spec(path)?)?;
     let bar = progress::Bar::for_stderr(scene.tolerance);
     let result = solve(
         &scene,
@@ -99,44 +134,43 @@ pub fn run_spec(path: &str) -> Result<String, String> {
         crate::sim::estimate::Parallel::Yes,
     );
     bar.finish();
-    to_json(&result.map_err(|e| format!("{}: {e}", e.code()))?)
+    to_json(&result?)
 }
 
 /// `filament theory ...`: the linear theory's JSON, with B for a torque
 /// given by its end angle.
-pub fn theory(a: &TheoryArgs) -> Result<String, String> {
+pub fn theory(a: &TheoryArgs) -> Result<String, CliError> {
+    let flag = |m: &str| Err(CliError::Flag(m.to_string()));
     let kind = match a.drive.as_str() {
         "heave" => DriveKind::Heave,
         "torque" => DriveKind::Torque,
-        other => return Err(format!("--drive: must be heave or torque; got {other}")),
+        other => return flag(&format!("--drive: must be heave or torque; got {other}")),
     };
     let amplitude = match (kind, a.amplitude, a.max_angle_deg) {
         (_, Some(_), Some(_)) => {
-            return Err("--amplitude and --max-angle-deg: give one, not both".into())
+            return flag("--amplitude and --max-angle-deg: give one, not both")
         }
-        (DriveKind::Torque, None, Some(deg)) => {
-            torque_for_angle(a.sp, deg).map_err(|e| e.to_string())?
-        }
+        (DriveKind::Torque, None, Some(deg)) => torque_for_angle(a.sp, deg)?,
         (DriveKind::Heave, None, Some(_)) => {
-            return Err("--max-angle-deg: only for --drive torque".into())
+            return flag("--max-angle-deg: only for --drive torque")
         }
         (_, Some(amp), None) => amp,
-        (_, None, None) => return Err("--amplitude: required".into()),
+        (_, None, None) => return flag("--amplitude: required"),
     };
-    let result = linear_theory(kind, a.sp, amplitude, a.drag_ratio.unwrap_or(1.5))
-        .map_err(|e| e.to_string())?;
+    let result = linear_theory(kind, a.sp, amplitude, a.drag_ratio.unwrap_or(1.5))?;
     to_json(&result)
 }
 
 /// `filament bench`.
-pub fn bench(quick: bool) -> Result<String, String> {
-    crate::bench::table(quick)
+pub fn bench(quick: bool) -> Result<String, CliError> {
+    crate::bench::table(quick).map_err(CliError::Bench)
 }
 
 /// `filament bench precision`: the work-precision study; CSV and SVGs go to `out`.
-pub fn bench_precision(out: &str, quick: bool) -> Result<String, String> {
+pub fn bench_precision(out: &str, quick: bool) -> Result<String, CliError> {
     let table =
-        crate::bench::precision::run(std::path::Path::new(out), quick, &|m| eprintln!("{m}"))?;
+        crate::bench::precision::run(std::path::Path::new(out), quick, &|m| eprintln!("{m}"))
+            .map_err(CliError::Bench)?;
     Ok(format!(
         "## Error against run time{}\n\n{}\n{table}",
         if quick { " (--quick)" } else { "" },
@@ -147,7 +181,7 @@ pub fn bench_precision(out: &str, quick: bool) -> Result<String, String> {
 /// `filament reproduce [--out DIR] [--quick]`: the paper's experiments;
 /// CSVs, SVGs and `index.md` go to DIR (default `reproduce-out`), progress
 /// to stderr, the summary table to stdout.
-pub fn reproduce(opts: &crate::reproduce::Options) -> Result<String, String> {
+pub fn reproduce(opts: &crate::reproduce::Options) -> Result<String, CliError> {
     let s = crate::reproduce::run(opts, &|m| eprintln!("{m}"))?;
     Ok(format!(
         "{}\n{} runs ({} failed or did not converge) in {:.0} s; plots, CSVs and the index in {}",

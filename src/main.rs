@@ -35,8 +35,8 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
-        Err(msg) => {
-            eprintln!("{}", cli::one_line(&msg));
+        Err(e) => {
+            eprintln!("{}", cli::one_line(&e.to_string()));
             ExitCode::FAILURE
         }
     }

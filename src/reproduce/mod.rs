@@ -38,6 +38,20 @@ pub enum Mode {
     Full,
 }
 
+/// Why a reproduction stopped: the output directory could not be made, or
+/// an experiment could not write its files or read its runs (the message
+/// names the file or the run).
+#[derive(Debug, thiserror::Error)]
+pub enum ReproduceError {
+    #[error("{}: {source}", path.display())]
+    Out {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{0}")]
+    Report(String),
+}
+
 /// What `filament reproduce` was asked for.
 #[derive(Debug, Clone)]
 pub struct Options {
@@ -191,10 +205,13 @@ fn cell(s: &str) -> String {
 
 /// Runs every experiment and writes the CSVs, the plots and `index.md`
 /// into `opts.out`; `progress` gets a line per finished run.
-pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, String> {
+pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, ReproduceError> {
     let started = Instant::now();
     let mode = if opts.quick { Mode::Quick } else { Mode::Full };
-    std::fs::create_dir_all(&opts.out).map_err(|e| format!("{}: {e}", opts.out.display()))?;
+    std::fs::create_dir_all(&opts.out).map_err(|source| ReproduceError::Out {
+        path: opts.out.clone(),
+        source,
+    })?;
     let exps = experiments::all();
     let jobs: Vec<runner::Job> = exps.iter().flat_map(|e| (e.plan)(mode)).collect();
     progress(&format!(
@@ -213,12 +230,14 @@ pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, 
     let sections = exps
         .iter()
         .map(|e| (e.report)(&ctx))
-        .collect::<Result<Vec<Section>, String>>()?;
+        .collect::<Result<Vec<Section>, String>>()
+        .map_err(ReproduceError::Report)?;
     let unstable = results.unstable();
     let wall_s = started.elapsed().as_secs_f64();
     let table = summary_table(&sections);
     let index = index_md(opts, &sections, &table, &results, &unstable, wall_s);
-    ctx.write("index.md", &index)?;
+    ctx.write("index.md", &index)
+        .map_err(ReproduceError::Report)?;
     Ok(Summary {
         index: opts.out.join("index.md"),
         table,

@@ -3,9 +3,9 @@
 //! unless `filament serve` is given `--token` (or `FILAMENT_TOKEN`) and
 //! `--cors-origin`; the default bind address is loopback either way.
 
-use crate::service::error::ApiError;
+use crate::service::error::{ApiError, ErrorCode};
 use axum::extract::{Request, State};
-use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue, Method};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::Router;
@@ -129,8 +129,7 @@ async fn require_token(State(token): State<Arc<[u8]>>, req: Request, next: Next)
         return next.run(req).await;
     }
     let mut resp = ApiError::new(
-        StatusCode::UNAUTHORIZED,
-        "unauthorized",
+        ErrorCode::Unauthorized,
         "missing or invalid bearer token: send Authorization: Bearer <token>",
     )
     .into_response();

@@ -12,7 +12,7 @@
 //!   gives the jobs still running here back to the queue.
 
 use crate::provenance::now_rfc3339;
-use crate::service::error::ApiError;
+use crate::service::error::{ApiError, ErrorCode};
 use crate::service::model::{new_id, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally};
 use crate::service::store::{
     Created, Deleted, Keyed, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
@@ -21,7 +21,6 @@ use crate::service::sweep::{expand, SweepInput};
 use crate::service::worker::Workers;
 use crate::sim::model::DriveInput;
 use crate::sim::{Scene, SpecInput};
-use axum::http::StatusCode;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -61,17 +60,18 @@ impl Limits {
     pub fn check(&self, scene: &Scene, prefix: &str) -> Result<(), ApiError> {
         let cost = scene.beads as f64 * scene.steps_per_cycle as f64 * scene.cycles as f64;
         if cost > self.max_cost {
-            let mut e = ApiError::from(crate::sim::SpecError::new(
-                &format!("{prefix}beads"),
-                format!(
+            return Err(ApiError::spec(
+                ErrorCode::TooCostly,
+                crate::sim::SpecError::new(
+                    &format!("{prefix}beads"),
+                    format!(
                     "the estimated cost beads x steps_per_cycle x cycles = {} x {} x {} = {cost:e} \
                      bead-steps is above the service's cap of {:e} (--max-cost); lower beads, \
                      steps_per_cycle or cycles",
                     scene.beads, scene.steps_per_cycle, scene.cycles, self.max_cost
                 ),
+                ),
             ));
-            e.code = "too_costly";
-            return Err(e);
         }
         if let Some(ts) = &scene.outputs.time_series {
             let samples = ts.samples_per_cycle as f64 * scene.cycles as f64;
@@ -125,13 +125,11 @@ impl SweepView {
 }
 
 fn queue_full(queued: u64, max: usize) -> ApiError {
-    let mut e = ApiError::new(
-        StatusCode::TOO_MANY_REQUESTS,
-        "queue_full",
+    ApiError::new(
+        ErrorCode::QueueFull,
         format!("the queue holds {queued} jobs and takes at most {max}; retry later"),
-    );
-    e.retry_after = Some(5);
-    e
+    )
+    .with_retry_after(5)
 }
 
 impl Service {
@@ -180,13 +178,11 @@ impl Service {
 
     fn check_intake(&self) -> Result<(), ApiError> {
         if self.draining.load(Ordering::SeqCst) {
-            let mut e = ApiError::new(
-                StatusCode::SERVICE_UNAVAILABLE,
-                "unavailable",
+            return Err(ApiError::new(
+                ErrorCode::Unavailable,
                 "the service is shutting down and accepts no new jobs; retry once it is back",
-            );
-            e.retry_after = Some(5);
-            return Err(e);
+            )
+            .with_retry_after(5));
         }
         Ok(())
     }
@@ -271,25 +267,19 @@ impl Service {
         input: SweepInput,
         idem: Option<&Idempotency>,
     ) -> Result<SweepView, ApiError> {
-        let points = expand(&input, self.limits.max_sweep_points).map_err(|e| {
-            let too_many = e.field == "vary" && e.message.contains("points");
-            let mut a = ApiError::from(e);
-            if too_many {
-                a.code = "too_many_points";
-            }
-            a
-        })?;
+        let points = expand(&input, self.limits.max_sweep_points)?;
         if points.len() > self.limits.max_queue {
-            let mut e = ApiError::from(crate::sim::SpecError::new(
-                "vary",
-                format!(
-                    "the sweep has {} points but the queue takes at most {}",
-                    points.len(),
-                    self.limits.max_queue
+            return Err(ApiError::spec(
+                ErrorCode::TooManyPoints,
+                crate::sim::SpecError::new(
+                    "vary",
+                    format!(
+                        "the sweep has {} points but the queue takes at most {}",
+                        points.len(),
+                        self.limits.max_queue
+                    ),
                 ),
             ));
-            e.code = "too_many_points";
-            return Err(e);
         }
         for p in &points {
             self.limits.check(&p.scene, "base.")?;

@@ -26,7 +26,7 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use store::StoreSpec;
+use store::{StoreError, StoreSpec};
 
 /// What `filament serve` is given.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,36 +100,53 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
 /// drain is over (an event stream of a job still running never ends).
 const CLOSE_GRACE: Duration = Duration::from_secs(2);
 
+/// Why `filament serve` or `filament worker` could not start or stopped
+/// serving; the message is the one line the binary prints.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("--addr {addr}: {source}")]
+    Addr {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("runtime: {0}")]
+    Runtime(std::io::Error),
+    #[error("{0}")]
+    Serve(std::io::Error),
+}
+
 /// Opens the store (a redb store requeues the jobs a previous process left
 /// running) and serves until Ctrl-C or SIGTERM, then drains: new
 /// submissions get 503 while running jobs get up to `cfg.drain` to finish
 /// (a second signal cuts the wait short); what is still running then goes
 /// back to the queue. Blocks; builds its own tokio runtime.
-pub fn serve(cfg: ServeConfig) -> Result<(), String> {
-    let store = store::open(&cfg.store).map_err(|e| e.to_string())?;
+pub fn serve(cfg: ServeConfig) -> Result<(), ServiceError> {
+    let store = store::open(&cfg.store)?;
     // Bound and announced before the workers start: the "listening" line
     // stays the first on stderr (scripts and tests read the port from it),
     // ahead of any job a restarted worker picks up at once.
-    let std_listener =
-        std::net::TcpListener::bind(cfg.addr).map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
-    std_listener
-        .set_nonblocking(true)
-        .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
-    let local = std_listener.local_addr().map_err(|e| e.to_string())?;
+    let bound = cfg.addr;
+    let addr = move |source| ServiceError::Addr {
+        addr: bound,
+        source,
+    };
+    let std_listener = std::net::TcpListener::bind(cfg.addr).map_err(addr)?;
+    std_listener.set_nonblocking(true).map_err(addr)?;
+    let local = std_listener.local_addr().map_err(ServiceError::Serve)?;
     eprintln!(
         "filament: listening on http://{local} ({}, {} workers)",
         cfg.store.display(),
         cfg.workers
     );
-    let svc = Service::start_with(store, cfg.workers, cfg.lease, cfg.limits)
-        .map_err(|e| e.to_string())?;
+    let svc = Service::start_with(store, cfg.workers, cfg.lease, cfg.limits)?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
-        .map_err(|e| format!("runtime: {e}"))?;
+        .map_err(ServiceError::Runtime)?;
     let result = rt.block_on(async move {
-        let listener = tokio::net::TcpListener::from_std(std_listener)
-            .map_err(|e| format!("--addr {}: {e}", cfg.addr))?;
+        let listener = tokio::net::TcpListener::from_std(std_listener).map_err(addr)?;
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let app = app_with(Arc::clone(&svc), &cfg.access);
         let server = tokio::spawn(async move {
@@ -143,7 +160,7 @@ pub fn serve(cfg: ServeConfig) -> Result<(), String> {
         drain(&svc, cfg.drain).await;
         let _ = stop.send(());
         match tokio::time::timeout(CLOSE_GRACE, server).await {
-            Ok(Ok(r)) => r.map_err(|e| e.to_string()),
+            Ok(Ok(r)) => r.map_err(ServiceError::Serve),
             // Requests still open (event streams) are dropped.
             Ok(Err(_)) | Err(_) => Ok(()),
         }
@@ -196,20 +213,19 @@ async fn release(f: impl FnOnce() -> usize + Send + 'static) -> usize {
 /// `filament worker`: workers with no HTTP, until SIGTERM or Ctrl-C; then
 /// they claim nothing more, running jobs get up to `cfg.drain` to finish
 /// and the rest go back to the queue. Blocks.
-pub fn run_workers(cfg: worker::WorkerConfig) -> Result<(), String> {
+pub fn run_workers(cfg: worker::WorkerConfig) -> Result<(), ServiceError> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)
         .enable_all()
         .build()
-        .map_err(|e| format!("runtime: {e}"))?;
-    let store = store::open(&cfg.store).map_err(|e| e.to_string())?;
+        .map_err(ServiceError::Runtime)?;
+    let store = store::open(&cfg.store)?;
     let workers = worker::Workers::start(
         Arc::clone(&store),
         cfg.workers,
         cfg.lease,
         Arc::new(std::sync::atomic::AtomicU64::new(0)),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     eprintln!(
         "filament: worker running ({}, {} workers, lease {} s)",
         cfg.store.display(),

@@ -155,24 +155,24 @@ impl JobRecord {
     }
 
     /// The job without its spec and result (for events).
-    pub fn summary(&self) -> serde_json::Value {
+    pub fn summary(&self) -> Result<serde_json::Value, serde_json::Error> {
         self.without(&["spec", "result"])
     }
 
     /// The job with its spec but without its result (for lists: the spec
     /// says what a job is, the result can be megabytes).
-    pub fn list_entry(&self) -> serde_json::Value {
+    pub fn list_entry(&self) -> Result<serde_json::Value, serde_json::Error> {
         self.without(&["result"])
     }
 
-    fn without(&self, keys: &[&str]) -> serde_json::Value {
-        let mut v = serde_json::to_value(self).unwrap_or_default();
+    fn without(&self, keys: &[&str]) -> Result<serde_json::Value, serde_json::Error> {
+        let mut v = serde_json::to_value(self)?;
         if let Some(o) = v.as_object_mut() {
             for k in keys {
                 o.remove(*k);
             }
         }
-        v
+        Ok(v)
     }
 }
 

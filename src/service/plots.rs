@@ -8,12 +8,11 @@
 //! a sweep with no succeeded point says so instead of drawing empty axes.
 
 use crate::plot::{viridis, Axis, ColorBar, Curve, Figure};
-use crate::service::error::ApiError;
+use crate::service::error::{ApiError, ErrorCode};
 use crate::service::jobs::SweepView;
 use crate::service::model::{JobRecord, JobStatus};
 use crate::sim::model::DriveInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
-use axum::http::StatusCode;
 use serde_json::Value;
 
 const COLORS: [&str; 6] = [
@@ -41,8 +40,7 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
         .and_then(|r| r.get("waveform"))
         .ok_or_else(|| {
             ApiError::new(
-                StatusCode::NOT_FOUND,
-                "not_found",
+                ErrorCode::NotFound,
                 format!(
                     "job {} did not ask for a waveform (outputs.waveform)",
                     rec.id

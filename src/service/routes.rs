@@ -1,7 +1,7 @@
 //! HTTP handlers: parse the request, hand the work to [`Service`] on a
 //! blocking thread (it touches the store), serialise the answer.
 
-use crate::service::error::ApiError;
+use crate::service::error::{ApiError, ErrorCode};
 use crate::service::jobs::{Idempotency, Service, SweepView};
 use crate::service::model::{JobRecord, JobStatus};
 use crate::service::sweep::SweepInput;
@@ -32,26 +32,16 @@ async fn blocking<T: Send + 'static>(
     let svc = Arc::clone(svc);
     tokio::task::spawn_blocking(move || f(&svc))
         .await
-        .map_err(|_| {
-            ApiError::new(
-                StatusCode::SERVICE_UNAVAILABLE,
-                "unavailable",
-                "internal task failed",
-            )
-        })?
+        .map_err(|_| ApiError::new(ErrorCode::Unavailable, "internal task failed"))?
 }
 
 /// The body's bytes, with every failure (too large, unreadable) as ApiError.
 fn body_bytes(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
     body.map_err(|r| {
         if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::new(
-                StatusCode::PAYLOAD_TOO_LARGE,
-                "payload_too_large",
-                "the request body is too large",
-            )
+            ApiError::new(ErrorCode::PayloadTooLarge, "the request body is too large")
         } else {
-            ApiError::new(StatusCode::BAD_REQUEST, "malformed_json", r.body_text())
+            ApiError::new(ErrorCode::MalformedJson, r.body_text())
         }
     })
 }
@@ -82,7 +72,7 @@ fn idempotency(headers: &HeaderMap, body: &[u8]) -> Result<Option<Idempotency>, 
             )
         })?;
     let value: Value = parse_json(body)?;
-    let canonical = serde_json::to_vec(&value).unwrap_or_default();
+    let canonical = serde_json::to_vec(&value).map_err(|e| ApiError::encoding(&e))?;
     let digest = sha2::Sha256::digest(&canonical);
     Ok(Some(Idempotency {
         key: key.to_string(),
@@ -133,11 +123,16 @@ pub async fn jobs_create(
     let spec: SpecInput = parse_json(&bytes)?;
     let idem = idempotency(&headers, &bytes)?;
     let rec = blocking(&svc, move |s| s.submit(spec, idem.as_ref())).await?;
-    Ok(created(format!("/v1/jobs/{}", rec.id), job_json(&rec)))
+    Ok(created(format!("/v1/jobs/{}", rec.id), job_json(&rec)?))
 }
 
-fn job_json(rec: &JobRecord) -> Value {
-    serde_json::to_value(rec).unwrap_or_default()
+fn job_json(rec: &JobRecord) -> Result<Value, ApiError> {
+    to_json(rec)
+}
+
+/// A response body as a JSON value; a failure is an error, never null.
+fn to_json<T: serde::Serialize>(v: &T) -> Result<Value, ApiError> {
+    serde_json::to_value(v).map_err(|e| ApiError::encoding(&e))
 }
 
 pub async fn jobs_get(
@@ -145,7 +140,7 @@ pub async fn jobs_get(
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
     let rec = blocking(&svc, move |s| s.job(&id)).await?;
-    Ok(Json(job_json(&rec)))
+    Ok(Json(job_json(&rec)?))
 }
 
 pub async fn jobs_delete(
@@ -169,7 +164,7 @@ pub async fn jobs_cancel(
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
     let rec = blocking(&svc, move |s| s.cancel_job(&id)).await?;
-    Ok(Json(job_json(&rec)))
+    Ok(Json(job_json(&rec)?))
 }
 
 /// A list's query: `status`, `page_size` (1 to 1000, default 100) and
@@ -252,7 +247,10 @@ pub async fn jobs_list(
     .await?;
     Ok(page(
         "jobs",
-        jobs.iter().map(JobRecord::list_entry).collect(),
+        jobs.iter()
+            .map(JobRecord::list_entry)
+            .collect::<Result<_, _>>()
+            .map_err(|e| ApiError::encoding(&e))?,
         next,
     ))
 }
@@ -299,15 +297,24 @@ pub async fn jobs_events(
     tokio::spawn(async move {
         let mut rec = first;
         loop {
+            // A record that cannot be encoded ends the stream (logged)
+            // rather than sending an empty event.
+            let encoded = if rec.status.is_final() {
+                rec.summary().map(|v| v.to_string())
+            } else {
+                serde_json::to_string(&rec.progress)
+            };
+            let data = match encoded {
+                Ok(d) => d,
+                Err(e) => {
+                    tracing::error!(job = %rec.id, error = %e, "event encoding failed");
+                    return;
+                }
+            };
             if rec.status.is_final() {
-                let _ = tx
-                    .send(Ok(Event::default()
-                        .event("end")
-                        .data(rec.summary().to_string())))
-                    .await;
+                let _ = tx.send(Ok(Event::default().event("end").data(data))).await;
                 return;
             }
-            let data = serde_json::to_string(&rec.progress).unwrap_or_default();
             if tx
                 .send(Ok(Event::default().event("progress").data(data)))
                 .await
@@ -481,7 +488,7 @@ pub async fn theory_get(Query(q): Query<HashMap<String, String>>) -> Result<Json
         (_, None, None) => return Err(ApiError::bad_parameter("amplitude", "is required")),
     };
     let t = linear_theory(kind, sp, amplitude, drag_ratio).map_err(theory_error)?;
-    Ok(Json(serde_json::to_value(&t).unwrap_or_default()))
+    Ok(Json(to_json(&t)?))
 }
 
 fn theory_error(e: crate::sim::theory::TheoryError) -> ApiError {
@@ -489,22 +496,16 @@ fn theory_error(e: crate::sim::theory::TheoryError) -> ApiError {
         crate::sim::theory::TheoryError::Invalid { field, .. } => *field,
         crate::sim::theory::TheoryError::Singular { .. } => "sp",
     };
-    ApiError::new(
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "invalid_field",
-        e.to_string(),
-    )
-    .with_field(field)
+    ApiError::new(ErrorCode::InvalidField, e.to_string()).with_field(field)
 }
 
 pub async fn not_found() -> ApiError {
-    ApiError::new(StatusCode::NOT_FOUND, "not_found", "no such route")
+    ApiError::new(ErrorCode::NotFound, "no such route")
 }
 
 pub async fn method_not_allowed() -> ApiError {
     ApiError::new(
-        StatusCode::METHOD_NOT_ALLOWED,
-        "method_not_allowed",
+        ErrorCode::MethodNotAllowed,
         "method not allowed on this route",
     )
 }

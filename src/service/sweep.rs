@@ -3,6 +3,37 @@
 use crate::sim::model::DriveInput;
 use crate::sim::{Scene, SpecError, SpecInput};
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Why a sweep could not be expanded: too many points in all, or one
+/// field (of the ranges or of a point's spec) that broke a rule.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SweepError {
+    #[error("vary: the sweep has {total} points; at most {max} are allowed")]
+    TooManyPoints { total: usize, max: usize },
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+}
+
+impl SweepError {
+    /// The field at fault: `vary` for the count, else the spec's.
+    pub fn field(&self) -> &str {
+        match self {
+            SweepError::TooManyPoints { .. } => "vary",
+            SweepError::Spec(e) => &e.field,
+        }
+    }
+
+    /// The message without the field, as the API shows it.
+    pub fn message(&self) -> String {
+        match self {
+            SweepError::TooManyPoints { total, max } => {
+                format!("the sweep has {total} points; at most {max} are allowed")
+            }
+            SweepError::Spec(e) => e.message.clone(),
+        }
+    }
+}
 
 /// A sweep as a user writes it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -163,7 +194,7 @@ fn locate(e: SpecError, vary: &VaryInput) -> SpecError {
 
 /// Expands a sweep into validated points (at most `max_points`), in the
 /// order sp, amplitude, max_angle_deg, drag_ratio (the last varies fastest).
-pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, SpecError> {
+pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, SweepError> {
     let v = &input.vary;
     let list = |r: &Option<RangeInput>, f: &str| -> Result<Vec<Option<f64>>, SpecError> {
         match r {
@@ -176,14 +207,14 @@ pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, SpecE
     let angles = list(&v.max_angle_deg, "vary.max_angle_deg")?;
     let ratios = list(&v.drag_ratio, "vary.drag_ratio")?;
     if v == &VaryInput::default() {
-        return Err(SpecError::new("vary", "must vary at least one field"));
+        return Err(SpecError::new("vary", "must vary at least one field").into());
     }
     let total = sps.len() * amps.len() * angles.len() * ratios.len();
     if total > max_points {
-        return Err(SpecError::new(
-            "vary",
-            format!("the sweep has {total} points; at most {max_points} are allowed"),
-        ));
+        return Err(SweepError::TooManyPoints {
+            total,
+            max: max_points,
+        });
     }
     let mut points = Vec::with_capacity(total);
     for sp in &sps {
@@ -196,7 +227,8 @@ pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, SpecE
                             return Err(SpecError::new(
                                 "vary.sp",
                                 "the base is in physical units; vary those instead",
-                            ));
+                            )
+                            .into());
                         }
                         spec.sp = Some(*s);
                     }
@@ -256,21 +288,34 @@ mod tests {
             "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0},
             "vary": {"amplitude": [0.1, -0.2]}
         }));
-        assert_eq!(expand(&s, 100).unwrap_err().field, "vary.amplitude");
+        assert_eq!(expand(&s, 100).unwrap_err().field(), "vary.amplitude");
         let s = sweep(serde_json::json!({
             "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 1},
             "vary": {"sp": [1.0]}
         }));
-        assert_eq!(expand(&s, 100).unwrap_err().field, "base.beads");
+        assert_eq!(expand(&s, 100).unwrap_err().field(), "base.beads");
         let s = sweep(serde_json::json!({
             "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0},
             "vary": {"sp": {"from": 1, "to": 2, "steps": 50}}
         }));
-        assert_eq!(expand(&s, 10).unwrap_err().field, "vary.sp.steps");
+        assert_eq!(expand(&s, 10).unwrap_err().field(), "vary.sp.steps");
         let s = sweep(serde_json::json!({
             "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0}, "vary": {}
         }));
-        assert_eq!(expand(&s, 10).unwrap_err().field, "vary");
+        assert_eq!(expand(&s, 10).unwrap_err().field(), "vary");
+    }
+
+    #[test]
+    fn too_many_points_is_its_own_error() {
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0},
+            "vary": {"sp": [1.0, 2.0, 3.0], "drag_ratio": [1.0, 2.0]}
+        }));
+        assert_eq!(
+            expand(&s, 5).unwrap_err(),
+            SweepError::TooManyPoints { total: 6, max: 5 }
+        );
+        assert_eq!(expand(&s, 6).map(|p| p.len()), Ok(6));
     }
 
     #[test]

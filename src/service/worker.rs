@@ -290,11 +290,23 @@ fn simulate(ctx: &Ctx, local: &Local, rec: &mut JobRecord, scene: &Scene) {
                 t: None,
             });
         }
-        Ok(Ok(result)) => {
-            rec.status = JobStatus::Succeeded;
-            rec.progress.fraction = 1.0;
-            rec.result = Some(serde_json::to_value(&result).unwrap_or_default());
-        }
+        Ok(Ok(result)) => match serde_json::to_value(&result) {
+            Ok(v) => {
+                rec.status = JobStatus::Succeeded;
+                rec.progress.fraction = 1.0;
+                rec.result = Some(v);
+            }
+            // Never a null result: a job whose result cannot be stored failed.
+            Err(e) => {
+                tracing::error!(job = %rec.id, "result not serialisable: {e}");
+                rec.status = JobStatus::Failed;
+                rec.error = Some(JobError {
+                    code: "internal".into(),
+                    message: format!("the result could not be stored: {e}"),
+                    t: None,
+                });
+            }
+        },
         Ok(Err(SimError::Cancelled { .. })) => rec.status = JobStatus::Cancelled,
         Ok(Err(e)) => {
             rec.status = JobStatus::Failed;
