@@ -23,6 +23,7 @@ use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, Sweep
 use filament::service::store::{
     Created, Deleted, Keyed, PgStore, RedbStore, Store, Submitted, SweepEntry, IDEMPOTENCY_TTL,
 };
+use filament::service::sweep::{RangeInput, VaryInput};
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -45,7 +46,10 @@ fn sweep_of(id: &str, jobs: &[JobRecord]) -> SweepRecord {
         id: id.to_string(),
         created_at: "2026-01-01T00:00:00.000Z".into(),
         base: spec(),
-        vary: serde_json::json!({"sp": [1.0]}),
+        vary: VaryInput {
+            sp: Some(RangeInput::List(vec![1.0])),
+            ..VaryInput::default()
+        },
         points: jobs
             .iter()
             .map(|j| SweepPoint {

@@ -7,10 +7,11 @@ use super::{g, g2, pct, pm, Ctx, Mode, Row, Section, Verdict};
 use crate::plot::{Axis, Curve, Figure, Style};
 use crate::sim::estimate::MAX_ESTIMATED_BEADS;
 use crate::sim::model::{default_beads, default_steps_per_cycle};
+use crate::sim::model::{DriveInput, Discretisation, OutputsRequest, Start, WaveformRequest};
 use crate::sim::observe::Waveform;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, LinearShape};
+use crate::sim::SpecInput;
 use nalgebra::Complex;
-use serde_json::{json, Value};
 use std::f64::consts::{PI, SQRT_2};
 
 /// One experiment: the scenes it needs and how it reports them.
@@ -111,50 +112,74 @@ fn resolution(mode: Mode, sp: f64, hard: bool) -> (usize, usize) {
     }
 }
 
-fn spec(mode: Mode, sp: f64, drive: Value, ratio: f64, hard: bool, snaps: Option<usize>) -> Value {
+fn spec(
+    mode: Mode,
+    sp: f64,
+    drive: DriveInput,
+    ratio: f64,
+    hard: bool,
+    snaps: Option<usize>,
+) -> SpecInput {
     let (beads, steps) = resolution(mode, sp, hard);
     // The paper's own model, whose resolutions `resolution` was tuned for.
-    let mut s = json!({
-        "drive": drive, "sp": sp, "drag_ratio": ratio, "beads": beads,
-        "discretisation": "paper", "steps_per_cycle": steps, "start": "linear"
-    });
-    if let Some(k) = snaps {
-        s["outputs"] = json!({"waveform": {"snapshots": k}});
+    SpecInput {
+        drive,
+        sp: Some(sp),
+        physical: None,
+        drag_ratio: Some(ratio),
+        beads: Some(beads),
+        discretisation: Some(Discretisation::Paper),
+        integrator: None,
+        steps_per_cycle: Some(steps),
+        cycles: None,
+        tolerance: None,
+        start: Some(Start::Linear),
+        mass: None,
+        outputs: snaps.map(|snapshots| OutputsRequest {
+            waveform: Some(WaveformRequest { snapshots }),
+            time_series: None,
+        }),
+        error_estimate: None,
     }
-    s
 }
 
-fn heave_with(mode: Mode, sp: f64, h0: f64, ratio: f64, snaps: Option<usize>) -> Value {
+fn heave_with(mode: Mode, sp: f64, h0: f64, ratio: f64, snaps: Option<usize>) -> SpecInput {
     spec(
         mode,
         sp,
-        json!({"kind": "heave", "amplitude": h0}),
+        DriveInput::Heave { amplitude: h0 },
         ratio,
         hard(h0, sp),
         snaps,
     )
 }
 
-fn heave(mode: Mode, sp: f64, h0: f64) -> Value {
+fn heave(mode: Mode, sp: f64, h0: f64) -> SpecInput {
     heave_with(mode, sp, h0, GAMMA, None)
 }
 
-fn torque_angle(mode: Mode, sp: f64, deg: f64) -> Value {
+fn torque_angle(mode: Mode, sp: f64, deg: f64) -> SpecInput {
     spec(
         mode,
         sp,
-        json!({"kind": "torque", "max_angle_deg": deg}),
+        DriveInput::Torque {
+            amplitude: None,
+            max_angle_deg: Some(deg),
+        },
         GAMMA,
         false,
         None,
     )
 }
 
-fn torque_b(mode: Mode, sp: f64, b: f64) -> Value {
+fn torque_b(mode: Mode, sp: f64, b: f64) -> SpecInput {
     spec(
         mode,
         sp,
-        json!({"kind": "torque", "amplitude": b}),
+        DriveInput::Torque {
+            amplitude: Some(b),
+            max_angle_deg: None,
+        },
         GAMMA,
         false,
         None,
@@ -1337,7 +1362,7 @@ fn report_amplitude(ctx: &Ctx) -> Result<Section, String> {
 const LW_SP: f64 = 2.8;
 const LW_H0: f64 = 0.6;
 
-fn largewave_spec(mode: Mode) -> Value {
+fn largewave_spec(mode: Mode) -> SpecInput {
     heave_with(mode, LW_SP, LW_H0, GAMMA, Some(snapshots(mode)))
 }
 
@@ -1601,7 +1626,7 @@ fn report_torque(ctx: &Ctx) -> Result<Section, String> {
 struct Setting {
     name: String,
     sps: Vec<f64>,
-    spec: Box<dyn Fn(f64) -> Value>,
+    spec: Box<dyn Fn(f64) -> SpecInput>,
 }
 
 fn beyond_settings(mode: Mode) -> Vec<Setting> {

@@ -1,7 +1,7 @@
 //! Runs the experiments' scenes in parallel and keeps what the reports need.
 //!
-//! Every scene is a job spec (JSON, as a user would write it); identical
-//! specs from different experiments run once. The independent runs go to
+//! Every scene is a typed job spec ([`SpecInput`], as a user would write
+//! it); identical specs from different experiments run once. The independent runs go to
 //! rayon one task each (`par_iter`), and each runs with its error estimate
 //! through `estimate::solve(.., Parallel::No)`, so its companion runs stay on
 //! the task's own thread instead of nesting more parallelism.
@@ -14,9 +14,8 @@
 
 use crate::sim::estimate::{solve, Estimated, Parallel};
 use crate::sim::observe::Waveform;
-use crate::sim::Scene;
+use crate::sim::{Scene, SpecInput};
 use rayon::prelude::*;
-use serde_json::Value;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -25,11 +24,11 @@ use std::time::Instant;
 #[derive(Debug, Clone)]
 pub struct Job {
     pub label: String,
-    pub spec: Value,
+    pub spec: SpecInput,
 }
 
 impl Job {
-    pub fn new(label: impl Into<String>, spec: Value) -> Self {
+    pub fn new(label: impl Into<String>, spec: SpecInput) -> Self {
         Job {
             label: label.into(),
             spec,
@@ -80,13 +79,15 @@ pub struct Results {
     by_spec: BTreeMap<String, Outcome>,
 }
 
-fn key(spec: &Value) -> String {
-    spec.to_string()
+/// A spec's identity: its JSON with the keys sorted (through a JSON value,
+/// whose map is ordered), the form the index lists unstable runs by.
+fn key(spec: &SpecInput) -> String {
+    serde_json::to_value(spec).map_or_else(|e| format!("unencodable spec: {e}"), |v| v.to_string())
 }
 
 impl Results {
     /// The outcome of a spec that was run.
-    pub fn get(&self, spec: &Value) -> &Outcome {
+    pub fn get(&self, spec: &SpecInput) -> &Outcome {
         static MISSING: std::sync::OnceLock<Outcome> = std::sync::OnceLock::new();
         self.by_spec.get(&key(spec)).unwrap_or_else(|| {
             MISSING.get_or_init(|| {
@@ -170,8 +171,8 @@ fn measured(e: &Estimated, wall_s: f64, max_cycles: usize) -> Measured {
 }
 
 /// Runs one spec with its error estimate.
-fn execute(spec: &Value) -> Outcome {
-    let scene = Scene::from_json(&spec.to_string()).map_err(|e| Failure {
+fn execute(spec: &SpecInput) -> Outcome {
+    let scene = Scene::from_input(spec).map_err(|e| Failure {
         code: "invalid_field".into(),
         message: e.to_string(),
     })?;
@@ -184,9 +185,9 @@ fn execute(spec: &Value) -> Outcome {
 }
 
 /// A rough cost of a spec (beads x steps per cycle), to start the dearest first.
-fn cost(spec: &Value) -> f64 {
-    let n = |f: &str| spec.get(f).and_then(Value::as_f64).unwrap_or(100.0);
-    n("beads") * n("steps_per_cycle")
+fn cost(spec: &SpecInput) -> f64 {
+    let n = |v: Option<usize>| v.map_or(100.0, |n| n as f64);
+    n(spec.beads) * n(spec.steps_per_cycle)
 }
 
 /// Runs every distinct spec of `jobs` on the rayon pool; `progress` gets a

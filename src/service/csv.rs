@@ -1,8 +1,19 @@
 //! Sweep rows, as JSON objects and as CSV that pandas reads as is.
+//!
+//! A row is a [`SweepRow`]: the point's varied values and status, then the
+//! simulator's own [`CycleAverages`] (flattened) and the totals of its
+//! [`ErrorEstimate`], read as typed values from the stored result. The
+//! JSON row and the CSV line are both that struct serialised, so a field
+//! renamed in the simulator renames the column, and the unit test on
+//! [`COLUMNS`] says so instead of leaving the column empty.
 
+use crate::service::error::ApiError;
 use crate::service::jobs::SweepView;
-use crate::service::model::JobStatus;
-use serde_json::{json, Map, Value};
+use crate::service::model::{JobRecord, JobStatus, SweepPoint};
+use crate::sim::estimate::Reported;
+use crate::sim::run::CycleAverages;
+use serde::Serialize;
+use serde_json::Value;
 
 /// Columns of the CSV, in order; every row object uses the same names.
 /// New columns go at the end, so that readers by position keep working.
@@ -30,63 +41,80 @@ pub const COLUMNS: [&str; 21] = [
     "reported",
 ];
 
-/// The cycle-average columns, from the result's `cycle_averages`.
-const AVERAGES: &[&str] = COLUMNS.split_at(7).1.split_at(8).0;
+/// One point of a sweep: what varied, how it ended, and (when it
+/// succeeded) its cycle averages and their estimated errors. Absent
+/// values are left out of the JSON row (never null) and empty in the CSV.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepRow {
+    pub index: usize,
+    pub job_id: String,
+    pub status: JobStatus,
+    pub sp: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_angle_deg: Option<f64>,
+    pub drag_ratio: f64,
+    #[serde(flatten)]
+    pub averages: Option<CycleAverages>,
+    /// `code: message`, in the JSON rows only (the CSV splits it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_code: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_message: Option<String>,
+    /// The error estimate's totals; absent with `error_estimate: false`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_error: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub power_error: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub efficiency_error: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reported: Option<Reported>,
+}
 
-/// The error-estimate columns and the `error_estimate` key each is read from.
-const ESTIMATES: [(&str, &str); 4] = [
-    ("velocity_error", "velocity"),
-    ("power_error", "power"),
-    ("efficiency_error", "efficiency"),
-    ("reported", "reported"),
-];
+impl SweepRow {
+    /// The row of point `index`, run as `job`.
+    pub fn of(index: usize, p: &SweepPoint, job: &JobRecord) -> Result<SweepRow, ApiError> {
+        let result = match job.status {
+            JobStatus::Succeeded => job.result_view().map_err(|e| ApiError::encoding(&e))?,
+            _ => None,
+        };
+        let estimate = result.as_ref().and_then(|r| r.error_estimate.as_ref());
+        let total = estimate.map(|e| e.total());
+        Ok(SweepRow {
+            index,
+            job_id: p.job_id.clone(),
+            status: job.status,
+            sp: p.sp,
+            amplitude: p.amplitude,
+            max_angle_deg: p.max_angle_deg,
+            drag_ratio: p.drag_ratio,
+            averages: result.as_ref().map(|r| r.cycle_averages.clone()),
+            error: job
+                .error
+                .as_ref()
+                .map(|e| format!("{}: {}", e.code, e.message)),
+            error_code: job.error.as_ref().map(|e| e.code.clone()),
+            error_message: job.error.as_ref().map(|e| e.message.clone()),
+            velocity_error: total.map(|t| t.velocity),
+            power_error: total.map(|t| t.power),
+            efficiency_error: total.map(|t| t.efficiency),
+            reported: estimate.map(|e| e.reported),
+        })
+    }
+}
 
-/// One row per point: varied values, status, and the cycle averages when
-/// the point succeeded (absent otherwise, never null).
-pub fn sweep_rows(view: &SweepView) -> Vec<Value> {
+/// One row per point, in the sweep's order.
+pub fn sweep_rows(view: &SweepView) -> Result<Vec<SweepRow>, ApiError> {
     view.record
         .points
         .iter()
         .zip(&view.jobs)
         .enumerate()
-        .map(|(i, (p, job))| {
-            let mut row = Map::new();
-            row.insert("index".into(), json!(i));
-            row.insert("job_id".into(), json!(p.job_id));
-            row.insert("status".into(), json!(job.status));
-            row.insert("sp".into(), json!(p.sp));
-            if let Some(a) = p.amplitude {
-                row.insert("amplitude".into(), json!(a));
-            }
-            if let Some(a) = p.max_angle_deg {
-                row.insert("max_angle_deg".into(), json!(a));
-            }
-            row.insert("drag_ratio".into(), json!(p.drag_ratio));
-            if job.status == JobStatus::Succeeded {
-                let result = job.result.as_ref();
-                if let Some(c) = result.and_then(|r| r.get("cycle_averages")) {
-                    for k in AVERAGES {
-                        if let Some(v) = c.get(k) {
-                            row.insert((*k).into(), v.clone());
-                        }
-                    }
-                }
-                // Absent with `error_estimate: false`: the cells stay empty.
-                if let Some(e) = result.and_then(|r| r.get("error_estimate")) {
-                    for (col, key) in ESTIMATES {
-                        if let Some(v) = e.get(key) {
-                            row.insert(col.into(), v.clone());
-                        }
-                    }
-                }
-            }
-            if let Some(e) = &job.error {
-                row.insert("error".into(), json!(format!("{}: {}", e.code, e.message)));
-                row.insert("error_code".into(), json!(e.code));
-                row.insert("error_message".into(), json!(e.message));
-            }
-            Value::Object(row)
-        })
+        .map(|(i, (p, job))| SweepRow::of(i, p, job))
         .collect()
 }
 
@@ -105,21 +133,24 @@ fn cell(v: Option<&Value>) -> String {
     }
 }
 
-/// The rows as CSV with a header line.
-pub fn sweep_csv(view: &SweepView) -> String {
+/// The rows as CSV with a header line. Numbers are written as the JSON
+/// rows write them (serde_json's shortest round-trip form).
+pub fn sweep_csv(view: &SweepView) -> Result<String, ApiError> {
     let mut out = COLUMNS.join(",");
     out.push('\n');
-    for row in sweep_rows(view) {
+    for row in sweep_rows(view)? {
+        let row = serde_json::to_value(&row).map_err(|e| ApiError::encoding(&e))?;
         let cells: Vec<String> = COLUMNS.iter().map(|c| cell(row.get(*c))).collect();
         out.push_str(&cells.join(","));
         out.push('\n');
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
 
     #[test]
     fn cells_are_quoted_only_when_needed() {
@@ -129,9 +160,47 @@ mod tests {
         assert_eq!(cell(Some(&json!("a, \"b\"\nc"))), "\"a, \"\"b\"\"\nc\"");
     }
 
+    /// A full row has exactly the CSV's columns (and the JSON-only
+    /// `error`): a field renamed in `CycleAverages` or here fails this.
     #[test]
-    fn averages_are_the_cycle_average_columns() {
-        assert_eq!(AVERAGES.first(), Some(&"velocity"));
-        assert_eq!(AVERAGES.last(), Some(&"converged"));
+    fn a_full_row_has_exactly_the_columns() {
+        let row = SweepRow {
+            index: 0,
+            job_id: "job-1".into(),
+            status: JobStatus::Succeeded,
+            sp: 4.0,
+            amplitude: Some(0.1),
+            max_angle_deg: Some(30.0),
+            drag_ratio: 1.5,
+            averages: Some(CycleAverages {
+                velocity: 1.0,
+                velocity_x: 1.0,
+                velocity_y: 0.0,
+                power: 1.0,
+                efficiency: 1.0,
+                cycles_run: 3,
+                converged: true,
+                axis_angle: 0.0,
+            }),
+            error: Some("e: m".into()),
+            error_code: Some("e".into()),
+            error_message: Some("m".into()),
+            velocity_error: Some(0.1),
+            power_error: Some(0.1),
+            efficiency_error: Some(0.1),
+            reported: Some(Reported::Extrapolated),
+        };
+        let v = serde_json::to_value(&row).expect("a row serialises");
+        let mut keys: Vec<&str> = v
+            .as_object()
+            .expect("an object")
+            .keys()
+            .map(String::as_str)
+            .collect();
+        keys.sort_unstable();
+        let mut want: Vec<&str> = COLUMNS.iter().copied().chain(["error"]).collect();
+        want.sort_unstable();
+        assert_eq!(keys, want);
+        assert_eq!(v["reported"], json!("extrapolated"));
     }
 }

@@ -294,7 +294,7 @@ impl Service {
             id,
             created_at: now_rfc3339(),
             base: input.base.clone(),
-            vary: serde_json::to_value(&input.vary).unwrap_or_default(),
+            vary: input.vary.clone(),
             points: points
                 .iter()
                 .zip(&jobs)

@@ -1,6 +1,10 @@
 //! The service's records: jobs and sweeps as stored and as shown.
 
 use crate::provenance::now_rfc3339;
+use crate::service::sweep::VaryInput;
+use crate::sim::estimate::ErrorEstimate;
+use crate::sim::observe::Waveform;
+use crate::sim::run::CycleAverages;
 use crate::sim::SpecInput;
 use serde::{Deserialize, Serialize};
 
@@ -154,6 +158,15 @@ impl JobRecord {
         }
     }
 
+    /// The parts of a succeeded job's result that the service reads, as
+    /// the simulator's types; `None` when there is no result.
+    pub fn result_view(&self) -> Result<Option<ResultView>, serde_json::Error> {
+        self.result
+            .as_ref()
+            .map(ResultView::deserialize)
+            .transpose()
+    }
+
     /// The job without its spec and result (for events).
     pub fn summary(&self) -> Result<serde_json::Value, serde_json::Error> {
         self.without(&["spec", "result"])
@@ -176,6 +189,25 @@ impl JobRecord {
     }
 }
 
+/// What the service reads from a stored result (`sim::Estimated` as
+/// JSON): the spec as run, the cycle averages, their error estimate and
+/// the waveform, each as the simulator's own type, so a renamed field is
+/// a deserialisation error and not an empty CSV column. Other fields of
+/// the result are passed through to clients untouched.
+///
+/// The result itself stays stored as JSON: `sim::Estimated` holds
+/// `numerics.companion_runs[].role` as a `&'static str`, which cannot be
+/// deserialised into.
+#[derive(Debug, Clone, Deserialize)]
+pub struct ResultView {
+    pub spec: SpecInput,
+    pub cycle_averages: CycleAverages,
+    #[serde(default)]
+    pub error_estimate: Option<ErrorEstimate>,
+    #[serde(default)]
+    pub waveform: Option<Waveform>,
+}
+
 /// One point of a sweep: its job and the values varied there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
@@ -194,7 +226,7 @@ pub struct SweepRecord {
     pub id: String,
     pub created_at: String,
     pub base: SpecInput,
-    pub vary: serde_json::Value,
+    pub vary: VaryInput,
     pub points: Vec<SweepPoint>,
     #[serde(default)]
     pub cancel_requested: bool,

@@ -8,21 +8,99 @@
 //! a sweep with no succeeded point says so instead of drawing empty axes.
 
 use crate::plot::{viridis, Axis, ColorBar, Curve, Figure};
+use crate::service::csv::SweepRow;
 use crate::service::error::{ApiError, ErrorCode};
 use crate::service::jobs::SweepView;
 use crate::service::model::{JobRecord, JobStatus};
+use crate::service::sweep::VaryInput;
 use crate::sim::model::DriveInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
-use serde_json::Value;
+use crate::sim::SpecInput;
 
 const COLORS: [&str; 6] = [
     "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
 ];
 
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default()
+/// What a sweep plot shows on y (`?y=`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Plotted {
+    Velocity,
+    Efficiency,
+}
+
+impl Plotted {
+    /// The `y` query parameter.
+    pub fn parse(y: &str) -> Result<Plotted, ApiError> {
+        match y {
+            "velocity" => Ok(Plotted::Velocity),
+            "efficiency" => Ok(Plotted::Efficiency),
+            _ => Err(ApiError::bad_parameter(
+                "y",
+                format!("must be velocity or efficiency; got {y}"),
+            )),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Plotted::Velocity => "velocity",
+            Plotted::Efficiency => "efficiency",
+        }
+    }
+
+    /// The value and its estimated error in a row, when the point succeeded.
+    fn of(self, row: &SweepRow) -> Option<(f64, Option<f64>)> {
+        let c = row.averages.as_ref()?;
+        Some(match self {
+            Plotted::Velocity => (c.velocity, row.velocity_error),
+            Plotted::Efficiency => (c.efficiency, row.efficiency_error),
+        })
+    }
+}
+
+/// A field a sweep varies, first in this order on the x axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Varied {
+    Sp,
+    Amplitude,
+    MaxAngleDeg,
+    DragRatio,
+}
+
+impl Varied {
+    /// The first varied field of a sweep (Sp when none is).
+    fn first(vary: &VaryInput) -> Varied {
+        if vary.sp.is_some() {
+            Varied::Sp
+        } else if vary.amplitude.is_some() {
+            Varied::Amplitude
+        } else if vary.max_angle_deg.is_some() {
+            Varied::MaxAngleDeg
+        } else if vary.drag_ratio.is_some() {
+            Varied::DragRatio
+        } else {
+            Varied::Sp
+        }
+    }
+
+    /// The field's name in a row and in a spec.
+    fn key(self) -> &'static str {
+        match self {
+            Varied::Sp => "sp",
+            Varied::Amplitude => "amplitude",
+            Varied::MaxAngleDeg => "max_angle_deg",
+            Varied::DragRatio => "drag_ratio",
+        }
+    }
+
+    fn of(self, row: &SweepRow) -> Option<f64> {
+        match self {
+            Varied::Sp => Some(row.sp),
+            Varied::Amplitude => row.amplitude,
+            Varied::MaxAngleDeg => row.max_angle_deg,
+            Varied::DragRatio => Some(row.drag_ratio),
+        }
+    }
 }
 
 /// The stroboscopic snapshots of a succeeded job that asked for them.
@@ -34,10 +112,10 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
             rec.status.as_str()
         )));
     }
-    let w = rec
-        .result
+    let view = rec.result_view().map_err(|e| ApiError::encoding(&e))?;
+    let (spec, w) = view
         .as_ref()
-        .and_then(|r| r.get("waveform"))
+        .and_then(|v| Some((&v.spec, v.waveform.as_ref()?)))
         .ok_or_else(|| {
             ApiError::new(
                 ErrorCode::NotFound,
@@ -47,12 +125,6 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
                 ),
             )
         })?;
-    let (xs, ys, phase) = (
-        w["x"].as_array().cloned().unwrap_or_default(),
-        w["y"].as_array().cloned().unwrap_or_default(),
-        numbers(&w["phase"]),
-    );
-    let spec = rec.result.as_ref().map_or(&Value::Null, |r| &r["spec"]);
     let mut fig = Figure::new(
         &format!("Waveform over the last cycle: {}", scene(spec, "", None)),
         Axis::linear("x (L)"),
@@ -64,9 +136,9 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
         range: (0.0, 1.0),
         color: viridis,
     });
-    for (k, (x, y)) in xs.iter().zip(&ys).enumerate() {
-        let points = numbers(x).into_iter().zip(numbers(y)).collect();
-        let p = phase.get(k).copied().unwrap_or_default();
+    for (k, (x, y)) in w.x.iter().zip(&w.y).enumerate() {
+        let points = x.iter().copied().zip(y.iter().copied()).collect();
+        let p = w.phase.get(k).copied().unwrap_or_default();
         let name = format!("t = {p:.3} T");
         fig = fig.curve(Curve::line(&name, viridis(p), points).unlisted());
     }
@@ -77,36 +149,32 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
 /// angle, Sp, drag ratio and resolution, leaving out the field `omit`
 /// (a sweep's varied one); `resolution` overrides the spec's beads and
 /// steps per cycle (a sweep's range).
-fn scene(spec: &Value, omit: &str, resolution: Option<String>) -> String {
-    let d = &spec["drive"];
-    let num = |v: &Value| v.as_f64().map(|x| format!("{x}"));
-    let drive = match d["kind"].as_str() {
-        Some("heave") => match num(&d["amplitude"]).filter(|_| omit != "amplitude") {
+fn scene(spec: &SpecInput, omit: &str, resolution: Option<String>) -> String {
+    let kept = |v: Option<f64>, name: &str| v.filter(|_| omit != name);
+    let drive = match &spec.drive {
+        DriveInput::Heave { amplitude } => match kept(Some(*amplitude), "amplitude") {
             Some(a) => format!("heave h0 = {a} L"),
             None => "heave".to_string(),
         },
-        Some("torque") => match (
-            num(&d["max_angle_deg"]).filter(|_| omit != "max_angle_deg"),
-            num(&d["amplitude"]).filter(|_| omit != "amplitude"),
+        DriveInput::Torque {
+            amplitude,
+            max_angle_deg,
+        } => match (
+            kept(*max_angle_deg, "max_angle_deg"),
+            kept(*amplitude, "amplitude"),
         ) {
             (Some(a), _) => format!("torque, end angle {a} deg"),
             (None, Some(b)) => format!("torque B = {b} k/L"),
             _ => "torque".to_string(),
         },
-        _ => "drive unknown".to_string(),
     };
     let mut parts = vec![drive];
-    if omit != "sp" {
-        parts.extend(num(&spec["sp"]).map(|v| format!("Sp {v}")));
-    }
-    if omit != "drag_ratio" {
-        parts.extend(num(&spec["drag_ratio"]).map(|v| format!("drag ratio {v}")));
-    }
+    parts.extend(kept(spec.sp, "sp").map(|v| format!("Sp {v}")));
+    parts.extend(kept(spec.drag_ratio, "drag_ratio").map(|v| format!("drag ratio {v}")));
     parts.extend(resolution.or_else(|| {
         Some(format!(
             "{} beads, {} steps/cycle",
-            num(&spec["beads"])?,
-            num(&spec["steps_per_cycle"])?
+            spec.beads?, spec.steps_per_cycle?
         ))
     }));
     parts.join(", ")
@@ -145,27 +213,14 @@ fn x_label(field: &str, torque: bool) -> &'static str {
     }
 }
 
-/// The half-width of a succeeded job's error bar for `y`: the estimated
-/// error of the value its cycle averages report (extrapolated or raw, as
-/// `error_estimate.reported` says; the estimate's totals are of those).
-fn error_of(job: &JobRecord, y: &str) -> Option<f64> {
-    job.result.as_ref()?.get("error_estimate")?.get(y)?.as_f64()
-}
-
-/// The first varied field of a sweep, as a row key.
-fn varied(view: &SweepView) -> &'static str {
-    let v = &view.record.vary;
-    ["sp", "amplitude", "max_angle_deg", "drag_ratio"]
-        .into_iter()
-        .find(|k| v.get(*k).is_some())
-        .unwrap_or("sp")
-}
-
 /// Linear theory over the sweep's Sp range, when only Sp varies and the
 /// drive's amplitude (or end angle) is fixed.
-fn theory_curve(view: &SweepView, y: &str, lo: f64, hi: f64) -> Option<Curve> {
-    let vary = view.record.vary.as_object()?;
-    if vary.len() != 1 || !vary.contains_key("sp") || lo <= 0.0 || hi <= lo {
+fn theory_curve(view: &SweepView, y: Plotted, lo: f64, hi: f64) -> Option<Curve> {
+    let only_sp = VaryInput {
+        sp: view.record.vary.sp.clone(),
+        ..VaryInput::default()
+    };
+    if view.record.vary.sp.is_none() || view.record.vary != only_sp || lo <= 0.0 || hi <= lo {
         return None;
     }
     let base = &view.record.base;
@@ -189,10 +244,9 @@ fn theory_curve(view: &SweepView, y: &str, lo: f64, hi: f64) -> Option<Curve> {
             let t = linear_theory(kind, sp, amp, ratio).ok()?;
             Some((
                 sp,
-                if y == "velocity" {
-                    t.velocity
-                } else {
-                    t.efficiency
+                match y {
+                    Plotted::Velocity => t.velocity,
+                    Plotted::Efficiency => t.efficiency,
                 },
             ))
         })
@@ -201,31 +255,34 @@ fn theory_curve(view: &SweepView, y: &str, lo: f64, hi: f64) -> Option<Curve> {
 }
 
 /// Velocity or efficiency of a sweep's succeeded points against the
-/// first varied field.
+/// first varied field; the error bar of a point is the estimated error of
+/// the value its cycle averages report (extrapolated or raw, as
+/// `error_estimate.reported` says; the estimate's totals are of those).
 pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
-    if y != "velocity" && y != "efficiency" {
-        return Err(ApiError::bad_parameter(
-            "y",
-            format!("must be velocity or efficiency; got {y}"),
-        ));
-    }
-    let x = varied(view);
-    let rows = crate::service::csv::sweep_rows(view);
+    let plotted = Plotted::parse(y)?;
+    let y = plotted.name();
+    let varied = Varied::first(&view.record.vary);
+    let x = varied.key();
+    let rows = crate::service::csv::sweep_rows(view)?;
     let (points, errors): (Vec<(f64, f64)>, Vec<f64>) = rows
         .iter()
-        .zip(&view.jobs)
-        .filter_map(|(r, job)| {
-            let p = (r.get(x)?.as_f64()?, r.get(y)?.as_f64()?);
-            Some((p, error_of(job, y).unwrap_or(f64::NAN)))
+        .filter_map(|r| {
+            let (value, error) = plotted.of(r)?;
+            Some(((varied.of(r)?, value), error.unwrap_or(f64::NAN)))
         })
         .unzip();
-    let succeeded: Vec<&Value> = view
+    let succeeded: Vec<SpecInput> = view
         .jobs
         .iter()
         .filter(|j| j.status == JobStatus::Succeeded)
-        .filter_map(|j| j.result.as_ref().map(|r| &r["spec"]))
+        .map(JobRecord::result_view)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| ApiError::encoding(&e))?
+        .into_iter()
+        .flatten()
+        .map(|r| r.spec)
         .collect();
-    let Some(first) = succeeded.first().copied().filter(|_| !points.is_empty()) else {
+    let Some(first) = succeeded.first().filter(|_| !points.is_empty()) else {
         let fig = Figure::new(
             &format!("Sweep {}: {y} against {}", view.record.id, x_name(x)),
             Axis::linear(x),
@@ -234,26 +291,34 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
         .message("no successful point to plot");
         return Ok(fig.render());
     };
-    let field = |k: &str| -> Vec<f64> { succeeded.iter().filter_map(|s| s[k].as_f64()).collect() };
-    let resolution = match (span(&field("beads")), span(&field("steps_per_cycle"))) {
+    let beads: Vec<f64> = succeeded
+        .iter()
+        .filter_map(|s| s.beads)
+        .map(|b| b as f64)
+        .collect();
+    let steps: Vec<f64> = succeeded
+        .iter()
+        .filter_map(|s| s.steps_per_cycle)
+        .map(|n| n as f64)
+        .collect();
+    let resolution = match (span(&beads), span(&steps)) {
         (Some(b), Some(n)) => Some(format!("{b} beads, {n} steps/cycle")),
         _ => None,
     };
-    let torque = first["drive"]["kind"].as_str() == Some("torque");
+    let torque = matches!(first.drive, DriveInput::Torque { .. });
     let (lo, hi) = points
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let log_x = x == "sp" && lo > 0.0 && hi / lo >= 10.0;
+    let log_x = varied == Varied::Sp && lo > 0.0 && hi / lo >= 10.0;
     let xl = x_label(x, torque);
     let x_axis = if log_x {
         Axis::log(xl)
     } else {
         Axis::linear(xl)
     };
-    let unit = if y == "velocity" {
-        "velocity (L per cycle)"
-    } else {
-        "efficiency (dimensionless)"
+    let unit = match plotted {
+        Plotted::Velocity => "velocity (L per cycle)",
+        Plotted::Efficiency => "efficiency (dimensionless)",
     };
     let mut fig = Figure::new(
         &format!("{y} against {}: {}", x_name(x), scene(first, x, resolution)),
@@ -261,7 +326,7 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
         Axis::linear(unit),
     )
     .curve(Curve::line_markers("simulation", COLORS[0], points).with_errors(errors));
-    if let Some(t) = theory_curve(view, y, lo, hi) {
+    if let Some(t) = theory_curve(view, plotted, lo, hi) {
         fig = fig.curve(t);
     }
     Ok(fig.render())

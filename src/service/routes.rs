@@ -346,7 +346,7 @@ pub async fn sweeps_create(
     let view = blocking(&svc, move |s| s.submit_sweep(input, idem.as_ref())).await?;
     Ok(created(
         format!("/v1/sweeps/{}", view.record.id),
-        sweep_json(&view),
+        sweep_json(&view)?,
     ))
 }
 
@@ -376,11 +376,11 @@ pub async fn sweeps_get(
     if csv {
         Ok((
             [(header::CONTENT_TYPE, "text/csv; charset=utf-8")],
-            crate::service::csv::sweep_csv(&view),
+            crate::service::csv::sweep_csv(&view)?,
         )
             .into_response())
     } else {
-        Ok(Json(sweep_json(&view)).into_response())
+        Ok(Json(sweep_json(&view)?).into_response())
     }
 }
 
@@ -419,19 +419,20 @@ pub async fn sweeps_cancel(
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
     let view = blocking(&svc, move |s| s.cancel_sweep(&id)).await?;
-    Ok(Json(sweep_json(&view)))
+    Ok(Json(sweep_json(&view)?))
 }
 
-fn sweep_json(view: &SweepView) -> Value {
-    json!({
+fn sweep_json(view: &SweepView) -> Result<Value, ApiError> {
+    let rows = to_json(&crate::service::csv::sweep_rows(view)?)?;
+    Ok(json!({
         "id": view.record.id,
         "status": view.status(),
         "progress": {"done": view.done(), "total": view.jobs.len()},
         "created_at": view.record.created_at,
         "base": view.record.base,
         "vary": view.record.vary,
-        "rows": crate::service::csv::sweep_rows(view),
-    })
+        "rows": rows,
+    }))
 }
 
 fn number(q: &HashMap<String, String>, name: &str) -> Result<Option<f64>, ApiError> {

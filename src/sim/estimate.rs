@@ -71,7 +71,7 @@ pub enum Parallel {
 }
 
 /// Absolute errors (or values) of the three cycle averages.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, Default)]
 pub struct Triple {
     pub velocity: f64,
     pub power: f64,
@@ -79,7 +79,7 @@ pub struct Triple {
 }
 
 /// Which values `cycle_averages` reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Reported {
     /// The main run's own values (no trustworthy extrapolation).
@@ -89,7 +89,7 @@ pub enum Reported {
 }
 
 /// The error estimate reported beside the cycle averages.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ErrorEstimate {
     /// Which values `cycle_averages` reports.
     pub reported: Reported,

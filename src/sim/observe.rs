@@ -207,7 +207,7 @@ fn tails(history: &[CycleAverage]) -> Option<[Tail; 2]> {
 }
 
 /// Stroboscopic snapshots over one cycle, at steps round(m N / k).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct Waveform {
     /// Snapshot times, from the start of the cycle, in periods.
     pub phase: Vec<f64>,

@@ -46,7 +46,7 @@ pub struct DriveReport {
 }
 
 /// Averages of the last cycle, and how the run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct CycleAverages {
     /// Swimming velocity along the mean axis (`observe`), lengths per cycle.
     pub velocity: f64,
