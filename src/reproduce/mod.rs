@@ -213,7 +213,7 @@ pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, 
         source,
     })?;
     let exps = experiments::all();
-    let jobs: Vec<runner::Job> = exps.iter().flat_map(|e| (e.plan)(mode)).collect();
+    let jobs: Vec<runner::Job> = exps.iter().flat_map(|e| e.plan(mode)).collect();
     progress(&format!(
         "reproduce{}: {} scenes on {} threads, output in {}",
         if opts.quick { " --quick" } else { "" },
@@ -229,7 +229,7 @@ pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, 
     };
     let sections = exps
         .iter()
-        .map(|e| (e.report)(&ctx))
+        .map(|e| e.report(&ctx))
         .collect::<Result<Vec<Section>, String>>()
         .map_err(ReproduceError::Report)?;
     let unstable = results.unstable();

@@ -1,0 +1,127 @@
+//! Experiment 4: equal and swapped drags.
+
+use super::*;
+
+experiment!(Drag, plan_drag, report_drag);
+
+pub(super) fn drag_sps(mode: Mode) -> Vec<f64> {
+    match mode {
+        Mode::Quick => vec![4.0],
+        Mode::Full => vec![1.5, 4.0, 10.0],
+    }
+}
+
+pub(super) const RATIOS: [f64; 3] = [GAMMA, 1.0, 1.0 / GAMMA];
+
+pub(super) fn plan_drag(mode: Mode) -> Vec<Job> {
+    drag_sps(mode)
+        .into_iter()
+        .flat_map(|sp| {
+            RATIOS.iter().map(move |&r| {
+                Job::new(
+                    format!("4 drag ratio {} Sp {sp}", g(r)),
+                    heave_with(mode, sp, SMALL, r, None),
+                )
+            })
+        })
+        .collect()
+}
+
+pub(super) fn report_drag(ctx: &Ctx) -> Result<Section, String> {
+    let sps = drag_sps(ctx.mode);
+    let mut lines = Vec::new();
+    let mut equal_worst: Option<f64> = None;
+    let mut swapped = Vec::new();
+    let mut curves = Vec::new();
+    for (k, &sp) in sps.iter().enumerate() {
+        let get = |r: f64| ctx.results.get(&heave_with(ctx.mode, sp, SMALL, r, None));
+        let Ok(base) = get(GAMMA) else { continue };
+        let mut pts = Vec::new();
+        for r in RATIOS {
+            let Ok(m) = get(r) else { continue };
+            let th = th_heave(sp, SMALL, r)?.velocity;
+            let ratio = m.velocity / base.velocity;
+            let ratio_err =
+                (m.velocity_err + ratio.abs() * base.velocity_err) / base.velocity.abs();
+            lines.push(format!(
+                "{sp},{r},{},{},{},{},{th},{ratio},{ratio_err},{}",
+                m.velocity,
+                m.velocity_err,
+                m.raw_velocity,
+                m.raw_velocity_err,
+                (r - 1.0) / (GAMMA - 1.0)
+            ));
+            pts.push((r, ratio));
+            if r == 1.0 {
+                let v = m.velocity.abs().max(m.raw_velocity.abs()) / base.velocity.abs();
+                equal_worst = Some(equal_worst.map_or(v, |w: f64| w.max(v)));
+            } else if r < 1.0 {
+                swapped.push((sp, ratio, ratio_err));
+            }
+        }
+        curves.push(Curve::markers(
+            &format!("simulation, Sp = {}", g(sp)),
+            COLORS[k % COLORS.len()],
+            pts,
+        ));
+    }
+    ctx.csv(
+        "drag_ratio.csv",
+        "sp,drag_ratio,velocity,velocity_err,raw_velocity,raw_velocity_err,theory_velocity,ratio_to_gamma_1.5,ratio_err,theory_ratio",
+        &lines,
+    )?;
+    let mut fig = Figure::new(
+        "Velocity against drag ratio, heave h0 = 0.01 L",
+        Axis::linear("drag ratio xi_perp / xi_par"),
+        Axis::linear("velocity / velocity at drag ratio 1.5"),
+    )
+    .curve(Curve::dashed(
+        "linear theory, (gamma - 1) / 0.5",
+        "black",
+        vec![(0.5, -1.0), (2.0, 2.0)],
+    ));
+    for c in curves {
+        fig = fig.curve(c);
+    }
+    ctx.write("drag_ratio.svg", &fig.render())?;
+    let sw = swapped
+        .iter()
+        .map(|(sp, r, e)| format!("{} at Sp {}", pm(*r, *e), g(*sp)))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let sw_ok = !swapped.is_empty()
+        && swapped
+            .iter()
+            .all(|(_, r, e)| *r < 0.0 && (r + 2.0 / 3.0).abs() <= 0.01 + 2.0 * e);
+    Ok(Section {
+        exp: 4,
+        title: "Equal and swapped drag coefficients".into(),
+        text: "Heave h0 = 0.01 L at drag ratios 1.5, 1 and 1/1.5; velocities divided by the \
+               one at 1.5. The linear theory's velocity is proportional to gamma - 1."
+            .into(),
+        figures: vec![(
+            "drag_ratio.svg".into(),
+            "Velocity against drag ratio".into(),
+        )],
+        csvs: vec!["drag_ratio.csv".into()],
+        rows: vec![
+            Row {
+                exp: 4,
+                claim: "Equal drags (xi_perp = xi_par): no swimming (and no numerical swimming)".into(),
+                ours: match equal_worst {
+                    Some(w) => format!("|v(1)| / |v(1.5)| <= {w:.1e} at Sp {}", sps.iter().map(|s| g(*s)).collect::<Vec<_>>().join(", ")),
+                    None => "runs failed".into(),
+                },
+                verdict: Verdict::from(equal_worst.is_some_and(|w| w < 1e-6)),
+                note: "zero to round-off".into(),
+            },
+            Row {
+                exp: 4,
+                claim: "Swapped drags reverse the direction; small amplitude: ratio (gamma - 1) / (1.5 - 1) = -2/3".into(),
+                ours: if sw.is_empty() { "runs failed".into() } else { format!("v(1/1.5) / v(1.5) = {sw}") },
+                verdict: Verdict::from(sw_ok),
+                note: String::new(),
+            },
+        ],
+    })
+}

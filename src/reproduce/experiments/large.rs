@@ -1,0 +1,158 @@
+//! Experiment 5: large amplitudes against Sp ("largampli").
+
+use super::*;
+
+experiment!(Large, plan_large, report_large);
+
+pub(super) const LARGE_H0: [f64; 4] = [0.01, 0.1, 0.25, 0.5];
+
+pub(super) fn large_grid(mode: Mode) -> Vec<f64> {
+    match mode {
+        Mode::Quick => vec![2.0, 3.0, 4.0, 5.0, 10.0, 30.0],
+        Mode::Full => vec![
+            1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 13.0, 16.0, 20.0, 25.0, 30.0,
+        ],
+    }
+}
+
+pub(super) fn plan_large(mode: Mode) -> Vec<Job> {
+    LARGE_H0
+        .iter()
+        .flat_map(|&h0| {
+            large_grid(mode).into_iter().map(move |sp| {
+                Job::new(
+                    format!("5 large amplitude h0 {h0} Sp {sp}"),
+                    heave(mode, sp, h0),
+                )
+            })
+        })
+        .collect()
+}
+
+pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
+    let grid = large_grid(ctx.mode);
+    let mut lines = Vec::new();
+    let mut rows = Vec::new();
+    let dense = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 120);
+    let theory: Vec<(f64, f64)> = dense
+        .iter()
+        .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, -t.velocity / (SMALL * SMALL))))
+        .collect::<Result<_, _>>()?;
+    let th_peak = peak(&theory).ok_or("no theory")?;
+    let last_sp = grid[grid.len() - 1];
+    let th_ratio = -th_heave(last_sp, SMALL, GAMMA)?.velocity / (SMALL * SMALL) / th_peak.1;
+    let mut fig = Figure::new(
+        "Velocity / h0^2 against Sp for several amplitudes (fig. largampli)",
+        Axis::log("Sp"),
+        Axis::log("-velocity / h0^2 (lengths per cycle)"),
+    )
+    .curve(Curve::dashed("linear theory", "black", theory));
+    let mut prev_ratio = f64::INFINITY;
+    for (k, &h0) in LARGE_H0.iter().enumerate() {
+        let get = |sp: f64| ctx.results.get(&heave(ctx.mode, sp, h0));
+        let pts = ok_points(&grid, get);
+        let scale = h0 * h0;
+        for &(sp, m) in &pts {
+            let th = th_heave(sp, h0, GAMMA)?;
+            lines.push(format!(
+                "{h0},{sp},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                m.velocity,
+                m.velocity_err,
+                -m.velocity / scale,
+                m.velocity_err / scale,
+                -th.velocity / scale,
+                m.raw_velocity,
+                m.raw_velocity_err,
+                m.efficiency,
+                m.efficiency_err,
+                m.end_angle_deg,
+                m.beads,
+                m.steps_per_cycle,
+                m.cycles_run,
+                m.converged
+            ));
+        }
+        let scaled: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|&(sp, m)| (sp, -m.velocity / scale))
+            .collect();
+        fig = fig.curve(Curve::line_markers(
+            &format!("h0 = {h0} L"),
+            COLORS[k % COLORS.len()],
+            scaled.clone(),
+        ));
+        let (Some(pk), Some(&(lsp, lm))) = (peak(&scaled), pts.last()) else {
+            rows.push(Row {
+                exp: 5,
+                claim: format!("h0 = {h0} L"),
+                ours: "runs failed".into(),
+                verdict: Verdict::Differs,
+                note: failed_note(&grid, |sp| status(get(sp))),
+            });
+            continue;
+        };
+        let ratio = -lm.velocity / scale / pk.1;
+        let err = 2.0 * rel_v(lm) * ratio;
+        let eta_pk = peak(
+            &pts.iter()
+                .map(|&(sp, m)| (sp, m.efficiency))
+                .collect::<Vec<_>>(),
+        );
+        let eta_ratio = eta_pk.map(|p| lm.efficiency / p.1);
+        let (claim, ok) = if h0 <= SMALL {
+            (
+                format!(
+                    "h0 = {h0} L: small amplitude, a plateau is reached at high Sp (as the theory)"
+                ),
+                (ratio - th_ratio).abs() <= 0.02 + 2.0 * err,
+            )
+        } else {
+            (
+                format!("h0 = {h0} L: no plateau but a slow steady drop in speed at high Sp, sooner for larger amplitude"),
+                ratio + 2.0 * err < th_ratio - 0.05 && ratio < prev_ratio,
+            )
+        };
+        prev_ratio = ratio;
+        rows.push(Row {
+            exp: 5,
+            claim,
+            ours: format!(
+                "v(Sp {}) / v_peak = {} (theory {}); peak at Sp {}, |v| / h0^2 = {}; efficiency at Sp {} / its peak = {}",
+                g(lsp),
+                pm(ratio, err),
+                g(th_ratio),
+                g(pk.0),
+                g(pk.1),
+                g(lsp),
+                eta_ratio.map_or("-".into(), g)
+            ),
+            verdict: Verdict::from(ok),
+            note: format!(
+                "end angle amplitude at Sp {}: {} deg.{}",
+                g(lsp),
+                g(lm.end_angle_deg),
+                failed_note(&grid, |sp| status(get(sp)))
+            ),
+        });
+    }
+    ctx.csv(
+        "large_amplitude.csv",
+        "h0,sp,velocity,velocity_err,scaled_speed,scaled_speed_err,theory_scaled_speed,raw_velocity,raw_velocity_err,efficiency,efficiency_err,end_angle_deg,beads,steps_per_cycle,cycles_run,converged",
+        &lines,
+    )?;
+    ctx.write("large_amplitude.svg", &fig.render())?;
+    Ok(Section {
+        exp: 5,
+        title: "Large amplitudes against Sp (fig. largampli)".into(),
+        text: "Heave at h0 = 0.01, 0.1, 0.25 and 0.5 L; the speed divided by h0^2 so the curves \
+               overlay where the linear theory (dashed) holds. The ratio in the table is the \
+               speed at the largest Sp over the curve's peak."
+            .into(),
+        figures: vec![(
+            "large_amplitude.svg".into(),
+            "Velocity / h0^2 against Sp".into(),
+        )],
+        csvs: vec!["large_amplitude.csv".into()],
+        rows,
+    })
+}

@@ -1,0 +1,165 @@
+//! Experiment 8: the torque drive at 60 degrees.
+
+use super::*;
+
+experiment!(Torque, plan_torque, report_torque);
+
+pub(super) const TORQUE_DEG: f64 = 60.0;
+
+pub(super) fn torque_grid(mode: Mode) -> Vec<f64> {
+    match mode {
+        Mode::Quick => vec![1.5, 2.0, 2.5, 3.0, 3.5, 5.0, 10.0, 20.0],
+        Mode::Full => vec![
+            1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0, 3.25, 3.5, 4.0, 4.5, 5.0, 6.0, 7.0,
+            8.0, 10.0, 12.0, 15.0, 20.0,
+        ],
+    }
+}
+
+pub(super) fn plan_torque(mode: Mode) -> Vec<Job> {
+    torque_grid(mode)
+        .into_iter()
+        .map(|sp| {
+            Job::new(
+                format!("8 torque 60 deg Sp {sp}"),
+                torque_angle(mode, sp, TORQUE_DEG),
+            )
+        })
+        .collect()
+}
+
+pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
+    let grid = torque_grid(ctx.mode);
+    let get = |sp: f64| ctx.results.get(&torque_angle(ctx.mode, sp, TORQUE_DEG));
+    let pts = ok_points(&grid, get);
+    let theory = |sp: f64| -> Result<(f64, crate::sim::theory::TheoryResult), String> {
+        let b = torque_for_angle(sp, TORQUE_DEG).map_err(|e| e.to_string())?;
+        linear_theory(DriveKind::Torque, sp, b, GAMMA)
+            .map(|t| (b, t))
+            .map_err(|e| e.to_string())
+    };
+    let mut lines = Vec::new();
+    for &(sp, m) in &pts {
+        let (b, t) = theory(sp)?;
+        lines.push(format!(
+            "{sp},{},{},{},{},{},{},{},{},{b},{},{},{}",
+            m.drive_amplitude,
+            m.end_angle_deg,
+            m.velocity,
+            m.velocity_err,
+            m.efficiency,
+            m.efficiency_err,
+            m.power,
+            m.power_err,
+            t.velocity,
+            t.efficiency,
+            m.converged
+        ));
+    }
+    ctx.csv(
+        "torque.csv",
+        "sp,torque_b,end_angle_deg,velocity,velocity_err,efficiency,efficiency_err,power,power_err,theory_b,theory_velocity,theory_efficiency,converged",
+        &lines,
+    )?;
+    let dense = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 100);
+    let th: Vec<(f64, f64, f64)> = dense
+        .iter()
+        .map(|&sp| theory(sp).map(|(_, t)| (sp, -t.velocity, t.efficiency)))
+        .collect::<Result<_, _>>()?;
+    let fig_v = Figure::new(
+        "Torque drive, 60 deg at the driven end: velocity (fig. torque)",
+        Axis::log("Sp"),
+        Axis::log("-velocity (lengths per cycle)"),
+    )
+    .curve(Curve::dashed(
+        "linear theory, B for 60 deg",
+        "black",
+        th.iter().map(|t| (t.0, t.1)).collect(),
+    ))
+    .curve(Curve::markers(
+        "simulation",
+        COLORS[1],
+        pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect(),
+    ));
+    ctx.write("torque_velocity.svg", &fig_v.render())?;
+    let fig_e = Figure::new(
+        "Torque drive, 60 deg at the driven end: efficiency (fig. torque)",
+        Axis::log("Sp"),
+        Axis::linear("efficiency (%)"),
+    )
+    .curve(Curve::dashed(
+        "linear theory, B for 60 deg",
+        "black",
+        th.iter().map(|t| (t.0, 100.0 * t.2)).collect(),
+    ))
+    .curve(Curve::markers(
+        "simulation",
+        COLORS[2],
+        pts.iter()
+            .map(|&(sp, m)| (sp, 100.0 * m.efficiency))
+            .collect(),
+    ));
+    ctx.write("torque_efficiency.svg", &fig_e.render())?;
+    let v_pts: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect();
+    let e_pts: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, m.efficiency)).collect();
+    let near = |sp: f64| {
+        pts.iter()
+            .min_by(|a, b| (a.0 / sp).ln().abs().total_cmp(&(b.0 / sp).ln().abs()))
+            .map(|p| p.1)
+    };
+    let mut rows = Vec::new();
+    if let (Some(pv), Some(pe)) = (peak(&v_pts), peak(&e_pts)) {
+        let ev = near(pv.0).map_or(f64::NAN, rel_v) * pv.1;
+        let ee = near(pe.0).map_or(f64::NAN, rel_eta) * pe.1;
+        let last = pts[pts.len() - 1];
+        rows.push(Row {
+            exp: 8,
+            claim: "Torque with a 60 deg maximum angle: a peak in speed and in efficiency, at slightly different Sp".into(),
+            ours: format!(
+                "speed peak at Sp {} (|v| = {} lengths per cycle); efficiency peak at Sp {}",
+                g(pv.0),
+                pm(pv.1, ev),
+                g(pe.0)
+            ),
+            verdict: Verdict::from((pe.0 / pv.0 - 1.0).abs() > 0.05),
+            note: format!(
+                "linear theory at the B for 60 deg: speed peak at Sp {}, efficiency peak at Sp {}",
+                peak(&th.iter().map(|t| (t.0, t.1)).collect::<Vec<_>>()).map_or("-".into(), |p| g(p.0)),
+                peak(&th.iter().map(|t| (t.0, t.2)).collect::<Vec<_>>()).map_or("-".into(), |p| g(p.0))
+            ),
+        });
+        rows.push(Row {
+            exp: 8,
+            claim: "The peak efficiency is below 1 %".into(),
+            ours: format!(
+                "peak efficiency {} % at Sp {}; at Sp {} it is {} of the peak",
+                pm(100.0 * pe.1, 100.0 * ee),
+                g(pe.0),
+                g(last.0),
+                g(last.1.efficiency / pe.1)
+            ),
+            verdict: Verdict::from(pe.1 + 2.0 * ee < 0.01),
+            note: failed_note(&grid, |sp| status(get(sp))).trim().to_string(),
+        });
+    }
+    Ok(Section {
+        exp: 8,
+        title: "Torque drive at 60 degrees (fig. torque)".into(),
+        text: "A couple B sin(omega t) on the first two beads with B found (per Sp) so that the \
+               tangent angle at the driven end swings by ±60 degrees. Dashed: the linear theory \
+               at the B that gives 60 degrees in the theory (far outside its small-angle range)."
+            .into(),
+        figures: vec![
+            (
+                "torque_velocity.svg".into(),
+                "Torque drive: velocity against Sp".into(),
+            ),
+            (
+                "torque_efficiency.svg".into(),
+                "Torque drive: efficiency against Sp".into(),
+            ),
+        ],
+        csvs: vec!["torque.csv".into()],
+        rows,
+    })
+}

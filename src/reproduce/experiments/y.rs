@@ -1,0 +1,67 @@
+//! Experiment 3: Wiggins and Goldstein's Y(Sp).
+
+use super::*;
+
+// Reads the runs of experiment 2; plans none of its own.
+experiment!(YOfSp, |_| Vec::new(), report_y);
+
+pub(super) fn report_y(ctx: &Ctx) -> Result<Section, String> {
+    let dense = logspace(0.2, 100.0, 300);
+    let y: Vec<(f64, f64)> = dense
+        .iter()
+        .map(|&sp| th_heave(sp, 1.0, GAMMA).map(|t| (sp, t.y.unwrap_or(f64::NAN))))
+        .collect::<Result<_, _>>()?;
+    let lines: Vec<String> = y.iter().map(|(sp, v)| format!("{sp},{v}")).collect();
+    ctx.csv("y_sp.csv", "sp,y_theory", &lines)?;
+    // Y from the simulated velocity: v per cycle = -Y pi (gamma - 1) h0^2 / (2 sqrt 2).
+    let to_y = |v: f64| -2.0 * SQRT_2 * v / (PI * (GAMMA - 1.0) * SMALL * SMALL);
+    let grid = sp_grid(ctx.mode);
+    let sim: Vec<(f64, f64)> = ok_points(&grid, |sp| ctx.results.get(&heave(ctx.mode, sp, SMALL)))
+        .iter()
+        .map(|&(sp, m)| (sp, to_y(m.velocity)))
+        .collect();
+    let fig = Figure::new(
+        "Wiggins-Goldstein scaling function Y(Sp)",
+        Axis::log("Sp"),
+        Axis::linear("Y(Sp)"),
+    )
+    .curve(Curve::line("Y(Sp), linear theory", "black", y.clone()))
+    .curve(Curve::markers(
+        "from the simulated velocity",
+        COLORS[1],
+        sim,
+    ));
+    ctx.write("y_sp.svg", &fig.render())?;
+    let (pk_sp, pk) = peak(&y).ok_or("no Y")?;
+    let small = y[0].1 / y[0].0.powi(4);
+    let small2 = y[10].1 / y[10].0.powi(4);
+    let big = y[y.len() - 1].1;
+    Ok(Section {
+        exp: 3,
+        title: "The scaling function Y(Sp) (fig. Y(sp))".into(),
+        text: "Y(Sp) from the exact linear theory, defined by U = h0^2 (1 - xi_perp / xi_par) \
+               omega Y(Sp) / (4 sqrt 2 L); markers: Y recovered from the simulated velocities \
+               of experiment 2."
+            .into(),
+        figures: vec![("y_sp.svg".into(), "Y(Sp)".into())],
+        csvs: vec!["y_sp.csv".into()],
+        rows: vec![Row {
+            exp: 3,
+            claim: "Y(Sp) (Wiggins and Goldstein): zero as Sp^4 at small Sp, a maximum at intermediate Sp, a plateau at high Sp".into(),
+            ours: format!(
+                "Y / Sp^4 = {} at Sp {} and {} at Sp {}; maximum Y = {} at Sp {}; Y(100) = {}",
+                g(small),
+                g(y[0].0),
+                g(small2),
+                g(y[10].0),
+                g(pk),
+                g(pk_sp),
+                g(big)
+            ),
+            verdict: Verdict::from(
+                (small / small2 - 1.0).abs() < 0.01 && pk > 1.05 * big && (2.0..6.0).contains(&pk_sp),
+            ),
+            note: "exact theory (no numerical error beyond round-off); plateau value 1 by the definition of Y".into(),
+        }],
+    })
+}
