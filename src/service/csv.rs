@@ -57,22 +57,30 @@ pub struct SweepRow {
     pub drag_ratio: f64,
     #[serde(flatten)]
     pub averages: Option<CycleAverages>,
-    /// `code: message`, in the JSON rows only (the CSV splits it).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub error: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub error_code: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub error_message: Option<String>,
+    /// Why a failed point failed.
+    #[serde(flatten)]
+    pub failure: Option<RowFailure>,
     /// The error estimate's totals; absent with `error_estimate: false`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub velocity_error: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub power_error: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub efficiency_error: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reported: Option<Reported>,
+    #[serde(flatten)]
+    pub estimate: Option<RowEstimate>,
+}
+
+/// A failed point's error, in three columns.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RowFailure {
+    /// `code: message`, in the JSON rows only (the CSV splits it).
+    pub error: String,
+    pub error_code: String,
+    pub error_message: String,
+}
+
+/// The estimated errors of the reported cycle averages, and which they are.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RowEstimate {
+    pub velocity_error: f64,
+    pub power_error: f64,
+    pub efficiency_error: f64,
+    pub reported: Reported,
 }
 
 impl SweepRow {
@@ -83,7 +91,6 @@ impl SweepRow {
             _ => None,
         };
         let estimate = result.as_ref().and_then(|r| r.error_estimate.as_ref());
-        let total = estimate.map(|e| e.total());
         Ok(SweepRow {
             index,
             job_id: p.job_id.clone(),
@@ -93,16 +100,20 @@ impl SweepRow {
             max_angle_deg: p.max_angle_deg,
             drag_ratio: p.drag_ratio,
             averages: result.as_ref().map(|r| r.cycle_averages.clone()),
-            error: job
-                .error
-                .as_ref()
-                .map(|e| format!("{}: {}", e.code, e.message)),
-            error_code: job.error.as_ref().map(|e| e.code.clone()),
-            error_message: job.error.as_ref().map(|e| e.message.clone()),
-            velocity_error: total.map(|t| t.velocity),
-            power_error: total.map(|t| t.power),
-            efficiency_error: total.map(|t| t.efficiency),
-            reported: estimate.map(|e| e.reported),
+            failure: job.error.as_ref().map(|e| RowFailure {
+                error: format!("{}: {}", e.code, e.message),
+                error_code: e.code.clone(),
+                error_message: e.message.clone(),
+            }),
+            estimate: estimate.map(|e| {
+                let total = e.total();
+                RowEstimate {
+                    velocity_error: total.velocity,
+                    power_error: total.power,
+                    efficiency_error: total.efficiency,
+                    reported: e.reported,
+                }
+            }),
         })
     }
 }
@@ -182,13 +193,17 @@ mod tests {
                 converged: true,
                 axis_angle: 0.0,
             }),
-            error: Some("e: m".into()),
-            error_code: Some("e".into()),
-            error_message: Some("m".into()),
-            velocity_error: Some(0.1),
-            power_error: Some(0.1),
-            efficiency_error: Some(0.1),
-            reported: Some(Reported::Extrapolated),
+            failure: Some(RowFailure {
+                error: "e: m".into(),
+                error_code: "e".into(),
+                error_message: "m".into(),
+            }),
+            estimate: Some(RowEstimate {
+                velocity_error: 0.1,
+                power_error: 0.1,
+                efficiency_error: 0.1,
+                reported: Reported::Extrapolated,
+            }),
         };
         let v = serde_json::to_value(&row).expect("a row serialises");
         let mut keys: Vec<&str> = v

@@ -52,8 +52,8 @@ impl Plotted {
     fn of(self, row: &SweepRow) -> Option<(f64, Option<f64>)> {
         let c = row.averages.as_ref()?;
         Some(match self {
-            Plotted::Velocity => (c.velocity, row.velocity_error),
-            Plotted::Efficiency => (c.efficiency, row.efficiency_error),
+            Plotted::Velocity => (c.velocity, row.estimate.map(|e| e.velocity_error)),
+            Plotted::Efficiency => (c.efficiency, row.estimate.map(|e| e.efficiency_error)),
         })
     }
 }

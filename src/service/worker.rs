@@ -242,14 +242,7 @@ fn run(ctx: &Ctx, claim: Claim) {
     match Scene::from_input(&rec.spec) {
         Ok(scene) => simulate(ctx, &local, &mut rec, &scene),
         // Valid when submitted; a newer version may reject it.
-        Err(e) => {
-            rec.status = JobStatus::Failed;
-            rec.error = Some(JobError {
-                code: "invalid_field".into(),
-                message: e.to_string(),
-                t: None,
-            });
-        }
+        Err(e) => fail(&mut rec, "invalid_field", e.to_string(), None),
     }
     rec.finished_at = Some(now_rfc3339());
     commit(ctx, &local, &rec, attempt, started);
@@ -283,12 +276,8 @@ fn simulate(ctx: &Ctx, local: &Local, rec: &mut JobRecord, scene: &Scene) {
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
             tracing::error!(job = %rec.id, "simulator panicked: {what}");
-            rec.status = JobStatus::Failed;
-            rec.error = Some(JobError {
-                code: "internal".into(),
-                message: format!("the simulator failed unexpectedly: {what}"),
-                t: None,
-            });
+            let message = format!("the simulator failed unexpectedly: {what}");
+            fail(rec, "internal", message, None);
         }
         Ok(Ok(result)) => match serde_json::to_value(&result) {
             Ok(v) => {
@@ -299,24 +288,27 @@ fn simulate(ctx: &Ctx, local: &Local, rec: &mut JobRecord, scene: &Scene) {
             // Never a null result: a job whose result cannot be stored failed.
             Err(e) => {
                 tracing::error!(job = %rec.id, "result not serialisable: {e}");
-                rec.status = JobStatus::Failed;
-                rec.error = Some(JobError {
-                    code: "internal".into(),
-                    message: format!("the result could not be stored: {e}"),
-                    t: None,
-                });
+                fail(
+                    rec,
+                    "internal",
+                    format!("the result could not be stored: {e}"),
+                    None,
+                );
             }
         },
         Ok(Err(SimError::Cancelled { .. })) => rec.status = JobStatus::Cancelled,
-        Ok(Err(e)) => {
-            rec.status = JobStatus::Failed;
-            rec.error = Some(JobError {
-                code: e.code().into(),
-                message: e.to_string(),
-                t: e.time(),
-            });
-        }
+        Ok(Err(e)) => fail(rec, e.code(), e.to_string(), e.time()),
     }
+}
+
+/// Marks the job failed with its error's code, message and simulated time.
+fn fail(rec: &mut JobRecord, code: &str, message: String, t: Option<f64>) {
+    rec.status = JobStatus::Failed;
+    rec.error = Some(JobError {
+        code: code.into(),
+        message,
+        t,
+    });
 }
 
 /// Commits the outcome while the claim holds, retrying while the store is
