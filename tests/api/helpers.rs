@@ -720,32 +720,9 @@ pub fn cli_run(spec: &str) -> String {
     String::from_utf8(out.stdout).expect("utf-8 stdout")
 }
 
-/// The current UTC time as RFC 3339 with milliseconds, the service's format
-/// (so that timestamps compare as text).
-pub fn now_rfc3339() -> String {
-    let d = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap_or_default();
-    let secs = d.as_secs();
-    let (days, rem) = (secs / 86_400, secs % 86_400);
-    // Howard Hinnant's civil_from_days.
-    let z = days as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{day:02}T{:02}:{:02}:{:02}.{:03}Z",
-        rem / 3600,
-        (rem % 3600) / 60,
-        rem % 60,
-        d.subsec_millis()
-    )
-}
+/// The current UTC time as RFC 3339 with milliseconds: the service's own
+/// clock format (so that timestamps compare as text).
+pub use filament::provenance::now_rfc3339;
 
 // ---------------------------------------------------------------------------
 // JSON with numbers kept as text.
