@@ -47,14 +47,10 @@ pub const COLUMNS: [&str; 21] = [
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepRow {
     pub index: usize,
-    pub job_id: String,
     pub status: JobStatus,
-    pub sp: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub amplitude: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_angle_deg: Option<f64>,
-    pub drag_ratio: f64,
+    /// The point's job and the values varied there.
+    #[serde(flatten)]
+    pub point: SweepPoint,
     #[serde(flatten)]
     pub averages: Option<CycleAverages>,
     /// Why a failed point failed.
@@ -93,12 +89,8 @@ impl SweepRow {
         let estimate = result.as_ref().and_then(|r| r.error_estimate.as_ref());
         Ok(SweepRow {
             index,
-            job_id: p.job_id.clone(),
             status: job.status,
-            sp: p.sp,
-            amplitude: p.amplitude,
-            max_angle_deg: p.max_angle_deg,
-            drag_ratio: p.drag_ratio,
+            point: p.clone(),
             averages: result.as_ref().map(|r| r.cycle_averages.clone()),
             failure: job.error.as_ref().map(|e| RowFailure {
                 error: format!("{}: {}", e.code, e.message),
@@ -177,12 +169,14 @@ mod tests {
     fn a_full_row_has_exactly_the_columns() {
         let row = SweepRow {
             index: 0,
-            job_id: "job-1".into(),
             status: JobStatus::Succeeded,
-            sp: 4.0,
-            amplitude: Some(0.1),
-            max_angle_deg: Some(30.0),
-            drag_ratio: 1.5,
+            point: SweepPoint {
+                job_id: "job-1".into(),
+                sp: 4.0,
+                amplitude: Some(0.1),
+                max_angle_deg: Some(30.0),
+                drag_ratio: 1.5,
+            },
             averages: Some(CycleAverages {
                 velocity: 1.0,
                 velocity_x: 1.0,

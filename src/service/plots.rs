@@ -95,10 +95,10 @@ impl Varied {
 
     fn of(self, row: &SweepRow) -> Option<f64> {
         match self {
-            Varied::Sp => Some(row.sp),
-            Varied::Amplitude => row.amplitude,
-            Varied::MaxAngleDeg => row.max_angle_deg,
-            Varied::DragRatio => Some(row.drag_ratio),
+            Varied::Sp => Some(row.point.sp),
+            Varied::Amplitude => row.point.amplitude,
+            Varied::MaxAngleDeg => row.point.max_angle_deg,
+            Varied::DragRatio => Some(row.point.drag_ratio),
         }
     }
 }
