@@ -1,8 +1,12 @@
 //! The service's records: jobs and sweeps as stored and as shown.
 
+use crate::provenance::now_rfc3339;
+use crate::service::sweep::VaryInput;
+use crate::sim::estimate::ErrorEstimate;
+use crate::sim::observe::Waveform;
+use crate::sim::run::CycleAverages;
 use crate::sim::SpecInput;
 use serde::{Deserialize, Serialize};
-use std::time::{SystemTime, UNIX_EPOCH};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -154,26 +158,54 @@ impl JobRecord {
         }
     }
 
+    /// The parts of a succeeded job's result that the service reads, as
+    /// the simulator's types; `None` when there is no result.
+    pub fn result_view(&self) -> Result<Option<ResultView>, serde_json::Error> {
+        self.result
+            .as_ref()
+            .map(ResultView::deserialize)
+            .transpose()
+    }
+
     /// The job without its spec and result (for events).
-    pub fn summary(&self) -> serde_json::Value {
+    pub fn summary(&self) -> Result<serde_json::Value, serde_json::Error> {
         self.without(&["spec", "result"])
     }
 
     /// The job with its spec but without its result (for lists: the spec
     /// says what a job is, the result can be megabytes).
-    pub fn list_entry(&self) -> serde_json::Value {
+    pub fn list_entry(&self) -> Result<serde_json::Value, serde_json::Error> {
         self.without(&["result"])
     }
 
-    fn without(&self, keys: &[&str]) -> serde_json::Value {
-        let mut v = serde_json::to_value(self).unwrap_or_default();
+    fn without(&self, keys: &[&str]) -> Result<serde_json::Value, serde_json::Error> {
+        let mut v = serde_json::to_value(self)?;
         if let Some(o) = v.as_object_mut() {
             for k in keys {
                 o.remove(*k);
             }
         }
-        v
+        Ok(v)
     }
+}
+
+/// What the service reads from a stored result (`sim::Estimated` as
+/// JSON): the spec as run, the cycle averages, their error estimate and
+/// the waveform, each as the simulator's own type, so a renamed field is
+/// a deserialisation error and not an empty CSV column. Other fields of
+/// the result are passed through to clients untouched.
+///
+/// The result itself stays stored as JSON: `sim::Estimated` holds
+/// `numerics.companion_runs[].role` as a `&'static str`, which cannot be
+/// deserialised into.
+#[derive(Debug, Clone, Deserialize)]
+pub struct ResultView {
+    pub spec: SpecInput,
+    pub cycle_averages: CycleAverages,
+    #[serde(default)]
+    pub error_estimate: Option<ErrorEstimate>,
+    #[serde(default)]
+    pub waveform: Option<Waveform>,
 }
 
 /// One point of a sweep: its job and the values varied there.
@@ -194,7 +226,7 @@ pub struct SweepRecord {
     pub id: String,
     pub created_at: String,
     pub base: SpecInput,
-    pub vary: serde_json::Value,
+    pub vary: VaryInput,
     pub points: Vec<SweepPoint>,
     #[serde(default)]
     pub cancel_requested: bool,
@@ -207,46 +239,9 @@ pub fn new_id(prefix: &str) -> String {
     format!("{prefix}{}", uuid::Uuid::now_v7().simple())
 }
 
-/// The current UTC time as RFC 3339 with milliseconds.
-pub fn now_rfc3339() -> String {
-    let d = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap_or_default();
-    let secs = d.as_secs();
-    let (days, rem) = (secs / 86_400, secs % 86_400);
-    let (y, m, day) = civil_from_days(days as i64);
-    format!(
-        "{y:04}-{m:02}-{day:02}T{:02}:{:02}:{:02}.{:03}Z",
-        rem / 3600,
-        (rem % 3600) / 60,
-        rem % 60,
-        d.subsec_millis()
-    )
-}
-
-/// Year, month, day of a day count since 1970-01-01 (Howard Hinnant's algorithm).
-fn civil_from_days(z: i64) -> (i64, u32, u32) {
-    let z = z + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    (yoe + era * 400 + i64::from(m <= 2), m, d)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn civil_dates_are_right() {
-        assert_eq!(civil_from_days(0), (1970, 1, 1));
-        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
-        assert_eq!(civil_from_days(20_800), (2026, 12, 13));
-    }
 
     #[test]
     fn ids_are_unique_and_ordered() {
