@@ -720,10 +720,6 @@ pub fn cli_run(spec: &str) -> String {
     String::from_utf8(out.stdout).expect("utf-8 stdout")
 }
 
-/// The current UTC time as RFC 3339 with milliseconds: the service's own
-/// clock format (so that timestamps compare as text).
-pub use filament::provenance::now_rfc3339;
-
 // ---------------------------------------------------------------------------
 // JSON with numbers kept as text.
 

@@ -10,6 +10,8 @@
 //! (re)started after the restart or had finished before the kill.
 
 use crate::helpers::*;
+// The service's own clock format, so that timestamps compare as text.
+use filament::provenance::now_rfc3339;
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};

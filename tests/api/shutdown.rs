@@ -10,6 +10,8 @@
 //! running job ends before the bound, the server exits as soon as they do.
 
 use crate::helpers::*;
+// The service's own clock format, so that timestamps compare as text.
+use filament::provenance::now_rfc3339;
 use std::time::{Duration, Instant};
 
 const LONG: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 2000, "cycles": 100000, "tolerance": 1e-12}"#;
