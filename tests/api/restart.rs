@@ -111,7 +111,10 @@ fn sweep_survives_sigkill_and_finishes_after_restart() {
     std::thread::sleep(Duration::from_millis(20));
     let restarted_at = now_rfc3339();
     let server = spawn_server(dir.path(), &[]);
-    let end = wait_for_sweep(&server, &id, DEADLINE);
+    // Six points are left to run after the restart: on a loaded 2-core
+    // machine that takes longer than one request's deadline (a wait, not a
+    // speed claim).
+    let end = wait_for_sweep(&server, &id, 3 * DEADLINE);
     check_eq(
         "sweep status after the restart",
         end["status"].as_str(),
