@@ -9,8 +9,7 @@
 //! smaller matrix. A tolerance-driven spec with no resolution fields meets
 //! its tolerance against a fine reference.
 
-mod common;
-use common::scene;
+use crate::common::scene;
 use filament::sim::estimate::Parallel;
 use filament::sim::model::default_steps_per_cycle;
 use filament::sim::{run, solve};

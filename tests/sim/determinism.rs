@@ -2,8 +2,7 @@
 //! pool that runs it, bit for bit (each scene runs on one thread with no
 //! shared state).
 
-mod common;
-use common::scene;
+use crate::common::scene;
 use filament::sim::run_many;
 use serde_json::json;
 

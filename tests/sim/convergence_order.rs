@@ -6,8 +6,7 @@
 //! at second order, to the same limit; Richardson extrapolation from n and
 //! 2n removes the leading term of either.
 
-mod common;
-use common::{heave_theory, rel, run_ok};
+use crate::common::{heave_theory, rel, run_ok};
 use filament::sim::run::CycleAverages;
 use serde_json::json;
 

@@ -28,7 +28,7 @@ pub fn rel(a: f64, b: f64) -> f64 {
 }
 
 /// Beads that keep the paper's model within 1 % of the continuum at small
-/// amplitude (first-order convergence measured in tests/convergence_order.rs).
+/// amplitude (first-order convergence measured in tests/sim/convergence_order.rs).
 pub fn accurate_beads(sp: f64) -> usize {
     (120.0 * (1.0 + 0.3 * sp)).ceil() as usize
 }

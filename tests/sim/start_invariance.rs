@@ -10,8 +10,7 @@
 //! periodic state, and so the velocity, is the same as from a straight
 //! start.
 
-mod common;
-use common::scene;
+use crate::common::scene;
 use filament::sim::run::{rotated_start, run_from};
 use filament::sim::{run, RunResult, Scene};
 use serde_json::{json, Value};

@@ -13,8 +13,7 @@
 //! itself up to 0.08 % (at Sp 16), so this leaves about 0.1 % of
 //! numerical error.
 
-mod common;
-use common::{accurate_beads, heave_theory, rel, run_ok, scene};
+use crate::common::{accurate_beads, heave_theory, rel, run_ok, scene};
 use filament::sim::estimate::{Parallel, Reported};
 use filament::sim::solve;
 use serde_json::json;

@@ -3,8 +3,7 @@
 //! ratio it implies, and its result adds dimensional values consistent
 //! with the dimensionless ones.
 
-mod common;
-use common::scene;
+use crate::common::scene;
 use filament::sim::estimate::Parallel;
 use filament::sim::{solve, Scene};
 use serde_json::json;

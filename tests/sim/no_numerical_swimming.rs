@@ -3,8 +3,7 @@
 //! with the drags swapped (drag ratio 1 / 1.5) it swims the other way, with
 //! the (gamma - 1) scaling of the linear theory at small amplitude.
 
-mod common;
-use common::run_ok;
+use crate::common::run_ok;
 use serde_json::{json, Value};
 
 fn spec(drive: Value, gamma: f64) -> Value {

@@ -3,8 +3,7 @@
 //! maximum end angle, the solver finds the torque amplitude B whose
 //! periodic end-angle amplitude matches it.
 
-mod common;
-use common::{accurate_beads, rel, run_ok};
+use crate::common::{accurate_beads, rel, run_ok};
 use filament::sim::theory::{linear_theory, DriveKind};
 use serde_json::json;
 
