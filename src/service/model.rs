@@ -195,9 +195,9 @@ impl JobRecord {
 /// a deserialisation error and not an empty CSV column. Other fields of
 /// the result are passed through to clients untouched.
 ///
-/// The result itself stays stored as JSON: `sim::Estimated` holds
-/// `numerics.companion_runs[].role` as a `&'static str`, which cannot be
-/// deserialised into.
+/// The result itself stays stored as the JSON the worker wrote, so that a
+/// store written by another version of the service (with fields this one
+/// does not know) still serves every job's result as it was computed.
 #[derive(Debug, Clone, Deserialize)]
 pub struct ResultView {
     pub spec: SpecInput,

@@ -3,9 +3,27 @@
 //! Every numerical failure is an error that names its cause and the
 //! simulated time it happened at, never NaN in an output.
 
-use crate::sim::model::SpecError;
 use crate::sim::theory::TheoryError;
 use thiserror::Error;
+
+/// A spec field that failed validation: the field's path and the rule.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field}: {message}")]
+pub struct SpecError {
+    /// Dotted path of the field, e.g. `drive.amplitude`.
+    pub field: String,
+    /// The rule it broke and the value it had.
+    pub message: String,
+}
+
+impl SpecError {
+    pub fn new(field: &str, message: impl Into<String>) -> Self {
+        SpecError {
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+}
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {

@@ -15,7 +15,7 @@
 //! - `space`: p the discretisation's order ([`Discretisation::order`]):
 //!   1 for the paper's bead model, with equal drag xi L / n on every bead,
 //!   so the estimate is twice the change; 2 for the trapezoid model, a
-//!   third of the change (both measured in `tests/convergence_order.rs`);
+//!   third of the change (both measured in `tests/sim/convergence_order.rs`);
 //! - `transient`: the change of the cycle averages still to come, from the
 //!   geometric decay of successive cycle differences (`observe`).
 //!
@@ -50,7 +50,7 @@ use crate::sim::error::SimError;
 #[cfg(doc)]
 use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
-use crate::sim::run::{run_with, Progress, RunResult};
+use crate::sim::run::{run_with, CompanionRole, CompanionRun, Progress, RunResult};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -135,16 +135,6 @@ impl ErrorEstimate {
     }
 }
 
-/// Run time and resolution of one companion run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CompanionRun {
-    pub role: &'static str,
-    pub beads: usize,
-    pub steps_per_cycle: usize,
-    pub cycles_run: usize,
-    pub run_time_s: f64,
-}
-
 /// How the resolution was chosen, when the solver chose it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Resolution {
@@ -212,7 +202,7 @@ fn companion(scene: &Scene, beads: usize, steps: usize) -> Scene {
     s
 }
 
-fn companion_info(role: &'static str, r: &RunResult) -> CompanionRun {
+fn companion_info(role: CompanionRole, r: &RunResult) -> CompanionRun {
     CompanionRun {
         role,
         beads: r.numerics.beads,
@@ -237,12 +227,12 @@ struct Runs {
 
 impl Runs {
     /// The companions with their roles, in the order they are reported.
-    fn companions(&self) -> impl Iterator<Item = (&'static str, &RunResult)> {
+    fn companions(&self) -> impl Iterator<Item = (CompanionRole, &RunResult)> {
         [
-            ("time", Some(&self.time_fine)),
-            ("time_coarse", self.time_coarse.as_ref()),
-            ("space", self.space_fine.as_ref()),
-            ("space_coarse", self.space_coarse.as_ref()),
+            (CompanionRole::Time, Some(&self.time_fine)),
+            (CompanionRole::TimeCoarse, self.time_coarse.as_ref()),
+            (CompanionRole::Space, self.space_fine.as_ref()),
+            (CompanionRole::SpaceCoarse, self.space_coarse.as_ref()),
         ]
         .into_iter()
         .filter_map(|(role, r)| r.map(|r| (role, r)))
@@ -454,7 +444,8 @@ impl Ladders {
         }
         if let Some((role, _)) = r.companions().find(|(_, c)| !c.cycle_averages.converged) {
             return Some(format!(
-                "the {role} companion did not settle within its cycles"
+                "the {} companion did not settle within its cycles",
+                role.name()
             ));
         }
         let named = ["velocity", "power"];

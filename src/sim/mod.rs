@@ -15,7 +15,7 @@ pub mod physical;
 pub mod run;
 pub mod theory;
 
-pub use error::SimError;
+pub use error::{SimError, SpecError};
 pub use estimate::{solve, Estimated};
-pub use model::{Scene, SpecError, SpecInput};
+pub use model::{Scene, SpecInput};
 pub use run::{run, run_many, run_with, RunResult};

@@ -10,10 +10,10 @@
 //! and nothing downstream re-checks it. A scene serialises back to the spec
 //! "as run", with every default written out.
 
+use crate::sim::error::SpecError;
 use crate::sim::physical::{Physical, PhysicalInput};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
-use thiserror::Error;
 
 /// Largest number of beads a scene may ask for.
 pub const MAX_BEADS: usize = 2000;
@@ -66,25 +66,6 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Jso
         };
         JsonError { path, error }
     })
-}
-
-/// A spec field that failed validation: the field's path and the rule.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("{field}: {message}")]
-pub struct SpecError {
-    /// Dotted path of the field, e.g. `drive.amplitude`.
-    pub field: String,
-    /// The rule it broke and the value it had.
-    pub message: String,
-}
-
-impl SpecError {
-    pub fn new(field: &str, message: impl Into<String>) -> Self {
-        SpecError {
-            field: field.to_string(),
-            message: message.into(),
-        }
-    }
 }
 
 /// How the filament is driven at s = 0 (docs/model.md, "The drives").
@@ -145,7 +126,7 @@ impl Discretisation {
     }
 
     /// Order of convergence of the cycle averages in 1 / n
-    /// (`tests/convergence_order.rs` measures both).
+    /// (`tests/sim/convergence_order.rs` measures both).
     pub fn order(self) -> f64 {
         match self {
             Discretisation::Trapezoid => 2.0,

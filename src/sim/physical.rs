@@ -16,7 +16,7 @@
 //! lengths per cycle is v L f um/s, and the dimensionless power unit
 //! k^2 / (xi_perp L^5) is in pN um / s = 1e-6 pW.
 
-use crate::sim::model::SpecError;
+use crate::sim::error::SpecError;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 

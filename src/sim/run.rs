@@ -14,9 +14,9 @@
 
 use crate::sim::error::SimError;
 use crate::sim::filament::{from_link_angles, max_link_error, straight};
-use crate::sim::integrate::implicit::{Implicit, Params};
+use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::{self, Paper};
-use crate::sim::integrate::{Forcing, Integrator};
+use crate::sim::integrate::{Forcing, Integrator, Params};
 use crate::sim::model::{Drive, IntegratorKind, Scene, SpecInput, Start};
 use crate::sim::observe::{
     is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, TimeSeries,
@@ -83,7 +83,40 @@ pub struct Numerics {
     pub stability_bound: Option<f64>,
     /// The error estimate's companion runs, with their run times.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub companion_runs: Vec<crate::sim::estimate::CompanionRun>,
+    pub companion_runs: Vec<CompanionRun>,
+}
+
+/// Which companion of the error estimate a run is (`estimate`): twice or
+/// half the steps per cycle, twice or half the links.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CompanionRole {
+    Time,
+    TimeCoarse,
+    Space,
+    SpaceCoarse,
+}
+
+impl CompanionRole {
+    /// The role as the result names it (`numerics.companion_runs[].role`).
+    pub fn name(self) -> &'static str {
+        match self {
+            CompanionRole::Time => "time",
+            CompanionRole::TimeCoarse => "time_coarse",
+            CompanionRole::Space => "space",
+            CompanionRole::SpaceCoarse => "space_coarse",
+        }
+    }
+}
+
+/// Run time and resolution of one companion run of the error estimate.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct CompanionRun {
+    pub role: CompanionRole,
+    pub beads: usize,
+    pub steps_per_cycle: usize,
+    pub cycles_run: usize,
+    pub run_time_s: f64,
 }
 
 /// Everything a run returns. Optional outputs are absent unless asked for.

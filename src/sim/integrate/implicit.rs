@@ -32,7 +32,7 @@ use crate::sim::forces::{
     add_quadratic_bending_force, add_torque_couple, apply_drag, drag_tensor,
     for_each_bending_entry, Drag,
 };
-use crate::sim::integrate::{check_state, Forcing, Integrator};
+use crate::sim::integrate::{check_state, Forcing, Integrator, Params};
 
 /// Half-bandwidth of the interleaved saddle-point Jacobian.
 const BAND: usize = 6;
@@ -42,22 +42,6 @@ const NEWTON_TOL: f64 = 1e-11;
 const MAX_NEWTON: usize = 16;
 /// A step whose Newton iteration fails is halved at most this many times.
 const MAX_SPLITS: usize = 8;
-
-/// Physical parameters of the discrete filament that an integrator needs.
-#[derive(Debug, Clone, Copy)]
-pub struct Params {
-    pub beads: usize,
-    pub dl: f64,
-    /// Drag coefficients of an interior bead.
-    pub zeta_par: f64,
-    pub zeta_perp: f64,
-    /// Drag of the two end beads over that of an interior one (1 in the
-    /// paper's model, 1/2 in the trapezoid rule).
-    pub end_drag: f64,
-    /// Bending constant A of the paper's energy.
-    pub bending: f64,
-    pub dt: f64,
-}
 
 pub struct Implicit {
     p: Params,

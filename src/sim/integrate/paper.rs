@@ -28,8 +28,7 @@
 use crate::sim::constraint::{link_gradient, link_residual, solve_tridiagonal};
 use crate::sim::error::SimError;
 use crate::sim::forces::{add_cosine_bending_force, add_torque_couple, drag_tensor};
-use crate::sim::integrate::implicit::Params;
-use crate::sim::integrate::{check_state, Forcing, Integrator};
+use crate::sim::integrate::{check_state, Forcing, Integrator, Params};
 use std::f64::consts::PI;
 
 /// SHAKE stops when every link's relative length error is below this, or
