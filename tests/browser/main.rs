@@ -15,8 +15,8 @@
 //! than Debian's `/usr/bin/chromium` and `/usr/bin/chromedriver`.
 
 // Shared with tests/api/ (the server child process, the HTTP client, the
-// checks); this test uses part of them.
-#[allow(dead_code)]
+// checks); this test uses part of them (and none of its re-exports).
+#[allow(dead_code, unused_imports)]
 #[path = "../api/helpers.rs"]
 mod helpers;
 #[path = "../support/pg.rs"]
