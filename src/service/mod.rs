@@ -90,7 +90,7 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
         .route("/v1/sweeps/{id}/plot.svg", get(routes::sweeps_plot))
         .route("/v1/sweeps/{id}/events", get(routes::sweeps_events))
         .route("/v1/theory", get(routes::theory_get))
-        .merge(page::router())
+        .merge(page::router(access.token.is_some()))
         .fallback(routes::not_found)
         .method_not_allowed_fallback(routes::method_not_allowed)
         .layer(DefaultBodyLimit::max(limit))

@@ -6,8 +6,12 @@
 //! `app.js` reads the path and draws it from the JSON API, sending the
 //! bearer token it was given. So the shell and its assets need no token
 //! (the prompt for one must be able to appear), and what they reveal is
-//! only the code that every copy of the binary carries.
+//! only the code that every copy of the binary carries, and whether this
+//! server wants a token (which any 401 says too): the shell's
+//! `<meta name="filament-token">`, so that the page asks for the token
+//! before its first request instead of after a refused one.
 
+use axum::body::Bytes;
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
@@ -23,11 +27,20 @@ const STYLE_CSS: &str = include_str!("assets/style.css");
 const CSP: &str = "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; \
                    img-src 'self' data: blob:; connect-src 'self'; frame-ancestors 'none'";
 
-/// The page's routes, merged into the service's router.
-pub fn router<S: Clone + Send + Sync + 'static>() -> Router<S> {
+/// The placeholder in `index.html` for whether the server wants a token.
+const TOKEN_MARK: &str = "{{token}}";
+
+/// The page's routes, merged into the service's router; `token_required`
+/// when the API wants a bearer token.
+pub fn router<S: Clone + Send + Sync + 'static>(token_required: bool) -> Router<S> {
+    let html = Bytes::from(shell_html(token_required));
+    let shell = move || {
+        let html = html.clone();
+        async move { asset("text/html; charset=utf-8", html) }
+    };
     Router::new()
-        .route("/", get(shell))
-        .route("/sweeps/{id}", get(shell))
+        .route("/", get(shell.clone()))
+        .route("/sweeps/{id}", get(shell.clone()))
         .route("/jobs/{id}", get(shell))
         .route("/assets/app.js", get(app_js))
         .route("/assets/style.css", get(style_css))
@@ -46,7 +59,12 @@ pub fn is_page_path(path: &str) -> bool {
     }
 }
 
-fn asset(content_type: &'static str, body: &'static str) -> Response {
+/// The HTML shell, saying whether the API wants a token.
+fn shell_html(token_required: bool) -> String {
+    INDEX_HTML.replace(TOKEN_MARK, if token_required { "required" } else { "none" })
+}
+
+fn asset(content_type: &'static str, body: impl IntoResponse) -> Response {
     (
         [
             (header::CONTENT_TYPE, content_type),
@@ -61,10 +79,6 @@ fn asset(content_type: &'static str, body: &'static str) -> Response {
         .into_response()
 }
 
-async fn shell() -> Response {
-    asset("text/html; charset=utf-8", INDEX_HTML)
-}
-
 async fn app_js() -> Response {
     asset("text/javascript; charset=utf-8", APP_JS)
 }
@@ -76,6 +90,19 @@ async fn style_css() -> Response {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shell_says_whether_a_token_is_needed() {
+        assert!(INDEX_HTML.contains(TOKEN_MARK));
+        for (needed, says) in [(true, "required"), (false, "none")] {
+            let html = shell_html(needed);
+            assert!(!html.contains(TOKEN_MARK), "{needed}");
+            assert!(
+                html.contains(&format!(r#"<meta name="filament-token" content="{says}">"#)),
+                "{needed}"
+            );
+        }
+    }
 
     #[test]
     fn page_paths_are_exactly_the_routes() {
