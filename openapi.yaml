@@ -457,8 +457,22 @@ paths:
         one job per point. The answer is the new sweep, status `queued`, one
         row per point. An error names the sweep's field (`vary.sp`,
         `base.beads`, ...).
+
+        With `dry_run=true` nothing is queued: the answer is a 200 saying
+        whether the sweep would be accepted and, if not, the error a
+        submission would get (the `error` of the 400 or 422; the queue's
+        room and a drain are not checked), so that a form can check its
+        fields without a failed request. `Idempotency-Key` is ignored then.
       parameters:
         - $ref: '#/components/parameters/IdempotencyKey'
+        - name: dry_run
+          in: query
+          required: false
+          description: Only validate the sweep (answer 200 with a `SweepCheck`).
+          schema:
+            type: string
+            enum: ['true', 'false']
+            default: 'false'
       requestBody:
         required: true
         content:
@@ -488,6 +502,12 @@ paths:
                   vary:
                     sp: [2, 3, 4, 6, 8]
       responses:
+        '200':
+          description: With `dry_run=true`, whether the sweep would be accepted.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepCheck'
         '202':
           description: Accepted; one job queued per point.
           headers:
@@ -1048,34 +1068,37 @@ components:
       additionalProperties: true
       properties:
         error:
-          type: object
-          required: [code, message]
-          additionalProperties: true
-          properties:
-            code:
-              type: string
-              description: Machine-readable cause.
-              enum:
-                - malformed_json
-                - invalid_parameter
-                - unauthorized
-                - not_found
-                - method_not_allowed
-                - conflict
-                - payload_too_large
-                - invalid_field
-                - unknown_field
-                - too_many_points
-                - too_costly
-                - idempotency_mismatch
-                - queue_full
-                - unavailable
-            message:
-              type: string
-              description: Human-readable explanation naming the rule and the value.
-            field:
-              type: string
-              description: Dotted path of the offending input field (e.g. `drive.amplitude`) or the name of the query parameter.
+          $ref: '#/components/schemas/ErrorDetail'
+    ErrorDetail:
+      type: object
+      description: What went wrong (the `error` of an `Error`, and of a refused `SweepCheck`).
+      required: [code, message]
+      additionalProperties: true
+      properties:
+        code:
+          type: string
+          description: Machine-readable cause.
+          enum:
+            - malformed_json
+            - invalid_parameter
+            - unauthorized
+            - not_found
+            - method_not_allowed
+            - conflict
+            - payload_too_large
+            - invalid_field
+            - unknown_field
+            - too_many_points
+            - too_costly
+            - idempotency_mismatch
+            - queue_full
+            - unavailable
+        message:
+          type: string
+          description: Human-readable explanation naming the rule and the value.
+        field:
+          type: string
+          description: Dotted path of the offending input field (e.g. `drive.amplitude`) or the name of the query parameter.
     Health:
       type: object
       required: [status, version]
@@ -1781,6 +1804,23 @@ components:
         next_page_token:
           type: string
           description: Token for the next page; present only when more sweeps remain.
+    SweepCheck:
+      type: object
+      description: A sweep's dry run (`POST /v1/sweeps?dry_run=true`).
+      required: [valid]
+      additionalProperties: true
+      properties:
+        valid:
+          type: boolean
+          description: Whether a submission of this body would be accepted (short of the queue's room).
+        points:
+          type: integer
+          description: When valid, the points the sweep expands to.
+          minimum: 1
+        error:
+          allOf:
+            - $ref: '#/components/schemas/ErrorDetail'
+          description: When not valid, the `error` a submission would get.
     SweepProgress:
       type: object
       description: A sweep's status and points ended, as its event stream sends them; `status` as in `Sweep`.

@@ -254,12 +254,21 @@ impl From<StoreError> for ApiError {
     }
 }
 
-impl IntoResponse for ApiError {
-    fn into_response(self) -> Response {
+impl ApiError {
+    /// `{"code", "message", "field"?}`: what the response's `error` holds
+    /// (and a sweep's dry run answers with a 200).
+    pub fn body(&self) -> serde_json::Value {
         let mut body = serde_json::json!({"code": self.code, "message": self.message});
         if let Some(f) = &self.field {
             body["field"] = serde_json::Value::String(f.clone());
         }
+        body
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let body = self.body();
         let mut resp = (self.status(), Json(serde_json::json!({ "error": body }))).into_response();
         if let Some(s) = self.retry_after {
             if let Ok(v) = HeaderValue::from_str(&s.to_string()) {

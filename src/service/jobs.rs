@@ -17,7 +17,7 @@ use crate::service::model::{new_id, JobRecord, JobStatus, SweepPoint, SweepRecor
 use crate::service::store::{
     Created, Deleted, Keyed, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
 };
-use crate::service::sweep::{expand, SweepInput};
+use crate::service::sweep::{expand, Point, SweepInput};
 use crate::service::worker::Workers;
 use crate::sim::model::DriveInput;
 use crate::sim::{Scene, SpecInput};
@@ -261,13 +261,12 @@ impl Service {
             Some(id) => self.job(&id),
         }
     }
-    /// Validates, stores and queues every point of a sweep.
-    pub fn submit_sweep(
-        self: &Arc<Self>,
-        input: SweepInput,
-        idem: Option<&Idempotency>,
-    ) -> Result<SweepView, ApiError> {
-        let points = expand(&input, self.limits.max_sweep_points)?;
+
+    /// Expands and validates a sweep as [`Service::submit_sweep`] does,
+    /// storing nothing: its points, or the error a submission would get
+    /// (short of the queue's room and a drain, which change by the moment).
+    pub fn check_sweep(&self, input: &SweepInput) -> Result<Vec<Point>, ApiError> {
+        let points = expand(input, self.limits.max_sweep_points)?;
         if points.len() > self.limits.max_queue {
             return Err(ApiError::spec(
                 ErrorCode::TooManyPoints,
@@ -284,6 +283,16 @@ impl Service {
         for p in &points {
             self.limits.check(&p.scene, "base.")?;
         }
+        Ok(points)
+    }
+
+    /// Validates, stores and queues every point of a sweep.
+    pub fn submit_sweep(
+        self: &Arc<Self>,
+        input: SweepInput,
+        idem: Option<&Idempotency>,
+    ) -> Result<SweepView, ApiError> {
+        let points = self.check_sweep(&input)?;
         self.check_intake()?;
         let id = new_id("swp-");
         let jobs: Vec<JobRecord> = points

@@ -373,12 +373,37 @@ pub async fn sweeps_events(
     event_stream(svc, move |s| s.sweep(&id).map(|v| sweep_tick(&v))).await
 }
 
+/// Queues a sweep; with `dry_run=true`, only says (200) whether it would
+/// be accepted, and if not the error a submission would get, so that a
+/// form can check its fields without a failed request.
 pub async fn sweeps_create(
     State(svc): State<AppState>,
+    Query(q): Query<HashMap<String, String>>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
+    let dry_run = match q.get("dry_run").map(String::as_str) {
+        None | Some("false") => false,
+        Some("true") => true,
+        Some(other) => {
+            return Err(ApiError::bad_parameter(
+                "dry_run",
+                format!("must be true or false; got {other}"),
+            ))
+        }
+    };
     let bytes = body_bytes(body)?;
+    if dry_run {
+        let checked = match parse_json::<SweepInput>(&bytes) {
+            Ok(input) => blocking(&svc, move |s| s.check_sweep(&input)).await,
+            Err(e) => Err(e),
+        };
+        return Ok(Json(match checked {
+            Ok(points) => json!({"valid": true, "points": points.len()}),
+            Err(e) => json!({"valid": false, "error": e.body()}),
+        })
+        .into_response());
+    }
     let input: SweepInput = parse_json(&bytes)?;
     let idem = idempotency(&headers, &bytes)?;
     let view = blocking(&svc, move |s| s.submit_sweep(input, idem.as_ref())).await?;
