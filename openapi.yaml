@@ -251,9 +251,10 @@ paths:
       operationId: listJobs
       summary: List jobs (with their specs, paged).
       description: |
-        Jobs in creation order (oldest first), at most `page_size` per page.
-        When more remain the answer has `next_page_token`; pass it back as
-        `page_token` (with the same `status` filter) for the next page.
+        Jobs in creation order (oldest first, or newest first with
+        `order=newest`), at most `page_size` per page. When more remain the
+        answer has `next_page_token`; pass it back as `page_token` (with the
+        same `status` filter and `order`) for the next page.
         Jobs that belong to a sweep are listed too (with `sweep_id`). Each
         entry carries the job's `spec` as submitted (as GET /v1/jobs/{id}
         has it) but not its `result`.
@@ -264,6 +265,14 @@ paths:
           description: Only jobs with this status.
           schema:
             $ref: '#/components/schemas/Status'
+        - name: order
+          in: query
+          required: false
+          description: Which end of the creation order the list starts from.
+          schema:
+            type: string
+            enum: [oldest, newest]
+            default: oldest
         - name: page_size
           in: query
           required: false
@@ -1757,7 +1766,7 @@ components:
     SweepSummary:
       type: object
       description: A sweep as listed, without its rows; `status` as in `Sweep`.
-      required: [id, status, progress, created_at, base, vary]
+      required: [id, status, progress, counts, created_at, base, vary]
       additionalProperties: true
       properties:
         id:
@@ -1766,19 +1775,9 @@ components:
         status:
           $ref: '#/components/schemas/Status'
         progress:
-          type: object
-          description: Points ended so far.
-          required: [done, total]
-          additionalProperties: true
-          properties:
-            done:
-              type: integer
-              description: Points that have ended (succeeded, failed or cancelled).
-              minimum: 0
-            total:
-              type: integer
-              description: Points in the sweep.
-              minimum: 1
+          $ref: '#/components/schemas/SweepCounts'
+        counts:
+          $ref: '#/components/schemas/SweepStatusCounts'
         created_at:
           type: string
           format: date-time
@@ -1821,10 +1820,52 @@ components:
           allOf:
             - $ref: '#/components/schemas/ErrorDetail'
           description: When not valid, the `error` a submission would get.
+    SweepCounts:
+      type: object
+      description: A sweep's points ended so far.
+      required: [done, total]
+      additionalProperties: true
+      properties:
+        done:
+          type: integer
+          description: Points that have ended (succeeded, failed or cancelled).
+          minimum: 0
+        total:
+          type: integer
+          description: Points in the sweep.
+          minimum: 1
+    SweepStatusCounts:
+      type: object
+      description: |
+        A sweep's points by status: of a cancelled sweep, `succeeded +
+        failed` ran to an end and `cancelled` did not.
+      required: [queued, running, succeeded, failed, cancelled]
+      additionalProperties: true
+      properties:
+        queued:
+          type: integer
+          description: Points waiting to run.
+          minimum: 0
+        running:
+          type: integer
+          description: Points running.
+          minimum: 0
+        succeeded:
+          type: integer
+          description: Points that succeeded.
+          minimum: 0
+        failed:
+          type: integer
+          description: Points that failed.
+          minimum: 0
+        cancelled:
+          type: integer
+          description: Points cancelled.
+          minimum: 0
     SweepProgress:
       type: object
       description: A sweep's status and points ended, as its event stream sends them; `status` as in `Sweep`.
-      required: [id, status, progress]
+      required: [id, status, progress, counts]
       additionalProperties: true
       properties:
         id:
@@ -1833,19 +1874,9 @@ components:
         status:
           $ref: '#/components/schemas/Status'
         progress:
-          type: object
-          description: Points ended so far.
-          required: [done, total]
-          additionalProperties: true
-          properties:
-            done:
-              type: integer
-              description: Points that have ended (succeeded, failed or cancelled).
-              minimum: 0
-            total:
-              type: integer
-              description: Points in the sweep.
-              minimum: 1
+          $ref: '#/components/schemas/SweepCounts'
+        counts:
+          $ref: '#/components/schemas/SweepStatusCounts'
     Sweep:
       type: object
       description: |
@@ -1854,7 +1885,7 @@ components:
         succeeded, `failed` when every point has ended and at least one
         failed, `cancelled` when every point has ended after the sweep was
         cancelled (or every point that did not succeed was cancelled).
-      required: [id, status, progress, created_at, base, vary, rows]
+      required: [id, status, progress, counts, created_at, base, vary, rows]
       additionalProperties: true
       properties:
         id:
@@ -1863,19 +1894,9 @@ components:
         status:
           $ref: '#/components/schemas/Status'
         progress:
-          type: object
-          description: Points ended so far.
-          required: [done, total]
-          additionalProperties: true
-          properties:
-            done:
-              type: integer
-              description: Points that have ended (succeeded, failed or cancelled).
-              minimum: 0
-            total:
-              type: integer
-              description: Points in the sweep.
-              minimum: 1
+          $ref: '#/components/schemas/SweepCounts'
+        counts:
+          $ref: '#/components/schemas/SweepStatusCounts'
         created_at:
           type: string
           format: date-time

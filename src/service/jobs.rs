@@ -90,6 +90,14 @@ impl Limits {
     }
 }
 
+/// Which end of the creation order a list starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ListOrder {
+    #[default]
+    Oldest,
+    Newest,
+}
+
 /// The service's state, shared by the handlers.
 pub struct Service {
     store: Arc<dyn Store>,
@@ -116,7 +124,12 @@ pub struct SweepView {
 impl SweepView {
     /// Derived status of the whole sweep.
     pub fn status(&self) -> JobStatus {
-        SweepTally::of(self.jobs.iter().map(|j| j.status)).status(self.record.cancel_requested)
+        self.tally().status(self.record.cancel_requested)
+    }
+
+    /// Its points counted by status.
+    pub fn tally(&self) -> SweepTally {
+        SweepTally::of(self.jobs.iter().map(|j| j.status))
     }
 
     pub fn done(&self) -> usize {
@@ -361,14 +374,19 @@ impl Service {
         Ok(self.overlaid(c.job))
     }
 
-    /// A page of jobs in creation order, after `token`, with the next token.
+    /// A page of jobs in creation order (oldest or newest first), after
+    /// `token` in that order, with the next token.
     pub fn list_jobs(
         &self,
         status: Option<JobStatus>,
+        order: ListOrder,
         page_size: usize,
         token: Option<&str>,
     ) -> Result<(Vec<JobRecord>, Option<String>), ApiError> {
-        let mut out = self.store.list_jobs(status, token, page_size + 1)?;
+        let mut out = match order {
+            ListOrder::Oldest => self.store.list_jobs(status, token, page_size + 1)?,
+            ListOrder::Newest => self.store.list_jobs_newest(status, token, page_size + 1)?,
+        };
         let more = out.len() > page_size;
         out.truncate(page_size);
         let next = if more {

@@ -2,8 +2,8 @@
 //! blocking thread (it touches the store), serialise the answer.
 
 use crate::service::error::{ApiError, ErrorCode};
-use crate::service::jobs::{Idempotency, Service, SweepView};
-use crate::service::model::{JobRecord, JobStatus};
+use crate::service::jobs::{Idempotency, ListOrder, Service, SweepView};
+use crate::service::model::{JobRecord, JobStatus, SweepTally};
 use crate::service::sweep::SweepInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::SpecInput;
@@ -236,13 +236,25 @@ fn page(key: &str, items: Vec<Value>, next: Option<String>) -> Json<Value> {
     Json(body)
 }
 
+/// Jobs oldest first, or newest first with `order=newest` (the page
+/// token then continues towards the older ones).
 pub async fn jobs_list(
     State(svc): State<AppState>,
-    Query(q): Query<HashMap<String, String>>,
+    Query(mut q): Query<HashMap<String, String>>,
 ) -> Result<Json<Value>, ApiError> {
+    let order = match q.remove("order").as_deref() {
+        None | Some("oldest") => ListOrder::Oldest,
+        Some("newest") => ListOrder::Newest,
+        Some(other) => {
+            return Err(ApiError::bad_parameter(
+                "order",
+                format!("must be oldest or newest; got {other}"),
+            ))
+        }
+    };
     let l = list_query(&q, "job-")?;
     let (jobs, next) = blocking(&svc, move |s| {
-        s.list_jobs(l.status, l.page_size, l.token.as_deref())
+        s.list_jobs(l.status, order, l.page_size, l.token.as_deref())
     })
     .await?;
     Ok(page(
@@ -271,7 +283,8 @@ pub async fn sweeps_list(
             json!({
                 "id": e.record.id,
                 "status": e.status(),
-                "progress": {"done": e.tally.done, "total": e.tally.total},
+                "progress": progress_json(&e.tally),
+                "counts": counts_json(&e.tally),
                 "created_at": e.record.created_at,
                 "base": e.record.base,
                 "vary": e.record.vary,
@@ -279,6 +292,24 @@ pub async fn sweeps_list(
         })
         .collect();
     Ok(page("sweeps", items, next))
+}
+
+/// A sweep's `progress`: points ended (cancelled ones included) of all.
+fn progress_json(t: &SweepTally) -> Value {
+    json!({"done": t.done, "total": t.total})
+}
+
+/// A sweep's `counts`: its points by status, so that a cancelled sweep
+/// can show the points that ran apart from the cancelled ones.
+fn counts_json(t: &SweepTally) -> Value {
+    let ran = t.succeeded + t.failed;
+    json!({
+        "queued": t.queued,
+        "running": t.total.saturating_sub(t.queued + t.done),
+        "succeeded": t.succeeded,
+        "failed": t.failed,
+        "cancelled": t.done.saturating_sub(ran),
+    })
 }
 
 /// What one look at a job or sweep found for its event stream: a
@@ -305,7 +336,8 @@ fn sweep_tick(view: &SweepView) -> Tick {
     let data = json!({
         "id": view.record.id,
         "status": status,
-        "progress": {"done": view.done(), "total": view.jobs.len()},
+        "progress": progress_json(&view.tally()),
+        "counts": counts_json(&view.tally()),
     })
     .to_string();
     if status.is_final() {
@@ -490,7 +522,8 @@ fn sweep_json(view: &SweepView) -> Result<Value, ApiError> {
     Ok(json!({
         "id": view.record.id,
         "status": view.status(),
-        "progress": {"done": view.done(), "total": view.jobs.len()},
+        "progress": progress_json(&view.tally()),
+        "counts": counts_json(&view.tally()),
         "created_at": view.record.created_at,
         "base": view.record.base,
         "vary": view.record.vary,

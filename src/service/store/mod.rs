@@ -190,6 +190,14 @@ pub trait Store: Send + Sync {
         after: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError>;
+    /// At most `limit` jobs with ids before `before`, newest first, of one
+    /// status if given, without their results (the browser page's list).
+    fn list_jobs_newest(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError>;
     /// At most `limit` sweeps with ids before `before`, newest first, of
     /// one derived status ([`SweepTally::status`]) if given.
     fn list_sweeps(

@@ -80,6 +80,18 @@ pub const MIGRATIONS: &[(i32, &str)] = &[
     ),
 ];
 
+/// Jobs in id order after $1 (empty: from the oldest), of status $2
+/// (NULL: any), at most $3.
+const LIST_JOBS: &str = "SELECT id, row_json FROM jobs \
+     WHERE id > $1 AND ($2::text IS NULL OR status = $2) \
+     ORDER BY id LIMIT $3";
+
+/// Jobs newest first before $1 (empty: from the newest), of status $2
+/// (NULL: any), at most $3.
+const LIST_JOBS_NEWEST: &str = "SELECT id, row_json FROM jobs \
+     WHERE ($1 = '' OR id < $1) AND ($2::text IS NULL OR status = $2) \
+     ORDER BY id DESC LIMIT $3";
+
 /// Sweeps newest first before $1 (empty: from the newest), with their
 /// points counted by status and the derived status computed as
 /// [`SweepTally::status`] does, filtered by $2 (NULL: any), at most $3.
@@ -572,6 +584,33 @@ fn status_of(key: &str, s: &str) -> Result<JobStatus, StoreError> {
     })
 }
 
+impl PgStore {
+    /// The jobs `query` (LIST_JOBS or LIST_JOBS_NEWEST) pages to.
+    fn jobs_page(
+        &self,
+        query: &'static str,
+        status: Option<JobStatus>,
+        cursor: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError> {
+        let pool = self.pool.clone();
+        let (status, cursor, limit) = page_params(status, cursor, limit);
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let rows = c
+                .query(query, &[&cursor, &status, &limit])
+                .await
+                .map_err(pg)?;
+            rows.iter()
+                .map(|r| {
+                    let id: &str = r.get(0);
+                    decode::<Row>(id, r.get(1)).map(|row| row.job)
+                })
+                .collect()
+        })
+    }
+}
+
 impl Store for PgStore {
     fn create(
         &self,
@@ -688,26 +727,16 @@ impl Store for PgStore {
         after: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError> {
-        let pool = self.pool.clone();
-        let (status, after, limit) = page_params(status, after, limit);
-        self.run(async move {
-            let c = pool.get().await.map_err(pg)?;
-            let rows = c
-                .query(
-                    "SELECT id, row_json FROM jobs \
-                     WHERE id > $1 AND ($2::text IS NULL OR status = $2) \
-                     ORDER BY id LIMIT $3",
-                    &[&after, &status, &limit],
-                )
-                .await
-                .map_err(pg)?;
-            rows.iter()
-                .map(|r| {
-                    let id: &str = r.get(0);
-                    decode::<Row>(id, r.get(1)).map(|row| row.job)
-                })
-                .collect()
-        })
+        self.jobs_page(LIST_JOBS, status, after, limit)
+    }
+
+    fn list_jobs_newest(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError> {
+        self.jobs_page(LIST_JOBS_NEWEST, status, before, limit)
     }
 
     fn list_sweeps(

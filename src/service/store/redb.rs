@@ -366,6 +366,28 @@ fn ids_of<T: ReadableTable<&'static str, ()>>(
     Ok(out)
 }
 
+/// Ids of one status, newest first, before `before`, at most `limit`.
+fn newest_ids_of<T: ReadableTable<&'static str, ()>>(
+    idx: &T,
+    status: JobStatus,
+    before: Option<&str>,
+    limit: usize,
+) -> Result<Vec<String>, StoreError> {
+    let (lo, hi) = status_range(status);
+    let end = before.map_or(hi, |b| index_key(status, b));
+    let mut out = Vec::new();
+    for item in idx
+        .range(lo.as_str()..end.as_str())
+        .map_err(backend)?
+        .rev()
+        .take(limit)
+    {
+        let (k, _) = item.map_err(backend)?;
+        out.push(k.value()[lo.len()..].to_string());
+    }
+    Ok(out)
+}
+
 /// Requeues (or ends, if a cancel was asked) every running job.
 fn recover(tx: &WriteTransaction) -> Result<(), StoreError> {
     let running = {
@@ -399,6 +421,57 @@ fn cancel_in(tx: &WriteTransaction, id: &str) -> Result<Option<Cancelled>, Store
         before,
         job: row.job,
     }))
+}
+
+impl RedbStore {
+    /// At most `limit` jobs in id order after `cursor`, or with `newest`
+    /// in reverse id order before it, of one status if given.
+    fn jobs_page(
+        &self,
+        status: Option<JobStatus>,
+        cursor: Option<&str>,
+        newest: bool,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError> {
+        self.read(|tx| {
+            let t = tx.open_table(JOBS).map_err(backend)?;
+            let mut out = Vec::with_capacity(limit.min(1024));
+            match status {
+                Some(s) => {
+                    let idx = tx.open_table(BY_STATUS).map_err(backend)?;
+                    let ids = if newest {
+                        newest_ids_of(&idx, s, cursor, limit)?
+                    } else {
+                        ids_of(&idx, s, cursor, limit)?
+                    };
+                    for id in ids {
+                        if let Some(v) = t.get(id.as_str()).map_err(backend)? {
+                            out.push(decode::<Row>(&id, v.value())?.job);
+                        }
+                    }
+                }
+                None => {
+                    use std::ops::Bound::{Excluded, Unbounded};
+                    let range = match (cursor, newest) {
+                        (Some(c), false) => t.range::<&str>((Excluded(c), Unbounded)),
+                        (Some(c), true) => t.range::<&str>(..c),
+                        (None, _) => t.range::<&str>(..),
+                    }
+                    .map_err(backend)?;
+                    let items: Box<dyn Iterator<Item = _>> = if newest {
+                        Box::new(range.rev())
+                    } else {
+                        Box::new(range)
+                    };
+                    for item in items.take(limit) {
+                        let (k, v) = item.map_err(backend)?;
+                        out.push(decode::<Row>(k.value(), v.value())?.job);
+                    }
+                }
+            }
+            Ok(out)
+        })
+    }
 }
 
 impl Store for RedbStore {
@@ -514,38 +587,16 @@ impl Store for RedbStore {
         after: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError> {
-        self.read(|tx| {
-            let t = tx.open_table(JOBS).map_err(backend)?;
-            let mut out = Vec::with_capacity(limit.min(1024));
-            let mut push = |id: &str, bytes: &[u8]| -> Result<(), StoreError> {
-                out.push(decode::<Row>(id, bytes)?.job);
-                Ok(())
-            };
-            match status {
-                Some(s) => {
-                    let idx = tx.open_table(BY_STATUS).map_err(backend)?;
-                    for id in ids_of(&idx, s, after, limit)? {
-                        if let Some(v) = t.get(id.as_str()).map_err(backend)? {
-                            push(&id, v.value())?;
-                        }
-                    }
-                }
-                None => {
-                    let range = match after {
-                        Some(a) => t.range::<&str>((
-                            std::ops::Bound::Excluded(a),
-                            std::ops::Bound::Unbounded,
-                        )),
-                        None => t.range::<&str>(..),
-                    };
-                    for item in range.map_err(backend)?.take(limit) {
-                        let (k, v) = item.map_err(backend)?;
-                        push(k.value(), v.value())?;
-                    }
-                }
-            }
-            Ok(out)
-        })
+        self.jobs_page(status, after, false, limit)
+    }
+
+    fn list_jobs_newest(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<&str>,
+        limit: usize,
+    ) -> Result<Vec<JobRecord>, StoreError> {
+        self.jobs_page(status, before, true, limit)
     }
 
     fn list_sweeps(
