@@ -1,13 +1,19 @@
 //! The browser page in a real headless Chromium (Debian's `chromium` and
 //! `chromium-driver`) against a real `filament serve` child process: a
 //! sweep submitted through the form, its progress followed to the end
-//! without a reload, its plots with one marker per point, its CSV
-//! downloaded, a point's job
-//! page, a validation error beside its field, a phone-sized window without
-//! horizontal scrolling, the token prompt, and a browser console free of
-//! errors. The screenshots are kept as artefacts in `target/browser/`:
-//! `sweep.png` and `list.png` (a laptop), `sweep-phone.png` and
-//! `list-phone.png`.
+//! without a reload, its plots with one marker per point (hollow where the
+//! value is raw) and readable text, its CSV downloaded from a link, a
+//! point's job page with integers as integers and units, timestamps with
+//! their zone, validation errors beside the field the API names (inside
+//! the closed details too, the range's fields, a form-level box for a
+//! field with no input), the drive's defaults, a phone-sized window
+//! without horizontal scrolling (tables as stacked rows) and a 1280 px one
+//! whose tables do not scroll, headings for every column, a cancelled
+//! sweep's progress, missing pages with a way back, the lists newest first
+//! with "Show more", the token prompt (and the CSV with a token), and a
+//! browser console free of errors over whole sessions. The screenshots are
+//! kept as artefacts in `target/browser/`: `sweep.png` and `list.png` (a
+//! laptop), `sweep-phone.png` and `list-phone.png`.
 //!
 //! Without Chromium or chromedriver the test prints a line saying it
 //! skipped and passes, unless `FILAMENT_REQUIRE_BROWSER=1` (CI sets it).
@@ -47,6 +53,21 @@ const SCRIPT_SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 
 /// Points of the sweep the test submits.
 const POINTS: usize = 4;
 
+/// A sweep slow enough to cancel while it runs (each point many seconds).
+const SLOW_SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 60,
+  "steps_per_cycle": 200, "cycles": 400, "tolerance": 1e-12}, "vary": {"sp": [4, 5, 6, 7, 8, 9]}}"#;
+
+/// A job of a few milliseconds.
+const TINY_JOB: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 2, "beads": 5,
+  "steps_per_cycle": 20, "cycles": 2, "error_estimate": false}"#;
+
+/// A sweep of one tiny point.
+const TINY_SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 2, "beads": 5,
+  "steps_per_cycle": 20, "cycles": 2, "error_estimate": false}, "vary": {"sp": [2]}}"#;
+
+/// The smallest height, CSS pixels, of a plot's tick label: readable.
+const READABLE_TEXT_PX: f64 = 10.0;
+
 /// Whether to run: false (after a printed line) when the browser is
 /// missing and not required.
 fn browser_available(test: &str) -> bool {
@@ -82,6 +103,14 @@ async fn screenshot(b: &Browser, name: &str) {
     check(png.starts_with(b"\x89PNG"), name, png.len(), "a PNG");
     let path = artefact_dir().join(name);
     std::fs::write(&path, png).unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
+}
+
+/// Resizes the window to `width` x `height` CSS pixels.
+async fn resize(b: &Browser, width: u32, height: u32) {
+    b.client
+        .set_window_size(width, height)
+        .await
+        .unwrap_or_else(|e| panic!("resize to {width}x{height}: {e}"));
 }
 
 /// Types `value` into the input `#id`, replacing what it held.
@@ -151,6 +180,135 @@ fn errors(entries: &[Value]) -> Vec<&Value> {
         .iter()
         .filter(|e| e["level"].as_str() == Some("SEVERE"))
         .collect()
+}
+
+/// Asserts that the console has no error since the last read.
+async fn no_console_errors(b: &Browser, what: &str) {
+    let console = b.console().await;
+    let severe = errors(&console);
+    check(severe.is_empty(), what, &severe, "no console errors");
+}
+
+/// Reads an error the page logs on purpose: the console log is read, so
+/// that an empty one means no errors.
+async fn console_is_read(b: &Browser) {
+    b.eval("console.error('filament-test: console probe'); return null;")
+        .await;
+    let console = b.console().await;
+    let severe = errors(&console);
+    check(
+        severe.len() == 1
+            && severe[0]["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("console probe")),
+        "the console probe in the log",
+        &severe,
+        "exactly the probe",
+    );
+}
+
+/// The height, CSS pixels, of the first x tick label of each sweep plot.
+async fn plot_text_heights(b: &Browser) -> Vec<f64> {
+    let v = b
+        .eval(
+            "return ['velocity', 'efficiency'].map((y) => { \
+               const t = document.querySelector(`#plot-${y} svg text.tick-x`); \
+               return t ? t.getBoundingClientRect().height : 0; });",
+        )
+        .await;
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+async fn readable_plots(b: &Browser, what: &str) {
+    let heights = plot_text_heights(b).await;
+    check(
+        heights.len() == 2 && heights.iter().all(|h| *h >= READABLE_TEXT_PX),
+        &format!("plot tick labels' height on {what} (CSS px)"),
+        &heights,
+        &format!(">= {READABLE_TEXT_PX} in both plots"),
+    );
+}
+
+/// Every table on the page has a non-empty heading for each column of its
+/// rows.
+async fn every_column_has_a_heading(b: &Browser, what: &str) {
+    let v = b
+        .eval(
+            "return [...document.querySelectorAll('table')].map((t) => { \
+               const heads = [...t.querySelectorAll('thead th')].map((h) => h.textContent.trim()); \
+               const cells = [...t.querySelectorAll('tbody tr')].map((r) => r.children.length); \
+               return [t.id, heads, cells]; });",
+        )
+        .await;
+    let tables = v.as_array().cloned().unwrap_or_default();
+    check(!tables.is_empty(), what, &v, "tables");
+    for t in &tables {
+        let heads = t[1].as_array().cloned().unwrap_or_default();
+        let ok = heads
+            .iter()
+            .all(|h| h.as_str().is_some_and(|h| !h.is_empty()))
+            && t[2]
+                .as_array()
+                .is_some_and(|c| c.iter().all(|n| n.as_u64() == Some(heads.len() as u64)));
+        check(
+            ok,
+            &format!("{what}: headings of {}", t[0]),
+            t,
+            "one per column",
+        );
+    }
+}
+
+/// No table of the page scrolls sideways inside its box.
+async fn tables_fit(b: &Browser, what: &str) {
+    let v = b
+        .eval(
+            "return [...document.querySelectorAll('.table-wrap')] \
+               .map((w) => [w.querySelector('table').id, w.scrollWidth, w.clientWidth]);",
+        )
+        .await;
+    let wraps = v.as_array().cloned().unwrap_or_default();
+    check(!wraps.is_empty(), what, &v, "tables");
+    for w in &wraps {
+        check(
+            w[1].as_u64() <= w[2].as_u64(),
+            &format!("{what}: {} (scrollWidth, clientWidth)", w[0]),
+            w,
+            "no sideways scroll",
+        );
+    }
+}
+
+/// On a phone each table row is a stack of cells inside the window, the
+/// headings hidden from sight (each cell shows its own).
+async fn tables_stacked(b: &Browser, what: &str) {
+    let v = b
+        .eval(
+            "return [...document.querySelectorAll('table')].map((t) => { \
+               const cells = [...t.querySelectorAll('tbody tr:first-child td')]; \
+               const out = cells.filter((c) => { const r = c.getBoundingClientRect(); \
+                 return r.width <= 0 || r.left < 0 || r.right > window.innerWidth + 0.5; }).length; \
+               const head = t.querySelector('thead'); \
+               return [t.id, cells.length, out, head ? head.getBoundingClientRect().height : 0, \
+                 cells.every((c) => c.dataset.label)]; });",
+        )
+        .await;
+    for t in v.as_array().cloned().unwrap_or_default() {
+        check(
+            t[1].as_u64().unwrap_or(0) > 0
+                && t[2].as_u64() == Some(0)
+                && t[3].as_f64().unwrap_or(9.0) <= 1.0
+                && t[4] == Value::Bool(true),
+            &format!(
+                "{what}: table {} at 390 px (cells, cells outside, heading height, labelled)",
+                t[0]
+            ),
+            &t,
+            "every cell inside the window, headings hidden, each cell labelled",
+        );
+    }
 }
 
 /// Submits the small sweep through the form; the sweep page's URL.
@@ -236,6 +394,7 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
     let b = Browser::start(1200, 1250).await;
 
     let sweep_url = submit_sweep(&b, &base).await;
+    let id = sweep_url.rsplit('/').next().unwrap_or_default().to_string();
     // Set after the sweep page loaded: a reload would clear it.
     b.eval("window.__notReloaded = true; return null;").await;
     let seen = follow_to_the_end(&b).await;
@@ -273,12 +432,20 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         rows.as_u64(),
         Some(POINTS as u64),
     );
+    readable_plots(&b, "a laptop").await;
+    raw_points_marked(&b, &server, &id).await;
+    every_column_has_a_heading(&b, "the sweep page").await;
+    // The varied value of a point, an integer here, as an integer.
+    let sp = b
+        .eval("return document.querySelector('#points tbody tr:first-child td:nth-child(4)').textContent;")
+        .await;
+    check_eq("the first point's Sp as shown", sp.as_str(), Some("2"));
+    timestamp_has_a_zone(&b, "#sweep-created time").await;
     screenshot(&b, "sweep.png").await;
     csv_download(&b, &sweep_url).await;
 
     // The list: the sweep and its points, newest first.
     goto(&b, &format!("{base}/")).await;
-    let id = sweep_url.rsplit('/').next().unwrap_or_default().to_string();
     let listed = wait_text(
         &b,
         "#sweeps tbody tr:first-child",
@@ -296,7 +463,12 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         .eval("return document.querySelectorAll('#jobs tbody tr').length;")
         .await;
     check_eq("jobs listed", jobs.as_u64(), Some(POINTS as u64));
+    every_column_has_a_heading(&b, "the list page").await;
     screenshot(&b, "list.png").await;
+    // A 1280 px laptop: the list's tables fit without scrolling sideways.
+    resize(&b, 1280, 1000).await;
+    tables_fit(&b, "the list page at 1280 px").await;
+    resize(&b, 1200, 1250).await;
     // A sweep a lab script posts while the list is open appears on it and
     // is followed to its end, without a reload.
     b.eval("window.__notReloaded = true; return null;").await;
@@ -310,6 +482,9 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
     check_eq("list page not reloaded", still, Value::Bool(true));
     goto(&b, &sweep_url).await;
     wait_text(&b, "#sweep-status", "sweep status", |t| t == "succeeded").await;
+    resize(&b, 1280, 1000).await;
+    tables_fit(&b, "the sweep page at 1280 px").await;
+    resize(&b, 1200, 1250).await;
 
     // One point's job page, reached by its link.
     click(&b, "#points tbody tr:first-child a").await;
@@ -340,22 +515,64 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         )
         .await;
     check(ok, "waveform curves on the job page", n, "at least one");
+    // Integers as integers, values with their units.
+    let numerics = wait_text(&b, "#job-numerics", "job numerics", |t| t.contains("beads")).await;
+    check(
+        numerics.contains("beads20steps_per_cycle100dt") && numerics.contains("ξ⊥L⁴/k"),
+        "job numerics",
+        &numerics,
+        "beads 20 and steps_per_cycle 100 as integers, dt with its unit",
+    );
+    check(
+        result.contains("L/cycle"),
+        "job result",
+        &result,
+        "velocity in L/cycle",
+    );
+    timestamp_has_a_zone(&b, "#job-created time").await;
 
     let console = b.console().await;
     let severe = errors(&console);
     check(severe.is_empty(), "browser console errors", &severe, "none");
 
+    // A sweep or job that is not there: a way back to the list. The API's
+    // 404 for it is the only console error.
+    for (path, what) in [
+        (
+            "/sweeps/swp-00000000000000000000000000000000",
+            "missing sweep",
+        ),
+        ("/jobs/job-00000000000000000000000000000000", "missing job"),
+    ] {
+        goto(&b, &format!("{base}{path}")).await;
+        wait_text(&b, "main .notice", what, |t| t.contains("Could not load")).await;
+        let back = b
+            .eval("const a = document.getElementById('back-link'); return a ? a.getAttribute('href') : null;")
+            .await;
+        check_eq(&format!("{what}: link back"), back.as_str(), Some("/"));
+    }
+    let console = b.console().await;
+    let severe = errors(&console);
+    check(
+        severe.len() == 2
+            && severe
+                .iter()
+                .all(|e| e["message"].as_str().is_some_and(|m| m.contains("404"))),
+        "console errors on the missing pages",
+        &severe,
+        "the two 404s",
+    );
+
     // A phone: the sweep page reflows, nothing scrolls sideways.
-    b.client
-        .set_window_size(390, 844)
-        .await
-        .unwrap_or_else(|e| panic!("resize to 390x844: {e}"));
+    resize(&b, 390, 844).await;
     goto(&b, &sweep_url).await;
     b.poll(&markers_script("velocity"), PAGE_DEADLINE, |v| {
         v.as_u64() == Some(POINTS as u64)
     })
     .await;
     no_sideways_scroll(&b, "the sweep page").await;
+    tables_stacked(&b, "the sweep page").await;
+    readable_plots(&b, "a phone").await;
     screenshot(&b, "sweep-phone.png").await;
     goto(&b, &format!("{base}/")).await;
     wait_text(&b, "#sweeps tbody", "the list on a phone", |t| {
@@ -363,11 +580,9 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
     })
     .await;
     no_sideways_scroll(&b, "the list page").await;
+    tables_stacked(&b, "the list page").await;
     screenshot(&b, "list-phone.png").await;
-    b.client
-        .set_window_size(1200, 1250)
-        .await
-        .unwrap_or_else(|e| panic!("resize back: {e}"));
+    resize(&b, 1200, 1250).await;
 
     // Delete from the sweep page: Cancel is off once the sweep ended, the
     // confirmation is accepted, the page goes back to the list and the
@@ -435,24 +650,224 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         .eval("return document.getElementById('err-sp').textContent;")
         .await;
     check_eq("error beside another field", other.as_str(), Some(""));
-    // The 422 response itself is logged as a failed load (which also shows
-    // that the console log is read); nothing else.
-    let console = b.console().await;
-    let (refused, unexpected): (Vec<&Value>, Vec<&Value>) = errors(&console)
-        .into_iter()
-        .partition(|e| e["message"].as_str().is_some_and(|m| m.contains("422")));
-    check_eq("the 422 in the console log", refused.len(), 1);
+    // The refusal came from the API's dry run, a 200: no failed request,
+    // so no console error (Chromium logs every non-2xx answer as one).
+    no_console_errors(&b, "console errors after the refused amplitude").await;
+    console_is_read(&b).await;
+
+    form_defaults_follow_the_drive(&b, &base).await;
+    refusals_go_beside_their_fields(&b, &base).await;
+    no_console_errors(&b, "console errors over the form's refusals").await;
+}
+
+/// The drive's amplitude and the varied parameter's range get their
+/// defaults when the drive or the varied parameter changes.
+async fn form_defaults_follow_the_drive(b: &Browser, base: &str) {
+    goto(b, &format!("{base}/")).await;
+    wait_text(b, "#form-title", "form", |t| !t.is_empty()).await;
+    let state =
+        "return ['amplitude', 'from', 'to'].map((id) => document.getElementById(id).value) \
+                 .concat([document.getElementById('label-amplitude').textContent]);";
+    let steps: [(&str, &str, [&str; 4]); 5] = [
+        (
+            "drive",
+            "torque_angle",
+            ["60", "2", "8", "End angle (degrees)"],
+        ),
+        (
+            "vary",
+            "amplitude",
+            ["60", "15", "90", "End angle (degrees)"],
+        ),
+        (
+            "drive",
+            "torque",
+            ["1", "0.5", "4", "Torque amplitude B L/k"],
+        ),
+        ("drive", "heave", ["0.1", "0.02", "0.2", "Amplitude h0/L"]),
+        ("vary", "sp", ["0.1", "2", "8", "Amplitude h0/L"]),
+    ];
+    for (id, value, expected) in steps {
+        select(b, id, value).await;
+        let (ok, v) = b
+            .poll(state, PAGE_DEADLINE, |v| v == &serde_json::json!(expected))
+            .await;
+        check(
+            ok,
+            &format!("amplitude, from, to and label after {id} = {value}"),
+            &v,
+            &format!("{expected:?}"),
+        );
+    }
+}
+
+/// The API's refusals, mapped onto the form: a field inside the closed
+/// "Resolution and outputs" (opened, focused), the range's point count and
+/// its value list, and a field with no input (the form's own box).
+async fn refusals_go_beside_their_fields(b: &Browser, base: &str) {
+    goto(b, &format!("{base}/")).await;
+    wait_text(b, "#form-title", "form", |t| !t.is_empty()).await;
+    // Typed in before the details were closed again.
+    b.eval("document.getElementById('beads').value = '1'; return null;")
+        .await;
+    let open = b
+        .eval("return document.querySelector('#sweep-form details').open;")
+        .await;
+    check_eq("details closed before submitting", open, Value::Bool(false));
+    click(b, "#submit-sweep").await;
+    let msg = wait_text(b, "#err-beads", "error beside beads", |t| !t.is_empty()).await;
     check(
-        unexpected.is_empty(),
-        "console errors beyond the 422",
-        &unexpected,
-        "none",
+        msg.contains("base.beads"),
+        "beads error",
+        &msg,
+        "names base.beads",
+    );
+    let v = b
+        .eval("return [document.querySelector('#sweep-form details').open, document.activeElement.id];")
+        .await;
+    check_eq(
+        "details opened, beads focused",
+        v,
+        serde_json::json!([true, "beads"]),
+    );
+    b.eval("document.getElementById('beads').value = ''; return null;")
+        .await;
+
+    // No points: the API names vary.sp.steps, the "Points" input.
+    fill(b, "steps", "0").await;
+    refused_beside(b, "steps", "vary.sp.steps", "steps").await;
+    // A log range through 0: the API names vary.sp, the values the range
+    // generates, not From.
+    fill(b, "steps", "4").await;
+    fill(b, "from", "-1").await;
+    select(b, "scale", "log").await;
+    refused_beside(b, "values", "vary.sp", "values").await;
+
+    // A refused field the form has no input for: the form's own box.
+    b.eval(
+        "showRefusal(document.getElementById('sweep-form'), \
+           {code: 'invalid_field', field: 'base.physical.length_um', message: 'must be > 0'}); return null;",
+    )
+    .await;
+    let v = b
+        .eval(
+            "const e = document.getElementById('err-form'); \
+             return [e.textContent, e.getBoundingClientRect().height > 0, document.activeElement.id];",
+        )
+        .await;
+    check_eq(
+        "a field without an input",
+        v,
+        serde_json::json!(["must be > 0 (base.physical.length_um)", true, "err-form"]),
+    );
+}
+
+/// Submits the form: the API's refusal of `field` is beside `#id` (and
+/// not beside From), which has the focus.
+async fn refused_beside(b: &Browser, id: &str, field: &str, focused: &str) {
+    click(b, "#submit-sweep").await;
+    let css = format!("#err-{id}");
+    let msg = wait_text(b, &css, &format!("the error beside #{id}"), |t| {
+        !t.is_empty()
+    })
+    .await;
+    check(
+        msg.ends_with(&format!("({field})")),
+        &format!("the error beside #{id}"),
+        &msg,
+        &format!("names {field}"),
+    );
+    let v = b
+        .eval(
+            "return [document.activeElement.id, document.getElementById('err-from').textContent];",
+        )
+        .await;
+    check_eq(
+        &format!("focus and From after the refusal of {field}"),
+        v,
+        serde_json::json!([focused, ""]),
+    );
+}
+
+/// The points whose reported value is raw are marked in the table, named
+/// in its legend, and hollow in both plots.
+async fn raw_points_marked(b: &Browser, server: &helpers::Server, id: &str) {
+    let view = server.get(&format!("/v1/sweeps/{id}")).json();
+    let raw: Vec<Value> = view["rows"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|r| r["reported"] == "raw")
+        .map(|r| r["job_id"].clone())
+        .collect();
+    let marked = b
+        .eval(
+            "return [...document.querySelectorAll('#points tbody tr')] \
+               .filter((r) => r.querySelector('.raw-mark')).map((r) => r.dataset.job);",
+        )
+        .await;
+    check_eq("points marked raw", marked, Value::Array(raw.clone()));
+    let legend = b
+        .eval("return document.getElementById('points-legend').textContent;")
+        .await;
+    check(
+        legend
+            .as_str()
+            .is_some_and(|t| t.contains("raw") != raw.is_empty()),
+        "the points' legend",
+        &legend,
+        "explains raw when a point is",
+    );
+    let hollow = b
+        .eval(
+            r#"return ['velocity', 'efficiency'].map((y) => document.querySelectorAll(
+                 `#plot-${y} svg g.series[data-name="simulation"] circle.raw`).length);"#,
+        )
+        .await;
+    check_eq(
+        "hollow markers in the plots",
+        hollow,
+        serde_json::json!([raw.len(), raw.len()]),
+    );
+}
+
+/// A shown time says its zone: "2026-12-17 09:11:05 UTC" (local time and
+/// zone name) or "...Z".
+async fn timestamp_has_a_zone(b: &Browser, css: &str) {
+    let v = b
+        .eval(&format!(
+            "const t = document.querySelector({css:?}); return t ? [t.textContent, t.getAttribute('datetime')] : null;"
+        ))
+        .await;
+    let text = v[0].as_str().unwrap_or_default();
+    let zone = text.split_whitespace().nth(2).unwrap_or_default();
+    check(
+        (text.ends_with('Z') || zone.chars().any(|c| c.is_ascii_alphabetic()))
+            && v[1].as_str().is_some_and(|d| d.ends_with('Z')),
+        &format!("the time {css}"),
+        &v,
+        "a time with its zone",
     );
 }
 
 /// Clicks "Download CSV" on the sweep page and reads the file the browser
 /// saved: the header and one line per point.
 async fn csv_download(b: &Browser, sweep_url: &str) {
+    // A link (focusable, Enter follows it), not a button.
+    let link = b
+        .eval(
+            "const a = document.getElementById('download-csv'); \
+             return [a.tagName, a.hasAttribute('download'), a.getAttribute('href')];",
+        )
+        .await;
+    check(
+        link[0] == "A"
+            && link[1] == Value::Bool(true)
+            && link[2].as_str().is_some_and(|h| h.ends_with("?format=csv")),
+        "the CSV download",
+        &link,
+        "a link with download and the CSV's href",
+    );
     click(b, "#download-csv").await;
     let id = sweep_url.rsplit('/').next().unwrap_or_default();
     let path = b.downloads().join(format!("{id}.csv"));
@@ -533,4 +948,234 @@ async fn a_server_with_a_token_gets_it_from_the_prompt() {
         .eval("return document.getElementById('token-prompt').hidden;")
         .await;
     check_eq("token prompt after a reload", hidden, Value::Bool(true));
+
+    // The CSV link with the token (fetched with the bearer header).
+    let auth = [("Authorization", "Bearer s3cret-token")];
+    let r = server.request("POST", "/v1/sweeps", &auth, Some(TINY_SWEEP.as_bytes()));
+    let id = helpers::created_id(&r, "sweeps");
+    let sweep_url = format!("{}/sweeps/{id}", server.url());
+    goto(&b, &sweep_url).await;
+    wait_text(&b, "#sweep-status", "the sweep with the token", |t| {
+        !t.is_empty()
+    })
+    .await;
+    let path = b.downloads().join(format!("{id}.csv"));
+    click(&b, "#download-csv").await;
+    let start = std::time::Instant::now();
+    while !path.exists() && start.elapsed() < PAGE_DEADLINE {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let csv = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("the CSV downloaded with the token {}: {e}", path.display()));
+    check(
+        csv.starts_with("index,job_id,status,sp,") && csv.lines().count() == 2,
+        "the CSV downloaded with the token",
+        &csv,
+        "the header and one point",
+    );
+
+    // The prompt came before any request: no refused one in the console.
+    no_console_errors(&b, "console errors over the token session").await;
+    console_is_read(&b).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_cancelled_sweep_shows_what_it_finished() {
+    if !browser_available("browser cancel") {
+        return;
+    }
+    let dir = TempDir::new("browser-cancel");
+    let server = spawn_server(dir.path(), &[]);
+    let b = Browser::start(1200, 1000).await;
+    let id = helpers::submit_sweep(&server, SLOW_SWEEP);
+    goto(&b, &format!("{}/sweeps/{id}", server.url())).await;
+    wait_text(&b, "#sweep-status", "the slow sweep running", |t| {
+        t == "running"
+    })
+    .await;
+    // Cancel asks first; the test accepts.
+    click(&b, "#cancel-sweep").await;
+    b.client
+        .accept_alert()
+        .await
+        .unwrap_or_else(|e| panic!("accept the cancel confirmation: {e}"));
+    wait_text(&b, "#sweep-status", "the sweep cancelled", |t| {
+        t == "cancelled"
+    })
+    .await;
+    let view = server.get(&format!("/v1/sweeps/{id}")).json();
+    let count = |k: &str| view["counts"][k].as_u64().unwrap_or(u64::MAX);
+    let ran = count("succeeded") + count("failed");
+    let cancelled = count("cancelled");
+    check(
+        cancelled > 0
+            && ran + cancelled == 6
+            && view["progress"] == serde_json::json!({"done": 6, "total": 6}),
+        "the API's progress and counts",
+        &view,
+        "some points cancelled, every point ended",
+    );
+    let script = "const p = document.getElementById('sweep-progress'); \
+                  return [p.querySelector('.progress-text').textContent, \
+                    p.querySelector('progress').value, p.querySelector('.progress-note').textContent];";
+    let expected = serde_json::json!([format!("{ran} / 6"), ran, format!("{cancelled} cancelled")]);
+    let (ok, shown) = b.poll(script, PAGE_DEADLINE, |v| v == &expected).await;
+    check(
+        ok,
+        "the cancelled sweep's progress",
+        &shown,
+        &expected.to_string(),
+    );
+    // The list says the same.
+    goto(&b, &format!("{}/", server.url())).await;
+    let row = format!("#sweeps tr[data-id=\"{id}\"]");
+    let listed = wait_text(&b, &row, "the cancelled sweep listed", |t| {
+        t.contains("cancelled")
+    })
+    .await;
+    check(
+        listed.contains(&format!("{ran} / 6"))
+            && listed.contains(&format!("{cancelled} cancelled")),
+        "the cancelled sweep listed",
+        &listed,
+        &format!("{ran} / 6 and {cancelled} cancelled"),
+    );
+    no_console_errors(&b, "console errors over the cancel").await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_lists_are_newest_first_and_offer_more() {
+    if !browser_available("browser lists") {
+        return;
+    }
+    let dir = TempDir::new("browser-lists");
+    let server = spawn_server(dir.path(), &[]);
+    let first_sweep = helpers::submit_sweep(&server, TINY_SWEEP);
+    let jobs: Vec<String> = (0..53)
+        .map(|_| helpers::submit_job(&server, TINY_JOB))
+        .collect();
+    let last_sweep = helpers::submit_sweep(&server, TINY_SWEEP);
+    // 53 jobs and the two sweeps' points.
+    let total = 55;
+
+    // The API: newest first, paged towards the older ones.
+    let page = server.get("/v1/jobs?order=newest&page_size=2").json();
+    let ids = |p: &Value| -> Vec<String> {
+        p["jobs"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|j| j["id"].as_str().map(String::from))
+            .collect()
+    };
+    let next = page["next_page_token"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    let page2 = server
+        .get(&format!(
+            "/v1/jobs?order=newest&page_size=2&page_token={next}"
+        ))
+        .json();
+    let oldest = server.get("/v1/jobs?page_size=1000").json();
+    let mut newest: Vec<String> = ids(&oldest);
+    newest.reverse();
+    check_eq(
+        "GET /v1/jobs?order=newest, two pages",
+        [ids(&page), ids(&page2)].concat(),
+        newest[..4].to_vec(),
+    );
+    check(
+        newest[1] == jobs[52],
+        "the newest job but the last sweep's point",
+        &newest,
+        &jobs[52],
+    );
+
+    let b = Browser::start(1200, 1000).await;
+    goto(&b, &format!("{}/", server.url())).await;
+    let (ok, n) = b
+        .poll(
+            "return document.querySelectorAll('#jobs tbody tr').length;",
+            PAGE_DEADLINE,
+            |v| v.as_u64() == Some(50),
+        )
+        .await;
+    check(ok, "jobs shown at first", n, "50");
+    let v = b
+        .eval(
+            "return [document.querySelector('#jobs tbody tr').dataset.id, \
+               document.querySelector('#sweeps tbody tr').dataset.id, \
+               document.getElementById('jobs-count').textContent, !!document.getElementById('more-jobs')];",
+        )
+        .await;
+    check_eq(
+        "the newest job first",
+        v[0].as_str(),
+        Some(newest[0].as_str()),
+    );
+    check_eq(
+        "the newest sweep first",
+        v[1].as_str(),
+        Some(last_sweep.as_str()),
+    );
+    check(
+        v[2].as_str()
+            .is_some_and(|t| t.contains("older ones remain"))
+            && v[3] == Value::Bool(true),
+        "the cut jobs list",
+        &v,
+        "says older ones remain and offers more",
+    );
+    // "Show more" from the keyboard: all of them, the focus on the first
+    // one it brought.
+    b.client
+        .find(Locator::Css("#more-jobs"))
+        .await
+        .unwrap_or_else(|e| panic!("find #more-jobs: {e}"))
+        .send_keys(&Key::Enter)
+        .await
+        .unwrap_or_else(|e| panic!("press Enter on #more-jobs: {e}"));
+    let (ok, n) = b
+        .poll(
+            "return document.querySelectorAll('#jobs tbody tr').length;",
+            PAGE_DEADLINE,
+            |v| v.as_u64() == Some(total),
+        )
+        .await;
+    check(ok, "jobs shown after Show more", n, &total.to_string());
+    let v = b
+        .eval(
+            "return [document.getElementById('jobs-count').textContent, !!document.getElementById('more-jobs'), \
+               document.activeElement.getAttribute('href'), \
+               [...document.querySelectorAll('#jobs tbody tr')].map((r) => r.dataset.id)];",
+        )
+        .await;
+    check_eq("the jobs' count", v[0].as_str(), Some("55 jobs."));
+    check_eq("no more to show", v[1].clone(), Value::Bool(false));
+    check_eq(
+        "focus after Show more",
+        v[2].as_str(),
+        Some(format!("/jobs/{}", newest[50]).as_str()),
+    );
+    check_eq(
+        "every job, newest first",
+        v[3].clone(),
+        serde_json::json!(newest),
+    );
+    // The next poll of the list keeps them all.
+    tokio::time::sleep(Duration::from_millis(3500)).await;
+    let n = b
+        .eval("return document.querySelectorAll('#jobs tbody tr').length;")
+        .await;
+    check_eq("jobs shown after a poll", n.as_u64(), Some(total));
+    let sweeps = b
+        .eval("return [...document.querySelectorAll('#sweeps tbody tr')].map((r) => r.dataset.id);")
+        .await;
+    check_eq(
+        "sweeps, newest first",
+        sweeps,
+        serde_json::json!([last_sweep, first_sweep]),
+    );
+    no_console_errors(&b, "console errors over the lists").await;
 }

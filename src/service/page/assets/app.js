@@ -2,8 +2,13 @@
 // more. The server sends the same HTML for /, /sweeps/{id} and /jobs/{id};
 // this script reads the path and draws that page. Live progress comes from
 // the server-sent event streams, read with fetch (EventSource cannot send
-// the bearer header). The token, when the server asks for one, is kept in
-// sessionStorage: for this tab, gone when it closes.
+// the bearer header). The token, when the server asks for one (the shell's
+// <meta name="filament-token">), is asked for before the first request and
+// kept in sessionStorage: for this tab, gone when it closes.
+//
+// A normal session makes no request that fails (Chromium logs every non-2xx
+// answer as a console error): the token is asked for up front, and the form
+// is checked with the API's dry run (200 with the refusal) before it posts.
 "use strict";
 
 const TOKEN_KEY = "filament-token";
@@ -11,6 +16,11 @@ const TOKEN_KEY = "filament-token";
 // HTTP/1.1 connections per host, and the page still needs some for fetches.
 const MAX_STREAMS = 4;
 const TERMINAL = ["succeeded", "failed", "cancelled"];
+// Rows a list shows at first, and how many more "Show more" adds.
+const LIST_PAGE = 50;
+// The API's largest page.
+const MAX_PAGE = 1000;
+const SVG_NS = "http://www.w3.org/2000/svg";
 
 // ---------------------------------------------------------------------------
 // The API.
@@ -25,10 +35,19 @@ class ApiError extends Error {
   }
 }
 
+function token() {
+  return sessionStorage.getItem(TOKEN_KEY);
+}
+
+// Whether the server wants a bearer token (the shell says).
+function tokenRequired() {
+  const m = document.querySelector('meta[name="filament-token"]');
+  return !!m && m.content === "required";
+}
+
 function authHeaders(extra) {
   const h = Object.assign({}, extra || {});
-  const token = sessionStorage.getItem(TOKEN_KEY);
-  if (token) h.Authorization = `Bearer ${token}`;
+  if (token()) h.Authorization = `Bearer ${token()}`;
   return h;
 }
 
@@ -42,7 +61,7 @@ async function request(path, options) {
   let body = null;
   try { body = await r.json(); } catch (_) { body = null; }
   const err = new ApiError(r.status, body);
-  if (r.status === 401) showTokenPrompt(sessionStorage.getItem(TOKEN_KEY) ? "That token was refused." : "");
+  if (r.status === 401) showTokenPrompt(token() ? "That token was refused." : "");
   throw err;
 }
 
@@ -111,38 +130,87 @@ function setPage(title, ...children) {
   m.replaceChildren(...children);
 }
 
+// A number for people: integers as integers (beads, steps, points, Sp 2),
+// others to `digits` significant digits without trailing zeros, in
+// exponent form when very large or small.
 function fmt(x, digits) {
   if (x === null || x === undefined || x === "") return "";
   if (typeof x !== "number") return String(x);
-  if (x === 0) return "0";
+  if (!Number.isFinite(x)) return String(x);
+  if (Number.isInteger(x) && Math.abs(x) < 1e15) return String(x);
+  const d = digits || 4;
   const a = Math.abs(x);
-  return a >= 1e4 || a < 1e-3 ? x.toExponential((digits || 4) - 1) : x.toPrecision(digits || 4);
+  if (a >= 1e4 || a < 1e-3) {
+    const [m, e] = x.toExponential(d - 1).split("e");
+    return `${m.includes(".") ? m.replace(/\.?0+$/, "") : m}e${e.replace("+", "")}`;
+  }
+  return String(Number(x.toPrecision(d)));
 }
 
-// "2026-12-17T08:11:05.123Z" as "2026-12-17 08:11:05" (UTC, as the API).
+// A value and its unit ("-0.0038 L/cycle"); the unit left out when empty.
+function withUnit(x, unit, digits) {
+  const t = fmt(x, digits);
+  return t && unit ? `${t} ${unit}` : t;
+}
+
+// The units of the API's fields (README "Units in one paragraph",
+// docs/model.md): lengths in L, time in xi_perp L^4 / k, power in
+// k^2 / (xi_perp L^5), velocities per drive cycle.
+const UNITS = {
+  velocity: "L/cycle", velocity_x: "L/cycle", velocity_y: "L/cycle", axis_angle: "rad",
+  power: "k²/(ξ⊥L⁵)", efficiency: "", dt: "ξ⊥L⁴/k", run_time_s: "s", max_link_error: "L",
+};
+
+// An RFC 3339 UTC time as the local time with its zone
+// ("2026-12-17 09:11:05 CET"), or in UTC with "Z" where the zone has no name.
 function when(t) {
-  return t ? el("time", { datetime: t, title: `${t} (UTC)` }, t.slice(0, 19).replace("T", " ")) : "";
+  if (!t) return "";
+  const d = new Date(t);
+  if (Number.isNaN(d.getTime())) return t;
+  const p = (n) => String(n).padStart(2, "0");
+  let zone = "";
+  try {
+    const part = new Intl.DateTimeFormat(undefined, { timeZoneName: "short" })
+      .formatToParts(d).find((x) => x.type === "timeZoneName");
+    zone = part ? part.value : "";
+  } catch (_) { zone = ""; }
+  const text = zone
+    ? `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())} ${p(d.getHours())}:${p(d.getMinutes())}:${p(d.getSeconds())} ${zone}`
+    : `${t.slice(0, 19).replace("T", " ")}Z`;
+  return el("time", { datetime: t, title: `${t} (UTC)` }, text);
 }
 
 function statusBadge(status, id) {
   return el("span", { class: `status status-${status}`, id }, status);
 }
 
-function progressCell(done, total, id) {
-  const wrap = el("span", { class: "progress", id });
-  wrap.append(
-    el("progress", { max: total || 1, value: done, "aria-label": "progress" }),
-    el("span", { class: "progress-text" }, `${done} / ${total}`)
-  );
+// A sweep's points that ran to an end (succeeded or failed) of its total,
+// and how many were cancelled (`counts`, its points by status): a
+// cancelled sweep's bar is not full.
+function sweepCounts(progress, counts) {
+  const done = progress.done || 0;
+  const ran = counts ? counts.succeeded + counts.failed : done;
+  return { ran, cancelled: counts ? counts.cancelled : 0, total: progress.total || 0 };
+}
+
+// The progress of a sweep (anything with `progress` and `counts`).
+function progressCell(sweep, id) {
+  const wrap = el("span", { class: "progress", id },
+    el("progress", { max: 1, value: 0, "aria-label": "points finished" }),
+    el("span", { class: "progress-text" }),
+    el("span", { class: "progress-note" }));
+  setProgress(wrap, sweep);
   return wrap;
 }
 
-function setProgress(wrap, done, total) {
+function setProgress(wrap, sweep) {
   if (!wrap) return;
+  const c = sweepCounts(sweep.progress, sweep.counts);
   const bar = wrap.querySelector("progress");
-  bar.max = total || 1;
-  bar.value = done;
-  wrap.querySelector(".progress-text").textContent = `${done} / ${total}`;
+  bar.max = c.total || 1;
+  bar.value = c.ran;
+  wrap.querySelector(".progress-text").textContent = `${c.ran} / ${c.total}`;
+  wrap.querySelector(".progress-note").textContent = c.cancelled ? `${c.cancelled} cancelled` : "";
 }
 
 function setStatus(span, status) {
@@ -169,11 +237,23 @@ function notice(text, bad) {
   return el("p", { class: bad ? "notice bad" : "notice", role: bad ? "alert" : "status" }, text);
 }
 
+function backLink(href, text) {
+  return el("p", { class: "back" }, el("a", { href: href || "/", id: "back-link" }, text || "← All sweeps and jobs"));
+}
+
 // The error text for a failed load: a 401 is handled by the prompt.
 function failure(err) {
   if (err instanceof ApiError && err.status === 401) return notice("Waiting for a token.", false);
   return notice(`Could not load: ${err.message}`, true);
 }
+
+// The varied parameters' names, with their units.
+const VARIED = {
+  sp: ["Sp", ""],
+  amplitude: ["amplitude", ""],
+  max_angle_deg: ["end angle", "°"],
+  drag_ratio: ["drag ratio", ""],
+};
 
 function varied(vary) {
   return Object.keys(vary || {})[0] || "";
@@ -183,14 +263,36 @@ function describeVary(vary) {
   const k = varied(vary);
   const r = (vary || {})[k];
   if (!k) return "";
-  if (Array.isArray(r)) return `${k}: ${r.length} values`;
-  return `${k} ${fmt(r.from)} to ${fmt(r.to)}, ${r.steps} ${r.scale === "log" ? "log" : "linear"}`;
+  const [name, unit] = VARIED[k] || [k, ""];
+  if (Array.isArray(r)) {
+    const shown = r.length <= 6 ? r.map((v) => fmt(v)).join(", ") : `${r.length} values`;
+    return `${name}: ${shown}${unit}`;
+  }
+  return `${name} ${fmt(r.from)} to ${fmt(r.to)}${unit}, ${r.steps} points, ${r.scale === "log" ? "log" : "linear"}`;
 }
 
 function describeDrive(d) {
   if (!d) return "";
-  if (d.max_angle_deg !== undefined) return `${d.kind}, ${fmt(d.max_angle_deg)}°`;
-  return `${d.kind} ${fmt(d.amplitude)}`;
+  if (d.max_angle_deg !== undefined && d.max_angle_deg !== null) return `${d.kind}, end angle ${fmt(d.max_angle_deg)}°`;
+  if (d.kind === "torque") return `torque, B ${fmt(d.amplitude)} k/L`;
+  return `${d.kind}, h0 ${fmt(d.amplitude)} L`;
+}
+
+// A table whose cells carry their column's heading (data-label), so that a
+// narrow screen shows each row as a stack of "heading: value" lines.
+function table(id, heads, rows, empty) {
+  if (!rows.length) return el("p", { class: "muted", id }, empty);
+  return el("div", { class: "table-wrap" }, el("table", { id, class: "stack" },
+    el("thead", {}, el("tr", {}, heads.map((h) => el("th", { scope: "col" }, h)))),
+    el("tbody", {}, rows)));
+}
+
+// A row of `cells` ([content, class] or content) under `heads`.
+function row(attrs, heads, cells) {
+  return el("tr", attrs, cells.map((c, i) => {
+    const [content, cls] = Array.isArray(c) ? c : [c, null];
+    return el("td", { class: cls, "data-label": heads[i] }, content);
+  }));
 }
 
 // ---------------------------------------------------------------------------
@@ -212,7 +314,7 @@ function setUpTokenPrompt() {
     if (!value) return;
     sessionStorage.setItem(TOKEN_KEY, value);
     document.getElementById("token-prompt").hidden = true;
-    route();
+    start();
   });
 }
 
@@ -228,16 +330,16 @@ const FIELDS = [
   ["vary", "Vary", "select", "sp", ""],
   ["from", "From", "number", "2", ""],
   ["to", "To", "number", "8", ""],
-  ["steps", "Points", "number", "6", ""],
+  ["steps", "Points", "integer", "6", ""],
   ["scale", "Scale", "select", "linear", ""],
   ["tolerance", "Tolerance (relative)", "number", "", "default 1e-4"],
 ];
 const ADVANCED = [
-  ["beads", "Beads", "number", "", "default from Sp"],
-  ["steps_per_cycle", "Steps per cycle", "number", "", "default 200"],
-  ["cycles", "Most cycles", "number", "", "default 400"],
+  ["beads", "Beads", "integer", "", "default from Sp"],
+  ["steps_per_cycle", "Steps per cycle", "integer", "", "default 200"],
+  ["cycles", "Most cycles", "integer", "", "default 400"],
   ["start", "Start", "select", "straight", ""],
-  ["snapshots", "Waveform snapshots", "number", "", "none"],
+  ["snapshots", "Waveform snapshots", "integer", "", "none"],
   ["error_estimate", "Error estimate", "checkbox", true, ""],
 ];
 const OPTIONS = {
@@ -246,6 +348,19 @@ const OPTIONS = {
   scale: [["linear", "linear"], ["log", "log"]],
   start: [["straight", "straight"], ["linear", "linear theory shape"]],
 };
+// Spec fields with an input of the same id.
+const SPEC_INPUTS = ["sp", "drag_ratio", "tolerance", "beads", "steps_per_cycle", "cycles", "start", "error_estimate"];
+
+// Each drive's amplitude: its label, and a sane default and range (the
+// README's spec table: heave h0/L in (0, 1]; torque B L/k in (0, 1e4];
+// the end angle in degrees, (0, 120], api/'s examples at 60).
+const DRIVES = {
+  heave: { label: "Amplitude h0/L", vary: "amplitude h0/L", value: "0.1", range: ["0.02", "0.2"] },
+  torque: { label: "Torque amplitude B L/k", vary: "torque amplitude B", value: "1", range: ["0.5", "4"] },
+  torque_angle: { label: "End angle (degrees)", vary: "end angle (degrees)", value: "60", range: ["15", "90"] },
+};
+// The default ranges of the parameters that do not depend on the drive.
+const RANGES = { sp: ["2", "8"], drag_ratio: ["1", "3"] };
 
 function field([id, label, type, value, hint]) {
   const input = type === "select"
@@ -253,7 +368,8 @@ function field([id, label, type, value, hint]) {
         OPTIONS[id].map(([v, t]) => el("option", { value: v, selected: v === value }, t)))
     : el("input", {
         id, name: id, type: type === "checkbox" ? "checkbox" : "text",
-        inputmode: type === "number" ? "decimal" : null, value: type === "checkbox" ? null : value,
+        inputmode: type === "number" ? "decimal" : type === "integer" ? "numeric" : null,
+        value: type === "checkbox" ? null : value,
         checked: type === "checkbox" && value, placeholder: hint || null, autocomplete: "off",
         "aria-describedby": `err-${id}`,
       });
@@ -264,41 +380,102 @@ function field([id, label, type, value, hint]) {
   return el("div", { class: "field" }, el("label", { for: id, id: `label-${id}` }, label), input, err);
 }
 
+// The values the range will take, as the API computes them (shown, and
+// where an error about the whole list goes).
+function valuesField() {
+  return el("div", { class: "field wide" },
+    el("span", { class: "label", id: "label-values" }, "Values"),
+    el("output", { id: "values", for: "from to steps scale", tabindex: "-1", "aria-labelledby": "label-values", "aria-describedby": "err-values" }),
+    el("p", { class: "error", id: "err-values", "aria-live": "polite" }));
+}
+
 function sweepForm() {
   const form = el("form", { id: "sweep-form", novalidate: true },
-    el("div", { class: "fields" }, FIELDS.map(field)),
-    el("details", {}, el("summary", {}, "Resolution and outputs"),
+    el("div", { class: "fields" }, FIELDS.map(field), valuesField()),
+    el("details", { id: "advanced" }, el("summary", {}, "Resolution and outputs"),
       el("div", { class: "fields" }, ADVANCED.map(field))),
-    el("p", { class: "error", id: "err-form", role: "alert" }),
+    el("p", { class: "error form-error", id: "err-form", role: "alert", tabindex: "-1" }),
     el("div", { class: "actions" }, el("button", { type: "submit", id: "submit-sweep" }, "Submit sweep")));
   form.addEventListener("submit", (ev) => { ev.preventDefault(); submitSweep(form); });
-  form.addEventListener("change", (ev) => { if (ev.target.id === "drive" || ev.target.id === "vary") syncForm(form); });
-  setTimeout(() => syncForm(form), 0);
+  form.addEventListener("change", (ev) => {
+    if (ev.target.id === "drive" || ev.target.id === "vary") syncForm(form, ev.target.id);
+  });
+  form.addEventListener("input", (ev) => {
+    if (["from", "to", "steps", "scale"].includes(ev.target.id)) showValues(form);
+  });
+  form.addEventListener("change", (ev) => { if (ev.target.id === "scale") showValues(form); });
+  setTimeout(() => syncForm(form, null), 0);
   return el("section", { class: "card", "aria-labelledby": "form-title" },
     el("h2", { id: "form-title" }, "New sweep"), form);
 }
 
-// Labels that follow the drive, and the base field the range replaces.
-function syncForm(form) {
+// Labels that follow the drive, the base field the range replaces, and,
+// when the drive or the varied parameter changed (`changed`), that one's
+// defaults: the drive's amplitude, the varied parameter's range.
+function syncForm(form, changed) {
   const drive = form.querySelector("#drive").value;
-  const label = { heave: "Amplitude h0/L", torque: "Amplitude B L/k", torque_angle: "End angle (degrees)" }[drive];
-  form.querySelector("#label-amplitude").textContent = label;
   const vary = form.querySelector("#vary").value;
+  const d = DRIVES[drive];
+  form.querySelector("#label-amplitude").textContent = d.label;
+  form.querySelector('#vary option[value="amplitude"]').textContent = d.vary;
+  if (changed === "drive") form.querySelector("#amplitude").value = d.value;
+  if (changed === "vary" || (changed === "drive" && vary === "amplitude")) {
+    const [from, to] = vary === "amplitude" ? d.range : RANGES[vary];
+    form.querySelector("#from").value = from;
+    form.querySelector("#to").value = to;
+  }
   for (const id of ["amplitude", "sp", "drag_ratio"]) {
     form.querySelector(`#${id}`).disabled = id === vary;
   }
+  showValues(form);
 }
 
-// The dotted field of an API error, as the id of the input it is about.
-function inputFor(path) {
-  const p = path.replace(/^base\./, "").split(".");
+// Rounds to 12 significant digits, as the API does (src/service/sweep.rs).
+function roundSignificant(v) {
+  return Number(v.toExponential(11));
+}
+
+// The values of the range `from`, `to`, `steps`, `scale`, or null.
+function rangeValues(from, to, steps, scale) {
+  if (![from, to].every(Number.isFinite) || !Number.isInteger(steps) || steps < 1) return null;
+  if (scale === "log" && (from <= 0 || to <= 0)) return null;
+  return Array.from({ length: steps }, (_, k) => {
+    const f = steps === 1 ? 0 : k / (steps - 1);
+    const v = scale === "log" ? Math.exp(Math.log(from) + f * (Math.log(to) - Math.log(from))) : from + f * (to - from);
+    return roundSignificant(v);
+  });
+}
+
+function showValues(form) {
+  const num = (id) => {
+    const t = form.querySelector(`#${id}`).value.trim();
+    return t === "" ? NaN : Number(t);
+  };
+  const values = rangeValues(num("from"), num("to"), num("steps"), form.querySelector("#scale").value);
+  const out = form.querySelector("#values");
+  if (!values) out.textContent = "—";
+  else if (values.length <= 12) out.textContent = values.map((v) => fmt(v)).join(", ");
+  else out.textContent = `${values.slice(0, 5).map((v) => fmt(v)).join(", ")}, … , ${fmt(values[values.length - 1])} (${values.length} values)`;
+}
+
+// The input of the form that an API error's dotted field is about, or
+// "form" for a field the form has no input for. The sweep's fields:
+// `vary` (the varied parameter, or with too_many_points their number),
+// `vary.X.from`, `.to`, `.scale`, `.steps` or `.points` (the "Points"
+// input), and `vary.X` (or `vary.X.values`, `vary.X[i]`) for the values
+// the range generates; `base.X` are the spec's.
+function inputFor(path, code) {
+  const p = path.replace(/\[\d+\]/g, "").replace(/^base\./, "").split(".");
   if (p[0] === "vary") {
-    if (p.length >= 3 && ["from", "to", "steps", "scale"].includes(p[2])) return p[2];
-    return p.length === 1 ? "vary" : "from";
+    if (p.length === 1) return code === "too_many_points" ? "steps" : "vary";
+    const sub = p[2];
+    if (sub === "from" || sub === "to" || sub === "scale") return sub;
+    if (sub === "steps" || sub === "points") return "steps";
+    return "values";
   }
   if (p[0] === "drive") return p[1] === "amplitude" || p[1] === "max_angle_deg" ? "amplitude" : "drive";
-  if (p[0] === "outputs") return "snapshots";
-  return document.getElementById(p[0]) ? p[0] : "form";
+  if (p[0] === "outputs") return p[1] === "waveform" ? "snapshots" : "form";
+  return SPEC_INPUTS.includes(p[0]) ? p[0] : "form";
 }
 
 function clearErrors(form) {
@@ -306,21 +483,33 @@ function clearErrors(form) {
   for (const e of form.querySelectorAll("[aria-invalid]")) e.removeAttribute("aria-invalid");
 }
 
+// Shows `message` beside the input `id` (opening the details it is in,
+// focused and scrolled to), or in the form's own error box when the form
+// has no such input or it is off (a base field the range replaces).
 function showError(form, id, message) {
-  const target = form.querySelector(`#err-${id}`) ? id : "form";
+  const input = form.querySelector(`#${id}`);
+  const usable = input && form.querySelector(`#err-${id}`) && !input.disabled;
+  const target = usable ? id : "form";
   form.querySelector(`#err-${target}`).textContent = message;
-  const input = form.querySelector(`#${target}`);
-  if (input) {
-    input.setAttribute("aria-invalid", "true");
-    input.focus();
-  }
+  const focus = usable ? input : form.querySelector("#err-form");
+  const details = focus.closest("details");
+  if (details && !details.open) details.open = true;
+  if (usable && input.tagName !== "OUTPUT") input.setAttribute("aria-invalid", "true");
+  focus.focus({ preventScroll: true });
+  focus.scrollIntoView({ block: "center" });
+}
+
+// Shows an API refusal ({code, message, field}) where it belongs.
+function showRefusal(form, error) {
+  const id = error.field ? inputFor(error.field, error.code) : "form";
+  showError(form, id, error.field ? `${error.message} (${error.field})` : error.message);
 }
 
 class FormError extends Error {
   constructor(id, message) { super(message); this.id = id; }
 }
 
-function number(form, id, required) {
+function number(form, id, required, integer) {
   const text = form.querySelector(`#${id}`).value.trim();
   if (text === "") {
     if (required) throw new FormError(id, "is required");
@@ -328,6 +517,7 @@ function number(form, id, required) {
   }
   const x = Number(text);
   if (!Number.isFinite(x)) throw new FormError(id, `not a number: ${text}`);
+  if (integer && !Number.isInteger(x)) throw new FormError(id, `must be a whole number; got ${text}`);
   return x;
 }
 
@@ -339,25 +529,29 @@ function sweepBody(form) {
   const ampKey = angle ? "max_angle_deg" : "amplitude";
   const range = {
     from: number(form, "from", true), to: number(form, "to", true),
-    steps: number(form, "steps", true), scale: form.querySelector("#scale").value,
+    steps: number(form, "steps", true, true), scale: form.querySelector("#scale").value,
   };
   const base = { drive: { kind: angle ? "torque" : drive } };
   base.drive[ampKey] = vary === "amplitude" ? range.from : number(form, "amplitude", true);
   base.sp = vary === "sp" ? range.from : number(form, "sp", true);
   const gamma = vary === "drag_ratio" ? undefined : number(form, "drag_ratio", false);
   if (gamma !== undefined) base.drag_ratio = gamma;
-  for (const id of ["tolerance", "beads", "steps_per_cycle", "cycles"]) {
-    const v = number(form, id, false);
+  const tolerance = number(form, "tolerance", false);
+  if (tolerance !== undefined) base.tolerance = tolerance;
+  for (const id of ["beads", "steps_per_cycle", "cycles"]) {
+    const v = number(form, id, false, true);
     if (v !== undefined) base[id] = v;
   }
   base.start = form.querySelector("#start").value;
-  const snapshots = number(form, "snapshots", false);
+  const snapshots = number(form, "snapshots", false, true);
   if (snapshots !== undefined) base.outputs = { waveform: { snapshots } };
   if (!form.querySelector("#error_estimate").checked) base.error_estimate = false;
   const key = vary === "amplitude" ? ampKey : vary;
   return { base, vary: { [key]: range } };
 }
 
+// Checks the sweep with the API's dry run (a 200 either way), then posts
+// it: a refused field never costs a failed request.
 async function submitSweep(form) {
   clearErrors(form);
   let body;
@@ -370,57 +564,62 @@ async function submitSweep(form) {
   const button = form.querySelector("#submit-sweep");
   button.disabled = true;
   try {
+    const check = await postJson("/v1/sweeps?dry_run=true", body);
+    if (!check.valid) return showRefusal(form, check.error || { message: "refused" });
     const sweep = await postJson("/v1/sweeps", body);
     location.assign(`/sweeps/${encodeURIComponent(sweep.id)}`);
   } catch (e) {
-    if (!(e instanceof ApiError)) throw e;
-    if (e.status !== 401) showError(form, e.field ? inputFor(e.field) : "form", e.field ? `${e.message} (${e.field})` : e.message);
+    if (!(e instanceof ApiError)) return showError(form, "form", `Could not submit: ${e.message}`);
+    if (e.status !== 401) showRefusal(form, e);
   } finally {
     button.disabled = false;
   }
 }
 
+const SWEEP_HEADS = ["sweep", "status", "progress", "varied", "drive", "created"];
+const JOB_HEADS = ["job", "status", "progress", "drive", "Sp", "sweep", "created"];
+
 function sweepRow(s) {
-  return el("tr", { "data-id": s.id },
-    el("td", {}, el("a", { href: `/sweeps/${encodeURIComponent(s.id)}` }, s.id)),
-    el("td", {}, statusBadge(s.status)),
-    el("td", {}, progressCell(s.progress.done, s.progress.total)),
-    el("td", {}, describeVary(s.vary)),
-    el("td", {}, describeDrive(s.base && s.base.drive)),
-    el("td", { class: "muted" }, when(s.created_at)));
+  return row({ "data-id": s.id }, SWEEP_HEADS, [
+    [el("a", { href: `/sweeps/${encodeURIComponent(s.id)}` }, s.id), "id"],
+    statusBadge(s.status),
+    progressCell(s),
+    describeVary(s.vary),
+    describeDrive(s.base && s.base.drive),
+    [when(s.created_at), "muted"],
+  ]);
+}
+
+function jobProgress(j) {
+  const f = j.progress ? j.progress.fraction : 0;
+  return el("span", { class: "progress" }, el("progress", { max: 1, value: f, "aria-label": "progress" }),
+    el("span", { class: "progress-text" }, `${Math.round(f * 100)} %`));
 }
 
 function jobRow(j) {
-  const f = j.progress ? j.progress.fraction : 0;
-  return el("tr", { "data-id": j.id },
-    el("td", {}, el("a", { href: `/jobs/${encodeURIComponent(j.id)}` }, j.id)),
-    el("td", {}, statusBadge(j.status)),
-    el("td", {}, el("progress", { max: 1, value: f, "aria-label": "progress" }),
-      el("span", { class: "progress-text" }, `${Math.round(f * 100)} %`)),
-    el("td", {}, describeDrive(j.spec && j.spec.drive)),
-    el("td", { class: "num" }, j.spec && j.spec.sp !== undefined ? `Sp ${fmt(j.spec.sp)}` : ""),
-    el("td", {}, j.sweep_id ? el("a", { href: `/sweeps/${encodeURIComponent(j.sweep_id)}` }, "sweep") : ""),
-    el("td", { class: "muted" }, when(j.created_at)));
-}
-
-function table(id, heads, rows, empty) {
-  if (!rows.length) return el("p", { class: "muted", id }, empty);
-  return el("div", { class: "table-wrap" }, el("table", { id },
-    el("thead", {}, el("tr", {}, heads.map((h) => el("th", { scope: "col" }, h)))),
-    el("tbody", {}, rows)));
+  return row({ "data-id": j.id }, JOB_HEADS, [
+    [el("a", { href: `/jobs/${encodeURIComponent(j.id)}` }, j.id), "id"],
+    statusBadge(j.status),
+    jobProgress(j),
+    describeDrive(j.spec && j.spec.drive),
+    [j.spec && j.spec.sp !== undefined ? fmt(j.spec.sp) : "", "num"],
+    j.sweep_id ? el("a", { href: `/sweeps/${encodeURIComponent(j.sweep_id)}`, title: j.sweep_id }, "its sweep") : "—",
+    [when(j.created_at), "muted"],
+  ]);
 }
 
 // New sweeps and jobs (a lab script's, another tab's) appear within this.
 const LIST_POLL_MS = 3000;
 
 // The list page's state: which drawing is current (a new one, after the
-// token prompt, retires the old one's timer), what it shows, and the event
-// streams it follows.
-const listState = { generation: 0, signature: "", streams: null };
+// token prompt, retires the old one's timer), what it shows, how many rows
+// of each list are asked for, and the event streams it follows.
+const listState = { generation: 0, signature: "", streams: null, want: { sweeps: LIST_PAGE, jobs: LIST_PAGE } };
 
 async function listPage() {
   const generation = ++listState.generation;
   listState.signature = "";
+  listState.want = { sweeps: LIST_PAGE, jobs: LIST_PAGE };
   const box = el("div", { id: "lists" }, el("p", { class: "muted" }, "Loading…"));
   setPage("sweeps and jobs", el("h1", {}, "Sweeps and jobs"), sweepForm(), box);
   await refreshLists(box, generation);
@@ -430,10 +629,44 @@ async function listPage() {
   }, LIST_POLL_MS);
 }
 
+// The newest `want` sweeps or jobs, following the API's pages: {items,
+// more} with `more` when older ones remain.
+async function newest(kind, want) {
+  const items = [];
+  let next = null;
+  while (items.length < want) {
+    const q = new URLSearchParams({ page_size: String(Math.min(MAX_PAGE, want - items.length)) });
+    if (kind === "jobs") q.set("order", "newest");
+    if (next) q.set("page_token", next);
+    const page = await getJson(`/v1/${kind}?${q}`);
+    items.push(...page[kind]);
+    next = page.next_page_token;
+    if (!next) return { items, more: false };
+  }
+  return { items, more: true };
+}
+
+// "4 sweeps", or "the newest 50 shown; older ones remain" and a button
+// that shows LIST_PAGE more.
+function listFooter(kind, list, box, generation) {
+  const noun = kind === "sweeps" ? "sweeps" : "jobs";
+  const n = list.items.length;
+  if (!list.more) return el("p", { class: "muted list-count", id: `${kind}-count` }, `${n} ${n === 1 ? noun.slice(0, -1) : noun}.`);
+  return el("div", { class: "list-more" },
+    el("p", { class: "muted list-count", id: `${kind}-count` }, `The newest ${n} ${noun} shown; older ones remain.`),
+    el("button", {
+      type: "button", class: "secondary", id: `more-${kind}`,
+      onclick: () => {
+        listState.want[kind] += LIST_PAGE;
+        refreshLists(box, generation).catch(() => {});
+      },
+    }, `Show ${LIST_PAGE} more`));
+}
+
 async function refreshLists(box, generation) {
   let sweeps, jobs;
   try {
-    [sweeps, jobs] = await Promise.all([getJson("/v1/sweeps?page_size=50"), getJson("/v1/jobs?page_size=50")]);
+    [sweeps, jobs] = await Promise.all([newest("sweeps", listState.want.sweeps), newest("jobs", listState.want.jobs)]);
   } catch (e) {
     if (!listState.signature) box.replaceChildren(failure(e));
     return;
@@ -441,24 +674,33 @@ async function refreshLists(box, generation) {
   if (generation !== listState.generation) return;
   // Redrawn only when an item came, went or changed status (the event
   // streams move the progress bars): a redraw moves the keyboard focus.
-  const signature = JSON.stringify([sweeps.sweeps.map((s) => [s.id, s.status]),
-    jobs.jobs.map((j) => [j.id, j.status])]);
+  const signature = JSON.stringify([sweeps.items.map((s) => [s.id, s.status]), sweeps.more,
+    jobs.items.map((j) => [j.id, j.status]), jobs.more]);
   if (signature === listState.signature) return;
   listState.signature = signature;
   const active = document.activeElement;
-  const focused = active && box.contains(active) ? active.getAttribute("href") : null;
+  const inside = active && box.contains(active);
+  const focusedHref = inside ? active.getAttribute("href") : null;
+  const focusedId = inside ? active.id : null;
+  const shownJobs = new Set([...box.querySelectorAll("#jobs tbody tr")].map((r) => r.dataset.id));
   box.replaceChildren(
     el("section", { class: "card", "aria-labelledby": "sweeps-title" },
       el("h2", { id: "sweeps-title" }, "Sweeps, newest first"),
-      table("sweeps", ["sweep", "status", "progress", "varied", "drive", "created"],
-        sweeps.sweeps.map(sweepRow), "No sweeps yet: submit one above.")),
+      table("sweeps", SWEEP_HEADS, sweeps.items.map(sweepRow), "No sweeps yet: submit one above."),
+      sweeps.items.length ? listFooter("sweeps", sweeps, box, generation) : ""),
     el("section", { class: "card", "aria-labelledby": "jobs-title" },
       el("h2", { id: "jobs-title" }, "Jobs, newest first"),
-      table("jobs", ["job", "status", "progress", "drive", "Sp", "", "created"],
-        jobs.jobs.map(jobRow), "No jobs yet.")));
-  const again = focused && box.querySelector(`a[href="${CSS.escape(focused)}"]`);
+      table("jobs", JOB_HEADS, jobs.items.map(jobRow), "No jobs yet."),
+      jobs.items.length ? listFooter("jobs", jobs, box, generation) : ""));
+  let again = focusedHref && box.querySelector(`a[href="${CSS.escape(focusedHref)}"]`);
+  if (!again && focusedId) again = document.getElementById(focusedId);
+  // "Show more" gone (nothing older remains): the first row it brought.
+  if (!again && focusedId === "more-jobs") {
+    const fresh = [...box.querySelectorAll("#jobs tbody tr")].find((r) => !shownJobs.has(r.dataset.id));
+    again = fresh && fresh.querySelector("a");
+  }
   if (again) again.focus();
-  followLists(box, generation, sweeps.sweeps, jobs.jobs);
+  followLists(box, generation, sweeps.items, jobs.items);
 }
 
 // Follows the unfinished sweeps and jobs on screen (at most MAX_STREAMS
@@ -473,17 +715,17 @@ function followLists(box, generation, sweeps, jobs) {
     ...jobs.filter((j) => !TERMINAL.includes(j.status) && !j.sweep_id).map((j) => ["jobs", j.id]),
   ].slice(0, MAX_STREAMS);
   for (const [kind, id] of open) {
-    const row = box.querySelector(`#${kind} tr[data-id="${CSS.escape(id)}"]`);
-    if (!row) continue;
+    const tr = box.querySelector(`#${kind} tr[data-id="${CSS.escape(id)}"]`);
+    if (!tr) continue;
     followEvents(`/v1/${kind}/${encodeURIComponent(id)}/events`, (name, data) => {
       const v = JSON.parse(data);
       if (kind === "sweeps") {
-        setStatus(row.querySelector(".status"), v.status);
-        setProgress(row.querySelector(".progress"), v.progress.done, v.progress.total);
+        setStatus(tr.querySelector(".status"), v.status);
+        setProgress(tr.querySelector(".progress"), v);
       } else if (name === "progress") {
-        setStatus(row.querySelector(".status"), "running");
-        row.querySelector("progress").value = v.fraction;
-        row.querySelector(".progress-text").textContent = `${Math.round(v.fraction * 100)} %`;
+        setStatus(tr.querySelector(".status"), "running");
+        tr.querySelector("progress").value = v.fraction;
+        tr.querySelector(".progress-text").textContent = `${Math.round(v.fraction * 100)} %`;
       }
       if (name === "end") refreshLists(box, generation).catch(() => {});
     }, streams.signal).catch(() => {});
@@ -495,12 +737,106 @@ function followLists(box, generation, sweeps, jobs) {
 
 function plotFigure(y) {
   return el("figure", { id: `plot-${y}` },
+    el("p", { class: "plot-title" }),
     el("div", { class: "plot-body", role: "img", "aria-label": `${y} against the varied parameter` },
       el("p", { class: "muted" }, "Plot appears as points finish.")),
-    el("figcaption", {}, `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency"}, with error bars; the linear theory dashed in a sweep over Sp.`));
+    el("figcaption", {},
+      `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency (dimensionless)"}, with error bars; the linear theory dashed in a sweep over Sp.`,
+      el("span", { class: "raw-note" })));
 }
 
-async function drawPlot(id, y) {
+// The service's sweep plots are drawn 800 wide, the legend in a right
+// margin and the title on top, so that shrunk to a column or a phone their
+// text is tiny. On the page the title becomes the figure's own (HTML)
+// title, the legend moves under the axes, and the text is kept at least
+// READABLE_PX CSS pixels high whatever the width (redone when it changes).
+const READABLE_PX = 11.5;
+
+function fitPlot(svg, figure) {
+  const clip = svg.querySelector("clipPath rect");
+  const vb = svg.viewBox.baseVal;
+  if (!clip || !vb || !vb.width) return;
+  const num = (e, a) => Number(e.getAttribute(a));
+  const [x0, y0, pw] = [num(clip, "x"), num(clip, "y"), num(clip, "width")];
+  const right = x0 + pw;
+  const H = vb.height;
+  const title = [...svg.children].find((e) => e.tagName === "text" && num(e, "y") < y0 && !e.classList.length);
+  if (title) {
+    figure.querySelector(".plot-title").textContent = title.textContent;
+    title.remove();
+  }
+  const legend = [...svg.children].filter((e) => (e.tagName === "g" || e.tagName === "text")
+    && !e.classList.contains("series") && e.getBBox().x >= right);
+  const g = document.createElementNS(SVG_NS, "g");
+  g.setAttribute("class", "legend-below");
+  g.setAttribute("font-size", "12");
+  for (const e of legend) g.append(e);
+  svg.append(g);
+  const lb = g.getBBox();
+  const ticksY = [...svg.querySelectorAll("text.tick-y")];
+  const ticksX = [...svg.querySelectorAll("text.tick-x")];
+  const labelX = svg.querySelector("text.label-x");
+  const labelY = svg.querySelector("text.label-y");
+  const base = 12;
+  let lastWidth = 0;
+  const layout = () => {
+    const cw = figure.querySelector(".plot-body").clientWidth;
+    if (!cw || cw === lastWidth) return;
+    lastWidth = cw;
+    // The width of the view box, nearly independent of the font: from a
+    // little left of 0 to a little right of the plot area.
+    const scale = cw / (right + 40);
+    const font = Math.min(2.2 * base, Math.max(base, READABLE_PX / scale));
+    const f = font / base;
+    svg.style.fontSize = `${font}px`;
+    let left = -10;
+    if (labelY) {
+      const widest = Math.max(0, ...ticksY.map((t) => t.getComputedTextLength()));
+      const tickX = ticksY.length ? num(ticksY[0], "x") : x0 - 6;
+      const x = Math.min(16, tickX - widest - 0.7 * font);
+      const y = labelY.getAttribute("y");
+      labelY.setAttribute("x", x);
+      labelY.setAttribute("transform", `rotate(-90 ${x} ${y})`);
+      left = Math.min(left, x - font);
+    }
+    const tickY = ticksX.length ? num(ticksX[0], "y") : y0 + (H - y0) - 40;
+    let bottom = tickY + 0.4 * font;
+    if (labelX) {
+      labelX.setAttribute("y", tickY + 1.7 * font);
+      bottom = tickY + 2.1 * font;
+    }
+    if (lb.width) {
+      const ly = bottom + 0.5 * font;
+      g.setAttribute("transform", `translate(${x0 - lb.x * f} ${ly - lb.y * f}) scale(${f})`);
+      bottom = ly + lb.height * f;
+    }
+    const top = y0 - 0.9 * font;
+    svg.setAttribute("viewBox", `${left} ${top} ${right + 30 - left} ${bottom + 8 - top}`);
+  };
+  layout();
+  new ResizeObserver(layout).observe(figure.querySelector(".plot-body"));
+}
+
+// Hollow markers for the points whose value is the main run's own (the
+// error estimate's extrapolation was not trusted): the markers of the
+// "simulation" series are the sweep's succeeded points in row order.
+function markRaw(svg, rows, figure) {
+  const plotted = rows.filter((r) => r.status === "succeeded" && r.velocity !== undefined);
+  const circles = [...svg.querySelectorAll('g.series[data-name="simulation"] circle')];
+  const raw = plotted.filter((r) => r.reported === "raw").length;
+  if (circles.length !== plotted.length) return;
+  plotted.forEach((r, i) => {
+    if (r.reported === "raw") {
+      circles[i].setAttribute("fill", "#ffffff");
+      circles[i].classList.add("raw");
+    }
+  });
+  figure.querySelector(".raw-note").textContent = raw
+    ? ` Hollow markers: ${raw === 1 ? "a point" : `${raw} points`} reported raw (not extrapolated).`
+    : "";
+}
+
+async function drawPlot(id, y, rows) {
   const r = await request(`/v1/sweeps/${encodeURIComponent(id)}/plot.svg?y=${y}`);
   // Two plots share the page: keep their clip-path ids apart.
   const text = (await r.text()).replaceAll("plot-area", `plot-area-${y}`);
@@ -508,29 +844,78 @@ async function drawPlot(id, y) {
   if (svg.nodeName !== "svg") throw new Error("the plot is not SVG");
   svg.removeAttribute("width");
   svg.removeAttribute("height");
-  document.querySelector(`#plot-${y} .plot-body`).replaceChildren(document.importNode(svg, true));
+  const figure = document.getElementById(`plot-${y}`);
+  const shown = document.importNode(svg, true);
+  figure.querySelector(".plot-body").replaceChildren(shown);
+  fitPlot(shown, figure);
+  markRaw(shown, rows, figure);
+}
+
+// The points table's headings: the varied parameter and the observables
+// with their units.
+function pointHeads(key, drive) {
+  const [name, fixed] = VARIED[key] || [key, ""];
+  // An amplitude's unit is its drive's: h0 in L, B in k/L.
+  const unit = key === "amplitude" ? (drive && drive.kind === "torque" ? "k/L" : "L") : fixed;
+  return ["#", "job", "status", unit ? `${name} (${unit})` : name, `velocity (${UNITS.velocity})`, "efficiency", "reported", "error"];
+}
+
+function valueCell(value, error) {
+  if (value === undefined) return "";
+  return error !== undefined ? `${fmt(value)} ± ${fmt(error, 2)}` : fmt(value);
+}
+
+function reportedCell(r) {
+  if (r.reported === "raw") {
+    return el("span", { class: "raw-mark", title: "the main run's own value: the error estimate's extrapolation was not trusted (the job's page says why)" }, "raw †");
+  }
+  return r.reported || "";
 }
 
 function pointRows(view) {
   const key = varied(view.vary);
-  return view.rows.map((r) => el("tr", { "data-job": r.job_id },
-    el("td", { class: "num" }, r.index),
-    el("td", {}, el("a", { href: `/jobs/${encodeURIComponent(r.job_id)}` }, r.job_id)),
-    el("td", {}, statusBadge(r.status)),
-    el("td", { class: "num" }, fmt(r[key])),
-    el("td", { class: "num" }, fmt(r.velocity), r.velocity_error !== undefined ? ` ± ${fmt(r.velocity_error, 2)}` : ""),
-    el("td", { class: "num" }, fmt(r.efficiency), r.efficiency_error !== undefined ? ` ± ${fmt(r.efficiency_error, 2)}` : ""),
-    el("td", {}, r.error || "")));
+  const heads = pointHeads(key, view.base && view.base.drive);
+  return view.rows.map((r) => row({ "data-job": r.job_id, class: r.reported === "raw" ? "raw" : null }, heads, [
+    [r.index, "num"],
+    [el("a", { href: `/jobs/${encodeURIComponent(r.job_id)}` }, r.job_id), "id"],
+    statusBadge(r.status),
+    [fmt(r[key]), "num"],
+    [valueCell(r.velocity, r.velocity_error), "num"],
+    [valueCell(r.efficiency, r.efficiency_error), "num"],
+    reportedCell(r),
+    [r.error || "", "wrap"],
+  ]));
 }
 
-async function downloadCsv(id) {
-  const r = await request(`/v1/sweeps/${encodeURIComponent(id)}?format=csv`);
-  const url = URL.createObjectURL(await r.blob());
-  const a = el("a", { href: url, download: `${id}.csv` });
-  document.body.append(a);
-  a.click();
-  a.remove();
-  setTimeout(() => URL.revokeObjectURL(url), 10000);
+function pointsLegend(view) {
+  const raw = view.rows.filter((r) => r.reported === "raw").length;
+  return raw
+    ? `† raw: ${raw === 1 ? "this point's" : `these ${raw} points'`} velocity and efficiency are the main run's own, not the error estimate's extrapolation (it was not trusted; the job's page says why), and the ± is the raw value's estimated error. Others: extrapolated.`
+    : "";
+}
+
+// The CSV as a link: without a token the browser fetches it; with one it
+// is fetched with the bearer header and saved from a blob (a link cannot
+// send the header). Either way it is a link: focusable, Enter follows it.
+function csvLink(id) {
+  const href = `/v1/sweeps/${encodeURIComponent(id)}?format=csv`;
+  const a = el("a", { id: "download-csv", class: "button secondary", href, download: `${id}.csv`, type: "text/csv" }, "Download CSV");
+  a.addEventListener("click", async (ev) => {
+    if (!token()) return;
+    ev.preventDefault();
+    try {
+      const r = await request(href, { headers: { Accept: "text/csv" } });
+      const url = URL.createObjectURL(await r.blob());
+      const tmp = el("a", { href: url, download: `${id}.csv` });
+      document.body.append(tmp);
+      tmp.click();
+      tmp.remove();
+      setTimeout(() => URL.revokeObjectURL(url), 10000);
+    } catch (e) {
+      showActionError(e);
+    }
+  });
+  return a;
 }
 
 function actionButton(id, label, cls, act) {
@@ -541,9 +926,7 @@ function actionButton(id, label, cls, act) {
     try {
       await act();
     } catch (e) {
-      if (!(e instanceof ApiError && e.status === 401)) {
-        document.getElementById("action-error").textContent = e.message;
-      }
+      showActionError(e);
     } finally {
       b.disabled = false;
       const status = document.querySelector("#sweep-status, #job-status");
@@ -558,23 +941,25 @@ async function sweepPage(id) {
   try {
     view = await getJson(`/v1/sweeps/${encodeURIComponent(id)}`);
   } catch (e) {
-    return setPage("sweep", el("h1", {}, `Sweep ${id}`), failure(e));
+    return setPage("sweep", backLink(), el("h1", {}, `Sweep ${id}`), failure(e));
   }
   const key = varied(view.vary);
   const rowsBody = el("tbody", {}, pointRows(view));
+  const legend = el("p", { class: "muted legend", id: "points-legend" }, pointsLegend(view));
   setPage(`sweep ${id}`,
-    el("p", {}, el("a", { href: "/" }, "← All sweeps and jobs")),
+    backLink(),
     el("h1", {}, `Sweep ${id}`),
     el("section", { class: "card" },
       el("dl", { class: "facts" },
         el("dt", {}, "status"), el("dd", {}, statusBadge(view.status, "sweep-status")),
-        el("dt", {}, "progress"), el("dd", {}, progressCell(view.progress.done, view.progress.total, "sweep-progress")),
+        el("dt", {}, "points finished"), el("dd", {}, progressCell(view, "sweep-progress")),
         el("dt", {}, "varied"), el("dd", {}, describeVary(view.vary)),
         el("dt", {}, "drive"), el("dd", {}, describeDrive(view.base.drive)),
-        el("dt", {}, "created"), el("dd", {}, when(view.created_at))),
+        el("dt", {}, "created"), el("dd", { id: "sweep-created" }, when(view.created_at))),
       el("div", { class: "actions" },
-        actionButton("download-csv", "Download CSV", "secondary", () => downloadCsv(id)),
+        csvLink(id),
         actionButton("cancel-sweep", "Cancel", "secondary", async () => {
+          if (!confirm(`Cancel the unfinished points of sweep ${id}?`)) return;
           await postJson(`/v1/sweeps/${encodeURIComponent(id)}/cancel`);
         }),
         actionButton("delete-sweep", "Delete", "danger", async () => {
@@ -586,9 +971,9 @@ async function sweepPage(id) {
     el("section", { class: "card plots" }, plotFigure("velocity"), plotFigure("efficiency")),
     el("section", { class: "card", "aria-labelledby": "points-title" },
       el("h2", { id: "points-title" }, "Points"),
-      el("div", { class: "table-wrap" }, el("table", { id: "points" },
-        el("thead", {}, el("tr", {}, ["#", "job", "status", key, "velocity", "efficiency", "error"]
-          .map((h) => el("th", { scope: "col" }, h)))), rowsBody))));
+      el("div", { class: "table-wrap" }, el("table", { id: "points", class: "stack" },
+        el("thead", {}, el("tr", {}, pointHeads(key, view.base.drive).map((h) => el("th", { scope: "col" }, h)))), rowsBody)),
+      legend));
   syncButtons(view.status);
   let shown = -1;
   const redraw = async (done) => {
@@ -596,15 +981,22 @@ async function sweepPage(id) {
     shown = done;
     const fresh = await getJson(`/v1/sweeps/${encodeURIComponent(id)}`);
     rowsBody.replaceChildren(...pointRows(fresh));
+    legend.textContent = pointsLegend(fresh);
+    setProgress(document.getElementById("sweep-progress"), fresh);
     if (fresh.rows.some((r) => r.status === "succeeded")) {
-      await Promise.all([drawPlot(id, "velocity"), drawPlot(id, "efficiency")]);
+      await Promise.all([drawPlot(id, "velocity", fresh.rows), drawPlot(id, "efficiency", fresh.rows)]);
+    } else if (TERMINAL.includes(fresh.status)) {
+      for (const body of document.querySelectorAll(".plots .plot-body")) {
+        body.replaceChildren(el("p", { class: "muted" }, "No point succeeded: nothing to plot."));
+      }
     }
   };
   await redraw(view.progress.done);
+  if (TERMINAL.includes(view.status)) return;
   followEvents(`/v1/sweeps/${encodeURIComponent(id)}/events`, (name, data) => {
     const v = JSON.parse(data);
     setStatus(document.getElementById("sweep-status"), v.status);
-    setProgress(document.getElementById("sweep-progress"), v.progress.done, v.progress.total);
+    setProgress(document.getElementById("sweep-progress"), v);
     syncButtons(v.status);
     redraw(v.progress.done).catch(showActionError);
   }).catch(showActionError);
@@ -619,9 +1011,11 @@ function showActionError(e) {
 // ---------------------------------------------------------------------------
 // A job's page.
 
-function factsOf(obj, keys) {
-  return el("dl", { class: "facts" }, keys.filter((k) => obj && obj[k] !== undefined && typeof obj[k] !== "object")
-    .flatMap((k) => [el("dt", {}, k), el("dd", { class: "num" }, fmt(obj[k], 6))]));
+// A list of facts: [key, unit, label] of `obj` that are plain values.
+function factsOf(obj, keys, id) {
+  return el("dl", { class: "facts", id }, keys
+    .filter(([k]) => obj && obj[k] !== undefined && obj[k] !== null && typeof obj[k] !== "object")
+    .flatMap(([k, unit, label]) => [el("dt", {}, label || k), el("dd", { class: "num" }, withUnit(obj[k], unit, 6))]));
 }
 
 function resultSection(job) {
@@ -633,16 +1027,21 @@ function resultSection(job) {
     el("p", { class: "muted" }, "No result yet."));
   const r = job.result;
   const est = r.error_estimate;
+  const u = (k) => [k, UNITS[k] || ""];
   return el("section", { class: "card", id: "job-result" },
     el("h2", {}, "Result"),
-    factsOf(r.cycle_averages, ["velocity", "velocity_x", "velocity_y", "axis_angle", "power", "efficiency", "cycles_run", "converged"]),
+    factsOf(r.cycle_averages, ["velocity", "velocity_x", "velocity_y", "axis_angle", "power", "efficiency", "cycles_run", "converged"].map(u)),
     el("h2", { class: "sub" }, "Error estimate"),
     est ? el("div", { id: "job-estimate" },
-      factsOf(est, ["reported", "velocity", "power", "efficiency", "reason"]),
-      est.raw ? el("p", { class: "muted" }, `raw: velocity ${fmt(est.raw.velocity, 6)}, power ${fmt(est.raw.power, 6)}, efficiency ${fmt(est.raw.efficiency, 6)}`) : "")
+      est.reported === "raw"
+        ? notice(`raw: the values above are the main run's own, not extrapolated${est.reason ? ` (${est.reason})` : ""}.`, false)
+        : "",
+      factsOf(est, [["reported", ""], ["reason", ""],
+        ...["velocity", "power", "efficiency"].map((k) => [k, UNITS[k], `${k} ±`])]),
+      est.raw ? el("p", { class: "muted" }, `the main run's own: velocity ${withUnit(est.raw.velocity, UNITS.velocity, 6)}, power ${withUnit(est.raw.power, UNITS.power, 6)}, efficiency ${fmt(est.raw.efficiency, 6)}`) : "")
       : el("p", { class: "muted", id: "job-estimate" }, "Not computed (error_estimate: false)."),
     el("h2", { class: "sub" }, "Numerics"),
-    factsOf(r.numerics, ["integrator", "beads", "steps_per_cycle", "dt", "steps", "run_time_s", "max_link_error"]),
+    factsOf(r.numerics, ["integrator", "beads", "steps_per_cycle", "dt", "steps", "run_time_s", "max_link_error"].map(u), "job-numerics"),
     el("details", {}, el("summary", {}, "The whole result (JSON)"), el("pre", {}, JSON.stringify(r, null, 2))));
 }
 
@@ -660,26 +1059,27 @@ async function jobPage(id) {
   try {
     job = await getJson(`/v1/jobs/${encodeURIComponent(id)}`);
   } catch (e) {
-    return setPage("job", el("h1", {}, `Job ${id}`), failure(e));
+    return setPage("job", backLink(), el("h1", {}, `Job ${id}`), failure(e));
   }
   const f = job.progress ? job.progress.fraction : 0;
   const bar = el("span", { id: "job-progress" }, el("progress", { max: 1, value: f, "aria-label": "progress" }),
     el("span", { class: "progress-text" }, `${Math.round(f * 100)} %`));
   const wantsWaveform = !!(job.spec.outputs && job.spec.outputs.waveform);
   setPage(`job ${id}`,
-    el("p", {}, el("a", { href: job.sweep_id ? `/sweeps/${encodeURIComponent(job.sweep_id)}` : "/" },
-      job.sweep_id ? "← Its sweep" : "← All sweeps and jobs")),
+    job.sweep_id ? backLink(`/sweeps/${encodeURIComponent(job.sweep_id)}`, "← Its sweep") : backLink(),
     el("h1", {}, `Job ${id}`),
     el("section", { class: "card" },
       el("dl", { class: "facts" },
         el("dt", {}, "status"), el("dd", {}, statusBadge(job.status, "job-status")),
         el("dt", {}, "progress"), el("dd", {}, bar),
-        el("dt", {}, "created"), el("dd", {}, when(job.created_at)),
+        el("dt", {}, "drive"), el("dd", {}, describeDrive(job.spec.drive)),
+        el("dt", {}, "created"), el("dd", { id: "job-created" }, when(job.created_at)),
+        job.started_at ? [el("dt", {}, "started"), el("dd", {}, when(job.started_at))] : "",
         job.finished_at ? [el("dt", {}, "finished"), el("dd", {}, when(job.finished_at))] : ""),
       el("div", { class: "actions" },
         actionButton("cancel-job", "Cancel", "secondary", async () => {
+          if (!confirm(`Cancel job ${id}?`)) return;
           await postJson(`/v1/jobs/${encodeURIComponent(id)}/cancel`);
-          location.reload();
         }),
         job.sweep_id ? "" : actionButton("delete-job", "Delete", "danger", async () => {
           if (!confirm(`Delete job ${id}?`)) return;
@@ -710,7 +1110,13 @@ async function jobPage(id) {
 
 // ---------------------------------------------------------------------------
 
-function route() {
+async function route() {
+  if (tokenRequired() && !token()) {
+    // Asked for before any request: no refused one in the console.
+    setPage("token", notice("This server needs a token: enter it above.", false));
+    showTokenPrompt("");
+    return;
+  }
   const path = location.pathname;
   let m;
   if ((m = path.match(/^\/sweeps\/([^/]+)$/))) return sweepPage(decodeURIComponent(m[1]));
@@ -718,9 +1124,14 @@ function route() {
   return listPage();
 }
 
-document.addEventListener("DOMContentLoaded", () => {
-  setUpTokenPrompt();
+// Draws the page; an error nothing else showed goes under it.
+function start() {
   route().catch((e) => {
     if (!(e instanceof ApiError && e.status === 401)) main().append(notice(`Error: ${e.message}`, true));
   });
+}
+
+document.addEventListener("DOMContentLoaded", () => {
+  setUpTokenPrompt();
+  start();
 });
