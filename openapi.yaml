@@ -251,9 +251,10 @@ paths:
       operationId: listJobs
       summary: List jobs (with their specs, paged).
       description: |
-        Jobs in creation order (oldest first), at most `page_size` per page.
-        When more remain the answer has `next_page_token`; pass it back as
-        `page_token` (with the same `status` filter) for the next page.
+        Jobs in creation order (oldest first, or newest first with
+        `order=newest`), at most `page_size` per page. When more remain the
+        answer has `next_page_token`; pass it back as `page_token` (with the
+        same `status` filter and `order`) for the next page.
         Jobs that belong to a sweep are listed too (with `sweep_id`). Each
         entry carries the job's `spec` as submitted (as GET /v1/jobs/{id}
         has it) but not its `result`.
@@ -264,6 +265,14 @@ paths:
           description: Only jobs with this status.
           schema:
             $ref: '#/components/schemas/Status'
+        - name: order
+          in: query
+          required: false
+          description: Which end of the creation order the list starts from.
+          schema:
+            type: string
+            enum: [oldest, newest]
+            default: oldest
         - name: page_size
           in: query
           required: false
@@ -457,8 +466,22 @@ paths:
         one job per point. The answer is the new sweep, status `queued`, one
         row per point. An error names the sweep's field (`vary.sp`,
         `base.beads`, ...).
+
+        With `dry_run=true` nothing is queued: the answer is a 200 saying
+        whether the sweep would be accepted and, if not, the error a
+        submission would get (the `error` of the 400 or 422; the queue's
+        room and a drain are not checked), so that a form can check its
+        fields without a failed request. `Idempotency-Key` is ignored then.
       parameters:
         - $ref: '#/components/parameters/IdempotencyKey'
+        - name: dry_run
+          in: query
+          required: false
+          description: Only validate the sweep (answer 200 with a `SweepCheck`).
+          schema:
+            type: string
+            enum: ['true', 'false']
+            default: 'false'
       requestBody:
         required: true
         content:
@@ -488,6 +511,12 @@ paths:
                   vary:
                     sp: [2, 3, 4, 6, 8]
       responses:
+        '200':
+          description: With `dry_run=true`, whether the sweep would be accepted.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepCheck'
         '202':
           description: Accepted; one job queued per point.
           headers:
@@ -1048,34 +1077,37 @@ components:
       additionalProperties: true
       properties:
         error:
-          type: object
-          required: [code, message]
-          additionalProperties: true
-          properties:
-            code:
-              type: string
-              description: Machine-readable cause.
-              enum:
-                - malformed_json
-                - invalid_parameter
-                - unauthorized
-                - not_found
-                - method_not_allowed
-                - conflict
-                - payload_too_large
-                - invalid_field
-                - unknown_field
-                - too_many_points
-                - too_costly
-                - idempotency_mismatch
-                - queue_full
-                - unavailable
-            message:
-              type: string
-              description: Human-readable explanation naming the rule and the value.
-            field:
-              type: string
-              description: Dotted path of the offending input field (e.g. `drive.amplitude`) or the name of the query parameter.
+          $ref: '#/components/schemas/ErrorDetail'
+    ErrorDetail:
+      type: object
+      description: What went wrong (the `error` of an `Error`, and of a refused `SweepCheck`).
+      required: [code, message]
+      additionalProperties: true
+      properties:
+        code:
+          type: string
+          description: Machine-readable cause.
+          enum:
+            - malformed_json
+            - invalid_parameter
+            - unauthorized
+            - not_found
+            - method_not_allowed
+            - conflict
+            - payload_too_large
+            - invalid_field
+            - unknown_field
+            - too_many_points
+            - too_costly
+            - idempotency_mismatch
+            - queue_full
+            - unavailable
+        message:
+          type: string
+          description: Human-readable explanation naming the rule and the value.
+        field:
+          type: string
+          description: Dotted path of the offending input field (e.g. `drive.amplitude`) or the name of the query parameter.
     Health:
       type: object
       required: [status, version]
@@ -1734,7 +1766,7 @@ components:
     SweepSummary:
       type: object
       description: A sweep as listed, without its rows; `status` as in `Sweep`.
-      required: [id, status, progress, created_at, base, vary]
+      required: [id, status, progress, counts, created_at, base, vary]
       additionalProperties: true
       properties:
         id:
@@ -1743,19 +1775,9 @@ components:
         status:
           $ref: '#/components/schemas/Status'
         progress:
-          type: object
-          description: Points ended so far.
-          required: [done, total]
-          additionalProperties: true
-          properties:
-            done:
-              type: integer
-              description: Points that have ended (succeeded, failed or cancelled).
-              minimum: 0
-            total:
-              type: integer
-              description: Points in the sweep.
-              minimum: 1
+          $ref: '#/components/schemas/SweepCounts'
+        counts:
+          $ref: '#/components/schemas/SweepStatusCounts'
         created_at:
           type: string
           format: date-time
@@ -1781,10 +1803,69 @@ components:
         next_page_token:
           type: string
           description: Token for the next page; present only when more sweeps remain.
+    SweepCheck:
+      type: object
+      description: A sweep's dry run (`POST /v1/sweeps?dry_run=true`).
+      required: [valid]
+      additionalProperties: true
+      properties:
+        valid:
+          type: boolean
+          description: Whether a submission of this body would be accepted (short of the queue's room).
+        points:
+          type: integer
+          description: When valid, the points the sweep expands to.
+          minimum: 1
+        error:
+          allOf:
+            - $ref: '#/components/schemas/ErrorDetail'
+          description: When not valid, the `error` a submission would get.
+    SweepCounts:
+      type: object
+      description: A sweep's points ended so far.
+      required: [done, total]
+      additionalProperties: true
+      properties:
+        done:
+          type: integer
+          description: Points that have ended (succeeded, failed or cancelled).
+          minimum: 0
+        total:
+          type: integer
+          description: Points in the sweep.
+          minimum: 1
+    SweepStatusCounts:
+      type: object
+      description: |
+        A sweep's points by status: of a cancelled sweep, `succeeded +
+        failed` ran to an end and `cancelled` did not.
+      required: [queued, running, succeeded, failed, cancelled]
+      additionalProperties: true
+      properties:
+        queued:
+          type: integer
+          description: Points waiting to run.
+          minimum: 0
+        running:
+          type: integer
+          description: Points running.
+          minimum: 0
+        succeeded:
+          type: integer
+          description: Points that succeeded.
+          minimum: 0
+        failed:
+          type: integer
+          description: Points that failed.
+          minimum: 0
+        cancelled:
+          type: integer
+          description: Points cancelled.
+          minimum: 0
     SweepProgress:
       type: object
       description: A sweep's status and points ended, as its event stream sends them; `status` as in `Sweep`.
-      required: [id, status, progress]
+      required: [id, status, progress, counts]
       additionalProperties: true
       properties:
         id:
@@ -1793,19 +1874,9 @@ components:
         status:
           $ref: '#/components/schemas/Status'
         progress:
-          type: object
-          description: Points ended so far.
-          required: [done, total]
-          additionalProperties: true
-          properties:
-            done:
-              type: integer
-              description: Points that have ended (succeeded, failed or cancelled).
-              minimum: 0
-            total:
-              type: integer
-              description: Points in the sweep.
-              minimum: 1
+          $ref: '#/components/schemas/SweepCounts'
+        counts:
+          $ref: '#/components/schemas/SweepStatusCounts'
     Sweep:
       type: object
       description: |
@@ -1814,7 +1885,7 @@ components:
         succeeded, `failed` when every point has ended and at least one
         failed, `cancelled` when every point has ended after the sweep was
         cancelled (or every point that did not succeed was cancelled).
-      required: [id, status, progress, created_at, base, vary, rows]
+      required: [id, status, progress, counts, created_at, base, vary, rows]
       additionalProperties: true
       properties:
         id:
@@ -1823,19 +1894,9 @@ components:
         status:
           $ref: '#/components/schemas/Status'
         progress:
-          type: object
-          description: Points ended so far.
-          required: [done, total]
-          additionalProperties: true
-          properties:
-            done:
-              type: integer
-              description: Points that have ended (succeeded, failed or cancelled).
-              minimum: 0
-            total:
-              type: integer
-              description: Points in the sweep.
-              minimum: 1
+          $ref: '#/components/schemas/SweepCounts'
+        counts:
+          $ref: '#/components/schemas/SweepStatusCounts'
         created_at:
           type: string
           format: date-time

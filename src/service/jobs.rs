@@ -17,7 +17,7 @@ use crate::service::model::{new_id, JobRecord, JobStatus, SweepPoint, SweepRecor
 use crate::service::store::{
     Created, Deleted, Keyed, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
 };
-use crate::service::sweep::{expand, SweepInput};
+use crate::service::sweep::{expand, Point, SweepInput};
 use crate::service::worker::Workers;
 use crate::sim::model::DriveInput;
 use crate::sim::{Scene, SpecInput};
@@ -90,6 +90,14 @@ impl Limits {
     }
 }
 
+/// Which end of the creation order a list starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ListOrder {
+    #[default]
+    Oldest,
+    Newest,
+}
+
 /// The service's state, shared by the handlers.
 pub struct Service {
     store: Arc<dyn Store>,
@@ -116,7 +124,12 @@ pub struct SweepView {
 impl SweepView {
     /// Derived status of the whole sweep.
     pub fn status(&self) -> JobStatus {
-        SweepTally::of(self.jobs.iter().map(|j| j.status)).status(self.record.cancel_requested)
+        self.tally().status(self.record.cancel_requested)
+    }
+
+    /// Its points counted by status.
+    pub fn tally(&self) -> SweepTally {
+        SweepTally::of(self.jobs.iter().map(|j| j.status))
     }
 
     pub fn done(&self) -> usize {
@@ -261,13 +274,12 @@ impl Service {
             Some(id) => self.job(&id),
         }
     }
-    /// Validates, stores and queues every point of a sweep.
-    pub fn submit_sweep(
-        self: &Arc<Self>,
-        input: SweepInput,
-        idem: Option<&Idempotency>,
-    ) -> Result<SweepView, ApiError> {
-        let points = expand(&input, self.limits.max_sweep_points)?;
+
+    /// Expands and validates a sweep as [`Service::submit_sweep`] does,
+    /// storing nothing: its points, or the error a submission would get
+    /// (short of the queue's room and a drain, which change by the moment).
+    pub fn check_sweep(&self, input: &SweepInput) -> Result<Vec<Point>, ApiError> {
+        let points = expand(input, self.limits.max_sweep_points)?;
         if points.len() > self.limits.max_queue {
             return Err(ApiError::spec(
                 ErrorCode::TooManyPoints,
@@ -284,6 +296,16 @@ impl Service {
         for p in &points {
             self.limits.check(&p.scene, "base.")?;
         }
+        Ok(points)
+    }
+
+    /// Validates, stores and queues every point of a sweep.
+    pub fn submit_sweep(
+        self: &Arc<Self>,
+        input: SweepInput,
+        idem: Option<&Idempotency>,
+    ) -> Result<SweepView, ApiError> {
+        let points = self.check_sweep(&input)?;
         self.check_intake()?;
         let id = new_id("swp-");
         let jobs: Vec<JobRecord> = points
@@ -352,14 +374,19 @@ impl Service {
         Ok(self.overlaid(c.job))
     }
 
-    /// A page of jobs in creation order, after `token`, with the next token.
+    /// A page of jobs in creation order (oldest or newest first), after
+    /// `token` in that order, with the next token.
     pub fn list_jobs(
         &self,
         status: Option<JobStatus>,
+        order: ListOrder,
         page_size: usize,
         token: Option<&str>,
     ) -> Result<(Vec<JobRecord>, Option<String>), ApiError> {
-        let mut out = self.store.list_jobs(status, token, page_size + 1)?;
+        let mut out = match order {
+            ListOrder::Oldest => self.store.list_jobs(status, token, page_size + 1)?,
+            ListOrder::Newest => self.store.list_jobs_newest(status, token, page_size + 1)?,
+        };
         let more = out.len() > page_size;
         out.truncate(page_size);
         let next = if more {
