@@ -214,7 +214,13 @@ fn heartbeat(ctx: &Ctx) {
             match ctx.store.heartbeat(&id, local.attempt, progress, ctx.lease) {
                 Ok(beat) => {
                     if !beat.held {
-                        tracing::warn!(job = %id, attempt = local.attempt, "claim lost: the job is stopped here");
+                        if local.finishing.load(Ordering::SeqCst) {
+                            // Most likely the job's own commit, just made;
+                            // `commit` warns if the claim was really lost.
+                            tracing::debug!(job = %id, attempt = local.attempt, "heartbeat after the outcome was stored");
+                        } else {
+                            tracing::warn!(job = %id, attempt = local.attempt, "claim lost: the job is stopped here");
+                        }
                         local.lost.store(true, Ordering::SeqCst);
                     }
                     if beat.cancel_requested {
@@ -245,6 +251,7 @@ fn run(ctx: &Ctx, claim: Claim) {
         Err(e) => fail(&mut rec, "invalid_field", e.to_string(), None),
     }
     rec.finished_at = Some(now_rfc3339());
+    local.finishing.store(true, Ordering::SeqCst);
     commit(ctx, &local, &rec, attempt, started);
     signals.end_local(&rec.id);
 }

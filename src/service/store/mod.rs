@@ -254,6 +254,10 @@ pub struct Local {
     /// The claim no longer holds (lease expired and taken, or released):
     /// stop and write nothing.
     pub lost: AtomicBool,
+    /// The outcome is being stored: from here a heartbeat that finds the
+    /// claim gone is most likely racing the job's own commit, which says
+    /// for itself whether the claim held.
+    pub finishing: AtomicBool,
     pub progress: Mutex<Progress>,
 }
 
