@@ -12,7 +12,7 @@ use crate::service::csv::SweepRow;
 use crate::service::error::{ApiError, ErrorCode};
 use crate::service::jobs::SweepView;
 use crate::service::model::{JobRecord, JobStatus};
-use crate::service::sweep::VaryInput;
+use crate::service::sweep::{RangeInput, Scale, VaryInput};
 use crate::sim::model::DriveInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::SpecInput;
@@ -90,6 +90,16 @@ impl Varied {
             Varied::Amplitude => "amplitude",
             Varied::MaxAngleDeg => "max_angle_deg",
             Varied::DragRatio => "drag_ratio",
+        }
+    }
+
+    /// The field's range in a sweep's `vary`.
+    fn range(self, vary: &VaryInput) -> Option<&RangeInput> {
+        match self {
+            Varied::Sp => vary.sp.as_ref(),
+            Varied::Amplitude => vary.amplitude.as_ref(),
+            Varied::MaxAngleDeg => vary.max_angle_deg.as_ref(),
+            Varied::DragRatio => vary.drag_ratio.as_ref(),
         }
     }
 
@@ -189,6 +199,22 @@ fn span(values: &[f64]) -> Option<String> {
     } else {
         format!("{lo}-{hi}")
     })
+}
+
+/// Whether the distinct positive values, at least three, are spaced
+/// evenly on a log scale (a constant ratio, not 1): a list like
+/// `[1, 2, 4, 8]` as well as a log range.
+fn log_spaced(values: &[f64]) -> bool {
+    let mut v: Vec<f64> = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    if v.len() < 3 || v[0] <= 0.0 {
+        return false;
+    }
+    let ratio = v[1] / v[0];
+    ratio > 1.0 + 1e-9
+        && v.windows(2)
+            .all(|w| ((w[1] / w[0]) / ratio - 1.0).abs() < 1e-6)
 }
 
 /// A varied field's name in a title.
@@ -309,7 +335,17 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
     let (lo, hi) = points
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let log_x = varied == Varied::Sp && lo > 0.0 && hi / lo >= 10.0;
+    let asked_log = matches!(
+        varied.range(&view.record.vary),
+        Some(RangeInput::Span {
+            scale: Scale::Log,
+            ..
+        })
+    );
+    let xs: Vec<f64> = points.iter().map(|p| p.0).collect();
+    let log_x = lo > 0.0
+        && hi > lo
+        && (asked_log || log_spaced(&xs) || (varied == Varied::Sp && hi / lo >= 10.0));
     let xl = x_label(x, torque);
     let x_axis = if log_x {
         Axis::log(xl)
