@@ -590,10 +590,29 @@ function sweepRow(s) {
   ]);
 }
 
-function jobProgress(j) {
-  const f = j.progress ? j.progress.fraction : 0;
-  return el("span", { class: "progress" }, el("progress", { max: 1, value: f, "aria-label": "progress" }),
-    el("span", { class: "progress-text" }, `${Math.round(f * 100)} %`));
+// A job's progress, honestly: the API's fraction is cycles done out of the
+// most cycles allowed (a run that converges early jumps from a few percent
+// to the end), so a running job shows its cycle count under an
+// indeterminate (animated) bar, and no percentage.
+function jobProgress(j, id) {
+  const wrap = el("span", { class: "progress job-progress", id },
+    el("progress", { "aria-label": "running" }),
+    el("span", { class: "progress-text" }));
+  setJobProgress(wrap, j.status, j.progress);
+  return wrap;
+}
+
+// `progress` is the API's ({cycles_done, ...}), or absent.
+function setJobProgress(wrap, status, progress) {
+  if (!wrap) return;
+  const cycles = progress && progress.cycles_done ? progress.cycles_done : 0;
+  const bar = wrap.querySelector("progress");
+  const text = wrap.querySelector(".progress-text");
+  const running = status === "running";
+  bar.hidden = !running;
+  if (running) text.textContent = cycles ? `running · cycle ${cycles}` : "running";
+  else if (status === "queued") text.textContent = "queued";
+  else text.textContent = cycles ? `${cycles} cycles` : "—";
 }
 
 function jobRow(j) {
@@ -724,8 +743,7 @@ function followLists(box, generation, sweeps, jobs) {
         setProgress(tr.querySelector(".progress"), v);
       } else if (name === "progress") {
         setStatus(tr.querySelector(".status"), "running");
-        tr.querySelector("progress").value = v.fraction;
-        tr.querySelector(".progress-text").textContent = `${Math.round(v.fraction * 100)} %`;
+        setJobProgress(tr.querySelector(".job-progress"), "running", v);
       }
       if (name === "end") refreshLists(box, generation).catch(() => {});
     }, streams.signal).catch(() => {});
@@ -1061,9 +1079,7 @@ async function jobPage(id) {
   } catch (e) {
     return setPage("job", backLink(), el("h1", {}, `Job ${id}`), failure(e));
   }
-  const f = job.progress ? job.progress.fraction : 0;
-  const bar = el("span", { id: "job-progress" }, el("progress", { max: 1, value: f, "aria-label": "progress" }),
-    el("span", { class: "progress-text" }, `${Math.round(f * 100)} %`));
+  const bar = jobProgress(job, "job-progress");
   const wantsWaveform = !!(job.spec.outputs && job.spec.outputs.waveform);
   setPage(`job ${id}`,
     job.sweep_id ? backLink(`/sweeps/${encodeURIComponent(job.sweep_id)}`, "← Its sweep") : backLink(),
@@ -1100,8 +1116,7 @@ async function jobPage(id) {
     const v = JSON.parse(data);
     if (name === "progress") {
       setStatus(document.getElementById("job-status"), "running");
-      bar.querySelector("progress").value = v.fraction;
-      bar.querySelector(".progress-text").textContent = `${Math.round(v.fraction * 100)} %`;
+      setJobProgress(bar, "running", v);
     } else if (name === "end") {
       jobPage(id);
     }
