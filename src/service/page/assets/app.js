@@ -1048,6 +1048,7 @@ function resultSection(job) {
   const u = (k) => [k, UNITS[k] || ""];
   return el("section", { class: "card", id: "job-result" },
     el("h2", {}, "Result"),
+    driveFacts(r.drive),
     factsOf(r.cycle_averages, ["velocity", "velocity_x", "velocity_y", "axis_angle", "power", "efficiency", "cycles_run", "converged"].map(u)),
     el("h2", { class: "sub" }, "Error estimate"),
     est ? el("div", { id: "job-estimate" },
@@ -1061,6 +1062,24 @@ function resultSection(job) {
     el("h2", { class: "sub" }, "Numerics"),
     factsOf(r.numerics, ["integrator", "beads", "steps_per_cycle", "dt", "steps", "run_time_s", "max_link_error"].map(u), "job-numerics"),
     el("details", {}, el("summary", {}, "The whole result (JSON)"), el("pre", {}, JSON.stringify(r, null, 2))));
+}
+
+// The drive as run (result.drive): the amplitude used (for a torque given
+// by its end angle, the one the search found), the end angle measured
+// over the last cycle, and the search's corrections and outcome.
+function driveFacts(d) {
+  if (!d) return "";
+  const torque = d.kind === "torque";
+  const facts = [
+    ["drive", d.kind],
+    [torque ? "torque amplitude B L/k" : "amplitude h0/L", withUnit(d.amplitude, torque ? "k/L" : "L", 6)],
+    ["end angle measured", d.max_angle_deg === undefined ? "" : `${fmt(d.max_angle_deg, 4)}°`],
+  ];
+  if (d.angle_matched !== undefined) facts.push(["end angle matched", d.angle_matched ? "yes" : "no"]);
+  if (d.angle_iterations !== undefined) facts.push(["amplitude corrections", fmt(d.angle_iterations)]);
+  return el("dl", { class: "facts drive-facts", id: "job-drive" }, facts
+    .filter(([, v]) => v !== "")
+    .flatMap(([k, v]) => [el("dt", {}, k), el("dd", { class: "num" }, v)]));
 }
 
 async function drawWaveform(id) {
