@@ -271,11 +271,25 @@ function describeVary(vary) {
   return `${name} ${fmt(r.from)} to ${fmt(r.to)}${unit}, ${r.steps} points, ${r.scale === "log" ? "log" : "linear"}`;
 }
 
-function describeDrive(d) {
+// The lowest and highest value of a vary's range or list.
+function varyBounds(r) {
+  if (Array.isArray(r)) return r.length ? [Math.min(...r), Math.max(...r)] : null;
+  if (!r || typeof r !== "object") return null;
+  return [Math.min(r.from, r.to), Math.max(r.from, r.to)];
+}
+
+// A drive ("torque, end angle 60°"); with a sweep's `vary`, the field it
+// varies as its range ("torque, end angle varied 20–80°"), not the
+// base's value (which is only the range's first).
+function describeDrive(d, vary) {
   if (!d) return "";
-  if (d.max_angle_deg !== undefined && d.max_angle_deg !== null) return `${d.kind}, end angle ${fmt(d.max_angle_deg)}°`;
-  if (d.kind === "torque") return `torque, B ${fmt(d.amplitude)} k/L`;
-  return `${d.kind}, h0 ${fmt(d.amplitude)} L`;
+  const k = varied(vary);
+  const b = k === "amplitude" || k === "max_angle_deg" ? varyBounds(vary[k]) : null;
+  const span = b ? (b[0] === b[1] ? fmt(b[0]) : `${fmt(b[0])}–${fmt(b[1])}`) : "";
+  const angle = k === "max_angle_deg" || (d.max_angle_deg !== undefined && d.max_angle_deg !== null);
+  if (angle) return b ? `${d.kind}, end angle varied ${span}°` : `${d.kind}, end angle ${fmt(d.max_angle_deg)}°`;
+  if (d.kind === "torque") return b ? `torque, B varied ${span} k/L` : `torque, B ${fmt(d.amplitude)} k/L`;
+  return b ? `${d.kind}, h0 varied ${span} L` : `${d.kind}, h0 ${fmt(d.amplitude)} L`;
 }
 
 // A table whose cells carry their column's heading (data-label), so that a
@@ -585,7 +599,7 @@ function sweepRow(s) {
     statusBadge(s.status),
     progressCell(s),
     describeVary(s.vary),
-    describeDrive(s.base && s.base.drive),
+    describeDrive(s.base && s.base.drive, s.vary),
     [when(s.created_at), "muted"],
   ]);
 }
@@ -972,7 +986,7 @@ async function sweepPage(id) {
         el("dt", {}, "status"), el("dd", {}, statusBadge(view.status, "sweep-status")),
         el("dt", {}, "points finished"), el("dd", {}, progressCell(view, "sweep-progress")),
         el("dt", {}, "varied"), el("dd", {}, describeVary(view.vary)),
-        el("dt", {}, "drive"), el("dd", {}, describeDrive(view.base.drive)),
+        el("dt", {}, "drive"), el("dd", { id: "sweep-drive" }, describeDrive(view.base.drive, view.vary)),
         el("dt", {}, "created"), el("dd", { id: "sweep-created" }, when(view.created_at))),
       el("div", { class: "actions" },
         csvLink(id),
