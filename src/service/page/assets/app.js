@@ -774,7 +774,7 @@ function plotFigure(y) {
       el("p", { class: "muted" }, "Plot appears as points finish.")),
     el("figcaption", {},
       `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency (dimensionless)"}, with error bars; the linear theory dashed in a sweep over Sp.`,
-      el("span", { class: "raw-note" })));
+      el("span", { class: "raw-note legend-key" })));
 }
 
 // The service's sweep plots are drawn 800 wide, the legend in a right
@@ -857,15 +857,38 @@ function markRaw(svg, rows, figure) {
   const circles = [...svg.querySelectorAll('g.series[data-name="simulation"] circle')];
   const raw = plotted.filter((r) => r.reported === "raw").length;
   if (circles.length !== plotted.length) return;
+  // The markers on top of the error bars (drawn after the series): no
+  // line through a hollow one.
+  if (raw && circles[0]) svg.append(circles[0].parentNode);
   plotted.forEach((r, i) => {
     if (r.reported === "raw") {
+      // Larger than the others, with a thick ring: visible over the line.
       circles[i].setAttribute("fill", "#ffffff");
+      circles[i].setAttribute("r", "6");
+      circles[i].setAttribute("stroke-width", "2.5");
       circles[i].classList.add("raw");
     }
   });
-  figure.querySelector(".raw-note").textContent = raw
-    ? ` Hollow markers: ${raw === 1 ? "a point" : `${raw} points`} reported raw (not extrapolated).`
-    : "";
+  const note = figure.querySelector(".raw-note");
+  note.replaceChildren();
+  if (raw) {
+    note.append(rawKey(circles[0] ? circles[0].getAttribute("stroke") : "#1f77b4"),
+      ` ${raw === 1 ? "a point" : `${raw} points`} reported raw (not extrapolated)`);
+  }
+}
+
+// The key of a raw marker: the hollow ring as drawn in the plot.
+function rawKey(color) {
+  const svg = document.createElementNS(SVG_NS, "svg");
+  svg.setAttribute("viewBox", "0 0 16 16");
+  svg.setAttribute("width", "16");
+  svg.setAttribute("height", "16");
+  svg.setAttribute("class", "raw-key");
+  svg.setAttribute("aria-hidden", "true");
+  const c = document.createElementNS(SVG_NS, "circle");
+  for (const [k, v] of [["cx", 8], ["cy", 8], ["r", 5.5], ["fill", "#ffffff"], ["stroke", color], ["stroke-width", 2.5]]) c.setAttribute(k, v);
+  svg.append(c);
+  return svg;
 }
 
 async function drawPlot(id, y, rows) {
