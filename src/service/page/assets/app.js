@@ -57,7 +57,11 @@ async function request(path, options) {
   const opts = Object.assign({}, options || {});
   opts.headers = authHeaders(opts.headers);
   const r = await fetch(path, opts);
-  if (r.ok) return r;
+  if (r.ok) {
+    // A token accepted (or none needed): the page shows again.
+    if (document.getElementById("token-prompt").hidden) main().hidden = false;
+    return r;
+  }
   let body = null;
   try { body = await r.json(); } catch (_) { body = null; }
   const err = new ApiError(r.status, body);
@@ -312,9 +316,12 @@ function row(attrs, heads, cells) {
 // ---------------------------------------------------------------------------
 // The token prompt.
 
+// Shows the prompt alone: the page under it (drawn from requests that were
+// refused) stays hidden until a request with the new token succeeds.
 function showTokenPrompt(message) {
   const box = document.getElementById("token-prompt");
   document.getElementById("token-error").textContent = message || "";
+  main().hidden = true;
   if (box.hidden) {
     box.hidden = false;
     document.getElementById("token-input").focus();
