@@ -128,10 +128,20 @@ function el(tag, attrs, ...children) {
 
 const main = () => document.getElementById("main");
 
+// Set before leaving a page for one just created (a submitted sweep):
+// the new page's heading takes the focus.
+const FOCUS_KEY = "filament-focus-heading";
+
 function setPage(title, ...children) {
   document.title = `${title} · filament`;
   const m = main();
   m.replaceChildren(...children);
+  const h1 = m.querySelector("h1");
+  if (h1 && sessionStorage.getItem(FOCUS_KEY) === location.pathname) {
+    sessionStorage.removeItem(FOCUS_KEY);
+    h1.tabIndex = -1;
+    h1.focus();
+  }
 }
 
 // A number for people: integers as integers (beads, steps, points, Sp 2),
@@ -229,11 +239,15 @@ function syncButtons(status) {
   const ended = TERMINAL.includes(status);
   for (const id of ["cancel-sweep", "cancel-job"]) {
     const b = document.getElementById(id);
-    if (b) b.disabled = ended;
+    if (!b) continue;
+    b.disabled = ended;
+    b.title = ended ? `Nothing to cancel: it has ended (${status}).` : "";
   }
   for (const id of ["delete-sweep", "delete-job"]) {
     const b = document.getElementById(id);
-    if (b) b.disabled = !ended;
+    if (!b) continue;
+    b.disabled = !ended;
+    b.title = ended ? "" : "Deleted only once it has ended: cancel it first, or wait.";
   }
 }
 
@@ -588,7 +602,9 @@ async function submitSweep(form) {
     const check = await postJson("/v1/sweeps?dry_run=true", body);
     if (!check.valid) return showRefusal(form, check.error || { message: "refused" });
     const sweep = await postJson("/v1/sweeps", body);
-    location.assign(`/sweeps/${encodeURIComponent(sweep.id)}`);
+    const next = `/sweeps/${encodeURIComponent(sweep.id)}`;
+    sessionStorage.setItem(FOCUS_KEY, next);
+    location.assign(next);
   } catch (e) {
     if (!(e instanceof ApiError)) return showError(form, "form", `Could not submit: ${e.message}`);
     if (e.status !== 401) showRefusal(form, e);
@@ -602,7 +618,7 @@ const JOB_HEADS = ["job", "status", "progress", "drive", "Sp", "sweep", "created
 
 function sweepRow(s) {
   return row({ "data-id": s.id }, SWEEP_HEADS, [
-    [el("a", { href: `/sweeps/${encodeURIComponent(s.id)}` }, s.id), "id"],
+    [el("a", { href: `/sweeps/${encodeURIComponent(s.id)}`, title: s.id }, s.id), "id"],
     statusBadge(s.status),
     progressCell(s),
     describeVary(s.vary),
@@ -638,7 +654,7 @@ function setJobProgress(wrap, status, progress) {
 
 function jobRow(j) {
   return row({ "data-id": j.id }, JOB_HEADS, [
-    [el("a", { href: `/jobs/${encodeURIComponent(j.id)}` }, j.id), "id"],
+    [el("a", { href: `/jobs/${encodeURIComponent(j.id)}`, title: j.id }, j.id), "id"],
     statusBadge(j.status),
     jobProgress(j),
     describeDrive(j.spec && j.spec.drive),
@@ -939,7 +955,7 @@ function pointRows(view) {
   const heads = pointHeads(key, view.base && view.base.drive);
   return view.rows.map((r) => row({ "data-job": r.job_id, class: r.reported === "raw" ? "raw" : null }, heads, [
     [r.index, "num"],
-    [el("a", { href: `/jobs/${encodeURIComponent(r.job_id)}` }, r.job_id), "id"],
+    [el("a", { href: `/jobs/${encodeURIComponent(r.job_id)}`, title: r.job_id }, r.job_id), "id"],
     statusBadge(r.status),
     [fmt(r[key]), "num"],
     [valueCell(r.velocity, r.velocity_error), "num"],
