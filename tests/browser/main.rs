@@ -57,6 +57,13 @@ const POINTS: usize = 4;
 const SLOW_SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 60,
   "steps_per_cycle": 200, "cycles": 400, "tolerance": 1e-12}, "vary": {"sp": [4, 5, 6, 7, 8, 9]}}"#;
 
+/// A sweep of the end angle on a log range (torque given by its end
+/// angle, three small points): its drive said as varied, its plot's x
+/// axis logarithmic.
+const ANGLE_SWEEP: &str = r#"{"base": {"drive": {"kind": "torque", "max_angle_deg": 20}, "sp": 3, "beads": 10,
+  "steps_per_cycle": 40, "cycles": 20, "error_estimate": false},
+  "vary": {"max_angle_deg": {"from": 20, "to": 80, "steps": 3, "scale": "log"}}}"#;
+
 /// A job of a few milliseconds.
 const TINY_JOB: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 2, "beads": 5,
   "steps_per_cycle": 20, "cycles": 2, "error_estimate": false}"#;
@@ -341,6 +348,14 @@ async fn submit_sweep(b: &Browser, base: &str) -> String {
         })
         .await;
     check(ok, "the page after submitting", &url, "/sweeps/swp-...");
+    let (ok, focused) = b
+        .poll(
+            "return document.activeElement.tagName;",
+            PAGE_DEADLINE,
+            |v| v == "H1",
+        )
+        .await;
+    check(ok, "focus on the new sweep's page", focused, "its heading");
     format!("{base}{}", url.as_str().unwrap_or_default())
 }
 
@@ -530,6 +545,19 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         "velocity in L/cycle",
     );
     timestamp_has_a_zone(&b, "#job-created time").await;
+    // The drive as run, with its units.
+    let drive = wait_text(&b, "#job-drive", "the drive as run", |t| {
+        t.contains("heave")
+    })
+    .await;
+    check(
+        drive.contains("amplitude h0/L0.1 L")
+            && drive.contains("end angle measured")
+            && drive.ends_with('°'),
+        "the drive as run on the job page",
+        &drive,
+        "h0 0.1 L and the end angle measured in degrees",
+    );
 
     let console = b.console().await;
     let severe = errors(&console);
@@ -596,6 +624,15 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         "cancel and delete disabled",
         buttons,
         serde_json::json!([true, false]),
+    );
+    let why = b
+        .eval("return document.getElementById('cancel-sweep').title;")
+        .await;
+    check(
+        why.as_str().is_some_and(|t| t.contains("ended")),
+        "the disabled Cancel's title",
+        &why,
+        "says why",
     );
     click(&b, "#delete-sweep").await;
     b.client
@@ -900,6 +937,25 @@ async fn no_sideways_scroll(b: &Browser, what: &str) {
     );
 }
 
+/// The token prompt is shown alone, saying `message`, and lined up with
+/// the main column (main's box less its padding).
+async fn token_prompt_alone(b: &Browser, what: &str, message: &str) {
+    let v = b
+        .eval(
+            "const p = document.getElementById('token-prompt'); const m = document.getElementById('main');              const r = p.getBoundingClientRect(); const w = document.documentElement.clientWidth;              const pad = parseFloat(getComputedStyle(m).paddingLeft);              const left = (w - Math.min(1200, w)) / 2 + pad;              return [p.hidden, m.hidden || m.getBoundingClientRect().height === 0,                document.getElementById('token-error').textContent,                Math.abs(r.left - left) < 1 && Math.abs(r.right - (w - left)) < 1, [r.left, r.right, left, w]];",
+        )
+        .await;
+    check(
+        v[0] == Value::Bool(false)
+            && v[1] == Value::Bool(true)
+            && v[2].as_str() == Some(message)
+            && v[3] == Value::Bool(true),
+        &format!("the token prompt {what} (hidden, page hidden, message, aligned)"),
+        &v,
+        &format!("the prompt alone, saying {message:?}, lined up with the main column"),
+    );
+}
+
 /// Waits for the list page's empty sweep list: the API answered.
 async fn empty_list(b: &Browser, what: &str) {
     wait_text(b, "#sweeps", what, |t| t.contains("No sweeps yet")).await;
@@ -927,9 +983,39 @@ async fn a_server_with_a_token_gets_it_from_the_prompt() {
         hidden,
         "visible after the API's 401",
     );
+    token_prompt_alone(&b, "before any token", "").await;
+    // A wrong token: refused, and still only the prompt (the page drawn
+    // from the refused requests stays hidden).
+    fill(&b, "token-input", "wrong-token").await;
+    click(&b, "#token-form button").await;
+    wait_text(&b, "#token-error", "the refused token", |t| {
+        t == "That token was refused."
+    })
+    .await;
+    token_prompt_alone(&b, "after a wrong token", "That token was refused.").await;
+    // The refused requests are the only console errors (401s).
+    let console = b.console().await;
+    let severe = errors(&console);
+    check(
+        !severe.is_empty()
+            && severe
+                .iter()
+                .all(|e| e["message"].as_str().is_some_and(|m| m.contains("401"))),
+        "console errors after the wrong token",
+        &severe,
+        "only the refused requests' 401s",
+    );
     fill(&b, "token-input", "s3cret-token").await;
     click(&b, "#token-form button").await;
     empty_list(&b, "the sweep list with the token").await;
+    let shown = b
+        .eval("return [document.getElementById('main').hidden, document.getElementById('token-prompt').hidden];")
+        .await;
+    check_eq(
+        "the page, not the prompt, once the token is accepted",
+        shown,
+        serde_json::json!([false, true]),
+    );
     let kept = b
         .eval("return sessionStorage.getItem('filament-token');")
         .await;
@@ -993,6 +1079,12 @@ async fn a_cancelled_sweep_shows_what_it_finished() {
         t == "running"
     })
     .await;
+    running_job_shows_its_cycle(&b, &server, &id).await;
+    goto(&b, &format!("{}/sweeps/{id}", server.url())).await;
+    wait_text(&b, "#sweep-status", "the slow sweep still running", |t| {
+        t == "running"
+    })
+    .await;
     // Cancel asks first; the test accepts.
     click(&b, "#cancel-sweep").await;
     b.client
@@ -1041,6 +1133,114 @@ async fn a_cancelled_sweep_shows_what_it_finished() {
         &format!("{ran} / 6 and {cancelled} cancelled"),
     );
     no_console_errors(&b, "console errors over the cancel").await;
+
+    angle_sweep_is_said_as_varied(&b, &server).await;
+    no_console_errors(&b, "console errors over the end-angle sweep").await;
+}
+
+/// A running point's job page: "running · cycle N" under an indeterminate
+/// bar, no percentage (the API's fraction is of the most cycles allowed).
+async fn running_job_shows_its_cycle(b: &Browser, server: &helpers::Server, id: &str) {
+    let start = std::time::Instant::now();
+    let job = loop {
+        let view = server.get(&format!("/v1/sweeps/{id}")).json();
+        let running = view["rows"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|r| r["status"] == "running")
+            .and_then(|r| r["job_id"].as_str().map(String::from));
+        if let Some(job) = running {
+            break job;
+        }
+        check(
+            start.elapsed() < PAGE_DEADLINE,
+            "a running point of the slow sweep",
+            &view,
+            "one running",
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    goto(b, &format!("{}/jobs/{job}", server.url())).await;
+    let script = "const p = document.getElementById('job-progress');                   return p ? [p.querySelector('.progress-text').textContent,                     p.querySelector('progress').position, p.querySelector('progress').hidden] : null;";
+    let (ok, v) = b
+        .poll(script, PAGE_DEADLINE, |v| {
+            v[0].as_str().is_some_and(|t| {
+                t.strip_prefix("running · cycle ")
+                    .is_some_and(|n| n.parse::<u64>().is_ok_and(|n| n > 0))
+            })
+        })
+        .await;
+    check(
+        ok && v[1].as_f64() == Some(-1.0) && v[2] == Value::Bool(false),
+        "a running job's progress (text, bar position, bar hidden)",
+        &v,
+        "running · cycle N under an indeterminate bar",
+    );
+}
+
+/// A sweep of the end angle over a log range: the drive says the angle is
+/// varied (not the base's first value), the plot's x axis is logarithmic
+/// (the log-spaced points equally apart), and a point's job page shows the
+/// torque amplitude the search found and whether the angle matched.
+async fn angle_sweep_is_said_as_varied(b: &Browser, server: &helpers::Server) {
+    let id = helpers::submit_sweep(server, ANGLE_SWEEP);
+    goto(b, &format!("{}/sweeps/{id}", server.url())).await;
+    let drive = wait_text(b, "#sweep-drive", "the end-angle sweep's drive", |t| {
+        !t.is_empty()
+    })
+    .await;
+    check_eq(
+        "the end-angle sweep's drive",
+        drive.as_str(),
+        "torque, end angle varied 20–80°",
+    );
+    let (ok, status) = b
+        .poll(
+            "const s = document.getElementById('sweep-status'); return s ? s.textContent : null;",
+            SWEEP_DEADLINE,
+            |v| {
+                v.as_str()
+                    .is_some_and(|t| ["succeeded", "failed"].contains(&t))
+            },
+        )
+        .await;
+    check(ok, "the end-angle sweep's end", &status, "ended");
+    let script = r#"const c = [...document.querySelectorAll('#plot-velocity svg g.series[data-name="simulation"] circle')]
+                      .map((c) => Number(c.getAttribute('cx'))); return c;"#;
+    let (ok, cx) = b
+        .poll(script, PAGE_DEADLINE, |v| {
+            v.as_array().is_some_and(|a| a.len() == 3)
+        })
+        .await;
+    let x: Vec<f64> = cx
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(Value::as_f64)
+        .collect();
+    check(
+        ok && x.len() == 3 && ((x[1] - x[0]) - (x[2] - x[1])).abs() < 1.0 && x[1] > x[0],
+        "the end-angle plot's markers (x positions)",
+        &cx,
+        "20, 40, 80 degrees equally apart: a log x axis",
+    );
+    click(b, "#points tbody tr:first-child a").await;
+    let drive = wait_text(b, "#job-drive", "the angle point's drive as run", |t| {
+        t.contains("torque")
+    })
+    .await;
+    check(
+        drive.contains("torque amplitude B L/k")
+            && drive.contains(" k/L")
+            && drive.contains("end angle measured")
+            && drive.contains('°')
+            && drive.contains("end angle matched")
+            && drive.contains("amplitude corrections"),
+        "the angle point's drive as run",
+        &drive,
+        "B in k/L, the angle measured in degrees, matched and corrections",
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
