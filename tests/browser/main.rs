@@ -602,6 +602,23 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
     tables_stacked(&b, "the sweep page").await;
     readable_plots(&b, "a phone").await;
     screenshot(&b, "sweep-phone.png").await;
+    // A point's waveform on a phone: readable text, scrolled inside its
+    // card, not the page.
+    click(&b, "#points tbody tr:first-child a").await;
+    let (ok, h) = b
+        .poll(
+            "const t = document.querySelector('#waveform svg text.tick-x');              return t ? t.getBoundingClientRect().height : null;",
+            PAGE_DEADLINE,
+            |v| v.as_f64().is_some(),
+        )
+        .await;
+    check(
+        ok && h.as_f64().is_some_and(|h| h >= READABLE_TEXT_PX),
+        "the waveform's tick labels on a phone (CSS px)",
+        &h,
+        &format!(">= {READABLE_TEXT_PX}"),
+    );
+    no_sideways_scroll(&b, "the job page").await;
     goto(&b, &format!("{base}/")).await;
     wait_text(&b, "#sweeps tbody", "the list on a phone", |t| {
         t.contains("succeeded")
