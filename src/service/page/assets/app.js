@@ -57,7 +57,11 @@ async function request(path, options) {
   const opts = Object.assign({}, options || {});
   opts.headers = authHeaders(opts.headers);
   const r = await fetch(path, opts);
-  if (r.ok) return r;
+  if (r.ok) {
+    // A token accepted (or none needed): the page shows again.
+    if (document.getElementById("token-prompt").hidden) main().hidden = false;
+    return r;
+  }
   let body = null;
   try { body = await r.json(); } catch (_) { body = null; }
   const err = new ApiError(r.status, body);
@@ -124,10 +128,20 @@ function el(tag, attrs, ...children) {
 
 const main = () => document.getElementById("main");
 
+// Set before leaving a page for one just created (a submitted sweep):
+// the new page's heading takes the focus.
+const FOCUS_KEY = "filament-focus-heading";
+
 function setPage(title, ...children) {
   document.title = `${title} · filament`;
   const m = main();
   m.replaceChildren(...children);
+  const h1 = m.querySelector("h1");
+  if (h1 && sessionStorage.getItem(FOCUS_KEY) === location.pathname) {
+    sessionStorage.removeItem(FOCUS_KEY);
+    h1.tabIndex = -1;
+    h1.focus();
+  }
 }
 
 // A number for people: integers as integers (beads, steps, points, Sp 2),
@@ -225,11 +239,15 @@ function syncButtons(status) {
   const ended = TERMINAL.includes(status);
   for (const id of ["cancel-sweep", "cancel-job"]) {
     const b = document.getElementById(id);
-    if (b) b.disabled = ended;
+    if (!b) continue;
+    b.disabled = ended;
+    b.title = ended ? `Nothing to cancel: it has ended (${status}).` : "";
   }
   for (const id of ["delete-sweep", "delete-job"]) {
     const b = document.getElementById(id);
-    if (b) b.disabled = !ended;
+    if (!b) continue;
+    b.disabled = !ended;
+    b.title = ended ? "" : "Deleted only once it has ended: cancel it first, or wait.";
   }
 }
 
@@ -271,11 +289,25 @@ function describeVary(vary) {
   return `${name} ${fmt(r.from)} to ${fmt(r.to)}${unit}, ${r.steps} points, ${r.scale === "log" ? "log" : "linear"}`;
 }
 
-function describeDrive(d) {
+// The lowest and highest value of a vary's range or list.
+function varyBounds(r) {
+  if (Array.isArray(r)) return r.length ? [Math.min(...r), Math.max(...r)] : null;
+  if (!r || typeof r !== "object") return null;
+  return [Math.min(r.from, r.to), Math.max(r.from, r.to)];
+}
+
+// A drive ("torque, end angle 60°"); with a sweep's `vary`, the field it
+// varies as its range ("torque, end angle varied 20–80°"), not the
+// base's value (which is only the range's first).
+function describeDrive(d, vary) {
   if (!d) return "";
-  if (d.max_angle_deg !== undefined && d.max_angle_deg !== null) return `${d.kind}, end angle ${fmt(d.max_angle_deg)}°`;
-  if (d.kind === "torque") return `torque, B ${fmt(d.amplitude)} k/L`;
-  return `${d.kind}, h0 ${fmt(d.amplitude)} L`;
+  const k = varied(vary);
+  const b = k === "amplitude" || k === "max_angle_deg" ? varyBounds(vary[k]) : null;
+  const span = b ? (b[0] === b[1] ? fmt(b[0]) : `${fmt(b[0])}–${fmt(b[1])}`) : "";
+  const angle = k === "max_angle_deg" || (d.max_angle_deg !== undefined && d.max_angle_deg !== null);
+  if (angle) return b ? `${d.kind}, end angle varied ${span}°` : `${d.kind}, end angle ${fmt(d.max_angle_deg)}°`;
+  if (d.kind === "torque") return b ? `torque, B varied ${span} k/L` : `torque, B ${fmt(d.amplitude)} k/L`;
+  return b ? `${d.kind}, h0 varied ${span} L` : `${d.kind}, h0 ${fmt(d.amplitude)} L`;
 }
 
 // A table whose cells carry their column's heading (data-label), so that a
@@ -298,9 +330,12 @@ function row(attrs, heads, cells) {
 // ---------------------------------------------------------------------------
 // The token prompt.
 
+// Shows the prompt alone: the page under it (drawn from requests that were
+// refused) stays hidden until a request with the new token succeeds.
 function showTokenPrompt(message) {
   const box = document.getElementById("token-prompt");
   document.getElementById("token-error").textContent = message || "";
+  main().hidden = true;
   if (box.hidden) {
     box.hidden = false;
     document.getElementById("token-input").focus();
@@ -567,7 +602,9 @@ async function submitSweep(form) {
     const check = await postJson("/v1/sweeps?dry_run=true", body);
     if (!check.valid) return showRefusal(form, check.error || { message: "refused" });
     const sweep = await postJson("/v1/sweeps", body);
-    location.assign(`/sweeps/${encodeURIComponent(sweep.id)}`);
+    const next = `/sweeps/${encodeURIComponent(sweep.id)}`;
+    sessionStorage.setItem(FOCUS_KEY, next);
+    location.assign(next);
   } catch (e) {
     if (!(e instanceof ApiError)) return showError(form, "form", `Could not submit: ${e.message}`);
     if (e.status !== 401) showRefusal(form, e);
@@ -581,24 +618,43 @@ const JOB_HEADS = ["job", "status", "progress", "drive", "Sp", "sweep", "created
 
 function sweepRow(s) {
   return row({ "data-id": s.id }, SWEEP_HEADS, [
-    [el("a", { href: `/sweeps/${encodeURIComponent(s.id)}` }, s.id), "id"],
+    [el("a", { href: `/sweeps/${encodeURIComponent(s.id)}`, title: s.id }, s.id), "id"],
     statusBadge(s.status),
     progressCell(s),
     describeVary(s.vary),
-    describeDrive(s.base && s.base.drive),
+    describeDrive(s.base && s.base.drive, s.vary),
     [when(s.created_at), "muted"],
   ]);
 }
 
-function jobProgress(j) {
-  const f = j.progress ? j.progress.fraction : 0;
-  return el("span", { class: "progress" }, el("progress", { max: 1, value: f, "aria-label": "progress" }),
-    el("span", { class: "progress-text" }, `${Math.round(f * 100)} %`));
+// A job's progress, honestly: the API's fraction is cycles done out of the
+// most cycles allowed (a run that converges early jumps from a few percent
+// to the end), so a running job shows its cycle count under an
+// indeterminate (animated) bar, and no percentage.
+function jobProgress(j, id) {
+  const wrap = el("span", { class: "progress job-progress", id },
+    el("progress", { "aria-label": "running" }),
+    el("span", { class: "progress-text" }));
+  setJobProgress(wrap, j.status, j.progress);
+  return wrap;
+}
+
+// `progress` is the API's ({cycles_done, ...}), or absent.
+function setJobProgress(wrap, status, progress) {
+  if (!wrap) return;
+  const cycles = progress && progress.cycles_done ? progress.cycles_done : 0;
+  const bar = wrap.querySelector("progress");
+  const text = wrap.querySelector(".progress-text");
+  const running = status === "running";
+  bar.hidden = !running;
+  if (running) text.textContent = cycles ? `running · cycle ${cycles}` : "running";
+  else if (status === "queued") text.textContent = "queued";
+  else text.textContent = cycles ? `${cycles} cycles` : "—";
 }
 
 function jobRow(j) {
   return row({ "data-id": j.id }, JOB_HEADS, [
-    [el("a", { href: `/jobs/${encodeURIComponent(j.id)}` }, j.id), "id"],
+    [el("a", { href: `/jobs/${encodeURIComponent(j.id)}`, title: j.id }, j.id), "id"],
     statusBadge(j.status),
     jobProgress(j),
     describeDrive(j.spec && j.spec.drive),
@@ -724,8 +780,7 @@ function followLists(box, generation, sweeps, jobs) {
         setProgress(tr.querySelector(".progress"), v);
       } else if (name === "progress") {
         setStatus(tr.querySelector(".status"), "running");
-        tr.querySelector("progress").value = v.fraction;
-        tr.querySelector(".progress-text").textContent = `${Math.round(v.fraction * 100)} %`;
+        setJobProgress(tr.querySelector(".job-progress"), "running", v);
       }
       if (name === "end") refreshLists(box, generation).catch(() => {});
     }, streams.signal).catch(() => {});
@@ -742,7 +797,7 @@ function plotFigure(y) {
       el("p", { class: "muted" }, "Plot appears as points finish.")),
     el("figcaption", {},
       `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency (dimensionless)"}, with error bars; the linear theory dashed in a sweep over Sp.`,
-      el("span", { class: "raw-note" })));
+      el("span", { class: "raw-note legend-key" })));
 }
 
 // The service's sweep plots are drawn 800 wide, the legend in a right
@@ -825,15 +880,38 @@ function markRaw(svg, rows, figure) {
   const circles = [...svg.querySelectorAll('g.series[data-name="simulation"] circle')];
   const raw = plotted.filter((r) => r.reported === "raw").length;
   if (circles.length !== plotted.length) return;
+  // The markers on top of the error bars (drawn after the series): no
+  // line through a hollow one.
+  if (raw && circles[0]) svg.append(circles[0].parentNode);
   plotted.forEach((r, i) => {
     if (r.reported === "raw") {
+      // Larger than the others, with a thick ring: visible over the line.
       circles[i].setAttribute("fill", "#ffffff");
+      circles[i].setAttribute("r", "6");
+      circles[i].setAttribute("stroke-width", "2.5");
       circles[i].classList.add("raw");
     }
   });
-  figure.querySelector(".raw-note").textContent = raw
-    ? ` Hollow markers: ${raw === 1 ? "a point" : `${raw} points`} reported raw (not extrapolated).`
-    : "";
+  const note = figure.querySelector(".raw-note");
+  note.replaceChildren();
+  if (raw) {
+    note.append(rawKey(circles[0] ? circles[0].getAttribute("stroke") : "#1f77b4"),
+      ` ${raw === 1 ? "a point" : `${raw} points`} reported raw (not extrapolated)`);
+  }
+}
+
+// The key of a raw marker: the hollow ring as drawn in the plot.
+function rawKey(color) {
+  const svg = document.createElementNS(SVG_NS, "svg");
+  svg.setAttribute("viewBox", "0 0 16 16");
+  svg.setAttribute("width", "16");
+  svg.setAttribute("height", "16");
+  svg.setAttribute("class", "raw-key");
+  svg.setAttribute("aria-hidden", "true");
+  const c = document.createElementNS(SVG_NS, "circle");
+  for (const [k, v] of [["cx", 8], ["cy", 8], ["r", 5.5], ["fill", "#ffffff"], ["stroke", color], ["stroke-width", 2.5]]) c.setAttribute(k, v);
+  svg.append(c);
+  return svg;
 }
 
 async function drawPlot(id, y, rows) {
@@ -877,7 +955,7 @@ function pointRows(view) {
   const heads = pointHeads(key, view.base && view.base.drive);
   return view.rows.map((r) => row({ "data-job": r.job_id, class: r.reported === "raw" ? "raw" : null }, heads, [
     [r.index, "num"],
-    [el("a", { href: `/jobs/${encodeURIComponent(r.job_id)}` }, r.job_id), "id"],
+    [el("a", { href: `/jobs/${encodeURIComponent(r.job_id)}`, title: r.job_id }, r.job_id), "id"],
     statusBadge(r.status),
     [fmt(r[key]), "num"],
     [valueCell(r.velocity, r.velocity_error), "num"],
@@ -954,7 +1032,7 @@ async function sweepPage(id) {
         el("dt", {}, "status"), el("dd", {}, statusBadge(view.status, "sweep-status")),
         el("dt", {}, "points finished"), el("dd", {}, progressCell(view, "sweep-progress")),
         el("dt", {}, "varied"), el("dd", {}, describeVary(view.vary)),
-        el("dt", {}, "drive"), el("dd", {}, describeDrive(view.base.drive)),
+        el("dt", {}, "drive"), el("dd", { id: "sweep-drive" }, describeDrive(view.base.drive, view.vary)),
         el("dt", {}, "created"), el("dd", { id: "sweep-created" }, when(view.created_at))),
       el("div", { class: "actions" },
         csvLink(id),
@@ -1030,6 +1108,7 @@ function resultSection(job) {
   const u = (k) => [k, UNITS[k] || ""];
   return el("section", { class: "card", id: "job-result" },
     el("h2", {}, "Result"),
+    driveFacts(r.drive),
     factsOf(r.cycle_averages, ["velocity", "velocity_x", "velocity_y", "axis_angle", "power", "efficiency", "cycles_run", "converged"].map(u)),
     el("h2", { class: "sub" }, "Error estimate"),
     est ? el("div", { id: "job-estimate" },
@@ -1043,6 +1122,24 @@ function resultSection(job) {
     el("h2", { class: "sub" }, "Numerics"),
     factsOf(r.numerics, ["integrator", "beads", "steps_per_cycle", "dt", "steps", "run_time_s", "max_link_error"].map(u), "job-numerics"),
     el("details", {}, el("summary", {}, "The whole result (JSON)"), el("pre", {}, JSON.stringify(r, null, 2))));
+}
+
+// The drive as run (result.drive): the amplitude used (for a torque given
+// by its end angle, the one the search found), the end angle measured
+// over the last cycle, and the search's corrections and outcome.
+function driveFacts(d) {
+  if (!d) return "";
+  const torque = d.kind === "torque";
+  const facts = [
+    ["drive", d.kind],
+    [torque ? "torque amplitude B L/k" : "amplitude h0/L", withUnit(d.amplitude, torque ? "k/L" : "L", 6)],
+    ["end angle measured", d.max_angle_deg === undefined ? "" : `${fmt(d.max_angle_deg, 4)}°`],
+  ];
+  if (d.angle_matched !== undefined) facts.push(["end angle matched", d.angle_matched ? "yes" : "no"]);
+  if (d.angle_iterations !== undefined) facts.push(["amplitude corrections", fmt(d.angle_iterations)]);
+  return el("dl", { class: "facts drive-facts", id: "job-drive" }, facts
+    .filter(([, v]) => v !== "")
+    .flatMap(([k, v]) => [el("dt", {}, k), el("dd", { class: "num" }, v)]));
 }
 
 async function drawWaveform(id) {
@@ -1061,9 +1158,7 @@ async function jobPage(id) {
   } catch (e) {
     return setPage("job", backLink(), el("h1", {}, `Job ${id}`), failure(e));
   }
-  const f = job.progress ? job.progress.fraction : 0;
-  const bar = el("span", { id: "job-progress" }, el("progress", { max: 1, value: f, "aria-label": "progress" }),
-    el("span", { class: "progress-text" }, `${Math.round(f * 100)} %`));
+  const bar = jobProgress(job, "job-progress");
   const wantsWaveform = !!(job.spec.outputs && job.spec.outputs.waveform);
   setPage(`job ${id}`,
     job.sweep_id ? backLink(`/sweeps/${encodeURIComponent(job.sweep_id)}`, "← Its sweep") : backLink(),
@@ -1100,8 +1195,7 @@ async function jobPage(id) {
     const v = JSON.parse(data);
     if (name === "progress") {
       setStatus(document.getElementById("job-status"), "running");
-      bar.querySelector("progress").value = v.fraction;
-      bar.querySelector(".progress-text").textContent = `${Math.round(v.fraction * 100)} %`;
+      setJobProgress(bar, "running", v);
     } else if (name === "end") {
       jobPage(id);
     }
