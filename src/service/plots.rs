@@ -173,7 +173,7 @@ fn scene(spec: &SpecInput, omit: &str, resolution: Option<String>) -> String {
             kept(*max_angle_deg, "max_angle_deg"),
             kept(*amplitude, "amplitude"),
         ) {
-            (Some(a), _) => format!("torque, end angle {a} deg"),
+            (Some(a), _) => format!("torque, end angle {a}°"),
             (None, Some(b)) => format!("torque B = {b} k/L"),
             _ => "torque".to_string(),
         },
