@@ -7,8 +7,20 @@
 //! costs `O(n kl (kl + ku))` flops and `O(n (kl + ku))` memory instead of the
 //! dense `O(n^3)` and `O(n^2)`. The algorithms are hand-written versions of the
 //! unblocked LAPACK routines `dgbtf2` (factor) and `dgbtrs` (solve). All
-//! workspace is allocated by the constructors. `factor` and `solve_in_place`
-//! never allocate, so they can run in the inner loop of the integrator.
+//! workspace is allocated by the constructors. `factor`, `factor_with` and
+//! `solve_in_place` never allocate, so they can run in the inner loop of the
+//! integrator. `factor_with` factorises a constant matrix plus entries added
+//! straight into the factorisation's workspace, so a Jacobian refactorised
+//! often needs no copy of its constant part.
+//!
+//! # Compiled band
+//! The kernels are written once, generic over the band widths. For the
+//! implicit integrator's band, kl = ku = 6, they are also compiled with the
+//! widths as constants (`BandLu::is_compiled`): the loops over a column's
+//! rows then have constant trip counts, so they are unrolled and vectorised
+//! and their bounds checks hoisted: about half the instructions of the same
+//! code with widths known only at run time. Both do the same floating-point operations in the
+//! same order, so their results agree bit for bit (a unit test checks it).
 //!
 //! # Storage layout
 //! Both types use LAPACK band storage: a flat column-major `Vec<f64>` in which
@@ -22,15 +34,18 @@
 //!   strict lower part of each slab holds the multipliers of `L`.
 //!
 //! Contiguous columns make the hot loops unit-stride: the rank-1 update of the
-//! factorisation and both triangular solves are column AXPYs.
+//! factorisation and both triangular solves are column AXPYs. Along a row,
+//! the next column's entry is `ld - 1` slots further on, so the row swap and
+//! the update of the trailing block walk one slice with that stride.
 //!
 //! # Invariants
 //! * Slots that map to rows outside `0..n` (at the corners of the band) are
 //!   zero in a `BandMatrix` and are never read by `BandLu`.
-//! * `BandMatrix::add` rejects positions outside the band, so the band really
-//!   is the sparsity pattern the factorisation relies on.
-//! * After a successful `factor`, a `BandLu` holds the factors of that matrix.
-//!   A failed `factor` leaves them untouched, because the elimination runs in a
+//! * `BandMatrix::add` and `BandEntries::add` (the entries of `factor_with`)
+//!   reject positions outside the band, so the band really is the sparsity
+//!   pattern the factorisation relies on.
+//! * After a successful `factor` or `factor_with`, a `BandLu` holds the
+//!   factors of that matrix. A failed one leaves them untouched, because the elimination runs in a
 //!   second buffer that is swapped in only on success.
 //!
 //! # Pivoting strategy
@@ -46,7 +61,8 @@
 //!
 //! A pivot that is not finite, or smaller than [`MIN_PIVOT`] in magnitude
 //! (this includes 0), stops the factorisation with
-//! [`BandedError::SingularPivot`].
+//! [`BandedError::SingularPivot`], and so does a NaN among the candidates
+//! even when it is not the largest.
 
 /// Pivots with a smaller magnitude than this count as zero.
 pub const MIN_PIVOT: f64 = 1e-300;
@@ -100,22 +116,16 @@ impl BandMatrix {
 
     /// True if `(i, j)` lies inside the matrix and inside the band.
     pub fn in_band(&self, i: usize, j: usize) -> bool {
-        i < self.n && j < self.n && i <= j + self.kl && j <= i + self.ku
+        in_band(i, j, self.n, self.kl, self.ku)
     }
 
     /// Adds v to entry (i, j).
     ///
     /// # Panics
     /// If (i, j) is outside the band or the matrix, in release builds too.
+    #[inline]
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
-        // A silently dropped entry would give a wrong Jacobian, so always check.
-        assert!(
-            self.in_band(i, j),
-            "entry ({i}, {j}) is outside the band of an order-{} matrix with kl = {}, ku = {}",
-            self.n,
-            self.kl,
-            self.ku
-        );
+        assert_in_band(i, j, self.n, self.kl, self.ku);
         let k = self.index(i, j);
         self.data[k] += v;
     }
@@ -180,15 +190,53 @@ impl BandMatrix {
     }
 }
 
+/// True if `(i, j)` lies inside an order-`n` matrix and inside its band.
+#[inline]
+fn in_band(i: usize, j: usize, n: usize, kl: usize, ku: usize) -> bool {
+    i < n && j < n && i <= j + kl && j <= i + ku
+}
+
+/// Panics unless `(i, j)` lies inside an order-`n` matrix and inside its band.
+#[inline]
+fn assert_in_band(i: usize, j: usize, n: usize, kl: usize, ku: usize) {
+    // A silently dropped entry would give a wrong Jacobian, so always check.
+    assert!(
+        in_band(i, j, n, kl, ku),
+        "entry ({i}, {j}) is outside the band of an order-{n} matrix with kl = {kl}, ku = {ku}"
+    );
+}
+
+/// Write access to the entries of the matrix loaded into a [`BandLu`] by
+/// [`BandLu::factor_with`] (`BandLu` storage, before the elimination).
+pub struct BandEntries<'a> {
+    n: usize,
+    kl: usize,
+    ku: usize,
+    /// Entry `(i, j)` at `j * ld + kl + ku + i - j`.
+    ld: usize,
+    data: &'a mut [f64],
+}
+
+impl BandEntries<'_> {
+    /// Adds v to entry (i, j).
+    ///
+    /// # Panics
+    /// If (i, j) is outside the band or the matrix, in release builds too.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        assert_in_band(i, j, self.n, self.kl, self.ku);
+        self.data[j * self.ld + (self.kl + self.ku + i) - j] += v;
+    }
+}
+
 /// LU factors of a BandMatrix with row pivots; reusable workspace.
 #[derive(Debug, Clone)]
 pub struct BandLu {
     n: usize,
     kl: usize,
     ku: usize,
-    /// Slab length per column: `2 kl + ku + 1`.
-    ld: usize,
-    /// Factors of the last successful factorisation; `(i, j)` at `j * ld + kl + ku + i - j`.
+    /// Factors of the last successful factorisation; `(i, j)` at
+    /// `j * ld + kl + ku + i - j`, with slabs of `ld = 2 kl + ku + 1`.
     lu: Vec<f64>,
     /// Row swapped with row `j` at elimination step `j` (always `>= j`).
     piv: Vec<usize>,
@@ -206,7 +254,6 @@ impl BandLu {
             n,
             kl,
             ku,
-            ld,
             lu: vec![0.0; n * ld],
             piv: vec![0; n],
             work: vec![0.0; n * ld],
@@ -232,6 +279,12 @@ impl BandLu {
         self.factored
     }
 
+    /// True if this band has a kernel compiled for it (see the module docs),
+    /// which is then several times cheaper.
+    pub fn is_compiled(&self) -> bool {
+        (self.kl, self.ku) == (COMPILED.kl(), COMPILED.ku())
+    }
+
     /// Factorises `a`, which must have the shape given to [`BandLu::new`]
     /// (panics otherwise).
     ///
@@ -240,16 +293,42 @@ impl BandLu {
     /// magnitude is below [`MIN_PIVOT`] (this includes 0). The factors of the
     /// previous successful call are then kept.
     pub fn factor(&mut self, a: &BandMatrix) -> Result<(), BandedError> {
+        self.factor_with(a, |_| {})
+    }
+
+    /// Factorises `a` plus the entries that `add` adds (in the band of `a`),
+    /// without forming that sum in a [`BandMatrix`] of its own: `a` is the
+    /// constant part of a matrix refactorised often, `add` the rest. Panics
+    /// and errors as [`BandLu::factor`].
+    pub fn factor_with(
+        &mut self,
+        a: &BandMatrix,
+        add: impl FnOnce(&mut BandEntries<'_>),
+    ) -> Result<(), BandedError> {
         assert_eq!(
             (a.n, a.kl, a.ku),
             (self.n, self.kl, self.ku),
             "factor: matrix shape (n, kl, ku) differs from the workspace"
         );
-        self.load(a);
-        // Highest column touched by row swaps so far; it only grows.
-        let mut ju = 0;
-        for j in 0..self.n {
-            ju = self.eliminate_column(j, ju)?;
+        let (n, kl, ku) = (self.n, self.kl, self.ku);
+        let compiled = self.is_compiled();
+        if compiled {
+            load_band(COMPILED, n, &a.data, &mut self.work);
+        } else {
+            load_band(Runtime(kl, ku), n, &a.data, &mut self.work);
+        }
+        add(&mut BandEntries {
+            n,
+            kl,
+            ku,
+            ld: 2 * kl + ku + 1,
+            data: &mut self.work,
+        });
+        let (work, piv) = (&mut self.work, &mut self.work_piv);
+        if compiled {
+            factor_band(COMPILED, n, work, piv)?;
+        } else {
+            factor_band(Runtime(kl, ku), n, work, piv)?;
         }
         // Only now replace the previous factors, so a failure keeps them usable.
         std::mem::swap(&mut self.lu, &mut self.work);
@@ -268,120 +347,210 @@ impl BandLu {
             "solve_in_place: no successful factorisation yet"
         );
         assert_eq!(b.len(), self.n, "solve_in_place: b has the wrong length");
-        self.forward(b);
-        self.backward(b);
-    }
-
-    /// Copies `a` into `work`, clearing the `kl` fill-in slots on top of each column.
-    fn load(&mut self, a: &BandMatrix) {
-        let kl = self.kl;
-        for (dst, src) in self
-            .work
-            .chunks_exact_mut(self.ld)
-            .zip(a.data.chunks_exact(a.ld))
-        {
-            dst[..kl].fill(0.0);
-            dst[kl..].copy_from_slice(src);
+        if self.is_compiled() {
+            solve_band(COMPILED, &self.lu, &self.piv, b);
+        } else {
+            solve_band(Runtime(self.kl, self.ku), &self.lu, &self.piv, b);
         }
     }
+}
 
-    /// Elimination step `j` on `work`: pivot search, row swap, scaling of the
-    /// multipliers and rank-1 update of the trailing block. Returns the new `ju`.
-    fn eliminate_column(&mut self, j: usize, ju: usize) -> Result<usize, BandedError> {
-        let (n, ld, kv) = (self.n, self.ld, self.kl + self.ku);
-        let km = self.kl.min(n - 1 - j); // sub-diagonal rows of column j inside the matrix
-        let diag = j * ld + kv;
-        let p = pivot_offset(&self.work[diag..=diag + km]);
-        let pivot = self.work[diag + p];
-        if !pivot.is_finite() || pivot.abs() < MIN_PIVOT {
-            return Err(BandedError::SingularPivot { column: j });
-        }
-        self.work_piv[j] = j + p;
-        // Row j + p reaches column j + p + ku; after the swap row j does.
-        let ju = ju.max((j + self.ku + p).min(n - 1));
+/// The band widths `kl`, `ku` the kernels below are written for: known at
+/// compile time ([`Fixed`]) or only at run time ([`Runtime`]). One source
+/// serves both; monomorphised for a `Fixed` band, every loop over a band
+/// width has a constant trip count, so it is unrolled and its bounds
+/// checks are hoisted or gone.
+trait Band: Copy {
+    fn kl(self) -> usize;
+    fn ku(self) -> usize;
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Fixed<const KL: usize, const KU: usize>;
+
+impl<const KL: usize, const KU: usize> Band for Fixed<KL, KU> {
+    fn kl(self) -> usize {
+        KL
+    }
+    fn ku(self) -> usize {
+        KU
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Runtime(usize, usize);
+
+impl Band for Runtime {
+    fn kl(self) -> usize {
+        self.0
+    }
+    fn ku(self) -> usize {
+        self.1
+    }
+}
+
+/// The band with a compiled kernel: the implicit integrator's Jacobian.
+const COMPILED: Fixed<6, 6> = Fixed;
+
+/// Loads the band matrix `a` (slabs of `kl + ku + 1`) into `work` (slabs of
+/// `2 kl + ku + 1`), clearing the `kl` fill-in slots on top of each column.
+fn load_band<B: Band>(band: B, n: usize, a: &[f64], work: &mut [f64]) {
+    let (kl, ku) = (band.kl(), band.ku());
+    let (lda, ld) = (kl + ku + 1, 2 * kl + ku + 1);
+    assert!(a.len() == n * lda && work.len() == n * ld);
+    for j in 0..n {
+        let dst = &mut work[j * ld..(j + 1) * ld];
+        let src = &a[j * lda..(j + 1) * lda];
+        dst[..kl].fill(0.0);
+        dst[kl..].copy_from_slice(src);
+    }
+}
+
+/// `dgbtf2` on the matrix loaded in `work`, recording the row swaps in `piv`.
+fn factor_band<B: Band>(
+    band: B,
+    n: usize,
+    work: &mut [f64],
+    piv: &mut [usize],
+) -> Result<(), BandedError> {
+    let kl = band.kl();
+    assert!(work.len() == n * (2 * kl + band.ku() + 1) && piv.len() == n);
+    // Highest column touched by row swaps so far; it only grows.
+    let mut ju = 0;
+    for j in 0..n {
+        // Sub-diagonal rows of column j inside the matrix: kl but near the end.
+        let km = kl.min(n - 1 - j);
+        ju = if km == kl {
+            eliminate_column(band, n, work, piv, j, kl, ju)?
+        } else {
+            eliminate_column(band, n, work, piv, j, km, ju)?
+        };
+    }
+    Ok(())
+}
+
+/// Elimination step `j` with `km` sub-diagonal rows: pivot search, row swap,
+/// scaling of the multipliers and rank-1 update of the trailing block.
+/// Returns the new `ju`. Inlined, so that a constant `km` is seen as one.
+#[inline(always)]
+fn eliminate_column<B: Band>(
+    band: B,
+    n: usize,
+    work: &mut [f64],
+    piv: &mut [usize],
+    j: usize,
+    km: usize,
+    ju: usize,
+) -> Result<usize, BandedError> {
+    let (kl, ku) = (band.kl(), band.ku());
+    let (ld, kv) = (2 * kl + ku + 1, kl + ku);
+    // Along row j, each next column is ld - 1 slots further on: entry
+    // (j + i, j + k) sits at diag + k (ld - 1) + i.
+    let stride = ld - 1;
+    let diag = j * ld + kv;
+    let p =
+        pivot_offset(&work[diag..=diag + km]).ok_or(BandedError::SingularPivot { column: j })?;
+    piv[j] = j + p;
+    // Row j + p reaches column j + p + ku; after the swap row j does.
+    let ju = ju.max((j + ku + p).min(n - 1));
+    let columns = ju - j;
+    // Rows j..=j + km of columns j..=ju, and what lies between them.
+    let window = &mut work[diag..=diag + columns * stride + km];
+    let (col, rest) = window.split_at_mut(km + 1);
+    col.swap(0, p);
+    let inv = 1.0 / col[0];
+    let mult = &mut col[1..];
+    for m in mult.iter_mut() {
+        *m *= inv;
+    }
+    if columns > 0 {
+        // Column j + 1 starts at row j; `rest` starts km + 1 slots in.
+        update_trailing(mult, p, stride, &mut rest[stride - km - 1..]);
+    }
+    Ok(ju)
+}
+
+/// In each column of `trailing` (rows j..=j + km of columns j + 1..=ju,
+/// `stride` slots apart), swaps rows j and j + p and subtracts (the
+/// multipliers `mult`) x (its row j). Inlined, so that a constant length of
+/// `mult` is seen as one (and `mult` not aliasing `trailing` is known).
+#[inline(always)]
+fn update_trailing(mult: &[f64], p: usize, stride: usize, trailing: &mut [f64]) {
+    let km = mult.len();
+    for col in trailing.chunks_mut(stride) {
+        let col = &mut col[..=km];
         if p != 0 {
-            for c in j..=ju {
-                let row_j = c * ld + kv + j - c;
-                self.work.swap(row_j, row_j + p);
-            }
+            col.swap(0, p);
         }
-        if km > 0 {
-            let inv = 1.0 / pivot;
-            self.work[diag + 1..=diag + km]
-                .iter_mut()
-                .for_each(|l| *l *= inv);
-            self.update_trailing(j, km, ju);
-        }
-        Ok(ju)
-    }
-
-    /// Subtracts (multipliers of column j) x (row j of U) from rows
-    /// `j+1..=j+km` of columns `j+1..=ju`.
-    fn update_trailing(&mut self, j: usize, km: usize, ju: usize) {
-        let (ld, kv) = (self.ld, self.kl + self.ku);
-        // Column j is read while later columns are written: split the buffer.
-        let (left, right) = self.work.split_at_mut((j + 1) * ld);
-        let mult = &left[j * ld + kv + 1..=j * ld + kv + km];
-        for (c, slab) in (j + 1..=ju).zip(right.chunks_exact_mut(ld)) {
-            let top = kv + j - c; // slot of row j in column c
-            let u = slab[top];
-            if u != 0.0 {
-                for (t, &m) in slab[top + 1..=top + km].iter_mut().zip(mult) {
-                    *t -= m * u;
-                }
-            }
-        }
-    }
-
-    /// Applies the row swaps and `L^{-1}` to `b`, in elimination order.
-    fn forward(&self, b: &mut [f64]) {
-        let (n, ld, kv) = (self.n, self.ld, self.kl + self.ku);
-        for j in 0..n {
-            b.swap(j, self.piv[j]);
-            let km = self.kl.min(n - 1 - j);
-            let bj = b[j];
-            if km == 0 || bj == 0.0 {
-                continue;
-            }
-            let mult = &self.lu[j * ld + kv + 1..=j * ld + kv + km];
-            for (bi, &m) in b[j + 1..=j + km].iter_mut().zip(mult) {
-                *bi -= m * bj;
-            }
-        }
-    }
-
-    /// Back substitution with `U` (upper triangular, `kl + ku` super-diagonals), column by column.
-    fn backward(&self, b: &mut [f64]) {
-        let (ld, kv) = (self.ld, self.kl + self.ku);
-        for j in (0..self.n).rev() {
-            let slab = &self.lu[j * ld..(j + 1) * ld];
-            let xj = b[j] / slab[kv];
-            b[j] = xj;
-            let top = j.saturating_sub(kv); // first row of U with an entry in column j
-            for (bi, &u) in b[top..j].iter_mut().zip(&slab[kv + top - j..kv]) {
-                *bi -= u * xj;
+        let (u, rows) = (col[0], &mut col[1..]);
+        if u != 0.0 {
+            for i in 0..km {
+                rows[i] -= mult[i] * u;
             }
         }
     }
 }
 
-/// Offset of the entry of largest magnitude in `col` (first one on ties).
-/// A NaN wins immediately, so that it is reported as a singular pivot instead
-/// of being hidden in `L` and spread through the solution.
-fn pivot_offset(col: &[f64]) -> usize {
+/// `dgbtrs`: the row swaps and `L^{-1}` in elimination order, then back
+/// substitution with `U` (`kl + ku` super-diagonals), column by column.
+fn solve_band<B: Band>(band: B, lu: &[f64], piv: &[usize], b: &mut [f64]) {
+    let (kl, ku) = (band.kl(), band.ku());
+    let (n, ld, kv) = (b.len(), 2 * kl + ku + 1, kl + ku);
+    assert!(lu.len() == n * ld && piv.len() == n);
+    for j in 0..n {
+        b.swap(j, piv[j]);
+        let km = kl.min(n - 1 - j);
+        let mult = &lu[j * ld + kv + 1..j * ld + kv + 1 + km];
+        let (head, tail) = b.split_at_mut(j + 1);
+        if km == kl {
+            axpy_minus(mult, head[j], &mut tail[..kl]);
+        } else {
+            axpy_minus(mult, head[j], &mut tail[..km]);
+        }
+    }
+    for j in (0..n).rev() {
+        let slab = &lu[j * ld..(j + 1) * ld];
+        let xj = b[j] / slab[kv];
+        b[j] = xj;
+        if j >= kv {
+            axpy_minus(&slab[..kv], xj, &mut b[j - kv..j]);
+        } else {
+            axpy_minus(&slab[kv - j..kv], xj, &mut b[..j]);
+        }
+    }
+}
+
+/// y -= a x (skipped when x is 0). Inlined, so that a constant length is seen as one.
+#[inline(always)]
+fn axpy_minus(a: &[f64], x: f64, y: &mut [f64]) {
+    if x == 0.0 {
+        return;
+    }
+    let a = &a[..y.len()];
+    for i in 0..y.len() {
+        y[i] -= a[i] * x;
+    }
+}
+
+/// Offset of the entry of largest magnitude in `col` (first one on ties),
+/// or None if that pivot counts as singular: not finite, or below
+/// [`MIN_PIVOT`]. A NaN anywhere in `col` also gives None, so that it is
+/// reported as a singular pivot instead of being hidden in `L` and spread
+/// through the solution.
+fn pivot_offset(col: &[f64]) -> Option<usize> {
     let mut best = 0;
     let mut best_abs = col[0].abs();
+    // A sum of magnitudes is NaN exactly when one of them is.
+    let mut sum = best_abs;
     for (p, v) in col.iter().enumerate().skip(1) {
-        if best_abs.is_nan() {
-            break;
-        }
         let m = v.abs();
-        if m > best_abs || m.is_nan() {
+        sum += m;
+        if m > best_abs {
             best = p;
             best_abs = m;
         }
     }
-    best
+    (best_abs.is_finite() && best_abs >= MIN_PIVOT && !sum.is_nan()).then_some(best)
 }
 
 #[cfg(test)]
@@ -500,6 +669,10 @@ mod tests {
         (30, 9, 1),
         (120, 7, 7),
         (600, 7, 7),
+        // The compiled band, also narrower than the band and just wider.
+        (5, 6, 6),
+        (14, 6, 6),
+        (301, 6, 6),
     ];
 
     #[test]
@@ -605,6 +778,81 @@ mod tests {
             lu.factor(&nan),
             Err(BandedError::SingularPivot { column: 1 })
         );
+        // A NaN below a larger candidate, and an infinite candidate.
+        for (v, bad) in [(f64::NAN, 0.5), (f64::INFINITY, 1.0)] {
+            let mut m = tiny.clone();
+            m.add(1, 1, 2.0);
+            m.add(2, 1, v);
+            m.add(0, 1, bad); // a row above: not a candidate
+            assert_eq!(
+                lu.factor(&m),
+                Err(BandedError::SingularPivot { column: 1 }),
+                "{v}"
+            );
+        }
+    }
+
+    /// The compiled kernels do the same operations as the run-time ones:
+    /// factors, pivots and solutions agree bit for bit.
+    #[test]
+    fn compiled_band_matches_runtime_band_exactly() {
+        let mut rng = Rng::new(9);
+        for n in [1, 6, 7, 13, 200] {
+            let a = random_band(n, 6, 6, &mut rng);
+            let mut lu = BandLu::new(n, 6, 6);
+            assert!(lu.is_compiled());
+            lu.factor(&a).unwrap();
+            let ld = 19;
+            let (mut work, mut piv) = (vec![f64::NAN; n * ld], vec![0; n]);
+            load_band(Runtime(6, 6), n, &a.data, &mut work);
+            factor_band(Runtime(6, 6), n, &mut work, &mut piv).unwrap();
+            assert_eq!(piv, lu.piv, "n={n}");
+            let same = work
+                .iter()
+                .zip(&lu.lu)
+                .all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "n={n}: factors differ");
+            let b = rng.vector(n);
+            let (mut x, mut y) = (b.clone(), b);
+            lu.solve_in_place(&mut x);
+            solve_band(Runtime(6, 6), &work, &piv, &mut y);
+            assert_eq!(x, y, "n={n}");
+        }
+        assert!(!BandLu::new(10, 6, 5).is_compiled());
+    }
+
+    #[test]
+    fn factor_with_factorises_the_sum() {
+        let mut rng = Rng::new(10);
+        for (n, kl, ku) in [(40, 6, 6), (25, 2, 3)] {
+            let a = random_band(n, kl, ku, &mut rng);
+            let extra = random_band(n, kl, ku, &mut rng);
+            let mut sum = a.clone();
+            let mut entries = Vec::new();
+            for j in 0..n {
+                for i in (0..n).filter(|&i| a.in_band(i, j)) {
+                    sum.add(i, j, extra.get(i, j));
+                    entries.push((i, j, extra.get(i, j)));
+                }
+            }
+            let (mut lu_sum, mut lu_with) = (BandLu::new(n, kl, ku), BandLu::new(n, kl, ku));
+            lu_sum.factor(&sum).unwrap();
+            lu_with
+                .factor_with(&a, |m| {
+                    for &(i, j, v) in &entries {
+                        m.add(i, j, v);
+                    }
+                })
+                .unwrap();
+            assert_eq!((&lu_sum.lu, &lu_sum.piv), (&lu_with.lu, &lu_with.piv));
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "outside the band")]
+    fn factor_with_rejects_entries_outside_the_band() {
+        let _ =
+            BandLu::new(10, 2, 1).factor_with(&BandMatrix::zeros(10, 2, 1), |m| m.add(1, 3, 1.0));
     }
 
     #[test]
