@@ -78,7 +78,6 @@ pub struct Implicit {
     t_now: f64,
     /// Constant part of the Jacobian: bending stiffness and heave rows.
     base: BandMatrix,
-    jac: BandMatrix,
     lu: BandLu,
     drag: Vec<Drag>,
     /// a1 r^n + a2 r^{n-1}.
@@ -125,7 +124,6 @@ impl Implicit {
             mu: 0.0,
             step_index: 0,
             t_now: 0.0,
-            jac: base.clone(),
             base,
             lu: BandLu::new(size, BAND, BAND),
             drag: vec![[0.0; 3]; n],
@@ -209,49 +207,58 @@ impl Implicit {
         }
     }
 
-    /// Jacobian of the residual at the current unknowns, factorised.
+    /// Jacobian of the residual at the current unknowns, factorised: the
+    /// constant `base` plus what the drag, tensions, link directions and
+    /// couple add, added straight into the factorisation's workspace.
     fn factor_jacobian(&mut self, t: f64) -> Result<(), SimError> {
-        let n = self.p.beads;
+        let (n, off, dl) = (self.p.beads, self.off, self.p.dl);
         let c = self.coef.0 / self.h;
-        self.jac.copy_from(&self.base);
-        for i in 0..n {
-            let (k, z) = (self.ix(i), self.drag[i]);
-            self.jac.add(k, k, c * z[0]);
-            self.jac.add(k, k + 1, c * z[1]);
-            self.jac.add(k + 1, k, c * z[1]);
-            self.jac.add(k + 1, k + 1, c * z[2]);
-        }
-        for l in 0..n - 1 {
-            let (k, kn) = (self.ix(l), self.ix(l + 1));
-            let d = link(&self.r_new, l);
-            let lam = self.z[k + 2] / self.p.dl;
-            for (a, da) in d.iter().enumerate() {
-                // -lambda_l H_l, H_l = (1/dl) [[I, -I], [-I, I]].
-                self.jac.add(k + a, k + a, -lam);
-                self.jac.add(k + a, kn + a, lam);
-                self.jac.add(kn + a, k + a, lam);
-                self.jac.add(kn + a, kn + a, -lam);
-                let g = da / self.p.dl;
-                // Force rows: -G^T; constraint row: G.
-                self.jac.add(k + a, k + 2, g);
-                self.jac.add(kn + a, k + 2, -g);
-                self.jac.add(k + 2, k + a, -g);
-                self.jac.add(k + 2, kn + a, g);
-            }
-        }
-        if let Forcing::Torque { .. } = self.forcing {
-            let ct = self.forcing.torque(t) / (self.p.dl * self.p.dl);
-            let (k0, k1) = (self.ix(0), self.ix(1));
-            // The couple force is F_T r with blocks [[cJ, -cJ], [-cJ, cJ]],
-            // J = [[0, -1], [1, 0]]; the residual carries -F_T r.
-            for (row, col, sign) in [(k0, k0, 1.0), (k0, k1, -1.0), (k1, k0, -1.0), (k1, k1, 1.0)] {
-                self.jac.add(row, col + 1, sign * ct);
-                self.jac.add(row + 1, col, -sign * ct);
-            }
-        }
+        let ct = match self.forcing {
+            Forcing::Torque { .. } => Some(self.forcing.torque(t) / (dl * dl)),
+            Forcing::Heave { .. } => None,
+        };
+        let (drag, r, z) = (&self.drag, &self.r_new, &self.z);
+        let ix = |bead: usize| off + 3 * bead;
         self.factorizations += 1;
         self.lu
-            .factor(&self.jac)
+            .factor_with(&self.base, |jac| {
+                for (i, zi) in drag.iter().enumerate() {
+                    let k = ix(i);
+                    jac.add(k, k, c * zi[0]);
+                    jac.add(k, k + 1, c * zi[1]);
+                    jac.add(k + 1, k, c * zi[1]);
+                    jac.add(k + 1, k + 1, c * zi[2]);
+                }
+                for l in 0..n - 1 {
+                    let (k, kn) = (ix(l), ix(l + 1));
+                    let d = link(r, l);
+                    let lam = z[k + 2] / dl;
+                    for (a, da) in d.iter().enumerate() {
+                        // -lambda_l H_l, H_l = (1/dl) [[I, -I], [-I, I]].
+                        jac.add(k + a, k + a, -lam);
+                        jac.add(k + a, kn + a, lam);
+                        jac.add(kn + a, k + a, lam);
+                        jac.add(kn + a, kn + a, -lam);
+                        let g = da / dl;
+                        // Force rows: -G^T; constraint row: G.
+                        jac.add(k + a, k + 2, g);
+                        jac.add(kn + a, k + 2, -g);
+                        jac.add(k + 2, k + a, -g);
+                        jac.add(k + 2, kn + a, g);
+                    }
+                }
+                if let Some(ct) = ct {
+                    let (k0, k1) = (ix(0), ix(1));
+                    // The couple force is F_T r with blocks [[cJ, -cJ], [-cJ, cJ]],
+                    // J = [[0, -1], [1, 0]]; the residual carries -F_T r.
+                    for (row, col, sign) in
+                        [(k0, k0, 1.0), (k0, k1, -1.0), (k1, k0, -1.0), (k1, k1, 1.0)]
+                    {
+                        jac.add(row, col + 1, sign * ct);
+                        jac.add(row + 1, col, -sign * ct);
+                    }
+                }
+            })
             .map_err(|_| SimError::Singular { t })
     }
 
