@@ -16,13 +16,16 @@
 //! IMEX split, so the scheme is second order in dt, and it is A-stable with
 //! stiff decay for the bending modes, so the step is set by accuracy alone.
 //!
-//! The nonlinear system is solved by simplified Newton, the factorised
-//! Jacobian being reused across steps while it contracts fast (see
-//! `solve`); a step whose iteration fails is split in two. Unknowns are interleaved bead by bead,
+//! The nonlinear system is solved by simplified Newton from the positions
+//! extrapolated quadratically through the last three states (tensions and
+//! drive force linearly through the last two), with the Jacobian factorised
+//! once per step at that start (see `solve`); a step whose iteration fails is
+//! split in two. Unknowns are interleaved bead by bead,
 //! `[mu,] x_0, y_0, lambda_0, x_1, y_1, lambda_1, ..., x_{n-1}, y_{n-1}`, so
 //! the saddle-point Jacobian is banded with kl = ku = 6 and one step costs
 //! O(n). Newton stops when the remaining error is below 1e-11 dl, so every link
-//! length holds to ~1e-11 relative.
+//! length holds to ~1e-11 relative. The start only sets where Newton begins:
+//! the frozen drag stays at the linear predictor, so the scheme is unchanged.
 
 use crate::sim::banded::{BandLu, BandMatrix};
 use crate::sim::error::SimError;
@@ -64,15 +67,22 @@ pub struct Implicit {
     forcing: Forcing,
     /// Offset of bead 0's x in the unknown vector (1 when mu is present).
     off: usize,
+    /// Positions of the last three accepted states, newest first (the older
+    /// ones equal to r0 until there are as many steps).
     r: Vec<f64>,
     r_prev: Vec<f64>,
-    /// Length of the last accepted step (None before the first).
+    r_prev2: Vec<f64>,
+    /// Lengths of the last two accepted steps (None before there are).
     h_prev: Option<f64>,
+    h_prev2: Option<f64>,
     /// Length of the step being attempted and its BDF coefficients.
     h: f64,
     coef: (f64, f64, f64),
+    /// Tensions and drive force of the last two accepted states.
     lambda: Vec<f64>,
+    lambda_prev: Vec<f64>,
     mu: f64,
+    mu_prev: f64,
     step_index: u64,
     /// Time of the current state (between steps while a step is split).
     t_now: f64,
@@ -89,8 +99,6 @@ pub struct Implicit {
     force: Vec<f64>,
     newton_iterations: u64,
     factorizations: u64,
-    /// a0 / h of the factorised Jacobian; None when it must be refreshed.
-    factored_for: Option<f64>,
     /// End time of the step being solved.
     t_target: f64,
 }
@@ -116,12 +124,16 @@ impl Implicit {
             forcing,
             off,
             r_prev: r0.clone(),
+            r_prev2: r0.clone(),
             r: r0,
             h_prev: None,
+            h_prev2: None,
             h: p.dt,
             coef: (1.0, -1.0, 0.0),
             lambda: vec![0.0; n - 1],
+            lambda_prev: vec![0.0; n - 1],
             mu: 0.0,
+            mu_prev: 0.0,
             step_index: 0,
             t_now: 0.0,
             base,
@@ -134,7 +146,6 @@ impl Implicit {
             force: vec![0.0; 2 * n],
             newton_iterations: 0,
             factorizations: 0,
-            factored_for: None,
             t_target: 0.0,
         }
     }
@@ -177,7 +188,7 @@ impl Implicit {
         }
     }
 
-    /// Sets up the step: predictor, frozen drag, history, initial guess.
+    /// Sets up the step: predictor, frozen drag, history, Newton start.
     fn prepare(&mut self) {
         let n = self.p.beads;
         let (_, a1, a2) = self.coef;
@@ -195,16 +206,47 @@ impl Implicit {
                 1.0
             };
             self.drag[i] = drag_tensor(&self.r_new, i, w * self.p.zeta_par, w * self.p.zeta_perp);
-            let k = self.ix(i);
-            self.z[k] = self.r_new[2 * i];
-            self.z[k + 1] = self.r_new[2 * i + 1];
+        }
+        self.newton_start();
+    }
+
+    /// The unknowns Newton starts from. Positions: the quadratic through the
+    /// last three states (the linear predictor until there are three, r0
+    /// on the first step); its error is O(h^3), an order below the
+    /// predictor's, so Newton needs about one correction fewer. Tensions and
+    /// drive force: linear through the last two solved values (the last one
+    /// until there are two; zero on the first step).
+    fn newton_start(&mut self) {
+        let (n, off, h) = (self.p.beads, self.off, self.h);
+        let (c0, c1, c2) = match (self.h_prev, self.h_prev2) {
+            (Some(h1), Some(h2)) => (
+                (h + h1) * (h + h1 + h2) / (h1 * (h1 + h2)),
+                -h * (h + h1 + h2) / (h1 * h2),
+                h * (h + h1) / ((h1 + h2) * h2),
+            ),
+            (Some(h1), None) => (1.0 + h / h1, -h / h1, 0.0),
+            (None, _) => (1.0, 0.0, 0.0),
+        };
+        // The tensions of the first state (r0) are not solved for: zero.
+        let w = match (self.h_prev, self.h_prev2) {
+            (Some(h1), Some(_)) => h / h1,
+            _ => 0.0,
+        };
+        let (r, r1, r2) = (&self.r, &self.r_prev, &self.r_prev2);
+        for i in 0..n {
+            let k = off + 3 * i;
+            for a in 0..2 {
+                let q = 2 * i + a;
+                self.z[k + a] = c0 * r[q] + c1 * r1[q] + c2 * r2[q];
+            }
             if i + 1 < n {
-                self.z[k + 2] = self.lambda[i];
+                self.z[k + 2] = self.lambda[i] + w * (self.lambda[i] - self.lambda_prev[i]);
             }
         }
-        if self.off == 1 {
-            self.z[0] = self.mu;
+        if off == 1 {
+            self.z[0] = self.mu + w * (self.mu - self.mu_prev);
         }
+        self.gather_positions();
     }
 
     /// Jacobian of the residual at the current unknowns, factorised: the
@@ -302,21 +344,19 @@ impl Implicit {
         }
     }
 
-    /// Simplified Newton for the step's unknowns. The factorised Jacobian
-    /// is kept across steps while it still contracts fast (as stiff ODE
-    /// codes do): it is refreshed when the step's coefficient a0 / h
-    /// changes, when the contraction factor theta = |d_k| / |d_{k-1}|
-    /// exceeds 0.2, or after four iterations. The iteration stops when the
-    /// estimated remaining error theta / (1 - theta) |d_k| (Hairer and
-    /// Wanner's criterion) or the correction itself is below tolerance.
+    /// Simplified Newton for the step's unknowns. The Jacobian is factorised
+    /// at the start of every step (at the extrapolated start, see
+    /// `newton_start`), and again within the step when the contraction factor
+    /// theta = |d_k| / |d_{k-1}| exceeds 0.2 or after four iterations. Fresh,
+    /// it contracts by ~1e-5 per iteration, so Newton mostly stops after the
+    /// second correction; kept from the step before, it contracts by only
+    /// ~1e-2, and the extra corrections cost more than the factorisation they
+    /// save. The iteration stops when the estimated remaining error
+    /// theta / (1 - theta) |d_k| (Hairer and Wanner's criterion) or the
+    /// correction itself is below tolerance.
     fn solve(&mut self, t: f64) -> Result<(), SimError> {
-        let c = self.coef.0 / self.h;
-        let mut fresh = false;
-        if self.factored_for != Some(c) {
-            self.factor_jacobian(t)?;
-            self.factored_for = Some(c);
-            fresh = true;
-        }
+        self.factor_jacobian(t)?;
+        let mut fresh = true;
         let tol = NEWTON_TOL * self.p.dl;
         let mut last = f64::INFINITY;
         let mut since_factor = 0;
@@ -325,7 +365,6 @@ impl Implicit {
             self.newton_iterations += 1;
             since_factor += 1;
             if !step.is_finite() {
-                self.factored_for = None;
                 return Err(SimError::NonFinite { t, bead: 0 });
             }
             // theta is unknown after the first correction: assume 1 (keep going).
@@ -346,7 +385,6 @@ impl Implicit {
             }
             last = step;
         }
-        self.factored_for = None;
         Err(SimError::NoConvergence {
             t,
             iterations: MAX_NEWTON,
@@ -362,12 +400,13 @@ impl Implicit {
         let mut delta = std::mem::take(&mut self.resid);
         delta.iter_mut().for_each(|v| *v = -*v);
         self.lu.solve_in_place(&mut delta);
-        let mut step = 0.0f64;
-        for (i, (zi, di)) in self.z.iter_mut().zip(&delta).enumerate() {
+        for (zi, di) in self.z.iter_mut().zip(&delta) {
             *zi += di;
-            if i >= self.off && (i - self.off) % 3 != 2 {
-                step = step.max(di.abs());
-            }
+        }
+        // The largest position correction: x and y of each bead.
+        let mut step = 0.0f64;
+        for bead in delta[self.off..].chunks(3) {
+            step = step.max(bead[0].abs()).max(bead[1].abs());
         }
         self.resid = delta;
         step
@@ -396,12 +435,17 @@ impl Implicit {
         self.t_target = t;
         self.solve(t)?;
         check_state(&self.r_new, self.p.dl, t)?;
+        // r_prev2 <- r_prev <- r <- r_new, without copies.
+        std::mem::swap(&mut self.r_prev2, &mut self.r_prev);
         std::mem::swap(&mut self.r_prev, &mut self.r);
         std::mem::swap(&mut self.r, &mut self.r_new);
+        self.h_prev2 = self.h_prev;
         self.h_prev = Some(h);
+        std::mem::swap(&mut self.lambda_prev, &mut self.lambda);
         for l in 0..bead_count(&self.r) - 1 {
             self.lambda[l] = self.z[self.ix(l) + 2];
         }
+        self.mu_prev = self.mu;
         if self.off == 1 {
             self.mu = self.z[0];
         }
@@ -458,5 +502,80 @@ impl Integrator for Implicit {
 
     fn set_forcing(&mut self, forcing: Forcing) {
         self.forcing = forcing;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::filament::{max_link_error, straight};
+    use crate::sim::model::Scene;
+    use crate::sim::run::params_for;
+
+    /// The integrator of a spec's scene from the straight start, and the
+    /// scene's step count per cycle.
+    fn implicit(spec: &str, heave: bool) -> (Implicit, u64) {
+        let scene = Scene::from_json(spec).unwrap();
+        let omega = scene.omega();
+        let forcing = if heave {
+            Forcing::Heave { h0: 0.1, omega }
+        } else {
+            Forcing::Torque { b: 2.0, omega }
+        };
+        let p = params_for(&scene);
+        let steps = (scene.period() / p.dt).round() as u64;
+        (Implicit::new(p, forcing, straight(p.beads)), steps)
+    }
+
+    #[test]
+    fn the_jacobian_band_has_a_compiled_kernel() {
+        let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 10}"#;
+        assert!(implicit(spec, true).0.lu.is_compiled());
+    }
+
+    /// The cost per step this integrator is built for (issue #11): one
+    /// factorisation and about two Newton corrections, on both drives.
+    #[test]
+    fn one_factorisation_and_about_two_corrections_per_step() {
+        let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 6,
+                       "beads": 60, "steps_per_cycle": 200}"#;
+        for heave in [true, false] {
+            let (mut sim, per_cycle) = implicit(spec, heave);
+            let steps = 2 * per_cycle;
+            for _ in 0..steps {
+                sim.step().unwrap();
+            }
+            let (f, it) = (sim.factorizations(), sim.newton_iterations());
+            let label =
+                format!("heave {heave}: {f} factorisations, {it} iterations, {steps} steps");
+            assert!(f <= steps + steps / 50, "{label}");
+            assert!(it <= steps * 23 / 10, "{label}");
+            assert!(max_link_error(sim.positions(), sim.p.dl) < 1e-9, "{label}");
+        }
+    }
+
+    /// The Newton start reproduces a motion quadratic in time exactly,
+    /// after unequal steps too.
+    #[test]
+    fn newton_start_is_exact_for_a_quadratic_motion() {
+        let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 5}"#;
+        let (mut sim, _) = implicit(spec, true);
+        let coordinates = 2 * sim.p.beads;
+        let at = |t: f64| -> Vec<f64> {
+            (0..coordinates)
+                .map(|q| 0.3 + 0.1 * q as f64 - (0.7 + q as f64) * t + 2.5 * t * t)
+                .collect()
+        };
+        let (t2, t1, t0, t) = (0.0, 0.3, 0.4, 0.55);
+        (sim.r_prev2, sim.r_prev, sim.r) = (at(t2), at(t1), at(t0));
+        (sim.h_prev2, sim.h_prev, sim.h) = (Some(t1 - t2), Some(t0 - t1), t - t0);
+        sim.newton_start();
+        for (q, want) in at(t).iter().enumerate() {
+            let got = sim.r_new[q];
+            assert!(
+                (got - want).abs() < 1e-13,
+                "coordinate {q}: {got} vs {want}"
+            );
+        }
     }
 }
