@@ -200,10 +200,17 @@ fn in_band(i: usize, j: usize, n: usize, kl: usize, ku: usize) -> bool {
 #[inline]
 fn assert_in_band(i: usize, j: usize, n: usize, kl: usize, ku: usize) {
     // A silently dropped entry would give a wrong Jacobian, so always check.
-    assert!(
-        in_band(i, j, n, kl, ku),
-        "entry ({i}, {j}) is outside the band of an order-{n} matrix with kl = {kl}, ku = {ku}"
-    );
+    if !in_band(i, j, n, kl, ku) {
+        outside_band(i, j, n, kl, ku);
+    }
+}
+
+/// The panic of [`assert_in_band`], out of line so that the check inlined
+/// into an assembly loop is two compares per bound and nothing else.
+#[cold]
+#[inline(never)]
+fn outside_band(i: usize, j: usize, n: usize, kl: usize, ku: usize) -> ! {
+    panic!("entry ({i}, {j}) is outside the band of an order-{n} matrix with kl = {kl}, ku = {ku}")
 }
 
 /// Write access to the entries of the matrix loaded into a [`BandLu`] by

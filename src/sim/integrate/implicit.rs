@@ -260,10 +260,10 @@ impl Implicit {
             Forcing::Heave { .. } => None,
         };
         let (drag, r, z) = (&self.drag, &self.r_new, &self.z);
-        let ix = |bead: usize| off + 3 * bead;
+        let ix = move |bead: usize| off + 3 * bead;
         self.factorizations += 1;
         self.lu
-            .factor_with(&self.base, |jac| {
+            .factor_with(&self.base, move |jac| {
                 for (i, zi) in drag.iter().enumerate() {
                     let k = ix(i);
                     jac.add(k, k, c * zi[0]);
