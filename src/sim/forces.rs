@@ -25,21 +25,21 @@ pub type Drag = [f64; 3];
 /// Unit tangent at bead i (see the module docs for the choice).
 pub fn tangent(r: &[f64], i: usize) -> [f64; 2] {
     let n = bead_count(r);
-    let chord = if i == 0 {
-        link(r, 0)
+    let length = |c: [f64; 2]| (c, c[0].hypot(c[1]));
+    let (chord, len) = if i == 0 {
+        length(link(r, 0))
     } else if i == n - 1 {
-        link(r, n - 2)
+        length(link(r, n - 2))
     } else {
-        let c = [r[2 * i + 2] - r[2 * i - 2], r[2 * i + 3] - r[2 * i - 1]];
+        let (c, len) = length([r[2 * i + 2] - r[2 * i - 2], r[2 * i + 3] - r[2 * i - 1]]);
         // A filament folded back on itself at bead i has no chord: fall
         // back to the link ahead, which always has length dl.
-        if c[0].hypot(c[1]) > 1e-9 {
-            c
+        if len > 1e-9 {
+            (c, len)
         } else {
-            link(r, i)
+            length(link(r, i))
         }
     };
-    let len = chord[0].hypot(chord[1]);
     [chord[0] / len, chord[1] / len]
 }
 
