@@ -17,7 +17,7 @@
 //! stiff decay for the bending modes, so the step is set by accuracy alone.
 //!
 //! The nonlinear system is solved by simplified Newton from the positions
-//! extrapolated quadratically through the last three states (tensions and
+//! extrapolated by the cubic through the last four states (tensions and
 //! drive force linearly through the last two), with the Jacobian factorised
 //! once per step at that start (see `solve`); a step whose iteration fails is
 //! split in two. Unknowns are interleaved bead by bead,
@@ -62,19 +62,44 @@ pub struct Params {
     pub dt: f64,
 }
 
+/// Weights of the last states (newest first) in the polynomial through
+/// them, evaluated a step `h` after the newest: Lagrange's basis
+/// polynomials. `back` holds the lengths of the steps between the states
+/// (newest first), so there are `back.len() + 1 <= 4` of them; the weights of
+/// absent states are zero.
+fn extrapolation_weights(h: f64, back: &[f64]) -> [f64; 4] {
+    // Times of the states, relative to the newest.
+    let mut at = [0.0; 4];
+    for (k, hk) in back.iter().enumerate() {
+        at[k + 1] = at[k] - hk;
+    }
+    let m = back.len() + 1;
+    let mut w = [0.0; 4];
+    for (k, wk) in w.iter_mut().enumerate().take(m) {
+        *wk = (0..m)
+            .filter(|&q| q != k)
+            .map(|q| (h - at[q]) / (at[k] - at[q]))
+            .product();
+    }
+    w
+}
+
 pub struct Implicit {
     p: Params,
     forcing: Forcing,
     /// Offset of bead 0's x in the unknown vector (1 when mu is present).
     off: usize,
-    /// Positions of the last three accepted states, newest first (the older
+    /// Positions of the last four accepted states, newest first (the older
     /// ones equal to r0 until there are as many steps).
     r: Vec<f64>,
     r_prev: Vec<f64>,
     r_prev2: Vec<f64>,
-    /// Lengths of the last two accepted steps (None before there are).
+    r_prev3: Vec<f64>,
+    /// Lengths of the last three accepted steps, newest first (None before
+    /// there are).
     h_prev: Option<f64>,
     h_prev2: Option<f64>,
+    h_prev3: Option<f64>,
     /// Length of the step being attempted and its BDF coefficients.
     h: f64,
     coef: (f64, f64, f64),
@@ -125,9 +150,11 @@ impl Implicit {
             off,
             r_prev: r0.clone(),
             r_prev2: r0.clone(),
+            r_prev3: r0.clone(),
             r: r0,
             h_prev: None,
             h_prev2: None,
+            h_prev3: None,
             h: p.dt,
             coef: (1.0, -1.0, 0.0),
             lambda: vec![0.0; n - 1],
@@ -210,41 +237,33 @@ impl Implicit {
         self.newton_start();
     }
 
-    /// The unknowns Newton starts from. Positions: the quadratic through the
-    /// last three states (the linear predictor until there are three, r0
-    /// on the first step); its error is O(h^3), an order below the
-    /// predictor's, so Newton needs about one correction fewer. Tensions and
-    /// drive force: linear through the last two solved values (the last one
-    /// until there are two; zero on the first step).
+    /// The unknowns Newton starts from. Positions: the cubic through the
+    /// last four states (through as many as there are, r0 included, until
+    /// then); its error is O(h^4), two orders below the predictor's, so
+    /// Newton needs one or two corrections fewer. Tensions and drive force:
+    /// linear through the last two solved values (the last one until there
+    /// are two; zero on the first step).
     fn newton_start(&mut self) {
-        let (n, off, h) = (self.p.beads, self.off, self.h);
-        let (c0, c1, c2) = match (self.h_prev, self.h_prev2) {
-            (Some(h1), Some(h2)) => (
-                (h + h1) * (h + h1 + h2) / (h1 * (h1 + h2)),
-                -h * (h + h1 + h2) / (h1 * h2),
-                h * (h + h1) / ((h1 + h2) * h2),
-            ),
-            (Some(h1), None) => (1.0 + h / h1, -h / h1, 0.0),
-            (None, _) => (1.0, 0.0, 0.0),
-        };
-        // The tensions of the first state (r0) are not solved for: zero.
-        let w = match (self.h_prev, self.h_prev2) {
-            (Some(h1), Some(_)) => h / h1,
-            _ => 0.0,
-        };
-        let (r, r1, r2) = (&self.r, &self.r_prev, &self.r_prev2);
+        let (n, off) = (self.p.beads, self.off);
+        let back = [self.h_prev, self.h_prev2, self.h_prev3];
+        let states = back.iter().take_while(|h| h.is_some()).count();
+        let back = back.map(|h| h.unwrap_or(0.0));
+        let c = extrapolation_weights(self.h, &back[..states]);
+        // The tensions of the first state (r0) are not solved for.
+        let l = extrapolation_weights(self.h, &back[..states.saturating_sub(1).min(1)]);
+        let (r, r1, r2, r3) = (&self.r, &self.r_prev, &self.r_prev2, &self.r_prev3);
         for i in 0..n {
             let k = off + 3 * i;
             for a in 0..2 {
                 let q = 2 * i + a;
-                self.z[k + a] = c0 * r[q] + c1 * r1[q] + c2 * r2[q];
+                self.z[k + a] = c[0] * r[q] + c[1] * r1[q] + c[2] * r2[q] + c[3] * r3[q];
             }
             if i + 1 < n {
-                self.z[k + 2] = self.lambda[i] + w * (self.lambda[i] - self.lambda_prev[i]);
+                self.z[k + 2] = l[0] * self.lambda[i] + l[1] * self.lambda_prev[i];
             }
         }
         if off == 1 {
-            self.z[0] = self.mu + w * (self.mu - self.mu_prev);
+            self.z[0] = l[0] * self.mu + l[1] * self.mu_prev;
         }
         self.gather_positions();
     }
@@ -435,12 +454,12 @@ impl Implicit {
         self.t_target = t;
         self.solve(t)?;
         check_state(&self.r_new, self.p.dl, t)?;
-        // r_prev2 <- r_prev <- r <- r_new, without copies.
+        // r_prev3 <- r_prev2 <- r_prev <- r <- r_new, without copies.
+        std::mem::swap(&mut self.r_prev3, &mut self.r_prev2);
         std::mem::swap(&mut self.r_prev2, &mut self.r_prev);
         std::mem::swap(&mut self.r_prev, &mut self.r);
         std::mem::swap(&mut self.r, &mut self.r_new);
-        self.h_prev2 = self.h_prev;
-        self.h_prev = Some(h);
+        (self.h_prev3, self.h_prev2, self.h_prev) = (self.h_prev2, self.h_prev, Some(h));
         std::mem::swap(&mut self.lambda_prev, &mut self.lambda);
         for l in 0..bead_count(&self.r) - 1 {
             self.lambda[l] = self.z[self.ix(l) + 2];
@@ -554,28 +573,52 @@ mod tests {
         }
     }
 
-    /// The Newton start reproduces a motion quadratic in time exactly,
-    /// after unequal steps too.
+    /// The Newton start reproduces positions cubic in time exactly (or
+    /// quadratic, while there are only three states), and tensions and drive
+    /// force linear in time, after unequal steps too.
     #[test]
-    fn newton_start_is_exact_for_a_quadratic_motion() {
+    fn newton_start_is_exact_for_polynomial_motion() {
         let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 5}"#;
         let (mut sim, _) = implicit(spec, true);
-        let coordinates = 2 * sim.p.beads;
-        let at = |t: f64| -> Vec<f64> {
-            (0..coordinates)
-                .map(|q| 0.3 + 0.1 * q as f64 - (0.7 + q as f64) * t + 2.5 * t * t)
-                .collect()
+        let (n, off) = (sim.p.beads, sim.off);
+        let position = |cubic: f64| {
+            move |t: f64| -> Vec<f64> {
+                (0..2 * n)
+                    .map(|q| {
+                        0.3 + 0.1 * q as f64 - (0.7 + q as f64) * t
+                            + 2.5 * t * t
+                            + cubic * t * t * t
+                    })
+                    .collect()
+            }
         };
-        let (t2, t1, t0, t) = (0.0, 0.3, 0.4, 0.55);
-        (sim.r_prev2, sim.r_prev, sim.r) = (at(t2), at(t1), at(t0));
-        (sim.h_prev2, sim.h_prev, sim.h) = (Some(t1 - t2), Some(t0 - t1), t - t0);
-        sim.newton_start();
-        for (q, want) in at(t).iter().enumerate() {
-            let got = sim.r_new[q];
-            assert!(
-                (got - want).abs() < 1e-13,
-                "coordinate {q}: {got} vs {want}"
-            );
+        let tension = |t: f64| -> Vec<f64> { (0..n - 1).map(|l| 1.5 - l as f64 * t).collect() };
+        let times = [0.0, 0.2, 0.3, 0.4, 0.55];
+        for (cubic, states) in [(-1.25, 4), (0.0, 3)] {
+            let at = position(cubic);
+            let [t3, t2, t1, t0, t] = times;
+            (sim.r_prev3, sim.r_prev2, sim.r_prev, sim.r) = (at(t3), at(t2), at(t1), at(t0));
+            let h3 = (states == 4).then_some(t2 - t3);
+            (sim.h_prev3, sim.h_prev2, sim.h_prev) = (h3, Some(t1 - t2), Some(t0 - t1));
+            sim.h = t - t0;
+            (sim.lambda_prev, sim.lambda) = (tension(t1), tension(t0));
+            (sim.mu_prev, sim.mu) = (2.0 - t1, 2.0 - t0);
+            sim.newton_start();
+            for (q, want) in at(t).iter().enumerate() {
+                let got = sim.r_new[q];
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "{states} states, x {q}: {got} vs {want}"
+                );
+            }
+            for (l, want) in tension(t).iter().enumerate() {
+                let got = sim.z[off + 3 * l + 2];
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "{states} states, lambda {l}: {got} vs {want}"
+                );
+            }
+            assert!((sim.z[0] - (2.0 - t)).abs() < 1e-13, "mu {}", sim.z[0]);
         }
     }
 }
