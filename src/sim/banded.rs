@@ -484,8 +484,10 @@ fn eliminate_column<B: Band>(
 #[inline(always)]
 fn update_trailing(mult: &[f64], p: usize, stride: usize, trailing: &mut [f64]) {
     let km = mult.len();
-    for col in trailing.chunks_mut(stride) {
-        let col = &mut col[..=km];
+    // The last column's rows end the slice.
+    let columns = (trailing.len() - km - 1) / stride + 1;
+    for k in 0..columns {
+        let col = &mut trailing[k * stride..k * stride + km + 1];
         if p != 0 {
             col.swap(0, p);
         }
