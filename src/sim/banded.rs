@@ -506,27 +506,48 @@ fn solve_band<B: Band>(band: B, lu: &[f64], piv: &[usize], b: &mut [f64]) {
     let (kl, ku) = (band.kl(), band.ku());
     let (n, ld, kv) = (b.len(), 2 * kl + ku + 1, kl + ku);
     assert!(lu.len() == n * ld && piv.len() == n);
-    for j in 0..n {
-        b.swap(j, piv[j]);
-        let km = kl.min(n - 1 - j);
-        let mult = &lu[j * ld + kv + 1..j * ld + kv + 1 + km];
-        let (head, tail) = b.split_at_mut(j + 1);
-        if km == kl {
-            axpy_minus(mult, head[j], &mut tail[..kl]);
-        } else {
-            axpy_minus(mult, head[j], &mut tail[..km]);
-        }
+    // Columns with kl multipliers (a constant count), then the last ones.
+    let full = n.saturating_sub(kl);
+    for j in 0..full {
+        forward_column(lu, piv, b, ld, kv, j, kl);
     }
-    for j in (0..n).rev() {
-        let slab = &lu[j * ld..(j + 1) * ld];
-        let xj = b[j] / slab[kv];
-        b[j] = xj;
-        if j >= kv {
-            axpy_minus(&slab[..kv], xj, &mut b[j - kv..j]);
-        } else {
-            axpy_minus(&slab[kv - j..kv], xj, &mut b[..j]);
-        }
+    for j in full..n {
+        forward_column(lu, piv, b, ld, kv, j, n - 1 - j);
     }
+    // Columns with kv entries above the diagonal, then the first ones.
+    for j in (kv.min(n)..n).rev() {
+        backward_column(lu, b, ld, kv, j, kv);
+    }
+    for j in (0..kv.min(n)).rev() {
+        backward_column(lu, b, ld, kv, j, j);
+    }
+}
+
+/// Forward step `j`: row swap, then the `km` multipliers of column j.
+#[inline(always)]
+fn forward_column(
+    lu: &[f64],
+    piv: &[usize],
+    b: &mut [f64],
+    ld: usize,
+    kv: usize,
+    j: usize,
+    km: usize,
+) {
+    b.swap(j, piv[j]);
+    let mult = &lu[j * ld + kv + 1..][..km];
+    let (head, tail) = b.split_at_mut(j + 1);
+    axpy_minus(mult, head[j], &mut tail[..km]);
+}
+
+/// Back substitution step `j`: x_j, then its `up` entries of U above the
+/// diagonal out of the rows above.
+#[inline(always)]
+fn backward_column(lu: &[f64], b: &mut [f64], ld: usize, kv: usize, j: usize, up: usize) {
+    let slab = &lu[j * ld..(j + 1) * ld];
+    let xj = b[j] / slab[kv];
+    b[j] = xj;
+    axpy_minus(&slab[kv - up..kv], xj, &mut b[j - up..j]);
 }
 
 /// y -= a x (skipped when x is 0). Inlined, so that a constant length is seen as one.
