@@ -208,10 +208,10 @@ impl Implicit {
 
     /// Positions of the unknown vector into `r_new`.
     fn gather_positions(&mut self) {
-        for i in 0..self.p.beads {
-            let k = self.off + 3 * i;
-            self.r_new[2 * i] = self.z[k];
-            self.r_new[2 * i + 1] = self.z[k + 1];
+        let beads = self.z[self.off..].chunks(3);
+        for (r, zk) in self.r_new.chunks_exact_mut(2).zip(beads) {
+            r[0] = zk[0];
+            r[1] = zk[1];
         }
     }
 
