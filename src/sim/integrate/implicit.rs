@@ -40,7 +40,10 @@ use crate::sim::integrate::{check_state, Forcing, Integrator};
 /// Half-bandwidth of the interleaved saddle-point Jacobian.
 const BAND: usize = 6;
 /// Newton stops when the remaining position error is below this fraction
-/// of dl, so link lengths hold to ~1e-11 relative.
+/// of dl, so link lengths hold to ~1e-11 relative. 1e-10 would save a
+/// correction on some coarse steps only (5 % of a run with its error
+/// estimate), and moves the estimate's small differences (its space part)
+/// by 3e-6 relative.
 const NEWTON_TOL: f64 = 1e-11;
 const MAX_NEWTON: usize = 16;
 /// A step whose Newton iteration fails is halved at most this many times.
@@ -366,13 +369,13 @@ impl Implicit {
     /// Simplified Newton for the step's unknowns. The Jacobian is factorised
     /// at the start of every step (at the extrapolated start, see
     /// `newton_start`), and again within the step when the contraction factor
-    /// theta = |d_k| / |d_{k-1}| exceeds 0.2 or after four iterations. Fresh,
-    /// it contracts by ~1e-5 per iteration, so Newton mostly stops after the
-    /// second correction; kept from the step before, it contracts by only
-    /// ~1e-2, and the extra corrections cost more than the factorisation they
-    /// save. The iteration stops when the estimated remaining error
-    /// theta / (1 - theta) |d_k| (Hairer and Wanner's criterion) or the
-    /// correction itself is below tolerance.
+    /// theta = |d_k| / |d_{k-1}| exceeds 0.2 or after four iterations. Fresh
+    /// at that start, it contracts by 1e-5 to 1e-3 per iteration, so Newton
+    /// mostly stops after the second correction; kept from the step before,
+    /// it contracts by only 5e-3 to 3e-2, and the extra corrections cost more
+    /// than the factorisation they save. The iteration stops when the
+    /// estimated remaining error theta / (1 - theta) |d_k| (Hairer and
+    /// Wanner's criterion) or the correction itself is below tolerance.
     fn solve(&mut self, t: f64) -> Result<(), SimError> {
         self.factor_jacobian(t)?;
         let mut fresh = true;
