@@ -18,8 +18,9 @@
 //! implicit integrator's band, kl = ku = 6, they are also compiled with the
 //! widths as constants (`BandLu::is_compiled`): the loops over a column's
 //! rows then have constant trip counts, so they are unrolled and vectorised
-//! and their bounds checks hoisted: about half the instructions of the same
-//! code with widths known only at run time. Both do the same floating-point operations in the
+//! and their bounds checks hoisted: the factorisation takes half the
+//! instructions of the same code with widths known only at run time, the
+//! solve 60 %. Both do the same floating-point operations in the
 //! same order, so their results agree bit for bit (a unit test checks it).
 //!
 //! # Storage layout
