@@ -16,13 +16,16 @@
 //! IMEX split, so the scheme is second order in dt, and it is A-stable with
 //! stiff decay for the bending modes, so the step is set by accuracy alone.
 //!
-//! The nonlinear system is solved by simplified Newton, the factorised
-//! Jacobian being reused across steps while it contracts fast (see
-//! `solve`); a step whose iteration fails is split in two. Unknowns are interleaved bead by bead,
+//! The nonlinear system is solved by simplified Newton from the positions
+//! extrapolated by the cubic through the last four states (tensions and
+//! drive force linearly through the last two), with the Jacobian factorised
+//! once per step at that start (see `solve`); a step whose iteration fails is
+//! split in two. Unknowns are interleaved bead by bead,
 //! `[mu,] x_0, y_0, lambda_0, x_1, y_1, lambda_1, ..., x_{n-1}, y_{n-1}`, so
 //! the saddle-point Jacobian is banded with kl = ku = 6 and one step costs
 //! O(n). Newton stops when the remaining error is below 1e-11 dl, so every link
-//! length holds to ~1e-11 relative.
+//! length holds to ~1e-11 relative. The start only sets where Newton begins:
+//! the frozen drag stays at the linear predictor, so the scheme is unchanged.
 
 use crate::sim::banded::{BandLu, BandMatrix};
 use crate::sim::error::SimError;
@@ -37,32 +40,66 @@ use crate::sim::integrate::{check_state, Forcing, Integrator, Params};
 /// Half-bandwidth of the interleaved saddle-point Jacobian.
 const BAND: usize = 6;
 /// Newton stops when the remaining position error is below this fraction
-/// of dl, so link lengths hold to ~1e-11 relative.
+/// of dl, so link lengths hold to ~1e-11 relative. 1e-10 would save a
+/// correction on some coarse steps only (5 % of a run with its error
+/// estimate), and moves the estimate's small differences (its space part)
+/// by 3e-6 relative.
 const NEWTON_TOL: f64 = 1e-11;
 const MAX_NEWTON: usize = 16;
 /// A step whose Newton iteration fails is halved at most this many times.
 const MAX_SPLITS: usize = 8;
+
+/// Weights of the last states (newest first) in the polynomial through
+/// them, evaluated a step `h` after the newest: Lagrange's basis
+/// polynomials. `back` holds the lengths of the steps between the states
+/// (newest first), so there are `back.len() + 1 <= 4` of them; the weights of
+/// absent states are zero.
+fn extrapolation_weights(h: f64, back: &[f64]) -> [f64; 4] {
+    // Times of the states, relative to the newest.
+    let mut at = [0.0; 4];
+    for (k, hk) in back.iter().enumerate() {
+        at[k + 1] = at[k] - hk;
+    }
+    let m = back.len() + 1;
+    let mut w = [0.0; 4];
+    for (k, wk) in w.iter_mut().enumerate().take(m) {
+        *wk = (0..m)
+            .filter(|&q| q != k)
+            .map(|q| (h - at[q]) / (at[k] - at[q]))
+            .product();
+    }
+    w
+}
 
 pub struct Implicit {
     p: Params,
     forcing: Forcing,
     /// Offset of bead 0's x in the unknown vector (1 when mu is present).
     off: usize,
+    /// Positions of the last four accepted states, newest first (the older
+    /// ones equal to r0 until there are as many steps).
     r: Vec<f64>,
     r_prev: Vec<f64>,
-    /// Length of the last accepted step (None before the first).
+    r_prev2: Vec<f64>,
+    r_prev3: Vec<f64>,
+    /// Lengths of the last three accepted steps, newest first (None before
+    /// there are).
     h_prev: Option<f64>,
+    h_prev2: Option<f64>,
+    h_prev3: Option<f64>,
     /// Length of the step being attempted and its BDF coefficients.
     h: f64,
     coef: (f64, f64, f64),
+    /// Tensions and drive force of the last two accepted states.
     lambda: Vec<f64>,
+    lambda_prev: Vec<f64>,
     mu: f64,
+    mu_prev: f64,
     step_index: u64,
     /// Time of the current state (between steps while a step is split).
     t_now: f64,
     /// Constant part of the Jacobian: bending stiffness and heave rows.
     base: BandMatrix,
-    jac: BandMatrix,
     lu: BandLu,
     drag: Vec<Drag>,
     /// a1 r^n + a2 r^{n-1}.
@@ -74,8 +111,6 @@ pub struct Implicit {
     force: Vec<f64>,
     newton_iterations: u64,
     factorizations: u64,
-    /// a0 / h of the factorised Jacobian; None when it must be refreshed.
-    factored_for: Option<f64>,
     /// End time of the step being solved.
     t_target: f64,
 }
@@ -101,15 +136,20 @@ impl Implicit {
             forcing,
             off,
             r_prev: r0.clone(),
+            r_prev2: r0.clone(),
+            r_prev3: r0.clone(),
             r: r0,
             h_prev: None,
+            h_prev2: None,
+            h_prev3: None,
             h: p.dt,
             coef: (1.0, -1.0, 0.0),
             lambda: vec![0.0; n - 1],
+            lambda_prev: vec![0.0; n - 1],
             mu: 0.0,
+            mu_prev: 0.0,
             step_index: 0,
             t_now: 0.0,
-            jac: base.clone(),
             base,
             lu: BandLu::new(size, BAND, BAND),
             drag: vec![[0.0; 3]; n],
@@ -120,7 +160,6 @@ impl Implicit {
             force: vec![0.0; 2 * n],
             newton_iterations: 0,
             factorizations: 0,
-            factored_for: None,
             t_target: 0.0,
         }
     }
@@ -156,14 +195,14 @@ impl Implicit {
 
     /// Positions of the unknown vector into `r_new`.
     fn gather_positions(&mut self) {
-        for i in 0..self.p.beads {
-            let k = self.off + 3 * i;
-            self.r_new[2 * i] = self.z[k];
-            self.r_new[2 * i + 1] = self.z[k + 1];
+        let beads = self.z[self.off..].chunks(3);
+        for (r, zk) in self.r_new.chunks_exact_mut(2).zip(beads) {
+            r[0] = zk[0];
+            r[1] = zk[1];
         }
     }
 
-    /// Sets up the step: predictor, frozen drag, history, initial guess.
+    /// Sets up the step: predictor, frozen drag, history, Newton start.
     fn prepare(&mut self) {
         let n = self.p.beads;
         let (_, a1, a2) = self.coef;
@@ -181,61 +220,93 @@ impl Implicit {
                 1.0
             };
             self.drag[i] = drag_tensor(&self.r_new, i, w * self.p.zeta_par, w * self.p.zeta_perp);
-            let k = self.ix(i);
-            self.z[k] = self.r_new[2 * i];
-            self.z[k + 1] = self.r_new[2 * i + 1];
-            if i + 1 < n {
-                self.z[k + 2] = self.lambda[i];
-            }
         }
-        if self.off == 1 {
-            self.z[0] = self.mu;
-        }
+        self.newton_start();
     }
 
-    /// Jacobian of the residual at the current unknowns, factorised.
-    fn factor_jacobian(&mut self, t: f64) -> Result<(), SimError> {
-        let n = self.p.beads;
-        let c = self.coef.0 / self.h;
-        self.jac.copy_from(&self.base);
+    /// The unknowns Newton starts from. Positions: the cubic through the
+    /// last four states (through as many as there are, r0 included, until
+    /// then); its error is O(h^4), two orders below the predictor's, so
+    /// Newton needs one or two corrections fewer. Tensions and drive force:
+    /// linear through the last two solved values (the last one until there
+    /// are two; zero on the first step).
+    fn newton_start(&mut self) {
+        let (n, off) = (self.p.beads, self.off);
+        let back = [self.h_prev, self.h_prev2, self.h_prev3];
+        let states = back.iter().take_while(|h| h.is_some()).count();
+        let back = back.map(|h| h.unwrap_or(0.0));
+        let c = extrapolation_weights(self.h, &back[..states]);
+        // The tensions of the first state (r0) are not solved for.
+        let l = extrapolation_weights(self.h, &back[..states.saturating_sub(1).min(1)]);
+        let (r, r1, r2, r3) = (&self.r, &self.r_prev, &self.r_prev2, &self.r_prev3);
         for i in 0..n {
-            let (k, z) = (self.ix(i), self.drag[i]);
-            self.jac.add(k, k, c * z[0]);
-            self.jac.add(k, k + 1, c * z[1]);
-            self.jac.add(k + 1, k, c * z[1]);
-            self.jac.add(k + 1, k + 1, c * z[2]);
-        }
-        for l in 0..n - 1 {
-            let (k, kn) = (self.ix(l), self.ix(l + 1));
-            let d = link(&self.r_new, l);
-            let lam = self.z[k + 2] / self.p.dl;
-            for (a, da) in d.iter().enumerate() {
-                // -lambda_l H_l, H_l = (1/dl) [[I, -I], [-I, I]].
-                self.jac.add(k + a, k + a, -lam);
-                self.jac.add(k + a, kn + a, lam);
-                self.jac.add(kn + a, k + a, lam);
-                self.jac.add(kn + a, kn + a, -lam);
-                let g = da / self.p.dl;
-                // Force rows: -G^T; constraint row: G.
-                self.jac.add(k + a, k + 2, g);
-                self.jac.add(kn + a, k + 2, -g);
-                self.jac.add(k + 2, k + a, -g);
-                self.jac.add(k + 2, kn + a, g);
+            let k = off + 3 * i;
+            for a in 0..2 {
+                let q = 2 * i + a;
+                self.z[k + a] = c[0] * r[q] + c[1] * r1[q] + c[2] * r2[q] + c[3] * r3[q];
+            }
+            if i + 1 < n {
+                self.z[k + 2] = l[0] * self.lambda[i] + l[1] * self.lambda_prev[i];
             }
         }
-        if let Forcing::Torque { .. } = self.forcing {
-            let ct = self.forcing.torque(t) / (self.p.dl * self.p.dl);
-            let (k0, k1) = (self.ix(0), self.ix(1));
-            // The couple force is F_T r with blocks [[cJ, -cJ], [-cJ, cJ]],
-            // J = [[0, -1], [1, 0]]; the residual carries -F_T r.
-            for (row, col, sign) in [(k0, k0, 1.0), (k0, k1, -1.0), (k1, k0, -1.0), (k1, k1, 1.0)] {
-                self.jac.add(row, col + 1, sign * ct);
-                self.jac.add(row + 1, col, -sign * ct);
-            }
+        if off == 1 {
+            self.z[0] = l[0] * self.mu + l[1] * self.mu_prev;
         }
+        self.gather_positions();
+    }
+
+    /// Jacobian of the residual at the current unknowns, factorised: the
+    /// constant `base` plus what the drag, tensions, link directions and
+    /// couple add, added straight into the factorisation's workspace.
+    fn factor_jacobian(&mut self, t: f64) -> Result<(), SimError> {
+        let (n, off, dl) = (self.p.beads, self.off, self.p.dl);
+        let c = self.coef.0 / self.h;
+        let ct = match self.forcing {
+            Forcing::Torque { .. } => Some(self.forcing.torque(t) / (dl * dl)),
+            Forcing::Heave { .. } => None,
+        };
+        let (drag, r, z) = (&self.drag, &self.r_new, &self.z);
+        let ix = move |bead: usize| off + 3 * bead;
         self.factorizations += 1;
         self.lu
-            .factor(&self.jac)
+            .factor_with(&self.base, move |jac| {
+                for (i, zi) in drag.iter().enumerate() {
+                    let k = ix(i);
+                    jac.add(k, k, c * zi[0]);
+                    jac.add(k, k + 1, c * zi[1]);
+                    jac.add(k + 1, k, c * zi[1]);
+                    jac.add(k + 1, k + 1, c * zi[2]);
+                }
+                for l in 0..n - 1 {
+                    let (k, kn) = (ix(l), ix(l + 1));
+                    let d = link(r, l);
+                    let lam = z[k + 2] / dl;
+                    for (a, da) in d.iter().enumerate() {
+                        // -lambda_l H_l, H_l = (1/dl) [[I, -I], [-I, I]].
+                        jac.add(k + a, k + a, -lam);
+                        jac.add(k + a, kn + a, lam);
+                        jac.add(kn + a, k + a, lam);
+                        jac.add(kn + a, kn + a, -lam);
+                        let g = da / dl;
+                        // Force rows: -G^T; constraint row: G.
+                        jac.add(k + a, k + 2, g);
+                        jac.add(kn + a, k + 2, -g);
+                        jac.add(k + 2, k + a, -g);
+                        jac.add(k + 2, kn + a, g);
+                    }
+                }
+                if let Some(ct) = ct {
+                    let (k0, k1) = (ix(0), ix(1));
+                    // The couple force is F_T r with blocks [[cJ, -cJ], [-cJ, cJ]],
+                    // J = [[0, -1], [1, 0]]; the residual carries -F_T r.
+                    for (row, col, sign) in
+                        [(k0, k0, 1.0), (k0, k1, -1.0), (k1, k0, -1.0), (k1, k1, 1.0)]
+                    {
+                        jac.add(row, col + 1, sign * ct);
+                        jac.add(row + 1, col, -sign * ct);
+                    }
+                }
+            })
             .map_err(|_| SimError::Singular { t })
     }
 
@@ -279,21 +350,19 @@ impl Implicit {
         }
     }
 
-    /// Simplified Newton for the step's unknowns. The factorised Jacobian
-    /// is kept across steps while it still contracts fast (as stiff ODE
-    /// codes do): it is refreshed when the step's coefficient a0 / h
-    /// changes, when the contraction factor theta = |d_k| / |d_{k-1}|
-    /// exceeds 0.2, or after four iterations. The iteration stops when the
+    /// Simplified Newton for the step's unknowns. The Jacobian is factorised
+    /// at the start of every step (at the extrapolated start, see
+    /// `newton_start`), and again within the step when the contraction factor
+    /// theta = |d_k| / |d_{k-1}| exceeds 0.2 or after four iterations. Fresh
+    /// at that start, it contracts by 1e-5 to 1e-3 per iteration, so Newton
+    /// mostly stops after the second correction; kept from the step before,
+    /// it contracts by only 5e-3 to 3e-2, and the extra corrections cost more
+    /// than the factorisation they save. The iteration stops when the
     /// estimated remaining error theta / (1 - theta) |d_k| (Hairer and
     /// Wanner's criterion) or the correction itself is below tolerance.
     fn solve(&mut self, t: f64) -> Result<(), SimError> {
-        let c = self.coef.0 / self.h;
-        let mut fresh = false;
-        if self.factored_for != Some(c) {
-            self.factor_jacobian(t)?;
-            self.factored_for = Some(c);
-            fresh = true;
-        }
+        self.factor_jacobian(t)?;
+        let mut fresh = true;
         let tol = NEWTON_TOL * self.p.dl;
         let mut last = f64::INFINITY;
         let mut since_factor = 0;
@@ -302,7 +371,6 @@ impl Implicit {
             self.newton_iterations += 1;
             since_factor += 1;
             if !step.is_finite() {
-                self.factored_for = None;
                 return Err(SimError::NonFinite { t, bead: 0 });
             }
             // theta is unknown after the first correction: assume 1 (keep going).
@@ -323,7 +391,6 @@ impl Implicit {
             }
             last = step;
         }
-        self.factored_for = None;
         Err(SimError::NoConvergence {
             t,
             iterations: MAX_NEWTON,
@@ -339,12 +406,13 @@ impl Implicit {
         let mut delta = std::mem::take(&mut self.resid);
         delta.iter_mut().for_each(|v| *v = -*v);
         self.lu.solve_in_place(&mut delta);
-        let mut step = 0.0f64;
-        for (i, (zi, di)) in self.z.iter_mut().zip(&delta).enumerate() {
+        for (zi, di) in self.z.iter_mut().zip(&delta) {
             *zi += di;
-            if i >= self.off && (i - self.off) % 3 != 2 {
-                step = step.max(di.abs());
-            }
+        }
+        // The largest position correction: x and y of each bead.
+        let mut step = 0.0f64;
+        for bead in delta[self.off..].chunks(3) {
+            step = step.max(bead[0].abs()).max(bead[1].abs());
         }
         self.resid = delta;
         step
@@ -373,12 +441,17 @@ impl Implicit {
         self.t_target = t;
         self.solve(t)?;
         check_state(&self.r_new, self.p.dl, t)?;
+        // r_prev3 <- r_prev2 <- r_prev <- r <- r_new, without copies.
+        std::mem::swap(&mut self.r_prev3, &mut self.r_prev2);
+        std::mem::swap(&mut self.r_prev2, &mut self.r_prev);
         std::mem::swap(&mut self.r_prev, &mut self.r);
         std::mem::swap(&mut self.r, &mut self.r_new);
-        self.h_prev = Some(h);
+        (self.h_prev3, self.h_prev2, self.h_prev) = (self.h_prev2, self.h_prev, Some(h));
+        std::mem::swap(&mut self.lambda_prev, &mut self.lambda);
         for l in 0..bead_count(&self.r) - 1 {
             self.lambda[l] = self.z[self.ix(l) + 2];
         }
+        self.mu_prev = self.mu;
         if self.off == 1 {
             self.mu = self.z[0];
         }
@@ -435,5 +508,104 @@ impl Integrator for Implicit {
 
     fn set_forcing(&mut self, forcing: Forcing) {
         self.forcing = forcing;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::filament::{max_link_error, straight};
+    use crate::sim::model::Scene;
+    use crate::sim::run::params_for;
+
+    /// The integrator of a spec's scene from the straight start, and the
+    /// scene's step count per cycle.
+    fn implicit(spec: &str, heave: bool) -> (Implicit, u64) {
+        let scene = Scene::from_json(spec).unwrap();
+        let omega = scene.omega();
+        let forcing = if heave {
+            Forcing::Heave { h0: 0.1, omega }
+        } else {
+            Forcing::Torque { b: 2.0, omega }
+        };
+        let p = params_for(&scene);
+        let steps = (scene.period() / p.dt).round() as u64;
+        (Implicit::new(p, forcing, straight(p.beads)), steps)
+    }
+
+    #[test]
+    fn the_jacobian_band_has_a_compiled_kernel() {
+        let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 10}"#;
+        assert!(implicit(spec, true).0.lu.is_compiled());
+    }
+
+    /// The cost per step this integrator is built for (issue #11): one
+    /// factorisation and about two Newton corrections, on both drives.
+    #[test]
+    fn one_factorisation_and_about_two_corrections_per_step() {
+        let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 6,
+                       "beads": 60, "steps_per_cycle": 200}"#;
+        for heave in [true, false] {
+            let (mut sim, per_cycle) = implicit(spec, heave);
+            let steps = 2 * per_cycle;
+            for _ in 0..steps {
+                sim.step().unwrap();
+            }
+            let (f, it) = (sim.factorizations(), sim.newton_iterations());
+            let label =
+                format!("heave {heave}: {f} factorisations, {it} iterations, {steps} steps");
+            assert!(f <= steps + steps / 50, "{label}");
+            assert!(it <= steps * 23 / 10, "{label}");
+            assert!(max_link_error(sim.positions(), sim.p.dl) < 1e-9, "{label}");
+        }
+    }
+
+    /// The Newton start reproduces positions cubic in time exactly (or
+    /// quadratic, while there are only three states), and tensions and drive
+    /// force linear in time, after unequal steps too.
+    #[test]
+    fn newton_start_is_exact_for_polynomial_motion() {
+        let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 5}"#;
+        let (mut sim, _) = implicit(spec, true);
+        let (n, off) = (sim.p.beads, sim.off);
+        let position = |cubic: f64| {
+            move |t: f64| -> Vec<f64> {
+                (0..2 * n)
+                    .map(|q| {
+                        0.3 + 0.1 * q as f64 - (0.7 + q as f64) * t
+                            + 2.5 * t * t
+                            + cubic * t * t * t
+                    })
+                    .collect()
+            }
+        };
+        let tension = |t: f64| -> Vec<f64> { (0..n - 1).map(|l| 1.5 - l as f64 * t).collect() };
+        let times = [0.0, 0.2, 0.3, 0.4, 0.55];
+        for (cubic, states) in [(-1.25, 4), (0.0, 3)] {
+            let at = position(cubic);
+            let [t3, t2, t1, t0, t] = times;
+            (sim.r_prev3, sim.r_prev2, sim.r_prev, sim.r) = (at(t3), at(t2), at(t1), at(t0));
+            let h3 = (states == 4).then_some(t2 - t3);
+            (sim.h_prev3, sim.h_prev2, sim.h_prev) = (h3, Some(t1 - t2), Some(t0 - t1));
+            sim.h = t - t0;
+            (sim.lambda_prev, sim.lambda) = (tension(t1), tension(t0));
+            (sim.mu_prev, sim.mu) = (2.0 - t1, 2.0 - t0);
+            sim.newton_start();
+            for (q, want) in at(t).iter().enumerate() {
+                let got = sim.r_new[q];
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "{states} states, x {q}: {got} vs {want}"
+                );
+            }
+            for (l, want) in tension(t).iter().enumerate() {
+                let got = sim.z[off + 3 * l + 2];
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "{states} states, lambda {l}: {got} vs {want}"
+                );
+            }
+            assert!((sim.z[0] - (2.0 - t)).abs() < 1e-13, "mu {}", sim.z[0]);
+        }
     }
 }
