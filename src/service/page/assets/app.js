@@ -790,13 +790,15 @@ function followLists(box, generation, sweeps, jobs) {
 // ---------------------------------------------------------------------------
 // A sweep's page.
 
-function plotFigure(y) {
+// The theory is drawn only over a sweep in Sp (plots.rs), so only such a
+// sweep's caption names it.
+function plotFigure(y, overSp) {
   return el("figure", { id: `plot-${y}` },
     el("p", { class: "plot-title" }),
     el("div", { class: "plot-body", role: "img", "aria-label": `${y} against the varied parameter` },
       el("p", { class: "muted" }, "Plot appears as points finish.")),
     el("figcaption", {},
-      `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency (dimensionless)"}, with error bars; the linear theory dashed in a sweep over Sp.`,
+      `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency (dimensionless)"}, with error bars${overSp ? "; the linear theory dashed" : ""}.`,
       el("span", { class: "raw-note legend-key" })));
 }
 
@@ -1046,7 +1048,8 @@ async function sweepPage(id) {
           location.assign("/");
         })),
       el("p", { class: "error", id: "action-error", role: "alert" })),
-    el("section", { class: "card plots" }, plotFigure("velocity"), plotFigure("efficiency")),
+    el("section", { class: "card plots" }, plotFigure("velocity", varied(view.vary) === "sp"),
+      plotFigure("efficiency", varied(view.vary) === "sp")),
     el("section", { class: "card", "aria-labelledby": "points-title" },
       el("h2", { id: "points-title" }, "Points"),
       el("div", { class: "table-wrap" }, el("table", { id: "points", class: "stack" },
