@@ -205,39 +205,31 @@ fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Ve
 }
 
 fn plot(sc: &Scenario, rows: &[Row]) -> String {
-    let pick = |m: Method, f: &dyn Fn(&Row) -> (f64, f64)| -> Vec<(f64, f64)> {
+    let pick = |m: Method, f: fn(&Row) -> (f64, f64)| -> Vec<(f64, f64)> {
         rows.iter().filter(|r| r.method == m).map(f).collect()
+    };
+    // A method's raw values against its main run's time, and its
+    // extrapolated ones against the time with its companions.
+    let raw = |m: Method, color| Series {
+        name: m.label.into(),
+        color,
+        points: pick(m, |r| (r.run_time, r.true_error)),
+    };
+    let extrapolated = |m: Method, color| Series {
+        name: format!("{}, extrapolated", m.label),
+        color,
+        points: pick(m, |r| (r.total_time, r.extrapolated_true)),
     };
     loglog(
         &format!("Error against run time: {}", sc.name),
         "run time (s, one thread)",
         "relative error of the velocity",
         &[
-            Series {
-                name: TRAPEZOID.label.into(),
-                color: "#1f77b4",
-                points: pick(TRAPEZOID, &|r| (r.run_time, r.true_error)),
-            },
-            Series {
-                name: format!("{}, extrapolated", TRAPEZOID.label),
-                color: "#2ca02c",
-                points: pick(TRAPEZOID, &|r| (r.total_time, r.extrapolated_true)),
-            },
-            Series {
-                name: IMPLICIT_PAPER.label.into(),
-                color: "#9467bd",
-                points: pick(IMPLICIT_PAPER, &|r| (r.run_time, r.true_error)),
-            },
-            Series {
-                name: format!("{}, extrapolated", IMPLICIT_PAPER.label),
-                color: "#8c564b",
-                points: pick(IMPLICIT_PAPER, &|r| (r.total_time, r.extrapolated_true)),
-            },
-            Series {
-                name: PAPER.label.into(),
-                color: "#d62728",
-                points: pick(PAPER, &|r| (r.run_time, r.true_error)),
-            },
+            raw(TRAPEZOID, "#1f77b4"),
+            extrapolated(TRAPEZOID, "#2ca02c"),
+            raw(IMPLICIT_PAPER, "#9467bd"),
+            extrapolated(IMPLICIT_PAPER, "#8c564b"),
+            raw(PAPER, "#d62728"),
         ],
     )
 }
