@@ -925,12 +925,7 @@ async fn csv_download(b: &Browser, sweep_url: &str) {
     click(b, "#download-csv").await;
     let id = sweep_url.rsplit('/').next().unwrap_or_default();
     let path = b.downloads().join(format!("{id}.csv"));
-    let start = std::time::Instant::now();
-    while !path.exists() && start.elapsed() < PAGE_DEADLINE {
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-    let csv = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("the downloaded {}: {e}", path.display()));
+    let csv = finished_download(&path).await;
     check(
         csv.starts_with("index,job_id,status,sp,"),
         "downloaded CSV header",
@@ -938,6 +933,30 @@ async fn csv_download(b: &Browser, sweep_url: &str) {
         "index,job_id,status,sp,...",
     );
     check_eq("downloaded CSV lines", csv.lines().count(), POINTS + 1);
+}
+
+/// The text of a finished download at `path`. Chromium reserves the
+/// target name with an empty file at once and writes into a
+/// `.crdownload` beside it, renamed over the target at the end: the file
+/// existing says nothing, so wait until it has text and no partial file
+/// is left.
+async fn finished_download(path: &std::path::Path) -> String {
+    let partial = |dir: &std::path::Path| {
+        std::fs::read_dir(dir).is_ok_and(|entries| {
+            entries
+                .flatten()
+                .any(|e| e.path().extension().is_some_and(|x| x == "crdownload"))
+        })
+    };
+    let dir = path.parent().unwrap_or(path);
+    let start = std::time::Instant::now();
+    loop {
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        if (!text.is_empty() && !partial(dir)) || start.elapsed() > PAGE_DEADLINE {
+            return text;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
 }
 
 /// Whether the page fits the window's width (its tables scroll inside
