@@ -1083,12 +1083,7 @@ async fn a_server_with_a_token_gets_it_from_the_prompt() {
     .await;
     let path = b.downloads().join(format!("{id}.csv"));
     click(&b, "#download-csv").await;
-    let start = std::time::Instant::now();
-    while !path.exists() && start.elapsed() < PAGE_DEADLINE {
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-    let csv = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("the CSV downloaded with the token {}: {e}", path.display()));
+    let csv = finished_download(&path).await;
     check(
         csv.starts_with("index,job_id,status,sp,") && csv.lines().count() == 2,
         "the CSV downloaded with the token",
