@@ -21,7 +21,8 @@ mod pg;
 
 use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, SweepRecord};
 use filament::service::store::{
-    Created, Deleted, Keyed, PgStore, RedbStore, Store, Submitted, SweepEntry, IDEMPOTENCY_TTL,
+    Created, Deleted, Keyed, ListOrder, PgStore, RedbStore, Store, Submitted, SweepEntry,
+    IDEMPOTENCY_TTL,
 };
 use filament::service::sweep::{RangeInput, VaryInput};
 use std::collections::HashSet;
@@ -311,7 +312,9 @@ fn lists_page_by_cursor_with_a_status_filter() {
         let mut seen = Vec::new();
         let mut after: Option<String> = None;
         loop {
-            let page = s.list_jobs(None, after.as_deref(), 3).expect("list");
+            let page = s
+                .list_jobs(None, ListOrder::Oldest, after.as_deref(), 3)
+                .expect("list");
             if page.is_empty() {
                 break;
             }
@@ -325,23 +328,50 @@ fn lists_page_by_cursor_with_a_status_filter() {
         let all: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
         assert_eq!(seen, all, "every job once, in creation order");
         let queued = s
-            .list_jobs(Some(JobStatus::Queued), None, 100)
+            .list_jobs(Some(JobStatus::Queued), ListOrder::Oldest, None, 100)
             .expect("list");
         assert_eq!(
             queued.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
             all[2..].to_vec()
         );
         let after2 = s
-            .list_jobs(Some(JobStatus::Queued), Some(&all[3]), 2)
+            .list_jobs(Some(JobStatus::Queued), ListOrder::Oldest, Some(&all[3]), 2)
             .expect("list");
         assert_eq!(
             after2.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
             all[4..6].to_vec()
         );
         let running = s
-            .list_jobs(Some(JobStatus::Running), None, 100)
+            .list_jobs(Some(JobStatus::Running), ListOrder::Oldest, None, 100)
             .expect("list");
         assert_eq!(running.len(), 2);
+
+        // Newest first: the same jobs backwards, a page before its cursor.
+        let mut newest = Vec::new();
+        let mut before: Option<String> = None;
+        loop {
+            let page = s
+                .list_jobs(None, ListOrder::Newest, before.as_deref(), 3)
+                .expect("list");
+            if page.is_empty() {
+                break;
+            }
+            before = page.last().map(|j| j.id.clone());
+            newest.extend(page.into_iter().map(|j| j.id));
+        }
+        let backwards: Vec<String> = all.iter().rev().cloned().collect();
+        assert_eq!(newest, backwards, "every job once, newest first");
+        let queued_before = s
+            .list_jobs(Some(JobStatus::Queued), ListOrder::Newest, Some(&all[5]), 2)
+            .expect("list");
+        assert_eq!(
+            queued_before
+                .iter()
+                .map(|j| j.id.clone())
+                .collect::<Vec<_>>(),
+            vec![all[4].clone(), all[3].clone()],
+            "queued jobs before the cursor, newest first"
+        );
     });
 }
 
@@ -470,7 +500,7 @@ fn deletes_take_only_what_has_ended() {
         assert!(s.list_sweeps(None, None, 100).expect("list").is_empty());
 
         let left: Vec<String> = s
-            .list_jobs(None, None, 100)
+            .list_jobs(None, ListOrder::Oldest, None, 100)
             .expect("list")
             .into_iter()
             .map(|j| j.id)
@@ -500,7 +530,10 @@ fn deletes_take_only_what_has_ended() {
             .finish(&running.job.id, running.attempt, &done)
             .expect("finish"));
         assert_eq!(s.delete_job(&running.job.id).expect("delete"), Deleted::Yes);
-        assert!(s.list_jobs(None, None, 100).expect("list").is_empty());
+        assert!(s
+            .list_jobs(None, ListOrder::Oldest, None, 100)
+            .expect("list")
+            .is_empty());
     });
 }
 

@@ -15,7 +15,7 @@ use crate::provenance::now_rfc3339;
 use crate::service::error::{ApiError, ErrorCode};
 use crate::service::model::{new_id, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally};
 use crate::service::store::{
-    Created, Deleted, Keyed, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
+    Created, Deleted, Keyed, ListOrder, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
 };
 use crate::service::sweep::{expand, Point, SweepInput};
 use crate::service::worker::Workers;
@@ -88,14 +88,6 @@ impl Limits {
         }
         Ok(())
     }
-}
-
-/// Which end of the creation order a list starts from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ListOrder {
-    #[default]
-    Oldest,
-    Newest,
 }
 
 /// The service's state, shared by the handlers.
@@ -383,10 +375,7 @@ impl Service {
         page_size: usize,
         token: Option<&str>,
     ) -> Result<(Vec<JobRecord>, Option<String>), ApiError> {
-        let mut out = match order {
-            ListOrder::Oldest => self.store.list_jobs(status, token, page_size + 1)?,
-            ListOrder::Newest => self.store.list_jobs_newest(status, token, page_size + 1)?,
-        };
+        let mut out = self.store.list_jobs(status, order, token, page_size + 1)?;
         let more = out.len() > page_size;
         out.truncate(page_size);
         let next = if more {

@@ -2,8 +2,9 @@
 //! blocking thread (it touches the store), serialise the answer.
 
 use crate::service::error::{ApiError, ErrorCode};
-use crate::service::jobs::{Idempotency, ListOrder, Service, SweepView};
+use crate::service::jobs::{Idempotency, Service, SweepView};
 use crate::service::model::{JobRecord, JobStatus, SweepTally};
+use crate::service::store::ListOrder;
 use crate::service::sweep::SweepInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::SpecInput;

@@ -153,6 +153,15 @@ impl Counts {
     }
 }
 
+/// Which end of the creation order a list of jobs starts from, and so
+/// on which side of its cursor the next page lies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ListOrder {
+    #[default]
+    Oldest,
+    Newest,
+}
+
 /// What the service keeps, and the queue its workers take jobs from.
 pub trait Store: Send + Sync {
     /// Stores `jobs` (all queued) and, when given, their sweep, in one
@@ -182,20 +191,14 @@ pub trait Store: Send + Sync {
     /// The jobs of these ids, in that order (missing ones left out).
     fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError>;
     fn get_sweep(&self, id: &str) -> Result<Option<SweepRecord>, StoreError>;
-    /// At most `limit` jobs with ids after `after`, in id (creation) order,
-    /// of one status if given, without their results.
+    /// At most `limit` jobs of one status if given, without their
+    /// results, in id (creation) order from the end `order` names: the
+    /// ids after `cursor` oldest first, or before it newest first.
     fn list_jobs(
         &self,
         status: Option<JobStatus>,
-        after: Option<&str>,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError>;
-    /// At most `limit` jobs with ids before `before`, newest first, of one
-    /// status if given, without their results (the browser page's list).
-    fn list_jobs_newest(
-        &self,
-        status: Option<JobStatus>,
-        before: Option<&str>,
+        order: ListOrder,
+        cursor: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError>;
     /// At most `limit` sweeps with ids before `before`, newest first, of

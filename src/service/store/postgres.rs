@@ -28,8 +28,8 @@
 //! on it.
 
 use super::{
-    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, Row, Signals, Store,
-    StoreError, Submitted, SweepEntry,
+    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, ListOrder, Row, Signals,
+    Store, StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use deadpool_postgres::GenericClient;
@@ -724,19 +724,15 @@ impl Store for PgStore {
     fn list_jobs(
         &self,
         status: Option<JobStatus>,
-        after: Option<&str>,
+        order: ListOrder,
+        cursor: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError> {
-        self.jobs_page(LIST_JOBS, status, after, limit)
-    }
-
-    fn list_jobs_newest(
-        &self,
-        status: Option<JobStatus>,
-        before: Option<&str>,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError> {
-        self.jobs_page(LIST_JOBS_NEWEST, status, before, limit)
+        let query = match order {
+            ListOrder::Oldest => LIST_JOBS,
+            ListOrder::Newest => LIST_JOBS_NEWEST,
+        };
+        self.jobs_page(query, status, cursor, limit)
     }
 
     fn list_sweeps(

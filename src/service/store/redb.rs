@@ -21,8 +21,8 @@
 //! a previous process left running (its owner is gone for sure).
 
 use super::{
-    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, Row, Signals, Store,
-    StoreError, Submitted, SweepEntry,
+    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, ListOrder, Row,
+    Signals, Store, StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
@@ -584,19 +584,11 @@ impl Store for RedbStore {
     fn list_jobs(
         &self,
         status: Option<JobStatus>,
-        after: Option<&str>,
+        order: ListOrder,
+        cursor: Option<&str>,
         limit: usize,
     ) -> Result<Vec<JobRecord>, StoreError> {
-        self.jobs_page(status, after, false, limit)
-    }
-
-    fn list_jobs_newest(
-        &self,
-        status: Option<JobStatus>,
-        before: Option<&str>,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError> {
-        self.jobs_page(status, before, true, limit)
+        self.jobs_page(status, cursor, order == ListOrder::Newest, limit)
     }
 
     fn list_sweeps(
