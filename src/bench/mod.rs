@@ -18,7 +18,8 @@ use crate::provenance::provenance;
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::Paper;
 use crate::sim::integrate::{Forcing, Integrator};
-use crate::sim::{run, Scene};
+use crate::sim::model::{Discretisation, DriveInput, IntegratorKind};
+use crate::sim::{run, Scene, SpecInput};
 use std::fmt::Write;
 use std::time::Instant;
 
@@ -27,27 +28,31 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn scene(json: &str) -> Result<Scene, String> {
-    Scene::from_json(json).map_err(|e| e.to_string())
-}
-
 fn heave_scene(
     beads: usize,
-    integrator: &str,
+    integrator: IntegratorKind,
     steps: Option<usize>,
     tol: f64,
 ) -> Result<Scene, String> {
-    let steps = steps.map_or(String::new(), |s| format!(r#", "steps_per_cycle": {s}"#));
-    scene(&format!(
-        r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4.0, "beads": {beads},
-            "integrator": "{integrator}", "discretisation": "paper",
-            "tolerance": {tol:e}, "cycles": 200{steps}}}"#
-    ))
+    let spec = SpecInput {
+        beads: Some(beads),
+        integrator: Some(integrator),
+        discretisation: Some(Discretisation::Paper),
+        tolerance: Some(tol),
+        cycles: Some(200),
+        steps_per_cycle: steps,
+        ..SpecInput::new(DriveInput::Heave { amplitude: 0.1 }, 4.0)
+    };
+    Scene::from_input(&spec).map_err(|e| e.to_string())
 }
 
 /// Median seconds per step of `steps` steps, over `repeats` fresh starts.
 fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f64, String> {
-    let kind = if paper { "paper" } else { "implicit" };
+    let kind = if paper {
+        IntegratorKind::Paper
+    } else {
+        IntegratorKind::Implicit
+    };
     let s = heave_scene(beads, kind, None, 1e-4)?;
     let p = crate::sim::run::params_for(&s);
     let forcing = Forcing::Heave {
@@ -127,7 +132,10 @@ fn timed_run(s: &Scene, repeats: usize) -> Result<Timed, String> {
 }
 
 fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Result<(), String> {
-    let reference = timed_run(&heave_scene(beads, "implicit", Some(6400), 1e-9)?, 1)?;
+    let reference = timed_run(
+        &heave_scene(beads, IntegratorKind::Implicit, Some(6400), 1e-9)?,
+        1,
+    )?;
     let err = |t: &Timed| {
         (t.velocity / reference.velocity - 1.0)
             .abs()
@@ -147,7 +155,10 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
     writeln!(out, "|---|---:|---:|---:|---:|").ok();
     let mut implicit_at = Vec::new();
     for steps in [200, 300, 400, 800, 1600] {
-        let t = timed_run(&heave_scene(beads, "implicit", Some(steps), 1e-4)?, 7)?;
+        let t = timed_run(
+            &heave_scene(beads, IntegratorKind::Implicit, Some(steps), 1e-4)?,
+            7,
+        )?;
         writeln!(
             out,
             "| implicit | {} | {} | {:.4} | {:.1e} |",
@@ -159,7 +170,10 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
         .ok();
         implicit_at.push(t);
     }
-    let paper = timed_run(&heave_scene(beads, "paper", None, 1e-4)?, paper_repeats)?;
+    let paper = timed_run(
+        &heave_scene(beads, IntegratorKind::Paper, None, 1e-4)?,
+        paper_repeats,
+    )?;
     writeln!(
         out,
         "| paper | {} | {} | {:.3} | {:.1e} |",

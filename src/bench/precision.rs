@@ -15,7 +15,8 @@
 
 use crate::plot::{loglog, Series};
 use crate::sim::estimate::{estimate_at, Estimated, Parallel};
-use crate::sim::Scene;
+use crate::sim::model::{Discretisation, DriveInput, IntegratorKind, Start};
+use crate::sim::{Scene, SpecInput};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -51,24 +52,24 @@ const SCENARIOS: [Scenario; 3] = [
 #[derive(Clone, Copy, PartialEq)]
 struct Method {
     label: &'static str,
-    integrator: &'static str,
-    discretisation: &'static str,
+    integrator: IntegratorKind,
+    discretisation: Discretisation,
 }
 
 const TRAPEZOID: Method = Method {
     label: "implicit, trapezoid",
-    integrator: "implicit",
-    discretisation: "trapezoid",
+    integrator: IntegratorKind::Implicit,
+    discretisation: Discretisation::Trapezoid,
 };
 const IMPLICIT_PAPER: Method = Method {
     label: "implicit, paper's model",
-    integrator: "implicit",
-    discretisation: "paper",
+    integrator: IntegratorKind::Implicit,
+    discretisation: Discretisation::Paper,
 };
 const PAPER: Method = Method {
     label: "paper's integrator",
-    integrator: "paper",
-    discretisation: "paper",
+    integrator: IntegratorKind::Paper,
+    discretisation: Discretisation::Paper,
 };
 
 /// One measured point of the study.
@@ -87,14 +88,17 @@ struct Row {
 }
 
 fn spec(sc: &Scenario, m: Method, beads: usize, steps: Option<usize>) -> Result<Scene, String> {
-    let steps = steps.map_or(String::new(), |s| format!(r#", "steps_per_cycle": {s}"#));
-    Scene::from_json(&format!(
-        r#"{{"drive": {{"kind": "heave", "amplitude": {}}}, "sp": {}, "beads": {beads},
-            "integrator": "{}", "discretisation": "{}",
-            "tolerance": 1e-6, "cycles": 3000, "start": "linear"{steps}}}"#,
-        sc.h0, sc.sp, m.integrator, m.discretisation
-    ))
-    .map_err(|e| e.to_string())
+    let spec = SpecInput {
+        beads: Some(beads),
+        integrator: Some(m.integrator),
+        discretisation: Some(m.discretisation),
+        tolerance: Some(1e-6),
+        cycles: Some(3000),
+        start: Some(Start::Linear),
+        steps_per_cycle: steps,
+        ..SpecInput::new(DriveInput::Heave { amplitude: sc.h0 }, sc.sp)
+    };
+    Scene::from_input(&spec).map_err(|e| e.to_string())
 }
 
 fn measure(scene: &Scene) -> Result<Estimated, String> {
@@ -266,8 +270,8 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, S
                 csv,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 sc.name,
-                r.method.integrator,
-                r.method.discretisation,
+                r.method.integrator.name(),
+                r.method.discretisation.name(),
                 r.beads,
                 r.steps,
                 r.run_time,

@@ -99,6 +99,17 @@ pub enum IntegratorKind {
     Paper,
 }
 
+impl IntegratorKind {
+    /// The name a spec gives it (`"implicit"`, `"paper"`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Implicit => "implicit",
+            IntegratorKind::Paper => "paper",
+        }
+    }
+}
+
 /// How the continuous filament is cut into beads (docs/model.md, "The
 /// discrete model"). Both have n beads joined by n - 1 rigid links of
 /// length dl = L / (n - 1) and the same bending energy form; they differ in
@@ -122,6 +133,15 @@ impl Discretisation {
         match integrator {
             IntegratorKind::Implicit => Discretisation::Trapezoid,
             IntegratorKind::Paper => Discretisation::Paper,
+        }
+    }
+
+    /// The name a spec gives it (`"trapezoid"`, `"paper"`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Discretisation::Trapezoid => "trapezoid",
+            Discretisation::Paper => "paper",
         }
     }
 
@@ -205,6 +225,31 @@ pub struct SpecInput {
     /// Whether to estimate the numerical error with companion runs (default true).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_estimate: Option<bool>,
+}
+
+impl SpecInput {
+    /// The spec of `drive` at Sperm number `sp` with every other field
+    /// left to its default: what a user writes as
+    /// `{"drive": ..., "sp": ...}`. Set fields with struct update syntax.
+    #[must_use]
+    pub fn new(drive: DriveInput, sp: f64) -> SpecInput {
+        SpecInput {
+            drive,
+            sp: Some(sp),
+            physical: None,
+            drag_ratio: None,
+            beads: None,
+            integrator: None,
+            discretisation: None,
+            steps_per_cycle: None,
+            cycles: None,
+            tolerance: None,
+            start: None,
+            mass: None,
+            outputs: None,
+            error_estimate: None,
+        }
+    }
 }
 
 /// The drive of a validated scene.

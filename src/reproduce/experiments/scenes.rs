@@ -59,23 +59,16 @@ pub(super) fn spec(
     let (beads, steps) = resolution(mode, sp, hard);
     // The paper's own model, whose resolutions `resolution` was tuned for.
     SpecInput {
-        drive,
-        sp: Some(sp),
-        physical: None,
         drag_ratio: Some(ratio),
         beads: Some(beads),
         discretisation: Some(Discretisation::Paper),
-        integrator: None,
         steps_per_cycle: Some(steps),
-        cycles: None,
-        tolerance: None,
         start: Some(Start::Linear),
-        mass: None,
         outputs: snaps.map(|snapshots| OutputsRequest {
             waveform: Some(WaveformRequest { snapshots }),
             time_series: None,
         }),
-        error_estimate: None,
+        ..SpecInput::new(drive, sp)
     }
 }
 
