@@ -8,7 +8,7 @@
 
 use crate::service::store::StoreError;
 use crate::service::sweep::SweepError;
-use crate::sim::model::JsonError;
+use crate::sim::model::{JsonCause, JsonError};
 use crate::sim::SpecError;
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -177,7 +177,7 @@ impl ApiError {
     /// (422, naming the field's dotted path).
     pub fn from_json(e: &JsonError) -> Self {
         let text = e.error.to_string();
-        match JsonCause::of(e) {
+        match e.cause {
             JsonCause::Syntax => ApiError::new(
                 ErrorCode::MalformedJson,
                 format!("the body is not valid JSON: {text}"),
@@ -195,36 +195,6 @@ impl ApiError {
                     err.with_field(e.path.clone())
                 }
             }
-        }
-    }
-}
-
-/// Why a body did not deserialise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum JsonCause {
-    /// Not JSON at all (or cut short).
-    Syntax,
-    /// A field the schema does not have (`deny_unknown_fields`).
-    UnknownField,
-    /// A field of the wrong type, a missing one or an unknown variant.
-    Invalid,
-}
-
-impl JsonCause {
-    /// serde_json's error exposes only its category (syntax, data, EOF,
-    /// I/O); which data error it was is known only to serde's derive,
-    /// which writes it into the message through `de::Error::unknown_field`
-    /// ("unknown field `x`, expected ..."). This is the one place that
-    /// reads that message (as `sim::model::parse_json` does to name the
-    /// field); everything after it matches on the variant.
-    fn of(e: &JsonError) -> JsonCause {
-        use serde_json::error::Category;
-        match e.error.classify() {
-            Category::Data if e.error.to_string().starts_with("unknown field") => {
-                JsonCause::UnknownField
-            }
-            Category::Data => JsonCause::Invalid,
-            _ => JsonCause::Syntax,
         }
     }
 }

@@ -29,11 +29,51 @@ pub const MAX_WAVEFORM_POINTS: usize = 200_000;
 pub const MAX_TOTAL_SAMPLES: usize = 1_000_000;
 
 /// JSON that did not parse into the expected shape, with the dotted path
-/// of the field at fault (empty at the top level).
+/// of the field at fault (empty at the top level) and why.
 #[derive(Debug)]
 pub struct JsonError {
     pub path: String,
+    pub cause: JsonCause,
     pub error: serde_json::Error,
+}
+
+/// Why a body did not deserialise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JsonCause {
+    /// Not JSON at all (or cut short).
+    Syntax,
+    /// A field the schema does not have (`deny_unknown_fields`).
+    UnknownField,
+    /// A field of the wrong type, a missing one or an unknown variant.
+    Invalid,
+}
+
+/// What serde's derive wrote into the message of a data error. serde_json
+/// exposes only the category (syntax, data, EOF, I/O); which data error it
+/// was is known only to the derive, which writes it into the text through
+/// `de::Error::unknown_field` ("unknown field `x`, expected ..."). This is
+/// the one place that reads that text; everything after it matches on
+/// [`JsonCause`] and the path.
+struct DataError<'a> {
+    /// The field an unknown- or missing-field error names.
+    named: Option<&'a str>,
+    unknown_field: bool,
+    unknown_variant: bool,
+}
+
+impl<'a> DataError<'a> {
+    fn read(text: &'a str) -> Self {
+        let unknown_field = text.starts_with("unknown field");
+        let named = text
+            .split('`')
+            .nth(1)
+            .filter(|_| unknown_field || text.starts_with("missing field"));
+        DataError {
+            named,
+            unknown_field,
+            unknown_variant: text.starts_with("unknown variant"),
+        }
+    }
 }
 
 /// Parses JSON, naming the path of a field that does not fit: a value of
@@ -44,13 +84,12 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Jso
         let path = e.path().to_string();
         let error = e.into_inner();
         let text = error.to_string();
-        // serde names an unknown or missing field between backticks; the
-        // path then stops at the object that holds it.
-        let named = text
-            .split('`')
-            .nth(1)
-            .filter(|_| text.starts_with("unknown field") || text.starts_with("missing field"));
-        let variant = text.starts_with("unknown variant");
+        let data = DataError::read(&text);
+        let cause = match error.classify() {
+            serde_json::error::Category::Data if data.unknown_field => JsonCause::UnknownField,
+            serde_json::error::Category::Data => JsonCause::Invalid,
+            _ => JsonCause::Syntax,
+        };
         let join = |a: &str, b: &str| {
             if a.is_empty() || a == "." {
                 b.to_string()
@@ -58,13 +97,15 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Jso
                 format!("{a}.{b}")
             }
         };
-        let path = match (named, variant) {
+        // The path of an unknown or missing field stops at the object
+        // that holds it; that of an unknown drive kind at `drive`.
+        let path = match (data.named, data.unknown_variant) {
             (Some(f), _) if !path.ends_with(f) => join(&path, f),
             (_, true) if path.ends_with("drive") => join(&path, "kind"),
             _ if path == "." => String::new(),
             _ => path,
         };
-        JsonError { path, error }
+        JsonError { path, cause, error }
     })
 }
 
