@@ -10,37 +10,57 @@
 
 use crate::helpers::*;
 use serde_json::Value;
+use std::io::{BufRead, BufReader, Read};
 
 /// Three cycles of about 0.4 s each in a release build.
 const SECOND: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 400, "steps_per_cycle": 2000, "cycles": 3, "tolerance": 1e-12}"#;
 
-/// (event name, data) pairs of an event stream; comments are skipped.
-fn events(text: &str) -> Vec<(String, String)> {
+/// (event name, data) pairs of an event stream, read incrementally from
+/// the body as the server sends it, block by block, to the stream's end;
+/// comments are skipped.
+#[track_caller]
+fn events(body: impl Read, path: &str) -> Vec<(String, String)> {
+    let mut body = BufReader::new(body);
     let mut out = Vec::new();
-    for block in text.replace("\r\n", "\n").split("\n\n") {
-        let mut name = String::from("message");
-        let mut data: Vec<&str> = Vec::new();
-        let mut any = false;
-        for line in block.lines() {
-            if let Some(v) = line.strip_prefix("event:") {
-                name = v.trim_start().to_string();
-                any = true;
-            } else if let Some(v) = line.strip_prefix("data:") {
-                data.push(v.strip_prefix(' ').unwrap_or(v));
-                any = true;
+    let mut name = String::from("message");
+    let mut data: Vec<String> = Vec::new();
+    let mut any = false;
+    let mut line = String::new();
+    loop {
+        line.clear();
+        let n = body.read_line(&mut line).unwrap_or_else(|e| {
+            panic!("GET {path}: measured read error {e} after events {out:?}, expected the stream to its end")
+        });
+        let text = line.trim_end_matches(['\n', '\r']);
+        if n == 0 || text.is_empty() {
+            // The end of a block (or of the stream).
+            if any {
+                out.push((name, data.join("\n")));
             }
-        }
-        if any {
-            out.push((name, data.join("\n")));
+            name = String::from("message");
+            data.clear();
+            any = false;
+            if n == 0 {
+                return out;
+            }
+        } else if let Some(v) = text.strip_prefix("event:") {
+            name = v.trim_start().to_string();
+            any = true;
+        } else if let Some(v) = text.strip_prefix("data:") {
+            data.push(v.strip_prefix(' ').unwrap_or(v).to_string());
+            any = true;
         }
     }
-    out
 }
 
 #[track_caller]
 fn stream(server: &Server, path: &str) -> (Response, Vec<(String, String)>) {
-    let r = server.request("GET", path, &[("Accept", "text/event-stream")], None);
-    check_eq(&format!("events status (body {})", r.text()), r.status, 200);
+    let (r, mut body) = server.open(path, &[("Accept", "text/event-stream")]);
+    if r.status != 200 {
+        let mut text = String::new();
+        let _ = body.read_to_string(&mut text);
+        check_eq(&format!("events status (body {text})"), r.status, 200);
+    }
     let ct = r.header("content-type").unwrap_or_default();
     check(
         ct.starts_with("text/event-stream"),
@@ -48,7 +68,7 @@ fn stream(server: &Server, path: &str) -> (Response, Vec<(String, String)>) {
         ct,
         "text/event-stream",
     );
-    let ev = events(&r.text());
+    let ev = events(body, path);
     (r, ev)
 }
 

@@ -1,20 +1,19 @@
 //! Shared fixtures for the HTTP API tests: a `filament serve` child process
-//! on an ephemeral loopback port, a small blocking HTTP/1.1 client over
-//! `std::net::TcpStream` (one connection per request, `Connection: close`,
-//! chunked bodies decoded), a JSON reader that keeps numbers as their exact
-//! text (serde_json's default float parsing is not correctly rounded, so it
-//! cannot be used to check bit-identity), unique temporary data directories
-//! and bounded polling of jobs and sweeps.
+//! on an ephemeral loopback port (a child process, so that a test can kill
+//! or restart it), a blocking HTTP client (ureq, one connection per
+//! request, with deadlines), a JSON reader that keeps numbers as their
+//! exact text (serde_json's default float parsing is not correctly
+//! rounded, so it cannot be used to check bit-identity), unique temporary
+//! data directories and bounded polling of jobs and sweeps.
 
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read, Write};
-use std::net::{Shutdown, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStderr, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// The binary under test.
@@ -23,7 +22,10 @@ pub const BIN: &str = env!("CARGO_BIN_EXE_filament");
 /// How long the server may take to print its listening line.
 const STARTUP_DEADLINE: Duration = Duration::from_secs(20);
 
-/// How long one HTTP exchange may take (connect, write, read to EOF).
+/// How long connecting to the server may take.
+const CONNECT_DEADLINE: Duration = Duration::from_secs(10);
+
+/// How long one HTTP exchange may take (connect, write, read to the end).
 const REQUEST_DEADLINE: Duration = Duration::from_secs(30);
 
 /// Interval between polls of a job or sweep.
@@ -107,15 +109,53 @@ impl Drop for TempDir {
 // ---------------------------------------------------------------------------
 // The HTTP client.
 
-/// One HTTP response, read to EOF.
+/// The one ureq agent of the tests: a 4xx or 5xx is a response like any
+/// other (the tests check error statuses and bodies), no redirect is
+/// followed (a test that wants a 3xx sees it), and no connection is kept
+/// for a later request (each request opens its own: a killed or restarted
+/// server leaves no stale connection behind). Deadlines: [`run`].
+fn agent() -> &'static ureq::Agent {
+    static AGENT: OnceLock<ureq::Agent> = OnceLock::new();
+    AGENT.get_or_init(|| {
+        ureq::Agent::config_builder()
+            .http_status_as_error(false)
+            .max_redirects(0)
+            .max_idle_connections(0)
+            .max_idle_connections_per_host(0)
+            .timeout_connect(Some(CONNECT_DEADLINE))
+            .build()
+            .into()
+    })
+}
+
+/// Runs one request, so that a server that hangs fails the test instead
+/// of hanging it: a whole exchange within [`REQUEST_DEADLINE`]; an event
+/// stream, which lasts as long as its job or sweep, its headers within
+/// that and then no more than that between two reads of its body.
+fn run<S: ureq::AsSendBody>(
+    req: ureq::http::Request<S>,
+    stream: bool,
+) -> Result<ureq::http::Response<ureq::Body>, ureq::Error> {
+    let config = agent().configure_request(req);
+    let config = if stream {
+        config
+            .timeout_recv_response(Some(REQUEST_DEADLINE))
+            .timeout_per_read(Some(REQUEST_DEADLINE))
+    } else {
+        config.timeout_global(Some(REQUEST_DEADLINE))
+    };
+    agent().run(config.build())
+}
+
+/// One HTTP response, read to its end.
 #[derive(Debug, Clone)]
 pub struct Response {
     pub status: u16,
-    /// Header names lower-cased, in order received.
+    /// Header names lower-cased, as received.
     pub headers: Vec<(String, String)>,
     /// The body, with any chunked transfer coding removed.
     pub body: Vec<u8>,
-    /// The raw `Transfer-Encoding` was chunked.
+    /// The response's `Transfer-Encoding` was chunked.
     pub chunked: bool,
 }
 
@@ -159,167 +199,79 @@ impl Response {
     }
 }
 
-/// Sends one request to `addr` ("127.0.0.1:PORT") on a fresh connection and
-/// reads the response to EOF.
+/// Sends one request to `addr` ("127.0.0.1:PORT") and returns the status
+/// and headers, with the body left to read from the reader as it arrives
+/// (an event stream, when `stream`; deadlines: [`run`]).
+fn send(
+    addr: &str,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: Option<&[u8]>,
+    stream: bool,
+) -> Result<(Response, ureq::BodyReader<'static>), ureq::Error> {
+    let mut req = ureq::http::Request::builder()
+        .method(method)
+        .uri(format!("http://{addr}{path}"));
+    let has = |name: &str| headers.iter().any(|(k, _)| k.eq_ignore_ascii_case(name));
+    if body.is_some() && !has("content-type") {
+        req = req.header("content-type", "application/json");
+    }
+    for (k, v) in headers {
+        req = req.header(*k, *v);
+    }
+    let res = match body {
+        Some(b) => run(req.body(b)?, stream)?,
+        None => run(req.body(())?, stream)?,
+    };
+    let headers: Vec<(String, String)> = res
+        .headers()
+        .iter()
+        .map(|(k, v)| {
+            let v = String::from_utf8_lossy(v.as_bytes()).into_owned();
+            (k.as_str().to_string(), v)
+        })
+        .collect();
+    let chunked = headers.iter().any(|(k, v)| {
+        k == "transfer-encoding"
+            && v.to_ascii_lowercase()
+                .split(',')
+                .any(|t| t.trim() == "chunked")
+    });
+    let status = res.status().as_u16();
+    let reader = res.into_body().into_reader();
+    let head = Response {
+        status,
+        headers,
+        body: Vec::new(),
+        chunked,
+    };
+    Ok((head, reader))
+}
+
+/// Sends one request to `addr` ("127.0.0.1:PORT") and reads the response
+/// to its end.
 pub fn http(
     addr: &str,
     method: &str,
     path: &str,
     headers: &[(&str, &str)],
     body: Option<&[u8]>,
-) -> std::io::Result<Response> {
-    let started = Instant::now();
-    let sock: std::net::SocketAddr = addr
-        .parse()
-        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("{e}")))?;
-    let mut stream = TcpStream::connect_timeout(&sock, Duration::from_secs(10))?;
-    stream.set_read_timeout(Some(Duration::from_secs(5)))?;
-    stream.set_write_timeout(Some(REQUEST_DEADLINE))?;
-    let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n");
-    let has = |name: &str| headers.iter().any(|(k, _)| k.eq_ignore_ascii_case(name));
-    if let Some(b) = body {
-        head.push_str(&format!("Content-Length: {}\r\n", b.len()));
-        if !has("content-type") {
-            head.push_str("Content-Type: application/json\r\n");
-        }
-    }
-    for (k, v) in headers {
-        head.push_str(&format!("{k}: {v}\r\n"));
-    }
-    head.push_str("\r\n");
-    let mut out = head.into_bytes();
-    out.extend_from_slice(body.unwrap_or_default());
-    stream.write_all(&out)?;
-    stream.flush()?;
-    let mut raw = Vec::new();
-    let mut buf = [0u8; 16 * 1024];
-    loop {
-        match stream.read(&mut buf) {
-            Ok(0) => break,
-            Ok(n) => raw.extend_from_slice(&buf[..n]),
-            // A server that answers before reading the whole body (413) may
-            // reset the connection once it closes: keep what arrived.
-            Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset && !raw.is_empty() => break,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock
-                        | std::io::ErrorKind::TimedOut
-                        | std::io::ErrorKind::Interrupted
-                ) =>
-            {
-                if started.elapsed() > REQUEST_DEADLINE {
-                    return Err(std::io::Error::new(
-                        std::io::ErrorKind::TimedOut,
-                        format!(
-                            "{method} {path}: no EOF within {REQUEST_DEADLINE:?} ({} bytes read)",
-                            raw.len()
-                        ),
-                    ));
-                }
-            }
-            Err(e) => return Err(e),
-        }
-    }
-    let _ = stream.shutdown(Shutdown::Both);
-    parse_response(&raw).map_err(|e| {
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!(
-                "{method} {path}: {e}; raw response: {:?}",
-                String::from_utf8_lossy(&raw)
-            ),
-        )
-    })
+) -> Result<Response, ureq::Error> {
+    let (mut r, mut reader) = send(addr, method, path, headers, body, false)?;
+    reader.read_to_end(&mut r.body)?;
+    Ok(r)
 }
 
-fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
-    hay.windows(needle.len()).position(|w| w == needle)
-}
-
-/// Parses a whole HTTP/1.1 response.
-pub fn parse_response(raw: &[u8]) -> Result<Response, String> {
-    let end = find(raw, b"\r\n\r\n").ok_or("no end of headers")?;
-    let head = std::str::from_utf8(&raw[..end]).map_err(|e| format!("header bytes: {e}"))?;
-    let mut lines = head.split("\r\n");
-    let status_line = lines.next().ok_or("no status line")?;
-    let mut parts = status_line.splitn(3, ' ');
-    let version = parts.next().unwrap_or_default();
-    if !version.starts_with("HTTP/1.") {
-        return Err(format!("bad status line {status_line:?}"));
-    }
-    let status: u16 = parts
-        .next()
-        .and_then(|s| s.parse().ok())
-        .ok_or_else(|| format!("bad status line {status_line:?}"))?;
-    let mut headers = Vec::new();
-    for line in lines {
-        let (k, v) = line
-            .split_once(':')
-            .ok_or_else(|| format!("bad header line {line:?}"))?;
-        headers.push((k.trim().to_ascii_lowercase(), v.trim().to_string()));
-    }
-    let rest = &raw[end + 4..];
-    let get = |name: &str| {
-        headers
-            .iter()
-            .find(|(k, _)| k == name)
-            .map(|(_, v)| v.as_str())
-    };
-    let chunked = get("transfer-encoding").is_some_and(|te| {
-        te.to_ascii_lowercase()
-            .split(',')
-            .any(|t| t.trim() == "chunked")
-    });
-    let body = if chunked {
-        decode_chunked(rest)?
-    } else if let Some(len) = get("content-length") {
-        let len: usize = len
-            .parse()
-            .map_err(|_| format!("bad content-length {len:?}"))?;
-        if rest.len() < len {
-            return Err(format!(
-                "body truncated: {} of {len} bytes (content-length)",
-                rest.len()
-            ));
-        }
-        rest[..len].to_vec()
-    } else {
-        rest.to_vec()
-    };
-    Ok(Response {
-        status,
-        headers,
-        body,
-        chunked,
-    })
-}
-
-/// Removes the chunked transfer coding (RFC 9112 section 7.1).
-pub fn decode_chunked(mut data: &[u8]) -> Result<Vec<u8>, String> {
-    let mut out = Vec::new();
-    loop {
-        let eol = find(data, b"\r\n").ok_or("chunk size line without CRLF")?;
-        let line = std::str::from_utf8(&data[..eol]).map_err(|e| format!("chunk size: {e}"))?;
-        let size_text = line.split(';').next().unwrap_or_default().trim();
-        let size = usize::from_str_radix(size_text, 16)
-            .map_err(|_| format!("bad chunk size {size_text:?}"))?;
-        data = &data[eol + 2..];
-        if size == 0 {
-            return Ok(out); // trailers, if any, are ignored
-        }
-        if data.len() < size + 2 {
-            return Err(format!(
-                "chunk truncated: {} bytes left for a chunk of {size}",
-                data.len()
-            ));
-        }
-        out.extend_from_slice(&data[..size]);
-        if &data[size..size + 2] != b"\r\n" {
-            return Err("chunk not followed by CRLF".into());
-        }
-        data = &data[size + 2..];
-    }
+/// Sends a GET (an event stream's) to `addr` ("127.0.0.1:PORT") and
+/// returns the status and headers, with the body left to read
+/// incrementally from the reader.
+pub fn open(
+    addr: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+) -> Result<(Response, ureq::BodyReader<'static>), ureq::Error> {
+    send(addr, "GET", path, headers, None, true)
 }
 
 // ---------------------------------------------------------------------------
@@ -457,6 +409,7 @@ impl Server {
         self.log.lock().map(|l| l.clone()).unwrap_or_default()
     }
 
+    /// Sends one request and reads the response to its end.
     #[track_caller]
     pub fn request(
         &self,
@@ -465,13 +418,28 @@ impl Server {
         headers: &[(&str, &str)],
         body: Option<&[u8]>,
     ) -> Response {
-        http(&self.addr, method, path, headers, body).unwrap_or_else(|e| {
-            panic!(
-                "{method} {}{path}: measured I/O error {e}, expected a response (server log {:?})",
-                self.url(),
-                self.log()
-            )
-        })
+        http(&self.addr, method, path, headers, body)
+            .unwrap_or_else(|e| self.no_response(method, path, e))
+    }
+
+    /// Sends a GET and returns the status and headers, with the body left
+    /// to read incrementally from the reader (an event stream).
+    #[track_caller]
+    pub fn open(
+        &self,
+        path: &str,
+        headers: &[(&str, &str)],
+    ) -> (Response, ureq::BodyReader<'static>) {
+        open(&self.addr, path, headers).unwrap_or_else(|e| self.no_response("GET", path, e))
+    }
+
+    #[track_caller]
+    fn no_response(&self, method: &str, path: &str, e: ureq::Error) -> ! {
+        panic!(
+            "{method} {}{path}: measured error {e}, expected a response (server log {:?})",
+            self.url(),
+            self.log()
+        )
     }
 
     #[track_caller]
