@@ -68,11 +68,11 @@ pub(crate) fn listed(server: &Server, id: &str) -> Vec<(String, String, String)>
 }
 
 /// The exact cycle_averages and cycles of each row's job, in row order.
-pub(crate) fn results(server: &Server, sweep: &Value) -> Vec<(Raw, Raw)> {
+pub(crate) fn results(server: &Server, sweep: &Value) -> Vec<(Value, Value)> {
     row_ids(sweep)
         .iter()
         .map(|jid| {
-            let j = server.get(&format!("/v1/jobs/{jid}")).raw();
+            let j = server.get(&format!("/v1/jobs/{jid}")).json();
             let r = j.at(&["result"]);
             (r.at(&["cycle_averages"]).clone(), r.at(&["cycles"]).clone())
         })
@@ -82,11 +82,11 @@ pub(crate) fn results(server: &Server, sweep: &Value) -> Vec<(Raw, Raw)> {
 /// Each point's cycle_averages and cycles are the exact JSON text of the
 /// same point of `reference` (`what` names it in the message).
 #[track_caller]
-pub(crate) fn check_same_results(got: &[(Raw, Raw)], reference: &[(Raw, Raw)], what: &str) {
+pub(crate) fn check_same_results(got: &[(Value, Value)], reference: &[(Value, Value)], what: &str) {
     check_eq("points with results", got.len(), reference.len());
     for (i, (g, e)) in got.iter().zip(reference).enumerate() {
         check(
-            g == e,
+            g.0.same(&e.0) && g.1.same(&e.1),
             &format!(
                 "point {i}: cycle_averages and cycles vs {what} (first difference {:?})",
                 g.0.first_difference(&e.0)

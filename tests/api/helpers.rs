@@ -1,13 +1,11 @@
 //! Shared fixtures for the HTTP API tests: a `filament serve` child process
 //! on an ephemeral loopback port (a child process, so that a test can kill
 //! or restart it), a blocking HTTP client (ureq, one connection per
-//! request, with deadlines), a JSON reader that keeps numbers as their
-//! exact text (serde_json's default float parsing is not correctly
-//! rounded, so it cannot be used to check bit-identity), unique temporary
-//! data directories and bounded polling of jobs and sweeps.
+//! request, with deadlines), exact comparison of JSON values (serde_json
+//! with correctly rounded float parsing), unique temporary data
+//! directories and bounded polling of jobs and sweeps.
 
 use serde_json::Value;
-use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStderr, Command, ExitStatus, Stdio};
@@ -173,23 +171,12 @@ impl Response {
         String::from_utf8_lossy(&self.body).into_owned()
     }
 
-    /// The body as serde_json (numbers possibly off by an ulp: use
-    /// [`Response::raw`] for exact comparisons).
+    /// The body as serde_json, numbers parsed correctly rounded (the
+    /// `float_roundtrip` feature), so that they compare bit for bit: see
+    /// [`Exact`].
     #[track_caller]
     pub fn json(&self) -> Value {
         serde_json::from_slice(&self.body).unwrap_or_else(|e| {
-            panic!(
-                "body of a {} response: measured non-JSON ({e}): {:?}, expected JSON",
-                self.status,
-                self.text()
-            )
-        })
-    }
-
-    /// The body as [`Raw`] JSON, numbers kept as text.
-    #[track_caller]
-    pub fn raw(&self) -> Raw {
-        Raw::parse(&self.text()).unwrap_or_else(|e| {
             panic!(
                 "body of a {} response: measured non-JSON ({e}): {:?}, expected JSON",
                 self.status,
@@ -689,45 +676,39 @@ pub fn cli_run(spec: &str) -> String {
 }
 
 // ---------------------------------------------------------------------------
-// JSON with numbers kept as text.
+// Exact comparison of JSON values.
 
-/// A JSON value whose numbers are their exact source text; objects compare
-/// regardless of key order.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Raw {
-    Null,
-    Bool(bool),
-    Num(String),
-    Str(String),
-    Arr(Vec<Raw>),
-    Obj(BTreeMap<String, Raw>),
+/// What the tests ask of a JSON value beyond serde_json's own API: members
+/// by path, numbers as f64, and comparisons in which a number is equal
+/// only to the same number (bit for bit: -0.0 is not 0.0, and 1 is not
+/// 1.0). With `float_roundtrip` (the dev-dependency turns it on) serde_json
+/// parses a number to the f64 nearest its text and writes an f64 as the
+/// shortest text that parses back to it, so two numbers the service wrote
+/// compare equal here exactly when their texts are the same; objects
+/// compare regardless of key order.
+pub trait Exact {
+    /// Follows a path of object keys; panics naming the first missing one.
+    fn at(&self, path: &[&str]) -> &Value;
+    /// A number, as f64 (correctly rounded from its text).
+    fn f64(&self) -> f64;
+    /// Removes every member named `key`, at any depth (e.g. wall-clock
+    /// timings, which no two runs share).
+    fn remove_everywhere(&mut self, key: &str);
+    /// Every place where `self` and `other` differ, as "path: a vs b".
+    fn differences(&self, other: &Value) -> Vec<String>;
+    /// The first place where `self` and `other` differ, as "path: a vs b".
+    fn first_difference(&self, other: &Value) -> Option<String> {
+        self.differences(other).into_iter().next()
+    }
+    /// `self` and `other` are the same JSON, numbers bit for bit.
+    fn same(&self, other: &Value) -> bool {
+        self.differences(other).is_empty()
+    }
 }
 
-impl Raw {
-    pub fn parse(text: &str) -> Result<Raw, String> {
-        let mut p = RawParser {
-            s: text.as_bytes(),
-            i: 0,
-        };
-        let v = p.value()?;
-        p.ws();
-        if p.i != p.s.len() {
-            return Err(format!("trailing characters at byte {}", p.i));
-        }
-        Ok(v)
-    }
-
-    /// The member `key` of an object.
-    pub fn get(&self, key: &str) -> Option<&Raw> {
-        match self {
-            Raw::Obj(m) => m.get(key),
-            _ => None,
-        }
-    }
-
-    /// Follows a path of object keys.
+impl Exact for Value {
     #[track_caller]
-    pub fn at(&self, path: &[&str]) -> &Raw {
+    fn at(&self, path: &[&str]) -> &Value {
         let mut v = self;
         for k in path {
             v = v.get(k).unwrap_or_else(|| {
@@ -737,47 +718,27 @@ impl Raw {
         v
     }
 
-    /// Removes every member named `key`, at any depth (e.g. wall-clock
-    /// timings, which no two runs share).
-    pub fn remove_everywhere(&mut self, key: &str) {
+    #[track_caller]
+    fn f64(&self) -> f64 {
+        self.as_f64()
+            .unwrap_or_else(|| panic!("measured {self}, expected a JSON number"))
+    }
+
+    fn remove_everywhere(&mut self, key: &str) {
         match self {
-            Raw::Obj(m) => {
+            Value::Object(m) => {
                 m.remove(key);
                 m.values_mut().for_each(|v| v.remove_everywhere(key));
             }
-            Raw::Arr(a) => a.iter_mut().for_each(|v| v.remove_everywhere(key)),
+            Value::Array(a) => a.iter_mut().for_each(|v| v.remove_everywhere(key)),
             _ => {}
         }
     }
 
-    /// A number, parsed from its text by std (correctly rounded).
-    #[track_caller]
-    pub fn f64(&self) -> f64 {
-        match self {
-            Raw::Num(t) => t
-                .parse()
-                .unwrap_or_else(|e| panic!("number text {t:?}: {e}")),
-            other => panic!("measured {other:?}, expected a JSON number"),
-        }
-    }
-
-    pub fn as_str(&self) -> Option<&str> {
-        match self {
-            Raw::Str(s) => Some(s),
-            _ => None,
-        }
-    }
-
-    /// The first place where `self` and `other` differ, as "path: a vs b".
-    pub fn first_difference(&self, other: &Raw) -> Option<String> {
-        self.differences(other).into_iter().next()
-    }
-
-    /// Every place where `self` and `other` differ, as "path: a vs b".
-    pub fn differences(&self, other: &Raw) -> Vec<String> {
-        fn walk(a: &Raw, b: &Raw, path: &mut String, out: &mut Vec<String>) {
+    fn differences(&self, other: &Value) -> Vec<String> {
+        fn walk(a: &Value, b: &Value, path: &mut String, out: &mut Vec<String>) {
             match (a, b) {
-                (Raw::Obj(x), Raw::Obj(y)) => {
+                (Value::Object(x), Value::Object(y)) => {
                     let keys: std::collections::BTreeSet<&String> =
                         x.keys().chain(y.keys()).collect();
                     for k in keys {
@@ -791,7 +752,7 @@ impl Raw {
                         path.truncate(n);
                     }
                 }
-                (Raw::Arr(x), Raw::Arr(y)) if x.len() == y.len() => {
+                (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
                     for (i, (p, q)) in x.iter().zip(y).enumerate() {
                         let n = path.len();
                         path.push_str(&format!("[{i}]"));
@@ -799,8 +760,13 @@ impl Raw {
                         path.truncate(n);
                     }
                 }
-                (Raw::Arr(x), Raw::Arr(y)) => {
+                (Value::Array(x), Value::Array(y)) => {
                     out.push(format!("{path}: length {} vs {}", x.len(), y.len()))
+                }
+                // Numbers by their text: f64's == would take -0.0 for 0.0.
+                (Value::Number(p), Value::Number(q)) if p.to_string() == q.to_string() => {}
+                (Value::Number(_), _) | (_, Value::Number(_)) => {
+                    out.push(format!("{path}: {a} vs {b}"))
                 }
                 (p, q) if p == q => {}
                 (p, q) => out.push(format!("{path}: {p} vs {q}")),
@@ -812,187 +778,6 @@ impl Raw {
     }
 }
 
-fn show(v: Option<&Raw>) -> String {
-    v.map_or_else(|| "(absent)".to_string(), Raw::to_string)
-}
-
-/// Compact JSON text, numbers as they were.
-impl std::fmt::Display for Raw {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Raw::Null => f.write_str("null"),
-            Raw::Bool(b) => write!(f, "{b}"),
-            Raw::Num(t) => f.write_str(t),
-            Raw::Str(s) => write!(f, "{}", Value::String(s.clone())),
-            Raw::Arr(a) => {
-                f.write_str("[")?;
-                for (i, v) in a.iter().enumerate() {
-                    if i > 0 {
-                        f.write_str(",")?;
-                    }
-                    write!(f, "{v}")?;
-                }
-                f.write_str("]")
-            }
-            Raw::Obj(m) => {
-                f.write_str("{")?;
-                for (i, (k, v)) in m.iter().enumerate() {
-                    if i > 0 {
-                        f.write_str(",")?;
-                    }
-                    write!(f, "{}:{v}", Value::String(k.clone()))?;
-                }
-                f.write_str("}")
-            }
-        }
-    }
-}
-
-struct RawParser<'a> {
-    s: &'a [u8],
-    i: usize,
-}
-
-impl RawParser<'_> {
-    fn ws(&mut self) {
-        while self.i < self.s.len() && matches!(self.s[self.i], b' ' | b'\t' | b'\n' | b'\r') {
-            self.i += 1;
-        }
-    }
-
-    fn peek(&self) -> Option<u8> {
-        self.s.get(self.i).copied()
-    }
-
-    fn expect(&mut self, lit: &str) -> Result<(), String> {
-        if self.s[self.i..].starts_with(lit.as_bytes()) {
-            self.i += lit.len();
-            Ok(())
-        } else {
-            Err(format!("expected {lit} at byte {}", self.i))
-        }
-    }
-
-    fn value(&mut self) -> Result<Raw, String> {
-        self.ws();
-        match self.peek().ok_or("unexpected end")? {
-            b'n' => self.expect("null").map(|_| Raw::Null),
-            b't' => self.expect("true").map(|_| Raw::Bool(true)),
-            b'f' => self.expect("false").map(|_| Raw::Bool(false)),
-            b'"' => self.string().map(Raw::Str),
-            b'[' => {
-                self.i += 1;
-                let mut v = Vec::new();
-                self.ws();
-                if self.peek() == Some(b']') {
-                    self.i += 1;
-                    return Ok(Raw::Arr(v));
-                }
-                loop {
-                    v.push(self.value()?);
-                    self.ws();
-                    match self.peek() {
-                        Some(b',') => self.i += 1,
-                        Some(b']') => {
-                            self.i += 1;
-                            return Ok(Raw::Arr(v));
-                        }
-                        _ => return Err(format!("expected , or ] at byte {}", self.i)),
-                    }
-                }
-            }
-            b'{' => {
-                self.i += 1;
-                let mut m = BTreeMap::new();
-                self.ws();
-                if self.peek() == Some(b'}') {
-                    self.i += 1;
-                    return Ok(Raw::Obj(m));
-                }
-                loop {
-                    self.ws();
-                    let k = self.string()?;
-                    self.ws();
-                    self.expect(":")?;
-                    let v = self.value()?;
-                    m.insert(k, v);
-                    self.ws();
-                    match self.peek() {
-                        Some(b',') => self.i += 1,
-                        Some(b'}') => {
-                            self.i += 1;
-                            return Ok(Raw::Obj(m));
-                        }
-                        _ => return Err(format!("expected , or }} at byte {}", self.i)),
-                    }
-                }
-            }
-            b'-' | b'0'..=b'9' => {
-                let start = self.i;
-                while self
-                    .peek()
-                    .is_some_and(|c| matches!(c, b'-' | b'+' | b'.' | b'e' | b'E' | b'0'..=b'9'))
-                {
-                    self.i += 1;
-                }
-                let t = std::str::from_utf8(&self.s[start..self.i]).map_err(|e| e.to_string())?;
-                t.parse::<f64>()
-                    .map_err(|_| format!("bad number {t:?} at byte {start}"))?;
-                Ok(Raw::Num(t.to_string()))
-            }
-            c => Err(format!("unexpected {:?} at byte {}", c as char, self.i)),
-        }
-    }
-
-    fn hex4(&mut self) -> Result<u32, String> {
-        let h = self
-            .s
-            .get(self.i..self.i + 4)
-            .and_then(|h| std::str::from_utf8(h).ok())
-            .and_then(|h| u32::from_str_radix(h, 16).ok())
-            .ok_or_else(|| format!("bad \\u escape at byte {}", self.i))?;
-        self.i += 4;
-        Ok(h)
-    }
-
-    fn string(&mut self) -> Result<String, String> {
-        self.expect("\"")?;
-        let mut out: Vec<u8> = Vec::new();
-        loop {
-            let c = self.peek().ok_or("unterminated string")?;
-            self.i += 1;
-            match c {
-                b'"' => return String::from_utf8(out).map_err(|e| e.to_string()),
-                b'\\' => {
-                    let e = self.peek().ok_or("unterminated escape")?;
-                    self.i += 1;
-                    let ch = match e {
-                        b'"' => '"',
-                        b'\\' => '\\',
-                        b'/' => '/',
-                        b'b' => '\u{8}',
-                        b'f' => '\u{c}',
-                        b'n' => '\n',
-                        b'r' => '\r',
-                        b't' => '\t',
-                        b'u' => {
-                            let hi = self.hex4()?;
-                            let code = if (0xD800..0xDC00).contains(&hi) {
-                                self.expect("\\u")?;
-                                let lo = self.hex4()?;
-                                0x10000 + ((hi - 0xD800) << 10) + (lo.wrapping_sub(0xDC00) & 0x3ff)
-                            } else {
-                                hi
-                            };
-                            char::from_u32(code).unwrap_or('\u{fffd}')
-                        }
-                        other => return Err(format!("bad escape \\{}", other as char)),
-                    };
-                    let mut b = [0u8; 4];
-                    out.extend_from_slice(ch.encode_utf8(&mut b).as_bytes());
-                }
-                other => out.push(other),
-            }
-        }
-    }
+fn show(v: Option<&Value>) -> String {
+    v.map_or_else(|| "(absent)".to_string(), Value::to_string)
 }

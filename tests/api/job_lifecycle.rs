@@ -9,6 +9,7 @@
 //! `page_size`.
 
 use crate::helpers::*;
+use serde_json::Value;
 
 const SPEC: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "steps_per_cycle": 100, "cycles": 30}"#;
 
@@ -53,9 +54,9 @@ fn job_runs_to_success_and_matches_the_cli() {
     );
 
     // The result against `filament run` on the same spec, number texts exact.
-    let served = server.get(&format!("/v1/jobs/{id}")).raw();
+    let served = server.get(&format!("/v1/jobs/{id}")).json();
     let mut result = served.at(&["result"]).clone();
-    let mut cli = Raw::parse(&cli_run(SPEC)).expect("filament run prints JSON");
+    let mut cli: Value = serde_json::from_str(&cli_run(SPEC)).expect("filament run prints JSON");
     // Wall-clock timings: numerics.run_time_s, and any nested run_time_s.
     result.remove_everywhere("run_time_s");
     cli.remove_everywhere("run_time_s");

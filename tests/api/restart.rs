@@ -80,10 +80,10 @@ fn sweep_survives_sigkill_and_finishes_after_restart() {
     check_eq("rows before the kill", job_ids.len(), 8);
 
     // Record the finished results, then the statuses just before the kill.
-    let mut before: BTreeMap<String, Raw> = BTreeMap::new();
+    let mut before: BTreeMap<String, Value> = BTreeMap::new();
     for (row, jid) in rows(&snapshot).iter().zip(&job_ids) {
         if row["status"] == "succeeded" {
-            before.insert(jid.clone(), server.get(&format!("/v1/jobs/{jid}")).raw());
+            before.insert(jid.clone(), server.get(&format!("/v1/jobs/{jid}")).json());
         }
     }
     let last = server.get(&path).json();
@@ -174,9 +174,9 @@ fn sweep_survives_sigkill_and_finishes_after_restart() {
 
     // Stored results are unchanged, to the last digit.
     for (jid, was) in &before {
-        let now = server.get(&format!("/v1/jobs/{jid}")).raw();
+        let now = server.get(&format!("/v1/jobs/{jid}")).json();
         check(
-            &now == was,
+            now.same(was),
             &format!(
                 "job {jid} after the restart vs before the kill (first difference {:?})",
                 now.first_difference(was)

@@ -18,14 +18,14 @@ use crate::cancel::LONG;
 use crate::crash::{check_same_results, listed, results, row_ids, sweep, POINTS};
 use crate::helpers::*;
 use crate::pg;
-use serde_json::json;
+use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// The sweep's exact results from one `filament serve` process, computed once.
-fn reference() -> &'static Vec<(Raw, Raw)> {
-    static REF: OnceLock<Vec<(Raw, Raw)>> = OnceLock::new();
+fn reference() -> &'static Vec<(Value, Value)> {
+    static REF: OnceLock<Vec<(Value, Value)>> = OnceLock::new();
     REF.get_or_init(|| {
         let dir = TempDir::new("scale-reference");
         let server = spawn_server(dir.path(), &[]);

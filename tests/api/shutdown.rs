@@ -86,7 +86,7 @@ fn sigterm_drains_and_exits_zero() {
         "the short job succeeded during the drain",
         |j| j["status"] == "succeeded",
     );
-    let short_raw = server.get(&format!("/v1/jobs/{short}")).raw();
+    let short_raw = server.get(&format!("/v1/jobs/{short}")).json();
     check_eq(
         "long job while draining",
         status(&server, &long),
@@ -121,9 +121,9 @@ fn sigterm_drains_and_exits_zero() {
 
     let restarted_at = now_rfc3339();
     let server = spawn_server(dir.path(), &[]);
-    let again = server.get(&format!("/v1/jobs/{short}")).raw();
+    let again = server.get(&format!("/v1/jobs/{short}")).json();
     check(
-        again == short_raw,
+        again.same(&short_raw),
         &format!(
             "short job after the restart vs during the drain (first difference {:?})",
             again.first_difference(&short_raw)

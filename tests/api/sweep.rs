@@ -12,7 +12,7 @@
 //! job's error.
 
 use crate::helpers::*;
-use serde_json::json;
+use serde_json::{json, Value};
 
 const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported";
 
@@ -132,7 +132,7 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
         let job_id = &row[1];
         let r = server.get(&format!("/v1/jobs/{job_id}"));
         check_eq(&format!("GET /v1/jobs/{job_id} status"), r.status, 200);
-        let job = r.raw();
+        let job = r.json();
         check_eq(
             &format!("row {i} job status"),
             job.at(&["status"]).as_str(),
@@ -174,16 +174,17 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
             &format!("row {i} cycles_run: CSV vs job"),
             row[13].as_str(),
             match avg.at(&["cycles_run"]) {
-                Raw::Num(t) => t.as_str(),
+                Value::Number(n) => n.to_string(),
                 other => panic!("cycles_run: measured {other:?}, expected a number"),
-            },
+            }
+            .as_str(),
         );
         check_eq(
             &format!("row {i} converged: CSV vs job"),
             row[14].as_str(),
             match avg.at(&["converged"]) {
-                Raw::Bool(true) => "true",
-                Raw::Bool(false) => "false",
+                Value::Bool(true) => "true",
+                Value::Bool(false) => "false",
                 other => panic!("converged: measured {other:?}, expected a boolean"),
             },
         );
@@ -221,7 +222,7 @@ fn sweep_csv_matches_its_jobs_and_single_runs() {
             j["status"].as_str(),
             Some("succeeded"),
         );
-        let job = server.get(&format!("/v1/jobs/{single}")).raw();
+        let job = server.get(&format!("/v1/jobs/{single}")).json();
         let avg = job.at(&["result", "cycle_averages"]);
         for (col, key) in [(7, "velocity"), (11, "power")] {
             let (m, e) = (num(&row[col], key), avg.at(&[key]).f64());
