@@ -44,14 +44,19 @@
 //! each left-out resolution by the factor its error part predicts, until
 //! the estimated relative error of the reported velocity and power is
 //! below the tolerance, or a limit (beads, steps, cycles, run time) stops
-//! it, which the result says (`met: false` and the reason).
+//! it, which the result says (`met: false` and the reason). A step that
+//! fails, or whose main run turns [`erratic`] (too long for the stroke),
+//! doubles the steps without waiting for the iteration's end.
 
 use crate::sim::error::SimError;
 #[cfg(doc)]
 use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
+use crate::sim::observe::erratic;
 use crate::sim::run::{run_with, CompanionRole, CompanionRun, Progress, RunResult};
 use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Most steps per cycle the refinement will choose.
@@ -646,6 +651,35 @@ fn start_steps(sp: f64) -> usize {
 }
 
 /// A run failure that a shorter step can cure.
+/// Watches the main run of one solver iteration and stops it, with its
+/// companions, once its cycle velocities are [`erratic`]: such a step is
+/// too long for the stroke, and running on to the cycle limit would spend
+/// minutes on a state no resolution after it uses.
+#[derive(Default)]
+struct Watchdog {
+    velocities: Mutex<Vec<f64>>,
+    tripped: AtomicBool,
+}
+
+impl Watchdog {
+    /// Whether to stop the run that reported `p` (any run, once tripped).
+    fn trips(&self, p: &Progress) -> bool {
+        if !p.companion {
+            if let Ok(mut v) = self.velocities.lock() {
+                v.push(p.last.velocity);
+                if erratic(&v) {
+                    self.tripped.store(true, Ordering::Relaxed);
+                }
+            }
+        }
+        self.tripped()
+    }
+
+    fn tripped(&self) -> bool {
+        self.tripped.load(Ordering::Relaxed)
+    }
+}
+
 fn step_failure(e: &SimError) -> bool {
     matches!(
         e,
@@ -688,10 +722,14 @@ pub fn solve(
         s.beads = beads;
         s.steps_per_cycle = steps;
         iterations += 1;
-        let runs = match run_all(&s, monitor, parallel) {
-            // A step too long for the nonlinear solve is a resolution the
-            // solver chose: refine the step and try again.
-            Err(e) if step_failure(&e) && can_refine_steps(scene, steps, iterations) => {
+        let refinable = can_refine_steps(scene, steps, iterations);
+        let watch = Watchdog::default();
+        let watched = |p: &Progress| !(refinable && watch.trips(p)) && monitor(p);
+        let runs = match run_all(&s, &watched, parallel) {
+            // A step too long for the nonlinear solve, or for the stroke
+            // (the cycle averages jump about), is a resolution the solver
+            // chose: refine the step and try again.
+            Err(e) if (step_failure(&e) || watch.tripped()) && refinable => {
                 steps = (2 * steps).min(MAX_ADAPTIVE_STEPS);
                 continue;
             }

@@ -142,6 +142,37 @@ impl PeakTracker {
     }
 }
 
+/// Cycles a tolerance-driven solve waits before it may judge a run
+/// erratic ([`erratic`]).
+pub const ERRATIC_AFTER: usize = 12;
+
+/// Whether a run's cycle velocities jump about instead of settling: over
+/// the last eight cycle-to-cycle changes, at least six exceed 5 % of the
+/// largest velocity, they go both ways (at least two up and two down), and
+/// the last four add up to at least half the four before (no decay). A
+/// step too long for a large, fast stroke gives such a state (measured:
+/// heave h0 0.5 at Sp 30 is erratic at 50 to 200 steps per cycle and
+/// settles in 8 cycles at 400), which no number of cycles mends; a true
+/// transient, even a slow or oscillating one, shrinks. Never true before
+/// [`ERRATIC_AFTER`] cycles.
+pub fn erratic(velocities: &[f64]) -> bool {
+    let k = velocities.len();
+    if k < ERRATIC_AFTER {
+        return false;
+    }
+    let w = &velocities[k - 9..];
+    let scale = w.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 || !scale.is_finite() {
+        return false;
+    }
+    let d: Vec<f64> = w.windows(2).map(|p| (p[1] - p[0]) / scale).collect();
+    let big = d.iter().filter(|x| x.abs() > 0.05).count();
+    let ups = d.iter().filter(|x| **x > 0.0).count();
+    let downs = d.iter().filter(|x| **x < 0.0).count();
+    let size = |d: &[f64]| d.iter().map(|x| x.abs()).sum::<f64>();
+    big >= 6 && ups >= 2 && downs >= 2 && size(&d[4..]) >= 0.5 * size(&d[..4])
+}
+
 /// Whether the cycle averages have settled (docs/model.md, "The observables"): the
 /// change still to come in velocity and power, estimated from the geometric
 /// decay of successive differences, d_k r / (1 - r) with r = d_k / d_{k-1}
@@ -304,6 +335,46 @@ pub fn is_sample_step(j: usize, samples: usize, steps: usize) -> bool {
 
 #[cfg(test)]
 mod tests {
+
+    /// The main run of heave h0 0.5 at Sp 30, 91 beads, 200 steps per
+    /// cycle (the first 20 cycle velocities, rounded): erratic.
+    const JUMPY: [f64; 20] = [
+        -0.06119, -0.01467, -0.01913, -0.01345, 0.00668, -0.00053, 0.01127, 0.00689, 0.00212,
+        0.00767, -0.00437, -0.01112, -0.01512, -0.00582, -0.01648, -0.01868, -0.01318, 0.00619,
+        -0.00664, -0.00848,
+    ];
+
+    #[test]
+    fn a_step_too_long_for_the_stroke_is_erratic() {
+        assert!(
+            !super::erratic(&JUMPY[..super::ERRATIC_AFTER - 1]),
+            "too early to judge"
+        );
+        assert!(super::erratic(&JUMPY));
+    }
+
+    #[test]
+    fn transients_that_shrink_are_not_erratic() {
+        // Slow and monotone (a slow bending mode), fast and oscillating,
+        // slow and oscillating, and a settled run at 400 steps per cycle.
+        let slow: Vec<f64> = (0..40).map(|k| -0.02 - 0.01 * 0.98_f64.powi(k)).collect();
+        let ringing: Vec<f64> = (0..40).map(|k| -0.02 + 0.02 * (-0.7_f64).powi(k)).collect();
+        let slow_ringing: Vec<f64> = (0..40)
+            .map(|k| -0.02 + 0.004 * 0.9_f64.powi(k) * (1.3 * k as f64).cos())
+            .collect();
+        let settled = [
+            -0.06204, -0.02893, -0.02432, -0.02325, -0.02292, -0.02281, -0.02278, -0.02277,
+            -0.02277, -0.02277, -0.02277, -0.02277, -0.02277,
+        ];
+        for (name, v) in [
+            ("slow", &slow[..]),
+            ("ringing", &ringing[..]),
+            ("slow ringing", &slow_ringing[..]),
+            ("settled", &settled[..]),
+        ] {
+            assert!(!super::erratic(v), "{name}");
+        }
+    }
     use super::*;
 
     fn avg(v: f64, p: f64) -> CycleAverage {
