@@ -181,7 +181,11 @@ fn execute(spec: &SpecInput) -> Outcome {
         code: e.code().into(),
         message: e.to_string(),
     })?;
-    Ok(measured(&e, started.elapsed().as_secs_f64(), scene.cycles))
+    Ok(measured(
+        &e,
+        started.elapsed().as_secs_f64(),
+        scene.cycles(),
+    ))
 }
 
 /// A rough cost of a spec (beads x steps per cycle), to start the dearest first.

@@ -58,7 +58,7 @@ impl Limits {
     /// Checks a validated scene against the cost and sample caps; `prefix`
     /// is put before the field's name (`base.` for a sweep point).
     pub fn check(&self, scene: &Scene, prefix: &str) -> Result<(), ApiError> {
-        let cost = scene.beads as f64 * scene.steps_per_cycle as f64 * scene.cycles as f64;
+        let cost = scene.beads() as f64 * scene.steps_per_cycle() as f64 * scene.cycles() as f64;
         if cost > self.max_cost {
             return Err(ApiError::spec(
                 ErrorCode::TooCostly,
@@ -68,20 +68,22 @@ impl Limits {
                     "the estimated cost beads x steps_per_cycle x cycles = {} x {} x {} = {cost:e} \
                      bead-steps is above the service's cap of {:e} (--max-cost); lower beads, \
                      steps_per_cycle or cycles",
-                    scene.beads, scene.steps_per_cycle, scene.cycles, self.max_cost
+                    scene.beads(), scene.steps_per_cycle(), scene.cycles(), self.max_cost
                 ),
                 ),
             ));
         }
-        if let Some(ts) = &scene.outputs.time_series {
-            let samples = ts.samples_per_cycle as f64 * scene.cycles as f64;
+        if let Some(ts) = &scene.outputs().time_series {
+            let samples = ts.samples_per_cycle as f64 * scene.cycles() as f64;
             if samples > self.max_samples {
                 return Err(ApiError::from(crate::sim::SpecError::new(
                     &format!("{prefix}outputs.time_series.samples_per_cycle"),
                     format!(
                         "samples_per_cycle x cycles = {} x {} = {samples:e} is above the \
                          service's cap of {:e} (--max-samples)",
-                        ts.samples_per_cycle, scene.cycles, self.max_samples
+                        ts.samples_per_cycle,
+                        scene.cycles(),
+                        self.max_samples
                     ),
                 )));
             }
@@ -265,7 +267,7 @@ impl Service {
         let scene = Scene::from_input(&spec)?;
         self.limits.check(&scene, "")?;
         self.check_intake()?;
-        let rec = JobRecord::new(spec, scene.cycles, None);
+        let rec = JobRecord::new(spec, scene.cycles(), None);
         match self.store_submission("jobs", idem, &rec.id, None, std::slice::from_ref(&rec))? {
             None => {
                 tracing::info!(job = %rec.id, "job queued");
@@ -310,7 +312,7 @@ impl Service {
         let id = new_id("swp-");
         let jobs: Vec<JobRecord> = points
             .iter()
-            .map(|p| JobRecord::new(p.spec.clone(), p.scene.cycles, Some(id.clone())))
+            .map(|p| JobRecord::new(p.spec.clone(), p.scene.cycles(), Some(id.clone())))
             .collect();
         let record = SweepRecord {
             id,
@@ -322,10 +324,10 @@ impl Service {
                 .zip(&jobs)
                 .map(|(p, j)| SweepPoint {
                     job_id: j.id.clone(),
-                    sp: p.scene.sp,
+                    sp: p.scene.sp(),
                     amplitude: drive_amplitude(&p.spec.drive),
                     max_angle_deg: drive_angle(&p.spec.drive),
-                    drag_ratio: p.scene.drag_ratio,
+                    drag_ratio: p.scene.drag_ratio(),
                 })
                 .collect(),
             cancel_requested: false,

@@ -261,10 +261,10 @@ mod tests {
         }));
         let p = expand(&s, 100).expect("valid");
         assert_eq!(p.len(), 6);
-        assert_eq!(p[0].scene.sp, 2.0);
-        assert_eq!(p[1].scene.drag_ratio, 1.5);
-        assert_eq!(p[5].scene.sp, 4.0);
-        assert_eq!(p[5].scene.drag_ratio, 2.0);
+        assert_eq!(p[0].scene.sp(), 2.0);
+        assert_eq!(p[1].scene.drag_ratio(), 1.5);
+        assert_eq!(p[5].scene.sp(), 4.0);
+        assert_eq!(p[5].scene.drag_ratio(), 2.0);
     }
 
     #[test]
@@ -326,7 +326,7 @@ mod tests {
         }));
         let p = expand(&s, 10).expect("valid");
         assert_eq!(
-            p[1].scene.drive,
+            p[1].scene.drive(),
             crate::sim::model::Drive::TorqueAngle {
                 max_angle_deg: 45.0
             }

@@ -46,7 +46,7 @@
 //! below the tolerance, or a limit (beads, steps, cycles, run time) stops
 //! it, which the result says (`met: false` and the reason).
 
-use crate::sim::error::SimError;
+use crate::sim::error::{SimError, SpecError};
 #[cfg(doc)]
 use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
@@ -171,8 +171,7 @@ impl Estimated {
     fn with_physical(mut self, scene: &Scene) -> Self {
         let c = &self.run.cycle_averages;
         self.physical = scene
-            .physical
-            .as_ref()
+            .physical()
             .map(|p| p.report(c.velocity, [c.velocity_x, c.velocity_y], c.power));
         self
     }
@@ -181,25 +180,24 @@ impl Estimated {
 /// Largest bead count whose space companion (twice the links) fits.
 pub const MAX_ESTIMATED_BEADS: usize = (MAX_BEADS - 1) / 2 + 1;
 
-fn companion(scene: &Scene, beads: usize, steps: usize) -> Scene {
-    let mut s = scene.clone();
-    s.beads = beads;
+fn companion(scene: &Scene, beads: usize, steps: usize) -> Result<Scene, SpecError> {
     // The paper's step is bounded by its stability limit, which tightens
     // with n: a space companion takes at least its own default step count.
-    s.steps_per_cycle = match scene.integrator {
+    let steps = match scene.integrator() {
         crate::sim::model::IntegratorKind::Paper => {
             steps.max(crate::sim::integrate::paper::default_steps_per_cycle(
-                scene.sp,
-                scene.drag_ratio,
+                scene.sp(),
+                scene.drag_ratio(),
                 beads,
-                scene.mass,
+                scene.mass(),
             ))
         }
         crate::sim::model::IntegratorKind::Implicit => steps,
     };
-    s.outputs = Default::default();
-    s.error_estimate = false;
-    s
+    scene
+        .without_outputs()
+        .with_error_estimate(false)
+        .with_resolution(beads, steps)
 }
 
 fn companion_info(role: CompanionRole, r: &RunResult) -> CompanionRun {
@@ -255,14 +253,19 @@ fn run_all(
             ..*p
         })
     };
-    let n = scene.beads;
-    let steps = scene.steps_per_cycle;
-    let time_scene = companion(scene, n, 2 * steps);
-    let implicit = scene.integrator == crate::sim::model::IntegratorKind::Implicit;
+    let n = scene.beads();
+    let steps = scene.steps_per_cycle();
+    let time_scene = companion(scene, n, 2 * steps)?;
+    let implicit = scene.integrator() == crate::sim::model::IntegratorKind::Implicit;
     let time_coarse = (implicit && steps / 2 >= MIN_COARSE_STEPS && steps.is_multiple_of(2))
-        .then(|| companion(scene, n, steps / 2));
-    let fine = (2 * (n - 1) < MAX_BEADS).then(|| companion(scene, 2 * (n - 1) + 1, steps));
-    let coarse = (n >= 7).then(|| companion(scene, (n - 1) / 2 + 1, steps));
+        .then(|| companion(scene, n, steps / 2))
+        .transpose()?;
+    let fine = (2 * (n - 1) < MAX_BEADS)
+        .then(|| companion(scene, 2 * (n - 1) + 1, steps))
+        .transpose()?;
+    let coarse = (n >= 7)
+        .then(|| companion(scene, (n - 1) / 2 + 1, steps))
+        .transpose()?;
     let opt = |s: &Option<Scene>| s.as_ref().map(|s| run_with(s, &quiet)).transpose();
     let (main, time_fine, time_coarse, space_fine, space_coarse): (Outcome, Outcome, _, _, _) =
         match parallel {
@@ -301,7 +304,7 @@ fn vp(r: &RunResult) -> [f64; 2] {
 
 /// Efficiency of a (velocity, power) pair in the scene's units.
 fn eta(scene: &Scene, q: [f64; 2]) -> f64 {
-    crate::sim::observe::efficiency(q[0], q[1], scene.drag_ratio, scene.period())
+    crate::sim::observe::efficiency(q[0], q[1], scene.drag_ratio(), scene.period())
 }
 
 /// A (velocity, power) error pair with efficiency's error, from
@@ -478,7 +481,7 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     // Richardson corrections of the main run (extrapolated minus main).
     // In n the order is the discretisation's: q_fine - q_main is 1 / (2^p - 1)
     // of the main run's error, q_main - q_coarse is 2^p / (2^p - 1) of it.
-    let p = scene.discretisation.order();
+    let p = scene.discretisation().order();
     let beads_range = order_beads_range(p);
     let rp = 2f64.powf(p) - 1.0;
     let t = by(&|i| dt_fine[i] * 4.0 / 3.0);
@@ -592,7 +595,7 @@ pub fn estimate_at(
     monitor: &(dyn Fn(&Progress) -> bool + Sync),
     parallel: Parallel,
 ) -> Result<Estimated, SimError> {
-    if !scene.error_estimate {
+    if !scene.error_estimate() {
         let e = Estimated {
             run: run_with(scene, monitor)?,
             error_estimate: None,
@@ -612,19 +615,19 @@ pub fn estimate_at(
 /// keeps BDF2 out of the range where it is not asymptotic
 /// ([`crate::sim::model::default_steps_per_cycle`]).
 fn start_resolution(scene: &Scene) -> (usize, usize) {
-    let links_per_damping_length = match scene.discretisation {
+    let links_per_damping_length = match scene.discretisation() {
         crate::sim::model::Discretisation::Trapezoid => 3.0,
         crate::sim::model::Discretisation::Paper => 4.0,
     };
-    let beads = if scene.adaptive_beads {
-        ((links_per_damping_length * scene.sp).ceil() as usize + 1).clamp(21, MAX_ESTIMATED_BEADS)
+    let beads = if scene.adaptive_beads() {
+        ((links_per_damping_length * scene.sp()).ceil() as usize + 1).clamp(21, MAX_ESTIMATED_BEADS)
     } else {
-        scene.beads
+        scene.beads()
     };
-    let steps = if scene.adaptive_steps {
-        start_steps(scene.sp)
+    let steps = if scene.adaptive_steps() {
+        start_steps(scene.sp())
     } else {
-        scene.steps_per_cycle
+        scene.steps_per_cycle()
     };
     (beads, steps)
 }
@@ -657,7 +660,7 @@ fn step_failure(e: &SimError) -> bool {
 }
 
 fn can_refine_steps(scene: &Scene, steps: usize, iterations: usize) -> bool {
-    scene.adaptive_steps && steps < MAX_ADAPTIVE_STEPS && iterations < MAX_REFINEMENTS
+    scene.adaptive_steps() && steps < MAX_ADAPTIVE_STEPS && iterations < MAX_REFINEMENTS
 }
 
 /// Growth of a resolution with error `err` (relative) towards `target`, for order p.
@@ -673,20 +676,17 @@ pub fn solve(
     monitor: &(dyn Fn(&Progress) -> bool + Sync),
     parallel: Parallel,
 ) -> Result<Estimated, SimError> {
-    if !(scene.adaptive_beads || scene.adaptive_steps) {
+    if !(scene.adaptive_beads() || scene.adaptive_steps()) {
         return estimate_at(scene, monitor, parallel);
     }
     let started = Instant::now();
-    let tol = scene.tolerance;
+    let tol = scene.tolerance();
     let (mut beads, mut steps) = start_resolution(scene);
-    let mut s = scene.clone();
     // The cycle-to-cycle part gets a tenth of the budget.
-    s.tolerance = tol / 10.0;
-    s.error_estimate = true;
+    let budget = scene.with_tolerance(tol / 10.0)?.with_error_estimate(true);
     let mut iterations = 0;
     loop {
-        s.beads = beads;
-        s.steps_per_cycle = steps;
+        let s = budget.with_resolution(beads, steps)?;
         iterations += 1;
         let runs = match run_all(&s, monitor, parallel) {
             // A step too long for the nonlinear solve is a resolution the
@@ -709,12 +709,12 @@ pub fn solve(
         let met = ev <= tol && ep <= tol;
         let target = 0.4 * tol;
         let (mut next_beads, mut next_steps) = (beads, steps);
-        if scene.adaptive_beads && sv > target {
+        if scene.adaptive_beads() && sv > target {
             // What is left after extrapolation shrinks at the next order.
-            let g = growth(sv, target, s.discretisation.order() + 1.0);
+            let g = growth(sv, target, s.discretisation().order() + 1.0);
             next_beads = ((((beads - 1) as f64) * g).ceil() as usize + 1).min(MAX_ESTIMATED_BEADS);
         }
-        if scene.adaptive_steps && tv > target {
+        if scene.adaptive_steps() && tv > target {
             next_steps = (((steps as f64) * growth(tv, target, 2.0)).ceil() as usize)
                 .min(MAX_ADAPTIVE_STEPS);
         }

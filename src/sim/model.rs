@@ -224,38 +224,42 @@ pub enum Drive {
 }
 
 /// A validated scene: every field within range, every default filled in.
+///
+/// Built only by [`Scene::from_input`] (or [`Scene::from_json`]); read
+/// through its accessors, and changed only by the `with_*` and
+/// `without_*` methods, which return a copy that is still valid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
-    pub drive: Drive,
+    drive: Drive,
     /// Sperm number, Sp = L (omega xi_perp / k)^(1/4).
-    pub sp: f64,
+    sp: f64,
     /// xi_perp / xi_par.
-    pub drag_ratio: f64,
+    drag_ratio: f64,
     /// Number of beads n (n - 1 links of length L / (n - 1)).
-    pub beads: usize,
-    pub integrator: IntegratorKind,
-    pub discretisation: Discretisation,
+    beads: usize,
+    integrator: IntegratorKind,
+    discretisation: Discretisation,
     /// Time steps per drive period.
-    pub steps_per_cycle: usize,
+    steps_per_cycle: usize,
     /// Largest number of cycles to run.
-    pub cycles: usize,
+    cycles: usize,
     /// Relative change of the cycle averages at which the run stops.
-    pub tolerance: f64,
-    pub start: Start,
+    tolerance: f64,
+    start: Start,
     /// Total mass of the filament for the paper's integrator (ignored by the
     /// implicit one); `None` picks the mass that critically damps the
     /// stiffest bending mode (see `integrate::paper`).
-    pub mass: Option<f64>,
-    pub outputs: OutputsRequest,
+    mass: Option<f64>,
+    outputs: OutputsRequest,
     /// The lab units Sp and the drag ratio were derived from, if given.
-    pub physical: Option<Physical>,
+    physical: Option<Physical>,
     /// Estimate the numerical error with companion runs (`estimate`).
-    pub error_estimate: bool,
+    error_estimate: bool,
     /// Resolution left to the solver: `tolerance` was given while `beads`
     /// (or `steps_per_cycle`) was not, so the solver refines it until the
     /// estimated error meets the tolerance (`estimate::solve`).
-    pub adaptive_beads: bool,
-    pub adaptive_steps: bool,
+    adaptive_beads: bool,
+    adaptive_steps: bool,
 }
 
 /// Default number of beads, n = 120 (1 + 0.3 Sp) within [100, 1000].
@@ -337,6 +341,21 @@ fn check_count(field: &str, v: usize, lo: usize, hi: usize) -> Result<usize, Spe
             format!("must be between {lo} and {hi}; got {v}"),
         ))
     }
+}
+
+/// Beads within [3, [`MAX_BEADS`]].
+fn check_beads(beads: usize) -> Result<usize, SpecError> {
+    check_count("beads", beads, 3, MAX_BEADS)
+}
+
+/// Steps per cycle within [4, 10^9].
+fn check_steps(steps: usize) -> Result<usize, SpecError> {
+    check_count("steps_per_cycle", steps, 4, 1_000_000_000)
+}
+
+/// Tolerance within (0, 1].
+fn check_tolerance(tolerance: f64) -> Result<f64, SpecError> {
+    check_range("tolerance", tolerance, 0.0, 1.0, "")
 }
 
 fn validate_drive(d: &DriveInput) -> Result<Drive, SpecError> {
@@ -438,12 +457,7 @@ impl Scene {
         let sp = check_range(field("sp"), sp, 0.0, 1000.0, "")?;
         let drive = validate_drive(&input.drive)?;
         let drag_ratio = check_range(field("drag_ratio"), drag_ratio, 0.0, 100.0, "")?;
-        let beads = check_count(
-            "beads",
-            input.beads.unwrap_or_else(|| default_beads(sp)),
-            3,
-            MAX_BEADS,
-        )?;
+        let beads = check_beads(input.beads.unwrap_or_else(|| default_beads(sp)))?;
         let integrator = input.integrator.unwrap_or_default();
         let discretisation = input
             .discretisation
@@ -462,20 +476,14 @@ impl Scene {
                 crate::sim::integrate::paper::default_steps_per_cycle(sp, drag_ratio, beads, mass)
             }
         };
-        let steps_per_cycle = check_count("steps_per_cycle", steps_per_cycle, 4, 1_000_000_000)?;
+        let steps_per_cycle = check_steps(steps_per_cycle)?;
         let cycles = check_count(
             "cycles",
             input.cycles.unwrap_or(DEFAULT_CYCLES),
             1,
             MAX_CYCLES,
         )?;
-        let tolerance = check_range(
-            "tolerance",
-            input.tolerance.unwrap_or(DEFAULT_TOLERANCE),
-            0.0,
-            1.0,
-            "",
-        )?;
+        let tolerance = check_tolerance(input.tolerance.unwrap_or(DEFAULT_TOLERANCE))?;
         let outputs = input.outputs.clone().unwrap_or_default();
         validate_outputs(&outputs, steps_per_cycle, beads)?;
         if let Some(ts) = &outputs.time_series {
@@ -559,6 +567,148 @@ impl Scene {
             outputs: Some(self.outputs.clone()),
             error_estimate: Some(self.error_estimate),
         }
+    }
+
+    /// The same scene at another resolution: `beads` and `steps_per_cycle`
+    /// are checked as [`Scene::from_input`] checks them (same fields, same
+    /// rules). The outputs stay as validated at the scene's own resolution
+    /// (a waveform at fewer steps than snapshots repeats a step).
+    pub fn with_resolution(
+        &self,
+        beads: usize,
+        steps_per_cycle: usize,
+    ) -> Result<Scene, SpecError> {
+        Ok(Scene {
+            beads: check_beads(beads)?,
+            steps_per_cycle: check_steps(steps_per_cycle)?,
+            ..self.clone()
+        })
+    }
+
+    /// The same scene stopping at another cycle-to-cycle `tolerance`,
+    /// checked as [`Scene::from_input`] checks it. The resolution stays
+    /// as it is (`adaptive_*` are not recomputed).
+    pub fn with_tolerance(&self, tolerance: f64) -> Result<Scene, SpecError> {
+        Ok(Scene {
+            tolerance: check_tolerance(tolerance)?,
+            ..self.clone()
+        })
+    }
+
+    /// The same scene with the error estimate on or off.
+    #[must_use]
+    pub fn with_error_estimate(&self, error_estimate: bool) -> Scene {
+        Scene {
+            error_estimate,
+            ..self.clone()
+        }
+    }
+
+    /// The same scene with no optional outputs (no waveform, no time series).
+    #[must_use]
+    pub fn without_outputs(&self) -> Scene {
+        Scene {
+            outputs: OutputsRequest::default(),
+            ..self.clone()
+        }
+    }
+
+    /// The drive as validated.
+    #[must_use]
+    pub fn drive(&self) -> Drive {
+        self.drive
+    }
+
+    /// Sperm number, Sp = L (omega xi_perp / k)^(1/4).
+    #[must_use]
+    pub fn sp(&self) -> f64 {
+        self.sp
+    }
+
+    /// Drag ratio xi_perp / xi_par.
+    #[must_use]
+    pub fn drag_ratio(&self) -> f64 {
+        self.drag_ratio
+    }
+
+    /// Number of beads n (n - 1 links of length L / (n - 1)), at least 3.
+    #[must_use]
+    pub fn beads(&self) -> usize {
+        self.beads
+    }
+
+    /// Which integrator advances the filament.
+    #[must_use]
+    pub fn integrator(&self) -> IntegratorKind {
+        self.integrator
+    }
+
+    /// How the filament is cut into beads; `paper` with the paper's integrator.
+    #[must_use]
+    pub fn discretisation(&self) -> Discretisation {
+        self.discretisation
+    }
+
+    /// Time steps per drive period, at least 4.
+    #[must_use]
+    pub fn steps_per_cycle(&self) -> usize {
+        self.steps_per_cycle
+    }
+
+    /// Largest number of cycles to run, at least 1.
+    #[must_use]
+    pub fn cycles(&self) -> usize {
+        self.cycles
+    }
+
+    /// Relative change of the cycle averages at which the run stops, in (0, 1].
+    #[must_use]
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    /// The initial shape.
+    #[must_use]
+    pub fn start(&self) -> Start {
+        self.start
+    }
+
+    /// Total mass for the paper's integrator; `None` picks the critically
+    /// damping one (see `integrate::paper`).
+    #[must_use]
+    pub fn mass(&self) -> Option<f64> {
+        self.mass
+    }
+
+    /// The optional outputs asked for.
+    #[must_use]
+    pub fn outputs(&self) -> &OutputsRequest {
+        &self.outputs
+    }
+
+    /// The lab units Sp and the drag ratio were derived from, if given.
+    #[must_use]
+    pub fn physical(&self) -> Option<&Physical> {
+        self.physical.as_ref()
+    }
+
+    /// Whether to estimate the numerical error with companion runs.
+    #[must_use]
+    pub fn error_estimate(&self) -> bool {
+        self.error_estimate
+    }
+
+    /// The solver chooses the bead count (a tolerance without `beads`).
+    #[must_use]
+    pub fn adaptive_beads(&self) -> bool {
+        self.adaptive_beads
+    }
+
+    /// The solver chooses the steps per cycle (a tolerance without
+    /// `steps_per_cycle`, implicit integrator).
+    #[must_use]
+    pub fn adaptive_steps(&self) -> bool {
+        self.adaptive_steps
     }
 
     /// Angular frequency omega = Sp^4 (units of docs/model.md).

@@ -162,7 +162,7 @@ pub fn run_many(scenes: &[Scene]) -> Vec<Result<RunResult, SimError>> {
 pub fn params_for(scene: &Scene) -> Params {
     let (zeta_par, zeta_perp) = scene.bead_drag();
     Params {
-        beads: scene.beads,
+        beads: scene.beads(),
         dl: scene.link_length(),
         zeta_par,
         zeta_perp,
@@ -176,7 +176,7 @@ pub fn params_for(scene: &Scene) -> Params {
 /// theory when the torque is given by angle).
 fn initial_forcing(scene: &Scene) -> Result<Forcing, SimError> {
     let omega = scene.omega();
-    Ok(match scene.drive {
+    Ok(match scene.drive() {
         Drive::Heave { amplitude } => Forcing::Heave {
             h0: amplitude,
             omega,
@@ -186,7 +186,7 @@ fn initial_forcing(scene: &Scene) -> Result<Forcing, SimError> {
             omega,
         },
         Drive::TorqueAngle { max_angle_deg } => Forcing::Torque {
-            b: torque_for_angle(scene.sp, max_angle_deg)?,
+            b: torque_for_angle(scene.sp(), max_angle_deg)?,
             omega,
         },
     })
@@ -194,18 +194,18 @@ fn initial_forcing(scene: &Scene) -> Result<Forcing, SimError> {
 
 /// Initial bead positions.
 fn initial_shape(scene: &Scene, forcing: Forcing) -> Result<Vec<f64>, SimError> {
-    match scene.start {
-        Start::Straight => Ok(straight(scene.beads)),
+    match scene.start() {
+        Start::Straight => Ok(straight(scene.beads())),
         Start::Linear => {
             let (kind, amp) = match forcing {
                 Forcing::Heave { h0, .. } => (DriveKind::Heave, h0),
                 Forcing::Torque { b, .. } => (DriveKind::Torque, b),
             };
-            let shape = LinearShape::new(kind, scene.sp, amp)?;
+            let shape = LinearShape::new(kind, scene.sp(), amp)?;
             let dl = scene.link_length();
             // Link angles from the slope at the link midpoints at t = 0;
             // the first bead sits where the drive puts it.
-            let angles: Vec<f64> = (0..scene.beads - 1)
+            let angles: Vec<f64> = (0..scene.beads() - 1)
                 .map(|l| shape.derivative((l as f64 + 0.5) * dl, 1).re.atan())
                 .collect();
             Ok(from_link_angles(
@@ -222,9 +222,11 @@ fn integrator(
     r0: Vec<f64>,
 ) -> Result<Box<dyn Integrator>, SimError> {
     let p = params_for(scene);
-    Ok(match scene.integrator {
+    Ok(match scene.integrator() {
         IntegratorKind::Implicit => Box::new(Implicit::new(p, forcing, r0)),
-        IntegratorKind::Paper => Box::new(Paper::new(p, forcing, r0, scene.mass, scene.period())?),
+        IntegratorKind::Paper => {
+            Box::new(Paper::new(p, forcing, r0, scene.mass(), scene.period())?)
+        }
     })
 }
 
@@ -310,25 +312,25 @@ pub fn run_from(
     let mut forcing = initial_forcing(scene)?;
     let mut max_link = max_link_error(&r0, scene.link_length());
     let mut integ = integrator(scene, forcing, r0)?;
-    let mut search = match scene.drive {
+    let mut search = match scene.drive() {
         Drive::TorqueAngle { max_angle_deg } => Some(AngleSearch {
             target: max_angle_deg.to_radians(),
-            tol: scene.tolerance,
+            tol: scene.tolerance(),
             prev: None,
             iterations: 0,
             matched: false,
         }),
         _ => None,
     };
-    let nsteps = scene.steps_per_cycle;
+    let nsteps = scene.steps_per_cycle();
     let (period, dt) = (scene.period(), scene.dt());
     let mut waveform = scene
-        .outputs
+        .outputs()
         .waveform
         .as_ref()
         .map(|w| WaveformRecorder::new(w.snapshots, nsteps));
     let samples = scene
-        .outputs
+        .outputs()
         .time_series
         .as_ref()
         .map(|t| t.samples_per_cycle);
@@ -340,7 +342,7 @@ pub fn run_from(
         axis: 0.0,
         end_amplitude: 0.0,
     };
-    for cycle in 0..scene.cycles {
+    for cycle in 0..scene.cycles() {
         let mut meter = CycleMeter::begin(integ.positions());
         if let Some(w) = waveform.as_mut() {
             w.record(0, nsteps, integ.time(), integ.positions());
@@ -362,19 +364,19 @@ pub fn run_from(
         if let Some(w) = waveform.as_mut() {
             w.end_cycle();
         }
-        let (avg, angles) = meter.finish(integ.positions(), period, scene.drag_ratio);
+        let (avg, angles) = meter.finish(integ.positions(), period, scene.drag_ratio());
         history.push(avg);
         last_angles = angles;
         let progress = Progress {
             cycles_done: cycle + 1,
-            max_cycles: scene.cycles,
+            max_cycles: scene.cycles(),
             last: avg,
             companion: false,
         };
         if !monitor(&progress) {
             return Err(SimError::Cancelled { cycles: cycle + 1 });
         }
-        if !settled(&history[settling_from..], scene.tolerance) {
+        if !settled(&history[settling_from..], scene.tolerance()) {
             continue;
         }
         let next_b = match (search.as_mut(), forcing) {
@@ -400,10 +402,10 @@ pub fn run_from(
         Forcing::Heave { h0, .. } => (DriveKind::Heave, h0),
         Forcing::Torque { b, .. } => (DriveKind::Torque, b),
     };
-    let (bead_mass, stability_bound) = match scene.integrator {
+    let (bead_mass, stability_bound) = match scene.integrator() {
         IntegratorKind::Paper => {
             let p = params_for(scene);
-            let m = paper::bead_mass(&p, scene.mass, scene.omega());
+            let m = paper::bead_mass(&p, scene.mass(), scene.omega());
             (Some(m), Some(paper::stability_bound(&p, m)))
         }
         IntegratorKind::Implicit => (None, None),
@@ -429,8 +431,8 @@ pub fn run_from(
             axis_angle: last_angles.axis,
         },
         numerics: Numerics {
-            integrator: scene.integrator,
-            beads: scene.beads,
+            integrator: scene.integrator(),
+            beads: scene.beads(),
             dt,
             steps_per_cycle: nsteps,
             steps,

@@ -146,10 +146,10 @@ fn check_ok(name: &str, scene: &Scene, result: &RunResult) {
         "{name}: cycle_averages.power measured {power:e}, expected > 0"
     );
     assert!(
-        result.cycle_averages.cycles_run >= 1 && result.cycle_averages.cycles_run <= scene.cycles,
+        result.cycle_averages.cycles_run >= 1 && result.cycle_averages.cycles_run <= scene.cycles(),
         "{name}: cycles_run measured {}, expected 1..={}",
         result.cycle_averages.cycles_run,
-        scene.cycles
+        scene.cycles()
     );
 }
 

@@ -44,13 +44,13 @@ fn discretisation_defaults_to_the_integrators_and_the_paper_integrator_refuses_t
     };
     use filament::sim::model::Discretisation;
     let implicit = scene(json!({})).expect("valid");
-    assert_eq!(implicit.discretisation, Discretisation::Trapezoid);
+    assert_eq!(implicit.discretisation(), Discretisation::Trapezoid);
     assert_eq!(
         implicit.to_input().discretisation,
         Some(Discretisation::Trapezoid)
     );
     let paper = scene(json!({"integrator": "paper"})).expect("valid");
-    assert_eq!(paper.discretisation, Discretisation::Paper);
+    assert_eq!(paper.discretisation(), Discretisation::Paper);
     let e = scene(json!({"integrator": "paper", "discretisation": "trapezoid"}))
         .expect_err("the paper integrator runs the paper's model only");
     assert_eq!(e.field, "discretisation", "{e}");
