@@ -759,3 +759,334 @@ impl Scene {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::{json, Value};
+
+    fn heave() -> Value {
+        json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0})
+    }
+
+    /// `base` with the fields of `extra` set (a null removes the field).
+    fn with(mut base: Value, extra: Value) -> Value {
+        for (k, v) in extra.as_object().expect("object") {
+            if v.is_null() {
+                base.as_object_mut().expect("object").remove(k);
+            } else {
+                base[k] = v.clone();
+            }
+        }
+        base
+    }
+
+    fn scene(spec: Value) -> Result<Scene, SpecError> {
+        Scene::from_json(&spec.to_string())
+    }
+
+    #[test]
+    fn validation_refuses_out_of_range_fields_by_name() {
+        let torque = |d: Value| with(heave(), json!({ "drive": d }));
+        let cases = [
+            (with(heave(), json!({"sp": 0.0})), "sp"),
+            (with(heave(), json!({"sp": 1000.5})), "sp"),
+            (with(heave(), json!({"sp": null})), "sp"),
+            (with(heave(), json!({"drag_ratio": 0.0})), "drag_ratio"),
+            (with(heave(), json!({"drag_ratio": 101.0})), "drag_ratio"),
+            (with(heave(), json!({"beads": 2})), "beads"),
+            (with(heave(), json!({"beads": MAX_BEADS + 1})), "beads"),
+            (
+                with(heave(), json!({"steps_per_cycle": 3})),
+                "steps_per_cycle",
+            ),
+            (with(heave(), json!({"cycles": 0})), "cycles"),
+            (with(heave(), json!({"cycles": MAX_CYCLES + 1})), "cycles"),
+            (with(heave(), json!({"tolerance": 0.0})), "tolerance"),
+            (with(heave(), json!({"tolerance": 1.5})), "tolerance"),
+            (with(heave(), json!({"mass": -1.0})), "mass"),
+            (
+                torque(json!({"kind": "heave", "amplitude": 0.0})),
+                "drive.amplitude",
+            ),
+            (
+                torque(json!({"kind": "heave", "amplitude": 1.5})),
+                "drive.amplitude",
+            ),
+            (
+                torque(json!({"kind": "torque", "amplitude": 2.0, "max_angle_deg": 30.0})),
+                "drive",
+            ),
+            (torque(json!({"kind": "torque"})), "drive"),
+            (
+                torque(json!({"kind": "torque", "max_angle_deg": 121.0})),
+                "drive.max_angle_deg",
+            ),
+            (
+                with(
+                    heave(),
+                    json!({"steps_per_cycle": 50, "outputs": {"waveform": {"snapshots": 51}}}),
+                ),
+                "outputs.waveform.snapshots",
+            ),
+            (
+                with(
+                    heave(),
+                    json!({"outputs": {"time_series": {"samples_per_cycle": 0}}}),
+                ),
+                "outputs.time_series.samples_per_cycle",
+            ),
+            (
+                with(
+                    heave(),
+                    json!({"steps_per_cycle": 50,
+                           "outputs": {"time_series": {"samples_per_cycle": 51}}}),
+                ),
+                "outputs.time_series.samples_per_cycle",
+            ),
+            (
+                with(
+                    heave(),
+                    json!({"steps_per_cycle": 10_000, "cycles": 1001,
+                           "outputs": {"time_series": {"samples_per_cycle": 1000}}}),
+                ),
+                "outputs.time_series.samples_per_cycle",
+            ),
+        ];
+        for (spec, field) in cases {
+            let e = scene(spec.clone()).expect_err(&spec.to_string());
+            assert_eq!(e.field, field, "{spec}: {e}");
+        }
+        // A NaN cannot be written in JSON, but a typed caller can pass one.
+        let mut input: SpecInput = serde_json::from_value(heave()).expect("spec");
+        input.sp = Some(f64::NAN);
+        assert_eq!(Scene::from_input(&input).expect_err("NaN").field, "sp");
+        // The ends of the ranges are inside them.
+        for edge in [
+            json!({"beads": 3}),
+            json!({"beads": MAX_BEADS}),
+            json!({"steps_per_cycle": 4}),
+            json!({"tolerance": 1.0}),
+            json!({"sp": 1000.0}),
+            json!({"cycles": MAX_CYCLES}),
+            json!({"drive": {"kind": "heave", "amplitude": 1.0}}),
+        ] {
+            let spec = with(heave(), edge);
+            assert!(scene(spec.clone()).is_ok(), "{spec}");
+        }
+    }
+
+    #[test]
+    fn malformed_specs_name_the_place() {
+        let cases = [
+            (with(heave(), json!({"bedas": 30})).to_string(), "bedas"),
+            (
+                with(heave(), json!({"drive": {"kind": "wiggle"}})).to_string(),
+                "drive.kind",
+            ),
+            // Inside the drive (an internally tagged enum, read whole) the
+            // place named is the drive itself.
+            (
+                with(
+                    heave(),
+                    json!({"drive": {"kind": "heave", "amplitude": "big"}}),
+                )
+                .to_string(),
+                "drive",
+            ),
+            (
+                with(heave(), json!({"outputs": {"waveform": {"frames": 3}}})).to_string(),
+                "outputs.waveform.frames",
+            ),
+            (
+                r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": "#.to_string(),
+                "spec",
+            ),
+        ];
+        for (text, field) in cases {
+            let e = Scene::from_json(&text).expect_err(&text);
+            assert_eq!(e.field, field, "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_minimal_spec_gets_the_documented_defaults() {
+        let s = scene(heave()).expect("valid");
+        assert_eq!(s.drag_ratio(), DEFAULT_DRAG_RATIO);
+        assert_eq!(s.beads(), default_beads(4.0));
+        assert_eq!(s.integrator(), IntegratorKind::Implicit);
+        assert_eq!(s.discretisation(), Discretisation::Trapezoid);
+        assert_eq!(s.steps_per_cycle(), default_steps_per_cycle(4.0));
+        assert_eq!(s.cycles(), DEFAULT_CYCLES);
+        assert_eq!(s.tolerance(), DEFAULT_TOLERANCE);
+        assert_eq!(s.start(), Start::Straight);
+        assert_eq!(s.mass(), None);
+        assert_eq!(s.outputs(), &OutputsRequest::default());
+        assert!(s.physical().is_none());
+        assert!(s.error_estimate());
+        assert!(!s.adaptive_beads() && !s.adaptive_steps());
+        // The paper's integrator takes its own default step count.
+        let p = scene(with(heave(), json!({"integrator": "paper", "beads": 20}))).expect("valid");
+        assert_eq!(
+            p.steps_per_cycle(),
+            crate::sim::integrate::paper::default_steps_per_cycle(4.0, 1.5, 20, None)
+        );
+        // A tolerance without a resolution leaves it to the solver; the
+        // paper's step count stays its default (its stability bound).
+        let t = scene(with(heave(), json!({"tolerance": 1e-3}))).expect("valid");
+        assert!(t.adaptive_beads() && t.adaptive_steps());
+        let t = scene(with(heave(), json!({"tolerance": 1e-3, "beads": 30}))).expect("valid");
+        assert!(!t.adaptive_beads() && t.adaptive_steps());
+        let t = scene(with(
+            heave(),
+            json!({"tolerance": 1e-3, "integrator": "paper"}),
+        ))
+        .expect("valid");
+        assert!(t.adaptive_beads() && !t.adaptive_steps());
+    }
+
+    #[test]
+    fn default_beads_is_120_times_1_plus_0_3_sp_within_100_and_1000() {
+        for sp in [0.5f64, 1.0, 2.5, 7.0, 16.0, 20.0] {
+            let want = (120.0 * (1.0 + 0.3 * sp)).ceil() as usize;
+            assert_eq!(default_beads(sp), want.clamp(100, 1000), "Sp {sp}");
+        }
+        assert_eq!(default_beads(16.0), 696);
+        assert_eq!(default_beads(25.0), 1000);
+        assert_eq!(default_beads(500.0), 1000);
+    }
+
+    #[test]
+    fn default_steps_keep_bdf2_out_of_its_non_asymptotic_range() {
+        // 2000 below Sp 0.7; 3000 / Sp^4 rounded up to a hundred down to
+        // Sp 0.7 (12500); never fewer than 200.
+        assert_eq!(default_steps_per_cycle(0.69), STIFF_STEPS_PER_CYCLE);
+        assert_eq!(default_steps_per_cycle(0.7), 12_500);
+        assert_eq!(default_steps_per_cycle(1.0), 3000);
+        assert_eq!(default_steps_per_cycle(2.0), DEFAULT_STEPS_PER_CYCLE);
+        assert_eq!(default_steps_per_cycle(50.0), DEFAULT_STEPS_PER_CYCLE);
+        // The step over the slowest mode's relaxation time, x, is at most
+        // 0.5 from Sp 0.7 on, and at least 3.1 below it.
+        let x = |sp: f64| 2.0 * PI * 238.0 / (sp.powi(4) * default_steps_per_cycle(sp) as f64);
+        for k in 0..=40 {
+            let sp = 0.7 + 0.05 * k as f64;
+            assert!(x(sp) <= 0.5, "Sp {sp}: x = {}", x(sp));
+        }
+        for sp in [0.3, 0.5, 0.69] {
+            assert!(x(sp) >= 3.1, "Sp {sp}: x = {}", x(sp));
+        }
+    }
+
+    #[test]
+    fn the_spec_as_run_reads_back_to_the_same_scene() {
+        let specs = [
+            heave(),
+            with(
+                heave(),
+                json!({"drag_ratio": 2.0, "beads": 31, "steps_per_cycle": 123, "cycles": 7,
+                       "tolerance": 1e-3, "start": "linear", "error_estimate": false,
+                       "outputs": {"waveform": {"snapshots": 5},
+                                   "time_series": {"samples_per_cycle": 3}}}),
+            ),
+            with(
+                heave(),
+                json!({"drive": {"kind": "torque", "amplitude": 2.5}}),
+            ),
+            with(
+                heave(),
+                json!({"drive": {"kind": "torque", "max_angle_deg": 40.0}}),
+            ),
+            with(
+                heave(),
+                json!({"integrator": "paper", "beads": 12, "mass": 1e-3}),
+            ),
+            with(heave(), json!({"discretisation": "paper"})),
+            json!({"drive": {"kind": "heave", "amplitude": 0.1},
+                   "physical": {"length_um": 50.0, "bending_rigidity_pn_um2": 0.066,
+                                "frequency_hz": 1.0, "viscosity_mpa_s": 1.0,
+                                "radius_nm": 4.0}}),
+        ];
+        for spec in specs {
+            let s = scene(spec.clone()).expect("valid");
+            let input = s.to_input();
+            assert_eq!(Scene::from_input(&input).as_ref(), Ok(&s), "{spec}");
+            // Through JSON too: the spec as run is what a user could send.
+            let text = serde_json::to_string(&input).expect("json");
+            assert_eq!(Scene::from_json(&text).as_ref(), Ok(&s), "{text}");
+            // Every default written out.
+            assert!(
+                input.beads.is_some() && input.steps_per_cycle.is_some(),
+                "{text}"
+            );
+            assert!(
+                input.cycles.is_some() && input.tolerance.is_some(),
+                "{text}"
+            );
+            assert!(input.integrator.is_some() && input.discretisation.is_some());
+            assert_eq!(input.sp.is_some(), input.physical.is_none(), "{text}");
+        }
+    }
+
+    #[test]
+    fn derived_quantities_follow_the_units_and_the_discretisation() {
+        let s = scene(with(
+            heave(),
+            json!({"sp": 2.0, "drag_ratio": 2.0, "beads": 11, "steps_per_cycle": 40}),
+        ))
+        .expect("valid");
+        assert_eq!(s.omega(), 16.0);
+        assert!((s.period() - 2.0 * PI / 16.0).abs() < 1e-15);
+        assert!((s.dt() - s.period() / 40.0).abs() < 1e-16);
+        assert!((s.link_length() - 0.1).abs() < 1e-15);
+        // Trapezoid: A = k / dl, drag xi dl on interior beads, half at the ends.
+        assert!((s.bending_constant() - 10.0).abs() < 1e-12);
+        let (par, perp) = s.bead_drag();
+        assert!((perp - 0.1).abs() < 1e-15 && (par - 0.05).abs() < 1e-15);
+        assert_eq!(s.end_drag_factor(), 0.5);
+        // Paper: A = (n - 1/2) k / L, drag xi L / n on every bead.
+        let p = scene(with(
+            heave(),
+            json!({"sp": 2.0, "drag_ratio": 2.0, "beads": 11, "discretisation": "paper"}),
+        ))
+        .expect("valid");
+        assert_eq!(p.bending_constant(), 10.5);
+        let (par, perp) = p.bead_drag();
+        assert!((perp - 1.0 / 11.0).abs() < 1e-15 && (par - 0.5 / 11.0).abs() < 1e-15);
+        assert_eq!(p.end_drag_factor(), 1.0);
+    }
+
+    #[test]
+    fn changed_copies_are_checked_and_change_only_their_fields() {
+        let s = scene(with(
+            heave(),
+            json!({"beads": 30, "steps_per_cycle": 100,
+                   "outputs": {"waveform": {"snapshots": 4}}}),
+        ))
+        .expect("valid");
+        let r = s.with_resolution(41, 300).expect("in range");
+        assert_eq!((r.beads(), r.steps_per_cycle()), (41, 300));
+        let mut want = s.to_input();
+        (want.beads, want.steps_per_cycle) = (Some(41), Some(300));
+        assert_eq!(r.to_input(), want);
+        for (beads, steps, field) in [
+            (2, 100, "beads"),
+            (MAX_BEADS + 1, 100, "beads"),
+            (30, 3, "steps_per_cycle"),
+        ] {
+            let e = s.with_resolution(beads, steps).expect_err("out of range");
+            assert_eq!(e.field, field, "{e}");
+        }
+        let t = s.with_tolerance(1e-6).expect("in range");
+        assert_eq!(t.tolerance(), 1e-6);
+        assert_eq!(t.with_tolerance(s.tolerance()), Ok(s.clone()));
+        for bad in [0.0, -1.0, 1.5, f64::NAN] {
+            assert_eq!(s.with_tolerance(bad).expect_err("bad").field, "tolerance");
+        }
+        let quiet = s.without_outputs().with_error_estimate(false);
+        assert_eq!(quiet.outputs(), &OutputsRequest::default());
+        assert!(!quiet.error_estimate() && s.error_estimate());
+        let mut want = s.to_input();
+        (want.outputs, want.error_estimate) = (Some(OutputsRequest::default()), Some(false));
+        assert_eq!(quiet.to_input(), want);
+    }
+}
