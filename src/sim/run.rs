@@ -450,3 +450,167 @@ pub fn run_from(
         time_series: series,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::filament::link_angle;
+    use std::sync::Mutex;
+
+    /// A small, quick scene: 12 beads, 40 steps per cycle.
+    fn small(extra: &str) -> Scene {
+        let spec = format!(
+            r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4,
+                 "beads": 12, "steps_per_cycle": 40{extra}}}"#
+        );
+        Scene::from_json(&spec).expect("valid")
+    }
+
+    #[test]
+    fn a_run_stops_at_the_cycles_asked_when_it_has_not_settled() {
+        let scene = small(r#", "cycles": 3, "tolerance": 1e-12"#);
+        let r = run(&scene).expect("runs");
+        assert_eq!(r.cycle_averages.cycles_run, 3);
+        assert!(!r.cycle_averages.converged);
+        assert_eq!(r.cycles.len(), 3);
+        assert_eq!(r.numerics.steps, 3 * 40);
+        assert_eq!(r.numerics.steps_per_cycle, 40);
+        assert_eq!(r.spec, scene.to_input());
+        let last = r.cycles.last().expect("a cycle");
+        assert_eq!(r.cycle_averages.velocity, last.velocity);
+        assert_eq!(r.cycle_averages.power, last.power);
+    }
+
+    #[test]
+    fn a_run_stops_once_settled_before_the_cap() {
+        let r = run(&small(r#", "cycles": 200, "tolerance": 1e-3"#)).expect("runs");
+        let c = &r.cycle_averages;
+        assert!(c.converged, "{c:?}");
+        assert!(c.cycles_run < 200 && c.cycles_run >= 2, "{c:?}");
+        assert!(c.power > 0.0, "{c:?}");
+    }
+
+    #[test]
+    fn the_monitor_sees_every_cycle_and_cancels_the_run() {
+        let scene = small(r#", "cycles": 5, "tolerance": 1e-12"#);
+        let seen = Mutex::new(Vec::new());
+        let r = run_with(&scene, &|p| {
+            seen.lock()
+                .expect("lock")
+                .push((p.cycles_done, p.max_cycles, p.companion));
+            true
+        })
+        .expect("runs");
+        let seen = seen.into_inner().expect("lock");
+        assert_eq!(seen, (1..=5).map(|c| (c, 5, false)).collect::<Vec<_>>());
+        assert_eq!(r.cycle_averages.cycles_run, 5);
+        let calls = Mutex::new(0);
+        let e = run_with(&scene, &|p| {
+            *calls.lock().expect("lock") += 1;
+            p.cycles_done < 2
+        })
+        .expect_err("cancelled");
+        assert_eq!(e, SimError::Cancelled { cycles: 2 });
+        assert_eq!(*calls.lock().expect("lock"), 2);
+    }
+
+    #[test]
+    fn optional_outputs_come_only_when_asked() {
+        let plain = run(&small(r#", "cycles": 2"#)).expect("runs");
+        assert!(plain.waveform.is_none() && plain.time_series.is_none());
+        let scene = small(
+            r#", "cycles": 3, "tolerance": 1e-12,
+               "outputs": {"waveform": {"snapshots": 5}, "time_series": {"samples_per_cycle": 4}}"#,
+        );
+        let r = run(&scene).expect("runs");
+        let w = r.waveform.expect("waveform");
+        assert_eq!((w.phase.len(), w.x.len(), w.y.len()), (5, 5, 5));
+        assert!(w.x.iter().chain(&w.y).all(|b| b.len() == 12));
+        // The last cycle's snapshots, from its start, in order.
+        assert_eq!(w.phase[0], 0.0);
+        assert!(
+            w.phase.windows(2).all(|p| p[0] < p[1] && p[1] < 1.0),
+            "{:?}",
+            w.phase
+        );
+        let period = scene.period();
+        assert!((w.t[0] - 2.0 * period).abs() < 1e-12 * period, "{:?}", w.t);
+        let ts = r.time_series.expect("time series");
+        assert_eq!(ts.t.len(), 3 * 4);
+        assert_eq!(ts.power.len(), ts.t.len());
+        assert!(ts.t.windows(2).all(|t| t[0] < t[1]));
+        assert!(
+            (ts.t[11] - 3.0 * period).abs() < 1e-12 * period,
+            "{:?}",
+            ts.t
+        );
+    }
+
+    #[test]
+    fn the_paper_integrator_reports_its_mass_and_bound() {
+        let paper = Scene::from_json(
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 12,
+                "integrator": "paper", "cycles": 2}"#,
+        )
+        .expect("valid");
+        let r = run(&paper).expect("runs");
+        let (m, bound) = (r.numerics.bead_mass, r.numerics.stability_bound);
+        assert!(m.is_some_and(|m| m > 0.0), "{m:?}");
+        assert!(bound.is_some_and(|b| r.numerics.dt < b), "{bound:?}");
+        assert_eq!(r.numerics.integrator, IntegratorKind::Paper);
+        let implicit = run(&small(r#", "cycles": 2"#)).expect("runs");
+        assert_eq!(implicit.numerics.bead_mass, None);
+        assert_eq!(implicit.numerics.stability_bound, None);
+        for r in [&r, &implicit] {
+            assert!(r.numerics.max_link_error < 1e-9, "{:?}", r.numerics);
+        }
+    }
+
+    #[test]
+    fn rotated_start_turns_the_start_about_the_driven_bead() {
+        let scene = small(r#", "start": "linear""#);
+        let r0 = rotated_start(&scene, 0.0).expect("start");
+        let angle = 0.7;
+        let r = rotated_start(&scene, angle).expect("start");
+        assert_eq!((r[0], r[1]), (r0[0], r0[1]));
+        let dl = scene.link_length();
+        assert!(max_link_error(&r, dl) < 1e-12);
+        for l in 0..scene.beads() - 1 {
+            let turned = link_angle(&r, l) - link_angle(&r0, l);
+            assert!((turned - angle).abs() < 1e-12, "link {l}: {turned}");
+        }
+        // The run goes on from that start.
+        let cycles = Mutex::new(0);
+        let run = run_from(&scene, r, &|p| {
+            *cycles.lock().expect("lock") = p.cycles_done;
+            p.cycles_done < 1
+        });
+        assert_eq!(
+            run.expect_err("cancelled"),
+            SimError::Cancelled { cycles: 1 }
+        );
+        assert_eq!(*cycles.lock().expect("lock"), 1);
+    }
+
+    #[test]
+    fn run_many_returns_each_scenes_result_in_order() {
+        let scenes: Vec<Scene> = [3.0, 5.0]
+            .iter()
+            .map(|sp| {
+                Scene::from_json(&format!(
+                    r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": {sp},
+                         "beads": 10, "steps_per_cycle": 40, "cycles": 3}}"#
+                ))
+                .expect("valid")
+            })
+            .collect();
+        let many = run_many(&scenes);
+        assert_eq!(many.len(), 2);
+        for (scene, r) in scenes.iter().zip(many) {
+            let r = r.expect("runs");
+            let alone = run(scene).expect("runs");
+            assert_eq!(r.spec, scene.to_input());
+            assert_eq!(r.cycle_averages, alone.cycle_averages);
+        }
+    }
+}
