@@ -515,6 +515,7 @@ impl Integrator for Implicit {
 mod tests {
     use super::*;
     use crate::sim::filament::{max_link_error, straight};
+    use crate::sim::integrate::testing::{drift_and_work, drives, excursion};
     use crate::sim::model::Scene;
     use crate::sim::run::params_for;
 
@@ -607,5 +608,79 @@ mod tests {
             }
             assert!((sim.z[0] - (2.0 - t)).abs() < 1e-13, "mu {}", sim.z[0]);
         }
+    }
+
+    /// An implicit integrator of a scene with the given drive, from the
+    /// straight start.
+    fn implicit_at(scene: &Scene, forcing: Forcing) -> Implicit {
+        let p = params_for(scene);
+        Implicit::new(p, forcing, straight(p.beads))
+    }
+
+    fn small() -> Scene {
+        Scene::from_json(
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4,
+                "beads": 15, "steps_per_cycle": 50}"#,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_straight_filament_with_zero_drive_stays_still() {
+        let scene = small();
+        for forcing in drives(0.0, 0.0, scene.omega()) {
+            let mut sim = implicit_at(&scene, forcing);
+            let (moved, work) = drift_and_work(&mut sim, scene.steps_per_cycle());
+            assert!(moved < 1e-12, "{forcing:?}: moved {moved:e}");
+            assert!(work < 1e-12, "{forcing:?}: work {work:e}");
+            assert!(sim.drive_force().abs() < 1e-12, "{forcing:?}");
+        }
+    }
+
+    /// Module docs: every link length holds to ~1e-11 relative, and the
+    /// heave drive puts bead 0 at y_0 = h0 sin(omega t), at every step.
+    #[test]
+    fn links_and_the_heave_hold_at_every_step() {
+        let scene = Scene::from_json(
+            r#"{"drive": {"kind": "heave", "amplitude": 0.3}, "sp": 6,
+                "beads": 25, "steps_per_cycle": 60}"#,
+        )
+        .unwrap();
+        for forcing in drives(0.3, 8.0, scene.omega()) {
+            let mut sim = implicit_at(&scene, forcing);
+            let steps = 2 * scene.steps_per_cycle();
+            let e = excursion(&mut sim, forcing, scene.link_length(), steps);
+            let label = format!(
+                "{forcing:?}: link error {:e}, y_0 off by {:e}, beads up to {}",
+                e.link_error, e.heave_error, e.max_y
+            );
+            assert!(e.link_error < 1e-10, "{label}");
+            assert!(e.heave_error < 1e-12, "{label}");
+            assert!(e.max_y > 0.01, "{label}");
+        }
+    }
+
+    /// A larger amplitude from the next step on: the drive force follows.
+    #[test]
+    fn set_forcing_takes_effect_from_the_next_step() {
+        let scene = small();
+        let omega = scene.omega();
+        let mut a = implicit_at(&scene, Forcing::Torque { b: 1.0, omega });
+        let mut b = implicit_at(&scene, Forcing::Torque { b: 1.0, omega });
+        for _ in 0..scene.steps_per_cycle() / 4 {
+            a.step().unwrap();
+            b.step().unwrap();
+        }
+        assert_eq!(a.positions(), b.positions());
+        b.set_forcing(Forcing::Torque { b: 2.0, omega });
+        assert_eq!(b.drive_force(), 2.0 * a.drive_force());
+        a.step().unwrap();
+        b.step().unwrap();
+        let differ = a
+            .positions()
+            .iter()
+            .zip(b.positions())
+            .any(|(x, y)| (x - y).abs() > 1e-6);
+        assert!(differ, "the new torque moved nothing");
     }
 }

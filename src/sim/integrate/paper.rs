@@ -324,3 +324,168 @@ impl Integrator for Paper {
         self.forcing = forcing;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::filament::straight;
+    use crate::sim::integrate::testing::{drift_and_work, drives, excursion};
+    use crate::sim::model::Scene;
+    use crate::sim::run::{params_for, run};
+
+    /// The paper's scene at Sp 8 with 12 beads: its default step count
+    /// (about 1200 a cycle) keeps a run of a few cycles quick.
+    fn scene(extra: &str) -> Scene {
+        Scene::from_json(&format!(
+            r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 8, "beads": 12,
+                 "integrator": "paper"{extra}}}"#
+        ))
+        .expect("valid")
+    }
+
+    fn paper(scene: &Scene, forcing: Forcing) -> Result<Paper, SimError> {
+        let p = params_for(scene);
+        Paper::new(p, forcing, straight(p.beads), scene.mass(), scene.period())
+    }
+
+    #[test]
+    fn bead_mass_splits_the_total_or_takes_the_heavier_default() {
+        let params = |sp: f64, beads: usize| {
+            params_for(&Scene::from_json(&format!(
+            r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": {sp}, "beads": {beads},
+                 "integrator": "paper", "steps_per_cycle": 100}}"#
+        )).expect("valid"))
+        };
+        let given = params(4.0, 20);
+        assert!((bead_mass(&given, Some(0.5), 256.0) - 0.5 / 20.0).abs() < 1e-15);
+        // The critical mass zeta^2 / (4 kappa_max) against the inertia time
+        // 1e-3 / omega: n < 2 Sp or so, the first is heavier.
+        for (sp, beads, critical_wins) in [(4.0, 20, false), (20.0, 20, true)] {
+            let p = params(sp, beads);
+            let omega = f64::powi(sp, 4);
+            let z = p.zeta_par.min(p.zeta_perp);
+            let critical = z * z / (4.0 * kappa_max(p.bending, p.dl));
+            let inertia = z * INERTIA_TIME / omega;
+            let m = bead_mass(&p, None, omega);
+            assert_eq!(m, critical.max(inertia), "Sp {sp}, {beads} beads");
+            assert_eq!(critical > inertia, critical_wins, "Sp {sp}, {beads} beads");
+        }
+    }
+
+    #[test]
+    fn the_default_step_is_half_the_stability_bound() {
+        for (sp, ratio, beads) in [(8.0, 1.5, 12), (4.0, 1.5, 30), (2.0, 3.0, 10)] {
+            let n = default_steps_per_cycle(sp, ratio, beads, None);
+            let s = Scene::from_json(&format!(
+                r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": {sp}, "beads": {beads},
+                     "drag_ratio": {ratio}, "integrator": "paper"}}"#
+            ))
+            .expect("valid");
+            assert_eq!(s.steps_per_cycle(), n);
+            let p = params_for(&s);
+            let bound = stability_bound(&p, bead_mass(&p, None, s.omega()));
+            let dt = |steps: usize| s.period() / steps as f64;
+            assert!(
+                dt(n) <= 0.5 * bound,
+                "{n} steps: dt {} vs bound {bound}",
+                dt(n)
+            );
+            assert!(dt(n - 1) > 0.5 * bound, "{n} steps is more than needed");
+        }
+    }
+
+    #[test]
+    fn a_step_above_the_bound_is_refused_naming_the_steps_needed() {
+        let s = scene(r#", "steps_per_cycle": 10"#);
+        let heave = Forcing::Heave {
+            h0: 0.1,
+            omega: s.omega(),
+        };
+        let min = match paper(&s, heave) {
+            Err(SimError::StepAboveBound {
+                dt,
+                bound,
+                min_steps_per_cycle,
+            }) => {
+                assert!(dt >= bound, "{dt} < {bound}");
+                min_steps_per_cycle
+            }
+            other => panic!("expected step_above_bound, got {:?}", other.err()),
+        };
+        assert!(paper(&s.with_resolution(12, min).expect("valid"), heave).is_ok());
+        let below = s.with_resolution(12, min - 2).expect("valid");
+        assert!(matches!(
+            paper(&below, heave).err(),
+            Some(SimError::StepAboveBound { .. })
+        ));
+    }
+
+    #[test]
+    fn a_straight_filament_with_zero_drive_stays_still() {
+        let s = scene("");
+        for forcing in drives(0.0, 0.0, s.omega()) {
+            let mut sim = paper(&s, forcing).expect("within the bound");
+            let (moved, work) = drift_and_work(&mut sim, s.steps_per_cycle());
+            assert!(moved < 1e-12, "{forcing:?}: moved {moved:e}");
+            assert!(work < 1e-12, "{forcing:?}: work {work:e}");
+        }
+    }
+
+    /// SHAKE imposes every link (relative error below 1e-13) and the
+    /// heave's y_0 on the new positions, at every step.
+    #[test]
+    fn shake_holds_the_links_and_the_heave_at_every_step() {
+        let s = scene("");
+        for forcing in drives(0.3, 20.0, s.omega()) {
+            let mut sim = paper(&s, forcing).expect("within the bound");
+            let e = excursion(&mut sim, forcing, s.link_length(), s.steps_per_cycle());
+            let label = format!(
+                "{forcing:?}: link error {:e}, y_0 off by {:e}, beads up to {}",
+                e.link_error, e.heave_error, e.max_y
+            );
+            assert!(e.link_error < 2.0 * SHAKE_TOL, "{label}");
+            assert!(e.heave_error < 1e-13, "{label}");
+            assert!(e.max_y > 0.01, "{label}");
+        }
+    }
+
+    /// The same discrete model (the paper's) run by both integrators: the
+    /// cycle averages agree to the small mass's effect (about 0.7 omega
+    /// tau, module docs) and the implicit step's error.
+    #[test]
+    fn the_paper_and_implicit_integrators_agree_at_a_small_scene() {
+        let settle = r#", "tolerance": 1e-6, "cycles": 60"#;
+        let explicit = run(&scene(settle)).expect("runs").cycle_averages;
+        let implicit = run(&Scene::from_json(&format!(
+            r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 8, "beads": 12,
+                 "discretisation": "paper", "steps_per_cycle": 400{settle}}}"#
+        ))
+        .expect("valid"))
+        .expect("runs")
+        .cycle_averages;
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        let (dv, dp) = (
+            rel(explicit.velocity, implicit.velocity),
+            rel(explicit.power, implicit.power),
+        );
+        eprintln!("paper vs implicit: velocity {dv:.2e}, power {dp:.2e}");
+        assert!(explicit.converged && implicit.converged);
+        assert!(dv < 5e-3 && dp < 5e-3, "velocity {dv:e}, power {dp:e}");
+    }
+
+    /// Equal drags cannot swim (tests/sim/no_numerical_swimming.rs checks
+    /// the implicit integrator): with its bead mass, the paper's neither.
+    #[test]
+    fn equal_drags_give_no_swimming_with_the_paper_integrator() {
+        let settle = r#", "tolerance": 1e-6, "cycles": 60"#;
+        let base = run(&scene(settle)).expect("runs").cycle_averages;
+        let equal = run(&scene(&format!(r#", "drag_ratio": 1.0{settle}"#)))
+            .expect("runs")
+            .cycle_averages;
+        let ratio = equal.velocity.abs() / base.velocity.abs();
+        eprintln!("paper, drag ratio 1: velocity x {ratio:.2e} of the 1.5 one");
+        assert!(base.velocity.abs() > 1e-4, "{base:?}");
+        assert!(ratio < 1e-4, "{equal:?} against {base:?}");
+        assert!(equal.power > 0.0);
+    }
+}
