@@ -8,6 +8,7 @@ mod convergence_order;
 mod determinism;
 mod error_estimate;
 mod extreme_scenes;
+mod hard_corner;
 mod linear_theory_agreement;
 mod no_numerical_swimming;
 mod physical_units;
