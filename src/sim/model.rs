@@ -1032,6 +1032,24 @@ mod tests {
     }
 
     #[test]
+    fn integrators_and_discretisations_name_themselves_as_a_spec_does() {
+        for k in [IntegratorKind::Implicit, IntegratorKind::Paper] {
+            assert_eq!(serde_json::to_value(k).ok(), Some(json!(k.name())));
+        }
+        for d in [Discretisation::Trapezoid, Discretisation::Paper] {
+            assert_eq!(serde_json::to_value(d).ok(), Some(json!(d.name())));
+        }
+    }
+
+    #[test]
+    fn a_spec_from_new_is_the_minimal_spec() {
+        let drive = DriveInput::Heave { amplitude: 0.1 };
+        let parsed: SpecInput = serde_json::from_value(heave()).expect("the minimal spec");
+        assert_eq!(parsed.drive, drive, "heave() is the spec below");
+        assert_eq!(SpecInput::new(drive, parsed.sp.unwrap_or(f64::NAN)), parsed);
+    }
+
+    #[test]
     fn default_beads_is_120_times_1_plus_0_3_sp_within_100_and_1000() {
         for sp in [0.5f64, 1.0, 2.5, 7.0, 16.0, 20.0] {
             let want = (120.0 * (1.0 + 0.3 * sp)).ceil() as usize;
