@@ -27,6 +27,7 @@
 mod experiments;
 pub mod runner;
 
+use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -140,16 +141,27 @@ impl Ctx<'_> {
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
     }
 
-    /// Writes a CSV: a header line and one line per row.
-    pub fn csv(&self, name: &str, header: &str, lines: &[String]) -> Result<(), String> {
-        let mut s = String::with_capacity(64 * (lines.len() + 1));
-        s.push_str(header);
-        s.push('\n');
-        for l in lines {
-            s.push_str(l);
-            s.push('\n');
+    /// Writes a CSV of `rows` with the `csv` crate: a header line of the
+    /// row struct's field names (its serde names, in declaration order),
+    /// then one line per row; numbers in their shortest round-trip form,
+    /// `None` as an empty field. With no rows the file still has the
+    /// header (taken from `T::default()`).
+    pub fn csv<T: Serialize + Default>(&self, name: &str, rows: &[T]) -> Result<(), String> {
+        let p = self.out.join(name);
+        let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", p.display());
+        let mut w = csv::Writer::from_writer(Vec::with_capacity(64 * (rows.len() + 1)));
+        if rows.is_empty() {
+            w.serialize(T::default()).map_err(|e| fail(&e))?;
         }
-        self.write(name, &s)
+        for r in rows {
+            w.serialize(r).map_err(|e| fail(&e))?;
+        }
+        let mut bytes = w.into_inner().map_err(|e| fail(&e))?;
+        if rows.is_empty() {
+            let header = bytes.iter().position(|&b| b == b'\n').map_or(0, |i| i + 1);
+            bytes.truncate(header);
+        }
+        std::fs::write(&p, bytes).map_err(|e| fail(&e))
     }
 }
 

@@ -78,6 +78,19 @@ pub(super) fn plan_actin(mode: Mode) -> Vec<Job> {
         .collect()
 }
 
+/// A line of `actin.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct ActinRow {
+    sp: f64,
+    drag_ratio: f64,
+    amplitude: f64,
+    theory_um_per_s: f64,
+    simulation_um_per_s: f64,
+    simulation_err_um_per_s: f64,
+    ratio: f64,
+    status: String,
+}
+
 pub(super) fn report_actin(ctx: &Ctx) -> Result<Section, String> {
     let a = &ACTIN;
     let sp = a.sp();
@@ -113,11 +126,16 @@ pub(super) fn report_actin(ctx: &Ctx) -> Result<Section, String> {
             ),
             Err(_) => (f64::NAN, f64::NAN, status(o)),
         };
-        lines.push(format!(
-            "{sp},{r},{},{th_um},{sim_um},{sim_err},{},{st}",
-            a.amplitude,
-            sim_um / th_um
-        ));
+        lines.push(ActinRow {
+            sp,
+            drag_ratio: r,
+            amplitude: a.amplitude,
+            theory_um_per_s: th_um,
+            simulation_um_per_s: sim_um,
+            simulation_err_um_per_s: sim_err,
+            ratio: sim_um / th_um,
+            status: st,
+        });
         curve_sim.push((r, sim_um.abs()));
         let ratio = sim_um / th_um;
         let ratio_err = (sim_err / th_um).abs();
@@ -161,11 +179,7 @@ pub(super) fn report_actin(ctx: &Ctx) -> Result<Section, String> {
             });
         }
     }
-    ctx.csv(
-        "actin.csv",
-        "sp,drag_ratio,amplitude,theory_um_per_s,simulation_um_per_s,simulation_err_um_per_s,ratio,status",
-        &lines,
-    )?;
+    ctx.csv("actin.csv", &lines)?;
     // The actin point on the h0 = 0.25 curve of exp. 5 (speed in um/s against Sp).
     let grid = large_grid(ctx.mode);
     let curve: Vec<(f64, f64)> =

@@ -26,6 +26,22 @@ pub(super) fn plan_amplitude(mode: Mode) -> Vec<Job> {
         .collect()
 }
 
+/// A line of `amplitude.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct AmplitudeRow {
+    h0: f64,
+    velocity: f64,
+    velocity_err: f64,
+    theory_velocity: f64,
+    ratio_to_theory: f64,
+    ratio_err: f64,
+    local_slope: f64,
+    efficiency: f64,
+    efficiency_err: f64,
+    end_angle_deg: f64,
+    converged: bool,
+}
+
 pub(super) fn report_amplitude(ctx: &Ctx) -> Result<Section, String> {
     let grid = amp_grid(ctx.mode);
     let get = |h0: f64| ctx.results.get(&heave(ctx.mode, AMP_SP, h0));
@@ -42,22 +58,21 @@ pub(super) fn report_amplitude(ctx: &Ctx) -> Result<Section, String> {
             f64::NAN
         };
         ratios.push((h0, ratio, rel_v(m) * ratio.abs()));
-        lines.push(format!(
-            "{h0},{},{},{th},{ratio},{},{local},{},{},{},{}",
-            m.velocity,
-            m.velocity_err,
-            rel_v(m) * ratio.abs(),
-            m.efficiency,
-            m.efficiency_err,
-            m.end_angle_deg,
-            m.converged
-        ));
+        lines.push(AmplitudeRow {
+            h0,
+            velocity: m.velocity,
+            velocity_err: m.velocity_err,
+            theory_velocity: th,
+            ratio_to_theory: ratio,
+            ratio_err: rel_v(m) * ratio.abs(),
+            local_slope: local,
+            efficiency: m.efficiency,
+            efficiency_err: m.efficiency_err,
+            end_angle_deg: m.end_angle_deg,
+            converged: m.converged,
+        });
     }
-    ctx.csv(
-        "amplitude.csv",
-        "h0,velocity,velocity_err,theory_velocity,ratio_to_theory,ratio_err,local_slope,efficiency,efficiency_err,end_angle_deg,converged",
-        &lines,
-    )?;
+    ctx.csv("amplitude.csv", &lines)?;
     let th_line: Vec<(f64, f64)> = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 50)
         .into_iter()
         .map(|h0| th_heave(AMP_SP, h0, GAMMA).map(|t| (h0, -t.velocity)))

@@ -74,6 +74,22 @@ pub(super) fn plan_beyond(mode: Mode) -> Vec<Job> {
 /// A run's answer is unresolved when its estimated error exceeds this (relative).
 pub(super) const UNRESOLVED: f64 = 0.1;
 
+/// A line of `efficiency_beyond.csv`; a run that failed leaves its
+/// numbers empty.
+#[derive(Serialize, Default)]
+pub(super) struct BeyondRow {
+    setting: String,
+    sp: f64,
+    status: String,
+    efficiency: Option<f64>,
+    efficiency_err: Option<f64>,
+    velocity: Option<f64>,
+    velocity_err: Option<f64>,
+    end_angle_deg: Option<f64>,
+    drive_amplitude: Option<f64>,
+    cycles_run: Option<usize>,
+}
+
 pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
     let mut lines = Vec::new();
     let mut fig = Figure::new(
@@ -100,17 +116,18 @@ pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
             };
             match o {
                 Ok(m) => {
-                    lines.push(format!(
-                        "{},{sp},{st},{},{},{},{},{},{},{}",
-                        s.name,
-                        m.efficiency,
-                        m.efficiency_err,
-                        m.velocity,
-                        m.velocity_err,
-                        m.end_angle_deg,
-                        m.drive_amplitude,
-                        m.cycles_run
-                    ));
+                    lines.push(BeyondRow {
+                        setting: s.name.clone(),
+                        sp,
+                        status: st.clone(),
+                        efficiency: Some(m.efficiency),
+                        efficiency_err: Some(m.efficiency_err),
+                        velocity: Some(m.velocity),
+                        velocity_err: Some(m.velocity_err),
+                        end_angle_deg: Some(m.end_angle_deg),
+                        drive_amplitude: Some(m.drive_amplitude),
+                        cycles_run: Some(m.cycles_run),
+                    });
                     if st == "stable" {
                         pts.push((sp, 100.0 * m.efficiency));
                         if best.as_ref().is_none_or(|b| m.efficiency > b.0) {
@@ -122,7 +139,12 @@ pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
                     }
                 }
                 Err(f) => {
-                    lines.push(format!("{},{sp},{st},,,,,,,", s.name));
+                    lines.push(BeyondRow {
+                        setting: s.name.clone(),
+                        sp,
+                        status: st.clone(),
+                        ..BeyondRow::default()
+                    });
                     unstable_list.push(format!(
                         "{} at Sp {}: {} ({})",
                         s.name,
@@ -146,11 +168,7 @@ pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
         Style::OpenMarkers,
         unstable_pts,
     ));
-    ctx.csv(
-        "efficiency_beyond.csv",
-        "setting,sp,status,efficiency,efficiency_err,velocity,velocity_err,end_angle_deg,drive_amplitude,cycles_run",
-        &lines,
-    )?;
+    ctx.csv("efficiency_beyond.csv", &lines)?;
     ctx.write("efficiency_beyond.svg", &fig.render())?;
     let ours = match &best {
         Some((e, de, name, sp)) => format!(

@@ -27,6 +27,22 @@ pub(super) fn plan_drag(mode: Mode) -> Vec<Job> {
         .collect()
 }
 
+/// A line of `drag_ratio.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct DragRow {
+    sp: f64,
+    drag_ratio: f64,
+    velocity: f64,
+    velocity_err: f64,
+    raw_velocity: f64,
+    raw_velocity_err: f64,
+    theory_velocity: f64,
+    #[serde(rename = "ratio_to_gamma_1.5")]
+    ratio_to_gamma: f64,
+    ratio_err: f64,
+    theory_ratio: f64,
+}
+
 pub(super) fn report_drag(ctx: &Ctx) -> Result<Section, String> {
     let sps = drag_sps(ctx.mode);
     let mut lines = Vec::new();
@@ -43,14 +59,18 @@ pub(super) fn report_drag(ctx: &Ctx) -> Result<Section, String> {
             let ratio = m.velocity / base.velocity;
             let ratio_err =
                 (m.velocity_err + ratio.abs() * base.velocity_err) / base.velocity.abs();
-            lines.push(format!(
-                "{sp},{r},{},{},{},{},{th},{ratio},{ratio_err},{}",
-                m.velocity,
-                m.velocity_err,
-                m.raw_velocity,
-                m.raw_velocity_err,
-                (r - 1.0) / (GAMMA - 1.0)
-            ));
+            lines.push(DragRow {
+                sp,
+                drag_ratio: r,
+                velocity: m.velocity,
+                velocity_err: m.velocity_err,
+                raw_velocity: m.raw_velocity,
+                raw_velocity_err: m.raw_velocity_err,
+                theory_velocity: th,
+                ratio_to_gamma: ratio,
+                ratio_err,
+                theory_ratio: (r - 1.0) / (GAMMA - 1.0),
+            });
             pts.push((r, ratio));
             if r == 1.0 {
                 let v = m.velocity.abs().max(m.raw_velocity.abs()) / base.velocity.abs();
@@ -65,11 +85,7 @@ pub(super) fn report_drag(ctx: &Ctx) -> Result<Section, String> {
             pts,
         ));
     }
-    ctx.csv(
-        "drag_ratio.csv",
-        "sp,drag_ratio,velocity,velocity_err,raw_velocity,raw_velocity_err,theory_velocity,ratio_to_gamma_1.5,ratio_err,theory_ratio",
-        &lines,
-    )?;
+    ctx.csv("drag_ratio.csv", &lines)?;
     let mut fig = Figure::new(
         "Velocity against drag ratio, heave h0 = 0.01 L",
         Axis::linear("drag ratio xi_perp / xi_par"),

@@ -29,6 +29,27 @@ pub(super) fn plan_large(mode: Mode) -> Vec<Job> {
         .collect()
 }
 
+/// A line of `large_amplitude.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct LargeRow {
+    h0: f64,
+    sp: f64,
+    velocity: f64,
+    velocity_err: f64,
+    scaled_speed: f64,
+    scaled_speed_err: f64,
+    theory_scaled_speed: f64,
+    raw_velocity: f64,
+    raw_velocity_err: f64,
+    efficiency: f64,
+    efficiency_err: f64,
+    end_angle_deg: f64,
+    beads: usize,
+    steps_per_cycle: usize,
+    cycles_run: usize,
+    converged: bool,
+}
+
 pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
     let grid = large_grid(ctx.mode);
     let mut lines = Vec::new();
@@ -54,23 +75,24 @@ pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
         let scale = h0 * h0;
         for &(sp, m) in &pts {
             let th = th_heave(sp, h0, GAMMA)?;
-            lines.push(format!(
-                "{h0},{sp},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                m.velocity,
-                m.velocity_err,
-                -m.velocity / scale,
-                m.velocity_err / scale,
-                -th.velocity / scale,
-                m.raw_velocity,
-                m.raw_velocity_err,
-                m.efficiency,
-                m.efficiency_err,
-                m.end_angle_deg,
-                m.beads,
-                m.steps_per_cycle,
-                m.cycles_run,
-                m.converged
-            ));
+            lines.push(LargeRow {
+                h0,
+                sp,
+                velocity: m.velocity,
+                velocity_err: m.velocity_err,
+                scaled_speed: -m.velocity / scale,
+                scaled_speed_err: m.velocity_err / scale,
+                theory_scaled_speed: -th.velocity / scale,
+                raw_velocity: m.raw_velocity,
+                raw_velocity_err: m.raw_velocity_err,
+                efficiency: m.efficiency,
+                efficiency_err: m.efficiency_err,
+                end_angle_deg: m.end_angle_deg,
+                beads: m.beads,
+                steps_per_cycle: m.steps_per_cycle,
+                cycles_run: m.cycles_run,
+                converged: m.converged,
+            });
         }
         let scaled: Vec<(f64, f64)> = pts
             .iter()
@@ -135,11 +157,7 @@ pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
             ),
         });
     }
-    ctx.csv(
-        "large_amplitude.csv",
-        "h0,sp,velocity,velocity_err,scaled_speed,scaled_speed_err,theory_scaled_speed,raw_velocity,raw_velocity_err,efficiency,efficiency_err,end_angle_deg,beads,steps_per_cycle,cycles_run,converged",
-        &lines,
-    )?;
+    ctx.csv("large_amplitude.csv", &lines)?;
     ctx.write("large_amplitude.svg", &fig.render())?;
     Ok(Section {
         exp: 5,

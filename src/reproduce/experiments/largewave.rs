@@ -29,13 +29,15 @@ pub(super) fn report_largewave(ctx: &Ctx) -> Result<Section, String> {
                 let n = x.len();
                 let mut back = false;
                 for i in 0..n {
-                    lines.push(format!(
-                        "{k},{},{i},{},{},{}",
-                        w.phase[k],
-                        i as f64 / (n - 1) as f64,
-                        x[i] - x_ref,
-                        y[i]
-                    ));
+                    lines.push(SnapshotRow {
+                        snapshot: k,
+                        phase: w.phase[k],
+                        bead: i,
+                        s: i as f64 / (n - 1) as f64,
+                        x: x[i] - x_ref,
+                        y: y[i],
+                        y_linear_theory: None,
+                    });
                     if i + 1 < n {
                         let (dx, dy) = (x[i + 1] - x[i], y[i + 1] - y[i]);
                         max_psi = max_psi.max(dy.atan2(dx).abs());
@@ -44,7 +46,7 @@ pub(super) fn report_largewave(ctx: &Ctx) -> Result<Section, String> {
                 }
                 folded += usize::from(back);
             }
-            ctx.csv("largewave.csv", "snapshot,phase,bead,s,x,y", &lines)?;
+            ctx.csv("largewave.csv", &lines)?;
             let mut fig = Figure::new(
                 "Waveform: heave h0 = 0.6 L, Sp = 2.8 (fig. largewave)",
                 Axis::linear("x / L"),

@@ -54,6 +54,7 @@ use crate::sim::observe::Waveform;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, LinearShape};
 use crate::sim::SpecInput;
 use nalgebra::Complex;
+use serde::Serialize;
 use std::f64::consts::{PI, SQRT_2};
 // What the files share, seen by each through `use super::*`: the scenes,
 // the analysis, and what some reports take from others (experiment 3

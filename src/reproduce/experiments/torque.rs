@@ -28,6 +28,24 @@ pub(super) fn plan_torque(mode: Mode) -> Vec<Job> {
         .collect()
 }
 
+/// A line of `torque.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct TorqueRow {
+    sp: f64,
+    torque_b: f64,
+    end_angle_deg: f64,
+    velocity: f64,
+    velocity_err: f64,
+    efficiency: f64,
+    efficiency_err: f64,
+    power: f64,
+    power_err: f64,
+    theory_b: f64,
+    theory_velocity: f64,
+    theory_efficiency: f64,
+    converged: bool,
+}
+
 pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
     let grid = torque_grid(ctx.mode);
     let get = |sp: f64| ctx.results.get(&torque_angle(ctx.mode, sp, TORQUE_DEG));
@@ -41,26 +59,23 @@ pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
     let mut lines = Vec::new();
     for &(sp, m) in &pts {
         let (b, t) = theory(sp)?;
-        lines.push(format!(
-            "{sp},{},{},{},{},{},{},{},{},{b},{},{},{}",
-            m.drive_amplitude,
-            m.end_angle_deg,
-            m.velocity,
-            m.velocity_err,
-            m.efficiency,
-            m.efficiency_err,
-            m.power,
-            m.power_err,
-            t.velocity,
-            t.efficiency,
-            m.converged
-        ));
+        lines.push(TorqueRow {
+            sp,
+            torque_b: m.drive_amplitude,
+            end_angle_deg: m.end_angle_deg,
+            velocity: m.velocity,
+            velocity_err: m.velocity_err,
+            efficiency: m.efficiency,
+            efficiency_err: m.efficiency_err,
+            power: m.power,
+            power_err: m.power_err,
+            theory_b: b,
+            theory_velocity: t.velocity,
+            theory_efficiency: t.efficiency,
+            converged: m.converged,
+        });
     }
-    ctx.csv(
-        "torque.csv",
-        "sp,torque_b,end_angle_deg,velocity,velocity_err,efficiency,efficiency_err,power,power_err,theory_b,theory_velocity,theory_efficiency,converged",
-        &lines,
-    )?;
+    ctx.csv("torque.csv", &lines)?;
     let dense = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 100);
     let th: Vec<(f64, f64, f64)> = dense
         .iter()

@@ -72,6 +72,28 @@ pub(super) fn nonlinear_note(ctx: &Ctx, sp: f64) -> Result<String, String> {
     })
 }
 
+/// A line of `velocity_sp.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct VelocityRow {
+    sp: f64,
+    velocity: f64,
+    velocity_err: f64,
+    raw_velocity: f64,
+    raw_velocity_err: f64,
+    theory_velocity: f64,
+    relative_deviation: f64,
+    power: f64,
+    power_err: f64,
+    theory_power: f64,
+    efficiency: f64,
+    efficiency_err: f64,
+    theory_efficiency: f64,
+    beads: usize,
+    steps_per_cycle: usize,
+    cycles_run: usize,
+    converged: bool,
+}
+
 pub(super) fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
     let grid = sp_grid(ctx.mode);
     let get = |sp: f64| ctx.results.get(&heave(ctx.mode, sp, SMALL));
@@ -84,31 +106,27 @@ pub(super) fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
         let dev = m.velocity / th.velocity - 1.0;
         worst = worst.max(dev.abs());
         worst_est = worst_est.max(rel_v(m));
-        lines.push(format!(
-            "{sp},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            m.velocity,
-            m.velocity_err,
-            m.raw_velocity,
-            m.raw_velocity_err,
-            th.velocity,
-            dev,
-            m.power,
-            m.power_err,
-            th.power,
-            m.efficiency,
-            m.efficiency_err,
-            th.efficiency,
-            m.beads,
-            m.steps_per_cycle,
-            m.cycles_run,
-            m.converged
-        ));
+        lines.push(VelocityRow {
+            sp,
+            velocity: m.velocity,
+            velocity_err: m.velocity_err,
+            raw_velocity: m.raw_velocity,
+            raw_velocity_err: m.raw_velocity_err,
+            theory_velocity: th.velocity,
+            relative_deviation: dev,
+            power: m.power,
+            power_err: m.power_err,
+            theory_power: th.power,
+            efficiency: m.efficiency,
+            efficiency_err: m.efficiency_err,
+            theory_efficiency: th.efficiency,
+            beads: m.beads,
+            steps_per_cycle: m.steps_per_cycle,
+            cycles_run: m.cycles_run,
+            converged: m.converged,
+        });
     }
-    ctx.csv(
-        "velocity_sp.csv",
-        "sp,velocity,velocity_err,raw_velocity,raw_velocity_err,theory_velocity,relative_deviation,power,power_err,theory_power,efficiency,efficiency_err,theory_efficiency,beads,steps_per_cycle,cycles_run,converged",
-        &lines,
-    )?;
+    ctx.csv("velocity_sp.csv", &lines)?;
     let dense = logspace(0.45, 33.0, 160);
     let theory: Vec<(f64, f64)> = dense
         .iter()

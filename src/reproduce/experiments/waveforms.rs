@@ -80,6 +80,20 @@ pub(super) fn snapshot_curves(w: &Waveform, color: &'static str, max_points: usi
         .collect()
 }
 
+/// A line of `waveform_sp*.csv` and of `largewave.csv` (experiment 7):
+/// one bead of one snapshot; `y_linear_theory` only in the former.
+#[derive(Serialize, Default)]
+pub(super) struct SnapshotRow {
+    pub snapshot: usize,
+    pub phase: f64,
+    pub bead: usize,
+    pub s: f64,
+    pub x: f64,
+    pub y: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y_linear_theory: Option<f64>,
+}
+
 pub(super) fn report_waveforms(ctx: &Ctx) -> Result<Section, String> {
     let mut rows = Vec::new();
     let mut figures = Vec::new();
@@ -141,22 +155,18 @@ pub(super) fn report_waveforms(ctx: &Ctx) -> Result<Section, String> {
         let mut lines = Vec::with_capacity(n * w.y.len());
         for (k, (x, y)) in w.x.iter().zip(&w.y).enumerate() {
             for i in 0..n {
-                lines.push(format!(
-                    "{k},{},{},{},{},{},{}",
-                    w.phase[k],
-                    i,
-                    s[i],
-                    x[i] - x_ref,
-                    y[i],
-                    shape.displacement(s[i], w.t[k])
-                ));
+                lines.push(SnapshotRow {
+                    snapshot: k,
+                    phase: w.phase[k],
+                    bead: i,
+                    s: s[i],
+                    x: x[i] - x_ref,
+                    y: y[i],
+                    y_linear_theory: Some(shape.displacement(s[i], w.t[k])),
+                });
             }
         }
-        ctx.csv(
-            &format!("{file}.csv"),
-            "snapshot,phase,bead,s,x,y,y_linear_theory",
-            &lines,
-        )?;
+        ctx.csv(&format!("{file}.csv"), &lines)?;
         let env: Vec<(f64, f64)> = (0..=200)
             .map(|i| {
                 let si = i as f64 / 200.0;

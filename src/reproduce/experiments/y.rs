@@ -5,14 +5,24 @@ use super::*;
 // Reads the runs of experiment 2; plans none of its own.
 experiment!(YOfSp, |_| Vec::new(), report_y);
 
+/// A line of `y_sp.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct YRow {
+    sp: f64,
+    y_theory: f64,
+}
+
 pub(super) fn report_y(ctx: &Ctx) -> Result<Section, String> {
     let dense = logspace(0.2, 100.0, 300);
     let y: Vec<(f64, f64)> = dense
         .iter()
         .map(|&sp| th_heave(sp, 1.0, GAMMA).map(|t| (sp, t.y.unwrap_or(f64::NAN))))
         .collect::<Result<_, _>>()?;
-    let lines: Vec<String> = y.iter().map(|(sp, v)| format!("{sp},{v}")).collect();
-    ctx.csv("y_sp.csv", "sp,y_theory", &lines)?;
+    let lines: Vec<YRow> = y
+        .iter()
+        .map(|&(sp, y_theory)| YRow { sp, y_theory })
+        .collect();
+    ctx.csv("y_sp.csv", &lines)?;
     // Y from the simulated velocity: v per cycle = -Y pi (gamma - 1) h0^2 / (2 sqrt 2).
     let to_y = |v: f64| -2.0 * SQRT_2 * v / (PI * (GAMMA - 1.0) * SMALL * SMALL);
     let grid = sp_grid(ctx.mode);
