@@ -224,24 +224,27 @@ pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, 
         path: opts.out.clone(),
         source,
     })?;
-    let exps = experiments::all();
-    let jobs: Vec<runner::Job> = exps.iter().flat_map(|e| e.plan(mode)).collect();
+    let mut plan = runner::Plan::default();
+    let reports: Vec<Box<dyn experiments::Report>> = experiments::all()
+        .iter()
+        .map(|e| e.plan(mode, &mut plan))
+        .collect();
     progress(&format!(
-        "reproduce{}: {} scenes on {} threads, output in {}",
+        "reproduce{}: {} distinct scenes on {} threads, output in {}",
         if opts.quick { " --quick" } else { "" },
-        jobs.len(),
+        plan.len(),
         rayon::current_num_threads(),
         opts.out.display()
     ));
-    let results = runner::run_all(&jobs, progress);
+    let results = runner::run_all(&plan, progress);
     let ctx = Ctx {
         mode,
         results: &results,
         out: &opts.out,
     };
-    let sections = exps
+    let sections = reports
         .iter()
-        .map(|e| e.report(&ctx))
+        .map(|r| r.report(&ctx))
         .collect::<Result<Vec<Section>, String>>()
         .map_err(ReproduceError::Report)?;
     let unstable = results.unstable();

@@ -1,7 +1,10 @@
 //! Runs the experiments' scenes in parallel and keeps what the reports need.
 //!
 //! Every scene is a typed job spec ([`SpecInput`], as a user would write
-//! it); identical specs from different experiments run once. The independent runs go to
+//! it), asked for through a [`Plan`], which answers with a [`RunId`];
+//! identical specs from different experiments are one run with one id.
+//! [`run_all`] runs the plan and [`Results::get`] gives a run's outcome by
+//! its id. The independent runs go to
 //! rayon one task each (`par_iter`), and each runs with its error estimate
 //! through `estimate::solve(.., Parallel::No)`, so its companion runs stay on
 //! the task's own thread instead of nesting more parallelism.
@@ -20,19 +23,53 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-/// One scene to run: a label for the progress lines and its spec.
+/// One scene to run: a label for the progress lines, its spec and the
+/// spec's identity ([`key`]).
 #[derive(Debug, Clone)]
-pub struct Job {
-    pub label: String,
-    pub spec: SpecInput,
+struct Job {
+    label: String,
+    spec: SpecInput,
+    key: String,
 }
 
-impl Job {
-    pub fn new(label: impl Into<String>, spec: SpecInput) -> Self {
-        Job {
+/// A run of a [`Plan`]: what a report reads its outcome by
+/// ([`Results::get`]). Only a plan makes one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunId(usize);
+
+/// The distinct runs asked for, in the order first asked.
+#[derive(Debug, Default)]
+pub struct Plan {
+    jobs: Vec<Job>,
+    by_key: BTreeMap<String, RunId>,
+}
+
+impl Plan {
+    /// Asks for a run of `spec`, labelled `label` in the progress lines;
+    /// an equal spec asked for before (by any experiment) is the same
+    /// run, with the same id and its first label.
+    pub fn add(&mut self, label: impl Into<String>, spec: SpecInput) -> RunId {
+        let key = key(&spec);
+        if let Some(&id) = self.by_key.get(&key) {
+            return id;
+        }
+        let id = RunId(self.jobs.len());
+        self.by_key.insert(key.clone(), id);
+        self.jobs.push(Job {
             label: label.into(),
             spec,
-        }
+            key,
+        });
+        id
+    }
+
+    /// How many distinct runs.
+    pub fn len(&self) -> usize {
+        self.jobs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.jobs.is_empty()
     }
 }
 
@@ -73,10 +110,10 @@ pub struct Failure {
 
 pub type Outcome = Result<Measured, Failure>;
 
-/// Every run's outcome, by spec.
+/// Every run's outcome, by [`RunId`], beside its spec's identity.
 #[derive(Debug, Default)]
 pub struct Results {
-    by_spec: BTreeMap<String, Outcome>,
+    runs: Vec<(String, Outcome)>,
 }
 
 /// A spec's identity: its JSON with the keys sorted (through a JSON value,
@@ -86,22 +123,29 @@ fn key(spec: &SpecInput) -> String {
 }
 
 impl Results {
-    /// The outcome of a spec that was run.
-    pub fn get(&self, spec: &SpecInput) -> &Outcome {
+    /// The outcome of a run of the plan these results ran. (An id of
+    /// another plan, the one thing a caller could get wrong, names no run
+    /// or another one.)
+    pub fn get(&self, id: RunId) -> &Outcome {
         static MISSING: std::sync::OnceLock<Outcome> = std::sync::OnceLock::new();
-        self.by_spec.get(&key(spec)).unwrap_or_else(|| {
-            MISSING.get_or_init(|| {
-                Err(Failure {
-                    code: "not_run".into(),
-                    message: "the spec was not among the planned runs".into(),
+        self.runs.get(id.0).map_or_else(
+            || {
+                MISSING.get_or_init(|| {
+                    Err(Failure {
+                        code: "not_run".into(),
+                        message: "the run was not among the planned runs".into(),
+                    })
                 })
-            })
-        })
+            },
+            |(_, o)| o,
+        )
     }
 
-    /// Outcomes that failed or did not converge, with their specs.
+    /// Outcomes that failed or did not converge, with their specs, in the
+    /// order of the specs' identities.
     pub fn unstable(&self) -> Vec<(&str, String)> {
-        self.by_spec
+        let mut out: Vec<(&str, String)> = self
+            .runs
             .iter()
             .filter_map(|(k, o)| match o {
                 Ok(m) if m.converged => None,
@@ -111,23 +155,25 @@ impl Results {
                 )),
                 Err(f) => Some((k.as_str(), format!("{}: {}", f.code, f.message))),
             })
-            .collect()
+            .collect();
+        out.sort_unstable_by(|a, b| a.0.cmp(b.0));
+        out
     }
 
     pub fn len(&self) -> usize {
-        self.by_spec.len()
+        self.runs.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.by_spec.is_empty()
+        self.runs.is_empty()
     }
 
     /// Sum of the runs' wall times (each on one thread, companions
     /// included), seconds.
     pub fn summed_run_seconds(&self) -> f64 {
-        self.by_spec
-            .values()
-            .filter_map(|o| o.as_ref().ok())
+        self.runs
+            .iter()
+            .filter_map(|(_, o)| o.as_ref().ok())
             .map(|m| m.wall_s)
             .sum()
     }
@@ -190,21 +236,17 @@ fn cost(spec: &SpecInput) -> f64 {
     n(spec.beads) * n(spec.steps_per_cycle)
 }
 
-/// Runs every distinct spec of `jobs` on the rayon pool; `progress` gets a
-/// line as each run ends.
-pub fn run_all(jobs: &[Job], progress: &(dyn Fn(&str) + Sync)) -> Results {
-    let mut distinct: BTreeMap<String, &Job> = BTreeMap::new();
-    for j in jobs {
-        distinct.entry(key(&j.spec)).or_insert(j);
-    }
-    let mut todo: Vec<&Job> = distinct.into_values().collect();
-    todo.sort_by(|a, b| cost(&b.spec).total_cmp(&cost(&a.spec)));
+/// Runs every run of `plan` on the rayon pool, dearest first; `progress`
+/// gets a line as each run ends.
+pub fn run_all(plan: &Plan, progress: &(dyn Fn(&str) + Sync)) -> Results {
+    let mut todo: Vec<(usize, &Job)> = plan.jobs.iter().enumerate().collect();
+    todo.sort_by(|a, b| cost(&b.1.spec).total_cmp(&cost(&a.1.spec)));
     let total = todo.len();
     let done = AtomicUsize::new(0);
-    let outcomes: Vec<(String, Outcome)> = todo
+    let mut outcomes: Vec<(usize, Outcome)> = todo
         .par_iter()
         .with_max_len(1)
-        .map(|j| {
+        .map(|&(i, j)| {
             let o = execute(&j.spec);
             let k = done.fetch_add(1, Ordering::SeqCst) + 1;
             let what = match &o {
@@ -219,10 +261,42 @@ pub fn run_all(jobs: &[Job], progress: &(dyn Fn(&str) + Sync)) -> Results {
                 Err(f) => format!("FAILED {}: {}", f.code, f.message),
             };
             progress(&format!("[{k}/{total}] {}: {what}", j.label));
-            (key(&j.spec), o)
+            (i, o)
         })
         .collect();
+    outcomes.sort_unstable_by_key(|&(i, _)| i);
     Results {
-        by_spec: outcomes.into_iter().collect(),
+        runs: outcomes
+            .into_iter()
+            .map(|(i, o)| (plan.jobs[i].key.clone(), o))
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::model::DriveInput;
+
+    #[test]
+    fn an_equal_spec_planned_twice_is_one_run_with_its_first_label() {
+        let heave = |h0| SpecInput::new(DriveInput::Heave { amplitude: h0 }, 4.0);
+        let mut plan = Plan::default();
+        let a = plan.add("a", heave(0.01));
+        let b = plan.add("b", heave(0.02));
+        let again = plan.add("again", heave(0.01));
+        assert_eq!(a, again);
+        assert_ne!(a, b);
+        assert_eq!(plan.len(), 2);
+        assert_eq!(plan.jobs[a.0].label, "a");
+    }
+
+    #[test]
+    fn an_id_the_results_do_not_hold_reads_as_not_run() {
+        let results = Results::default();
+        match results.get(RunId(3)) {
+            Err(f) => assert_eq!(f.code, "not_run"),
+            Ok(_) => panic!("an outcome for a run never made"),
+        }
     }
 }

@@ -3,7 +3,7 @@
 use super::*;
 use crate::sim::physical::{Physical, PhysicalInput};
 
-experiment!(ActinExample, plan_actin, report_actin);
+experiment!(ActinExample, plan_actin, ActinRuns, report_actin);
 
 /// The actin filament of the paper's example, and the assumptions: lab
 /// units as a spec's `physical` takes them, so that the drags and Sp come
@@ -65,17 +65,26 @@ pub(super) fn actin_ratios() -> [f64; 2] {
     [GAMMA, ACTIN.xi_perp() / ACTIN.xi_par()]
 }
 
-pub(super) fn plan_actin(mode: Mode) -> Vec<Job> {
+/// The runs of experiment 10: the actin scene at each of
+/// [`actin_ratios`], and experiment 5's h0 = 0.25 series (planned again,
+/// the same runs) for the plot.
+pub(super) struct ActinRuns {
+    by_ratio: Series,
+    curve: Series,
+}
+
+pub(super) fn plan_actin(mode: Mode, runs: &mut Plan) -> ActinRuns {
     let sp = ACTIN.sp();
-    actin_ratios()
-        .iter()
-        .map(|&r| {
-            Job::new(
-                format!("10 actin drag ratio {}", g(r)),
-                heave_with(mode, sp, ACTIN.amplitude, r, None),
-            )
-        })
-        .collect()
+    let by_ratio = Series::plan(runs, actin_ratios(), |r| {
+        (
+            format!("10 actin drag ratio {}", g(r)),
+            heave_with(mode, sp, ACTIN.amplitude, r, None),
+        )
+    });
+    ActinRuns {
+        by_ratio,
+        curve: plan_large_h0(mode, runs, ACTIN.amplitude),
+    }
 }
 
 /// A line of `actin.csv`.
@@ -91,7 +100,7 @@ pub(super) struct ActinRow {
     status: String,
 }
 
-pub(super) fn report_actin(ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, String> {
     let a = &ACTIN;
     let sp = a.sp();
     let mut lines = Vec::new();
@@ -112,12 +121,9 @@ pub(super) fn report_actin(ctx: &Ctx) -> Result<Section, String> {
         ),
     }];
     let mut curve_sim = Vec::new();
-    for (k, &r) in actin_ratios().iter().enumerate() {
+    for (k, (r, o)) in runs.by_ratio.outcomes(ctx.results).into_iter().enumerate() {
         let th = th_heave(sp, a.amplitude, r)?;
         let th_um = a.um_per_s(th.velocity);
-        let o = ctx
-            .results
-            .get(&heave_with(ctx.mode, sp, a.amplitude, r, None));
         let (sim_um, sim_err, st) = match o {
             Ok(m) => (
                 a.um_per_s(m.velocity),
@@ -181,12 +187,11 @@ pub(super) fn report_actin(ctx: &Ctx) -> Result<Section, String> {
     }
     ctx.csv("actin.csv", &lines)?;
     // The actin point on the h0 = 0.25 curve of exp. 5 (speed in um/s against Sp).
-    let grid = large_grid(ctx.mode);
-    let curve: Vec<(f64, f64)> =
-        ok_points(&grid, |s| ctx.results.get(&heave(ctx.mode, s, a.amplitude)))
-            .iter()
-            .map(|&(s, m)| (s, -a.um_per_s(m.velocity)))
-            .collect();
+    let grid = runs.curve.xs();
+    let curve: Vec<(f64, f64)> = ok_points(&runs.curve.outcomes(ctx.results))
+        .iter()
+        .map(|&(s, m)| (s, -a.um_per_s(m.velocity)))
+        .collect();
     let th_curve: Vec<(f64, f64)> = logspace(grid[0], grid[grid.len() - 1] * 1.1, 80)
         .into_iter()
         .map(|s| th_heave(s, a.amplitude, GAMMA).map(|t| (s, -a.um_per_s(t.velocity))))

@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Amplitude, plan_amplitude, report_amplitude);
+experiment!(Amplitude, plan_amplitude, AmplitudeRuns, report_amplitude);
 
 pub(super) const AMP_SP: f64 = 4.0;
 
@@ -19,11 +19,13 @@ pub(super) fn amp_grid(mode: Mode) -> Vec<f64> {
 /// The top of the paper's range of amplitudes in fig. "ampli".
 pub(super) const PAPER_MAX_H0: f64 = 0.6;
 
-pub(super) fn plan_amplitude(mode: Mode) -> Vec<Job> {
-    amp_grid(mode)
-        .into_iter()
-        .map(|h0| Job::new(format!("6 amplitude h0 {h0}"), heave(mode, AMP_SP, h0)))
-        .collect()
+/// The runs of experiment 6: heave at Sp [`AMP_SP`] on the h0 grid.
+pub(super) struct AmplitudeRuns(Series);
+
+pub(super) fn plan_amplitude(mode: Mode, runs: &mut Plan) -> AmplitudeRuns {
+    AmplitudeRuns(Series::plan(runs, amp_grid(mode), |h0| {
+        (format!("6 amplitude h0 {h0}"), heave(mode, AMP_SP, h0))
+    }))
 }
 
 /// A line of `amplitude.csv`.
@@ -42,10 +44,9 @@ pub(super) struct AmplitudeRow {
     converged: bool,
 }
 
-pub(super) fn report_amplitude(ctx: &Ctx) -> Result<Section, String> {
-    let grid = amp_grid(ctx.mode);
-    let get = |h0: f64| ctx.results.get(&heave(ctx.mode, AMP_SP, h0));
-    let pts = ok_points(&grid, get);
+pub(super) fn report_amplitude(runs: &AmplitudeRuns, ctx: &Ctx) -> Result<Section, String> {
+    let grid = runs.0.xs();
+    let pts = ok_points(&runs.0.outcomes(ctx.results));
     let mut lines = Vec::new();
     let mut ratios = Vec::new();
     for (i, &(h0, m)) in pts.iter().enumerate() {

@@ -80,13 +80,11 @@ pub(super) fn max_then_min(points: &[Point]) -> (Option<Point>, Option<Point>) {
     (Some(refine_max(points, k)), min)
 }
 
-/// Successful runs of `xs`, with their x.
-pub(super) fn ok_points<'a>(
-    xs: &[f64],
-    get: impl Fn(f64) -> &'a Outcome,
-) -> Vec<(f64, &'a Measured)> {
-    xs.iter()
-        .filter_map(|&x| get(x).as_ref().ok().map(|m| (x, m)))
+/// The successful runs of a series' outcomes, with their x.
+pub(super) fn ok_points<'a>(outcomes: &[(f64, &'a Outcome)]) -> Vec<(f64, &'a Measured)> {
+    outcomes
+        .iter()
+        .filter_map(|&(x, o)| o.as_ref().ok().map(|m| (x, m)))
         .collect()
 }
 
@@ -98,10 +96,14 @@ pub(super) fn status(o: &Outcome) -> String {
     }
 }
 
-pub(super) fn failed_note(xs: &[f64], get: impl Fn(f64) -> String) -> String {
-    let bad: Vec<String> = xs
-        .iter()
-        .map(|&x| (x, get(x)))
+/// " Runs not used: x (status), ...." for the runs of a series' outcomes
+/// that are not ok, or nothing.
+pub(super) fn failed_note(outcomes: &[(f64, &Outcome)]) -> String {
+    not_used(outcomes.iter().map(|&(x, o)| (x, status(o))))
+}
+
+fn not_used(statuses: impl Iterator<Item = (f64, String)>) -> String {
+    let bad: Vec<String> = statuses
         .filter(|(_, s)| s != "ok")
         .map(|(x, s)| format!("{} ({s})", g(x)))
         .collect();
@@ -228,14 +230,9 @@ mod tests {
             message: "m".into(),
         });
         assert_eq!(status(&failed), "failed(no_convergence)");
-        let note = failed_note(&[1.0, 2.0], |x| {
-            if x == 2.0 {
-                status(&failed)
-            } else {
-                "ok".into()
-            }
-        });
+        let note = not_used([(1.0, "ok".into()), (2.0, status(&failed))].into_iter());
         assert_eq!(note, " Runs not used: 2 (failed(no_convergence)).");
-        assert_eq!(failed_note(&[1.0], |_| "ok".into()), "");
+        assert_eq!(failed_note(&[(2.0, &failed)]), note);
+        assert_eq!(not_used([(1.0, "ok".into())].into_iter()), "");
     }
 }

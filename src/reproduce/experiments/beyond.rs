@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Beyond, plan_beyond, report_beyond);
+experiment!(Beyond, plan_beyond, BeyondRuns, report_beyond);
 
 /// One series of the efficiency-beyond study.
 pub(super) struct Setting {
@@ -59,16 +59,21 @@ pub(super) fn beyond_settings(mode: Mode) -> Vec<Setting> {
     out
 }
 
-pub(super) fn plan_beyond(mode: Mode) -> Vec<Job> {
-    beyond_settings(mode)
-        .iter()
-        .flat_map(|s| {
-            s.sps
-                .iter()
-                .map(|&sp| Job::new(format!("9 {} Sp {sp}", s.name), (s.spec)(sp)))
-                .collect::<Vec<_>>()
-        })
-        .collect()
+/// The runs of experiment 9: each setting's name and its runs on its Sp grid.
+pub(super) struct BeyondRuns(Vec<(String, Series)>);
+
+pub(super) fn plan_beyond(mode: Mode, runs: &mut Plan) -> BeyondRuns {
+    BeyondRuns(
+        beyond_settings(mode)
+            .into_iter()
+            .map(|s| {
+                let series = Series::plan(runs, s.sps, |sp| {
+                    (format!("9 {} Sp {sp}", s.name), (s.spec)(sp))
+                });
+                (s.name, series)
+            })
+            .collect(),
+    )
 }
 
 /// A run's answer is unresolved when its estimated error exceeds this (relative).
@@ -90,7 +95,7 @@ pub(super) struct BeyondRow {
     cycles_run: Option<usize>,
 }
 
-pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_beyond(runs: &BeyondRuns, ctx: &Ctx) -> Result<Section, String> {
     let mut lines = Vec::new();
     let mut fig = Figure::new(
         "Efficiency beyond 60 deg (torque) and h0 = L/2 (heave)",
@@ -100,10 +105,9 @@ pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
     let mut best: Option<(f64, f64, String, f64)> = None;
     let mut unstable_pts = Vec::new();
     let mut unstable_list = Vec::new();
-    for (k, s) in beyond_settings(ctx.mode).iter().enumerate() {
+    for (k, (name, series)) in runs.0.iter().enumerate() {
         let mut pts = Vec::new();
-        for &sp in &s.sps {
-            let o = ctx.results.get(&(s.spec)(sp));
+        for (sp, o) in series.outcomes(ctx.results) {
             let st = match o {
                 Ok(m) if m.converged && rel_eta(m) <= UNRESOLVED && rel_v(m) <= UNRESOLVED => {
                     "stable".to_string()
@@ -117,7 +121,7 @@ pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
             match o {
                 Ok(m) => {
                     lines.push(BeyondRow {
-                        setting: s.name.clone(),
+                        setting: name.clone(),
                         sp,
                         status: st.clone(),
                         efficiency: Some(m.efficiency),
@@ -131,32 +135,26 @@ pub(super) fn report_beyond(ctx: &Ctx) -> Result<Section, String> {
                     if st == "stable" {
                         pts.push((sp, 100.0 * m.efficiency));
                         if best.as_ref().is_none_or(|b| m.efficiency > b.0) {
-                            best = Some((m.efficiency, m.efficiency_err, s.name.clone(), sp));
+                            best = Some((m.efficiency, m.efficiency_err, name.clone(), sp));
                         }
                     } else {
                         unstable_pts.push((sp, 100.0 * m.efficiency));
-                        unstable_list.push(format!("{} at Sp {}: {st}", s.name, g(sp)));
+                        unstable_list.push(format!("{} at Sp {}: {st}", name, g(sp)));
                     }
                 }
                 Err(f) => {
                     lines.push(BeyondRow {
-                        setting: s.name.clone(),
+                        setting: name.clone(),
                         sp,
                         status: st.clone(),
                         ..BeyondRow::default()
                     });
-                    unstable_list.push(format!(
-                        "{} at Sp {}: {} ({})",
-                        s.name,
-                        g(sp),
-                        st,
-                        f.message
-                    ));
+                    unstable_list.push(format!("{} at Sp {}: {} ({})", name, g(sp), st, f.message));
                 }
             }
         }
         fig = fig.curve(Curve::new(
-            &s.name,
+            name,
             COLORS[k % COLORS.len()],
             Style::LineMarkers,
             pts,

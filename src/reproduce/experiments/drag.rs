@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Drag, plan_drag, report_drag);
+experiment!(Drag, plan_drag, DragRuns, report_drag);
 
 pub(super) fn drag_sps(mode: Mode) -> Vec<f64> {
     match mode {
@@ -13,18 +13,25 @@ pub(super) fn drag_sps(mode: Mode) -> Vec<f64> {
 
 pub(super) const RATIOS: [f64; 3] = [GAMMA, 1.0, 1.0 / GAMMA];
 
-pub(super) fn plan_drag(mode: Mode) -> Vec<Job> {
-    drag_sps(mode)
-        .into_iter()
-        .flat_map(|sp| {
-            RATIOS.iter().map(move |&r| {
-                Job::new(
-                    format!("4 drag ratio {} Sp {sp}", g(r)),
-                    heave_with(mode, sp, SMALL, r, None),
-                )
+/// The runs of experiment 4: at each Sp, h0 = 0.01 at each of [`RATIOS`]
+/// (the first, the paper's 1.5, is the one the others are divided by).
+pub(super) struct DragRuns(Vec<(f64, Series)>);
+
+pub(super) fn plan_drag(mode: Mode, runs: &mut Plan) -> DragRuns {
+    DragRuns(
+        drag_sps(mode)
+            .into_iter()
+            .map(|sp| {
+                let by_ratio = Series::plan(runs, RATIOS, |r| {
+                    (
+                        format!("4 drag ratio {} Sp {sp}", g(r)),
+                        heave_with(mode, sp, SMALL, r, None),
+                    )
+                });
+                (sp, by_ratio)
             })
-        })
-        .collect()
+            .collect(),
+    )
 }
 
 /// A line of `drag_ratio.csv`.
@@ -43,18 +50,21 @@ pub(super) struct DragRow {
     theory_ratio: f64,
 }
 
-pub(super) fn report_drag(ctx: &Ctx) -> Result<Section, String> {
-    let sps = drag_sps(ctx.mode);
+pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, String> {
+    let sps: Vec<f64> = runs.0.iter().map(|(sp, _)| *sp).collect();
     let mut lines = Vec::new();
     let mut equal_worst: Option<f64> = None;
     let mut swapped = Vec::new();
     let mut curves = Vec::new();
-    for (k, &sp) in sps.iter().enumerate() {
-        let get = |r: f64| ctx.results.get(&heave_with(ctx.mode, sp, SMALL, r, None));
-        let Ok(base) = get(GAMMA) else { continue };
+    for (k, (sp, by_ratio)) in runs.0.iter().enumerate() {
+        let sp = *sp;
+        let outcomes = by_ratio.outcomes(ctx.results);
+        let Some((_, Ok(base))) = outcomes.first().copied() else {
+            continue;
+        };
         let mut pts = Vec::new();
-        for r in RATIOS {
-            let Ok(m) = get(r) else { continue };
+        for (r, o) in outcomes {
+            let Ok(m) = o else { continue };
             let th = th_heave(sp, SMALL, r)?.velocity;
             let ratio = m.velocity / base.velocity;
             let ratio_err =

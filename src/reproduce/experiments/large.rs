@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Large, plan_large, report_large);
+experiment!(Large, plan_large, LargeRuns, report_large);
 
 pub(super) const LARGE_H0: [f64; 4] = [0.01, 0.1, 0.25, 0.5];
 
@@ -15,18 +15,27 @@ pub(super) fn large_grid(mode: Mode) -> Vec<f64> {
     }
 }
 
-pub(super) fn plan_large(mode: Mode) -> Vec<Job> {
-    LARGE_H0
-        .iter()
-        .flat_map(|&h0| {
-            large_grid(mode).into_iter().map(move |sp| {
-                Job::new(
-                    format!("5 large amplitude h0 {h0} Sp {sp}"),
-                    heave(mode, sp, h0),
-                )
-            })
-        })
-        .collect()
+/// The runs of experiment 5: for each of [`LARGE_H0`], that amplitude on
+/// the Sp grid.
+pub(super) struct LargeRuns(Vec<(f64, Series)>);
+
+/// Heave at `h0` on the Sp grid (experiment 10 plans h0 = 0.25 too).
+pub(super) fn plan_large_h0(mode: Mode, runs: &mut Plan, h0: f64) -> Series {
+    Series::plan(runs, large_grid(mode), |sp| {
+        (
+            format!("5 large amplitude h0 {h0} Sp {sp}"),
+            heave(mode, sp, h0),
+        )
+    })
+}
+
+pub(super) fn plan_large(mode: Mode, runs: &mut Plan) -> LargeRuns {
+    LargeRuns(
+        LARGE_H0
+            .iter()
+            .map(|&h0| (h0, plan_large_h0(mode, runs, h0)))
+            .collect(),
+    )
 }
 
 /// A line of `large_amplitude.csv`.
@@ -50,7 +59,7 @@ pub(super) struct LargeRow {
     converged: bool,
 }
 
-pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_large(runs: &LargeRuns, ctx: &Ctx) -> Result<Section, String> {
     let grid = large_grid(ctx.mode);
     let mut lines = Vec::new();
     let mut rows = Vec::new();
@@ -69,9 +78,10 @@ pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
     )
     .curve(Curve::dashed("linear theory", "black", theory));
     let mut prev_ratio = f64::INFINITY;
-    for (k, &h0) in LARGE_H0.iter().enumerate() {
-        let get = |sp: f64| ctx.results.get(&heave(ctx.mode, sp, h0));
-        let pts = ok_points(&grid, get);
+    for (k, (h0, series)) in runs.0.iter().enumerate() {
+        let h0 = *h0;
+        let outcomes = series.outcomes(ctx.results);
+        let pts = ok_points(&outcomes);
         let scale = h0 * h0;
         for &(sp, m) in &pts {
             let th = th_heave(sp, h0, GAMMA)?;
@@ -109,7 +119,7 @@ pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
                 claim: format!("h0 = {h0} L"),
                 ours: "runs failed".into(),
                 verdict: Verdict::Differs,
-                note: failed_note(&grid, |sp| status(get(sp))),
+                note: failed_note(&outcomes),
             });
             continue;
         };
@@ -153,7 +163,7 @@ pub(super) fn report_large(ctx: &Ctx) -> Result<Section, String> {
                 "end angle amplitude at Sp {}: {} deg.{}",
                 g(lsp),
                 g(lm.end_angle_deg),
-                failed_note(&grid, |sp| status(get(sp)))
+                failed_note(&outcomes)
             ),
         });
     }

@@ -2,21 +2,24 @@
 
 use super::*;
 
-experiment!(LargeWave, plan_largewave, report_largewave);
+experiment!(LargeWave, plan_largewave, LargeWaveRuns, report_largewave);
 
 pub(super) const LW_SP: f64 = 2.8;
 pub(super) const LW_H0: f64 = 0.6;
 
-pub(super) fn largewave_spec(mode: Mode) -> SpecInput {
-    heave_with(mode, LW_SP, LW_H0, GAMMA, Some(snapshots(mode)))
+/// The run of experiment 7: heave h0 = [`LW_H0`] at Sp [`LW_SP`], with
+/// its waveform.
+pub(super) struct LargeWaveRuns(RunId);
+
+pub(super) fn plan_largewave(mode: Mode, runs: &mut Plan) -> LargeWaveRuns {
+    LargeWaveRuns(runs.add(
+        "7 large waveform",
+        heave_with(mode, LW_SP, LW_H0, GAMMA, Some(snapshots(mode))),
+    ))
 }
 
-pub(super) fn plan_largewave(mode: Mode) -> Vec<Job> {
-    vec![Job::new("7 large waveform", largewave_spec(mode))]
-}
-
-pub(super) fn report_largewave(ctx: &Ctx) -> Result<Section, String> {
-    let o = ctx.results.get(&largewave_spec(ctx.mode));
+pub(super) fn report_largewave(runs: &LargeWaveRuns, ctx: &Ctx) -> Result<Section, String> {
+    let o = ctx.results.get(runs.0);
     let claim = "h0 = 0.6 L at Sp 2.8: shapes far from straight; often not single-valued (not a function y(x))";
     let row = match o {
         Ok(m) if m.waveform.is_some() => {

@@ -1,31 +1,41 @@
 //! The ten experiments of the paper, one file each, in the order of the
 //! index: what each runs ([`Experiment::plan`]) and what it reports
-//! ([`Experiment::report`]: CSV, SVG, table rows). Numbers follow the
+//! ([`Report::report`]: CSV, SVG, table rows). Numbers follow the
 //! paper's sections "Results for small deviations" and "Large Angular
 //! Deviations".
 //!
-//! Shared by all of them: `scenes` (the paper's constants and the typed
-//! spec builders that plans and reports both call, so that a report finds
-//! its runs by rebuilding the same `SpecInput`) and `analysis` (peaks,
+//! A plan asks the shared [`Plan`] for its runs and gets a [`RunId`] for
+//! each (an equal spec asked for by two experiments is one run, one id);
+//! it keeps the ids in a struct of its own (its "runs"), which is its
+//! report: the report reads outcomes by those ids, so it reads exactly
+//! what its plan asked for.
+//!
+//! Shared by all of them: `scenes` (the paper's constants, the typed spec
+//! builders and [`Series`], runs along one axis) and `analysis` (peaks,
 //! slopes, the first harmonic, run status), which has its own unit tests.
 //!
-//! To add an experiment: a file here with a unit struct implementing
-//! [`Experiment`], and its place in [`all`].
+//! To add an experiment: a file here with a runs struct, a plan function
+//! that fills it, a report function that reads it, `experiment!` to tie
+//! them to a unit struct, and its place in [`all`].
 
-/// The unit struct of one experiment and its [`Experiment`] impl, from
-/// the file's plan and report functions: `experiment!(Name, plan, report)`.
+/// The unit struct of one experiment, its [`Experiment`] impl and its
+/// runs struct's [`Report`] impl, from the file's plan and report
+/// functions: `experiment!(Name, plan, Runs, report)`, where
+/// `plan(mode, &mut Plan) -> Runs` and `report(&Runs, &Ctx)`.
 macro_rules! experiment {
-    ($name:ident, $plan:expr, $report:path) => {
+    ($name:ident, $plan:expr, $runs:ty, $report:path) => {
         /// The experiment of this file (see the module docs).
         pub(super) struct $name;
 
         impl Experiment for $name {
-            fn plan(&self, mode: Mode) -> Vec<Job> {
-                ($plan)(mode)
+            fn plan(&self, mode: Mode, runs: &mut Plan) -> Box<dyn Report> {
+                Box::new(($plan)(mode, runs))
             }
+        }
 
+        impl Report for $runs {
             fn report(&self, ctx: &Ctx) -> Result<Section, String> {
-                $report(ctx)
+                $report(self, ctx)
             }
         }
     };
@@ -44,7 +54,7 @@ mod velocity;
 mod waveforms;
 mod y;
 
-use super::runner::{Job, Measured, Outcome};
+use super::runner::{Measured, Outcome, Plan, Results, RunId};
 use super::{g, g2, pct, pm, Ctx, Mode, Row, Section, Verdict};
 use crate::plot::{Axis, Curve, Figure, Style};
 use crate::sim::estimate::MAX_ESTIMATED_BEADS;
@@ -57,21 +67,27 @@ use nalgebra::Complex;
 use serde::Serialize;
 use std::f64::consts::{PI, SQRT_2};
 // What the files share, seen by each through `use super::*`: the scenes,
-// the analysis, and what some reports take from others (experiment 3
-// reads the runs on experiment 2's Sp grid, 7 draws its snapshots as 1
-// does, 10 reuses the Sp grid of 5).
+// the analysis, and what some plans and reports take from others
+// (experiment 3 plans experiment 2's Sp grid again, 7 draws its snapshots
+// as 1 does, 10 plans experiment 5's h0 = 0.25 series again).
 use analysis::*;
 use large::*;
 use scenes::*;
 use velocity::*;
 use waveforms::*;
 
-/// One experiment of the paper: the scenes it needs and how it reports them.
+/// One experiment of the paper: the scenes it needs, and its report.
 pub trait Experiment: Sync {
-    /// The scenes to run; a spec planned by several experiments runs once.
-    fn plan(&self, mode: Mode) -> Vec<Job>;
-    /// Its section of `index.md` from the runs' outcomes (`ctx.results`),
-    /// writing its CSV and SVG files into `ctx.out`.
+    /// Adds its scenes to `runs` (a spec planned by several experiments
+    /// runs once) and returns its report, holding their [`RunId`]s.
+    fn plan(&self, mode: Mode, runs: &mut Plan) -> Box<dyn Report>;
+}
+
+/// What an experiment's plan returns: the ids of its runs, and how to
+/// report them.
+pub trait Report {
+    /// Its section of `index.md` from its runs' outcomes
+    /// (`ctx.results.get(id)`), writing its CSV and SVG files into `ctx.out`.
     fn report(&self, ctx: &Ctx) -> Result<Section, String>;
 }
 

@@ -1,6 +1,7 @@
 //! The scenes the experiments run: the paper's constants, the resolution
-//! rule of quick and full runs, and the typed spec builders (`heave`,
-//! `torque_angle`, `torque_b`) that plans and reports share.
+//! rule of quick and full runs, the typed spec builders (`heave`,
+//! `heave_with`, `torque_angle`, `torque_b`) and [`Series`], the runs of
+//! one scene along an axis (Sp or h0) as plans keep them.
 
 use super::*;
 
@@ -119,6 +120,37 @@ pub(super) fn torque_b(mode: Mode, sp: f64, b: f64) -> SpecInput {
         false,
         None,
     )
+}
+
+/// Runs along one axis (Sp or h0): each x with the run planned for it.
+pub(super) struct Series(Vec<(f64, RunId)>);
+
+impl Series {
+    /// Plans, for each x, the run `job(x)` gives (its label and spec).
+    pub(super) fn plan(
+        runs: &mut Plan,
+        xs: impl IntoIterator<Item = f64>,
+        job: impl Fn(f64) -> (String, SpecInput),
+    ) -> Series {
+        Series(
+            xs.into_iter()
+                .map(|x| {
+                    let (label, spec) = job(x);
+                    (x, runs.add(label, spec))
+                })
+                .collect(),
+        )
+    }
+
+    /// Each x with its run's outcome, in the order planned.
+    pub(super) fn outcomes<'a>(&self, results: &'a Results) -> Vec<(f64, &'a Outcome)> {
+        self.0.iter().map(|&(x, id)| (x, results.get(id))).collect()
+    }
+
+    /// The xs, in the order planned.
+    pub(super) fn xs(&self) -> Vec<f64> {
+        self.0.iter().map(|&(x, _)| x).collect()
+    }
 }
 
 /// Snapshots per cycle: divides the steps per cycle, so they are equally

@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Torque, plan_torque, report_torque);
+experiment!(Torque, plan_torque, TorqueRuns, report_torque);
 
 pub(super) const TORQUE_DEG: f64 = 60.0;
 
@@ -16,16 +16,16 @@ pub(super) fn torque_grid(mode: Mode) -> Vec<f64> {
     }
 }
 
-pub(super) fn plan_torque(mode: Mode) -> Vec<Job> {
-    torque_grid(mode)
-        .into_iter()
-        .map(|sp| {
-            Job::new(
-                format!("8 torque 60 deg Sp {sp}"),
-                torque_angle(mode, sp, TORQUE_DEG),
-            )
-        })
-        .collect()
+/// The runs of experiment 8: the torque for [`TORQUE_DEG`] on the Sp grid.
+pub(super) struct TorqueRuns(Series);
+
+pub(super) fn plan_torque(mode: Mode, runs: &mut Plan) -> TorqueRuns {
+    TorqueRuns(Series::plan(runs, torque_grid(mode), |sp| {
+        (
+            format!("8 torque 60 deg Sp {sp}"),
+            torque_angle(mode, sp, TORQUE_DEG),
+        )
+    }))
 }
 
 /// A line of `torque.csv`.
@@ -46,10 +46,10 @@ pub(super) struct TorqueRow {
     converged: bool,
 }
 
-pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
-    let grid = torque_grid(ctx.mode);
-    let get = |sp: f64| ctx.results.get(&torque_angle(ctx.mode, sp, TORQUE_DEG));
-    let pts = ok_points(&grid, get);
+pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, String> {
+    let grid = runs.0.xs();
+    let outcomes = runs.0.outcomes(ctx.results);
+    let pts = ok_points(&outcomes);
     let theory = |sp: f64| -> Result<(f64, crate::sim::theory::TheoryResult), String> {
         let b = torque_for_angle(sp, TORQUE_DEG).map_err(|e| e.to_string())?;
         linear_theory(DriveKind::Torque, sp, b, GAMMA)
@@ -154,7 +154,7 @@ pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
                 g(last.1.efficiency / pe.1)
             ),
             verdict: Verdict::from(pe.1 + 2.0 * ee < 0.01),
-            note: failed_note(&grid, |sp| status(get(sp))).trim().to_string(),
+            note: failed_note(&outcomes).trim().to_string(),
         });
     }
     Ok(Section {

@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Velocity, plan_velocity, report_velocity);
+experiment!(Velocity, plan_velocity, VelocityRuns, report_velocity);
 
 pub(super) fn sp_grid(mode: Mode) -> Vec<f64> {
     match mode {
@@ -19,26 +19,45 @@ pub(super) fn sp_grid(mode: Mode) -> Vec<f64> {
 /// deviation from the theory.
 pub(super) const SIDE_H0: [f64; 2] = [0.005, 0.02];
 
-pub(super) fn plan_velocity(mode: Mode) -> Vec<Job> {
-    let grid = sp_grid(mode);
-    let last = grid[grid.len() - 1];
-    grid.into_iter()
-        .map(|sp| Job::new(format!("2 velocity Sp {sp}"), heave(mode, sp, SMALL)))
-        .chain(SIDE_H0.iter().map(|&h0| {
-            Job::new(
-                format!("2 velocity Sp {last} h0 {h0}"),
-                heave(mode, last, h0),
-            )
-        }))
-        .collect()
+/// The runs of experiment 2: h0 = 0.01 on the Sp grid, and h0 = 0.005,
+/// 0.01, 0.02 at the largest Sp.
+pub(super) struct VelocityRuns {
+    small: Series,
+    sp_last: f64,
+    side: Series,
+}
+
+/// h0 = 0.01 on the Sp grid (experiment 3 plans them too).
+pub(super) fn plan_small(mode: Mode, runs: &mut Plan) -> Series {
+    Series::plan(runs, sp_grid(mode), |sp| {
+        (format!("2 velocity Sp {sp}"), heave(mode, sp, SMALL))
+    })
+}
+
+pub(super) fn plan_velocity(mode: Mode, runs: &mut Plan) -> VelocityRuns {
+    let small = plan_small(mode, runs);
+    let grid = small.xs();
+    let sp_last = grid[grid.len() - 1];
+    let side = Series::plan(runs, [SIDE_H0[0], SMALL, SIDE_H0[1]], |h0| {
+        (
+            format!("2 velocity Sp {sp_last} h0 {h0}"),
+            heave(mode, sp_last, h0),
+        )
+    });
+    VelocityRuns {
+        small,
+        sp_last,
+        side,
+    }
 }
 
 /// Relative deviations from the linear theory at the largest Sp for
 /// h0 = 0.005, 0.01, 0.02, as text, and the exponent of their growth with h0.
-pub(super) fn nonlinear_note(ctx: &Ctx, sp: f64) -> Result<String, String> {
+pub(super) fn nonlinear_note(runs: &VelocityRuns, ctx: &Ctx) -> Result<String, String> {
+    let sp = runs.sp_last;
     let mut devs = Vec::new();
-    for h0 in [SIDE_H0[0], SMALL, SIDE_H0[1]] {
-        if let Ok(m) = ctx.results.get(&heave(ctx.mode, sp, h0)) {
+    for (h0, o) in runs.side.outcomes(ctx.results) {
+        if let Ok(m) = o {
             let th = th_heave(sp, h0, GAMMA)?.velocity;
             devs.push((h0, m.velocity / th - 1.0, rel_v(m)));
         }
@@ -94,10 +113,10 @@ pub(super) struct VelocityRow {
     converged: bool,
 }
 
-pub(super) fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
-    let grid = sp_grid(ctx.mode);
-    let get = |sp: f64| ctx.results.get(&heave(ctx.mode, sp, SMALL));
-    let pts = ok_points(&grid, get);
+pub(super) fn report_velocity(runs: &VelocityRuns, ctx: &Ctx) -> Result<Section, String> {
+    let grid = runs.small.xs();
+    let outcomes = runs.small.outcomes(ctx.results);
+    let pts = ok_points(&outcomes);
     let mut lines = Vec::new();
     let mut worst: f64 = 0.0;
     let mut worst_est: f64 = 0.0;
@@ -158,11 +177,7 @@ pub(super) fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
             pct(worst_est)
         ),
         verdict: Verdict::from(worst <= 0.01 || worst <= 2.0 * worst_est + 1e-3),
-        note: format!(
-            "{}{}",
-            nonlinear_note(ctx, grid[grid.len() - 1])?,
-            failed_note(&grid, |sp| status(get(sp)))
-        ),
+        note: format!("{}{}", nonlinear_note(runs, ctx)?, failed_note(&outcomes)),
     }];
     // Sp^4 at small Sp: slope between the two smallest Sp.
     if pts.len() >= 2 {

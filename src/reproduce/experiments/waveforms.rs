@@ -2,20 +2,20 @@
 
 use super::*;
 
-experiment!(Waveforms, plan_waveforms, report_waveforms);
+experiment!(Waveforms, plan_waveforms, WaveformRuns, report_waveforms);
 
 pub(super) const WAVE_SP: [f64; 3] = [2.46, 4.29, 22.61];
 
-pub(super) fn plan_waveforms(mode: Mode) -> Vec<Job> {
-    WAVE_SP
-        .iter()
-        .map(|&sp| {
-            Job::new(
-                format!("1 waveform Sp {sp}"),
-                heave_with(mode, sp, SMALL, GAMMA, Some(snapshots(mode))),
-            )
-        })
-        .collect()
+/// The runs of experiment 1: a waveform at each Sp of [`WAVE_SP`].
+pub(super) struct WaveformRuns(Series);
+
+pub(super) fn plan_waveforms(mode: Mode, runs: &mut Plan) -> WaveformRuns {
+    WaveformRuns(Series::plan(runs, WAVE_SP, |sp| {
+        (
+            format!("1 waveform Sp {sp}"),
+            heave_with(mode, sp, SMALL, GAMMA, Some(snapshots(mode))),
+        )
+    }))
 }
 
 /// Shape measures of a waveform's first harmonic Y1(s) (or of the theory's H(s)).
@@ -94,19 +94,12 @@ pub(super) struct SnapshotRow {
     pub y_linear_theory: Option<f64>,
 }
 
-pub(super) fn report_waveforms(ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_waveforms(runs: &WaveformRuns, ctx: &Ctx) -> Result<Section, String> {
     let mut rows = Vec::new();
     let mut figures = Vec::new();
     let mut csvs = Vec::new();
     let h0 = SMALL;
-    for (idx, &sp) in WAVE_SP.iter().enumerate() {
-        let o = ctx.results.get(&heave_with(
-            ctx.mode,
-            sp,
-            h0,
-            GAMMA,
-            Some(snapshots(ctx.mode)),
-        ));
+    for (idx, (sp, o)) in runs.0.outcomes(ctx.results).into_iter().enumerate() {
         let claim = match idx {
             0 => "Sp 2.46: bending dominates; the filament pivots about a fixed point (almost reciprocal motion)",
             1 => "Sp 4.29: a damped wave travels along the filament (not reciprocal)",

@@ -2,8 +2,15 @@
 
 use super::*;
 
-// Reads the runs of experiment 2; plans none of its own.
-experiment!(YOfSp, |_| Vec::new(), report_y);
+experiment!(YOfSp, plan_y, YRuns, report_y);
+
+/// The runs of experiment 3: experiment 2's h0 = 0.01 on its Sp grid,
+/// planned again (the same runs), to recover Y from their velocities.
+pub(super) struct YRuns(Series);
+
+pub(super) fn plan_y(mode: Mode, runs: &mut Plan) -> YRuns {
+    YRuns(plan_small(mode, runs))
+}
 
 /// A line of `y_sp.csv`.
 #[derive(Serialize, Default)]
@@ -12,7 +19,7 @@ pub(super) struct YRow {
     y_theory: f64,
 }
 
-pub(super) fn report_y(ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_y(runs: &YRuns, ctx: &Ctx) -> Result<Section, String> {
     let dense = logspace(0.2, 100.0, 300);
     let y: Vec<(f64, f64)> = dense
         .iter()
@@ -25,8 +32,7 @@ pub(super) fn report_y(ctx: &Ctx) -> Result<Section, String> {
     ctx.csv("y_sp.csv", &lines)?;
     // Y from the simulated velocity: v per cycle = -Y pi (gamma - 1) h0^2 / (2 sqrt 2).
     let to_y = |v: f64| -2.0 * SQRT_2 * v / (PI * (GAMMA - 1.0) * SMALL * SMALL);
-    let grid = sp_grid(ctx.mode);
-    let sim: Vec<(f64, f64)> = ok_points(&grid, |sp| ctx.results.get(&heave(ctx.mode, sp, SMALL)))
+    let sim: Vec<(f64, f64)> = ok_points(&runs.0.outcomes(ctx.results))
         .iter()
         .map(|&(sp, m)| (sp, to_y(m.velocity)))
         .collect();
