@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Amplitude, plan_amplitude, report_amplitude);
+experiment!(Amplitude, plan_amplitude, AmplitudeRuns, report_amplitude);
 
 pub(super) const AMP_SP: f64 = 4.0;
 
@@ -19,17 +19,34 @@ pub(super) fn amp_grid(mode: Mode) -> Vec<f64> {
 /// The top of the paper's range of amplitudes in fig. "ampli".
 pub(super) const PAPER_MAX_H0: f64 = 0.6;
 
-pub(super) fn plan_amplitude(mode: Mode) -> Vec<Job> {
-    amp_grid(mode)
-        .into_iter()
-        .map(|h0| Job::new(format!("6 amplitude h0 {h0}"), heave(mode, AMP_SP, h0)))
-        .collect()
+/// The runs of experiment 6: heave at Sp [`AMP_SP`] on the h0 grid.
+pub(super) struct AmplitudeRuns(Series);
+
+pub(super) fn plan_amplitude(mode: Mode, runs: &mut Plan) -> AmplitudeRuns {
+    AmplitudeRuns(Series::plan(runs, amp_grid(mode), |h0| {
+        (format!("6 amplitude h0 {h0}"), heave(mode, AMP_SP, h0))
+    }))
 }
 
-pub(super) fn report_amplitude(ctx: &Ctx) -> Result<Section, String> {
-    let grid = amp_grid(ctx.mode);
-    let get = |h0: f64| ctx.results.get(&heave(ctx.mode, AMP_SP, h0));
-    let pts = ok_points(&grid, get);
+/// A line of `amplitude.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct AmplitudeRow {
+    h0: f64,
+    velocity: f64,
+    velocity_err: f64,
+    theory_velocity: f64,
+    ratio_to_theory: f64,
+    ratio_err: f64,
+    local_slope: f64,
+    efficiency: f64,
+    efficiency_err: f64,
+    end_angle_deg: f64,
+    converged: bool,
+}
+
+pub(super) fn report_amplitude(runs: &AmplitudeRuns, ctx: &Ctx) -> Result<Section, String> {
+    let grid = runs.0.xs();
+    let pts = ok_points(&runs.0.outcomes(ctx.results));
     let mut lines = Vec::new();
     let mut ratios = Vec::new();
     for (i, &(h0, m)) in pts.iter().enumerate() {
@@ -42,22 +59,21 @@ pub(super) fn report_amplitude(ctx: &Ctx) -> Result<Section, String> {
             f64::NAN
         };
         ratios.push((h0, ratio, rel_v(m) * ratio.abs()));
-        lines.push(format!(
-            "{h0},{},{},{th},{ratio},{},{local},{},{},{},{}",
-            m.velocity,
-            m.velocity_err,
-            rel_v(m) * ratio.abs(),
-            m.efficiency,
-            m.efficiency_err,
-            m.end_angle_deg,
-            m.converged
-        ));
+        lines.push(AmplitudeRow {
+            h0,
+            velocity: m.velocity,
+            velocity_err: m.velocity_err,
+            theory_velocity: th,
+            ratio_to_theory: ratio,
+            ratio_err: rel_v(m) * ratio.abs(),
+            local_slope: local,
+            efficiency: m.efficiency,
+            efficiency_err: m.efficiency_err,
+            end_angle_deg: m.end_angle_deg,
+            converged: m.converged,
+        });
     }
-    ctx.csv(
-        "amplitude.csv",
-        "h0,velocity,velocity_err,theory_velocity,ratio_to_theory,ratio_err,local_slope,efficiency,efficiency_err,end_angle_deg,converged",
-        &lines,
-    )?;
+    ctx.csv("amplitude.csv", &lines)?;
     let th_line: Vec<(f64, f64)> = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 50)
         .into_iter()
         .map(|h0| th_heave(AMP_SP, h0, GAMMA).map(|t| (h0, -t.velocity)))

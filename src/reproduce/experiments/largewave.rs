@@ -2,21 +2,24 @@
 
 use super::*;
 
-experiment!(LargeWave, plan_largewave, report_largewave);
+experiment!(LargeWave, plan_largewave, LargeWaveRuns, report_largewave);
 
 pub(super) const LW_SP: f64 = 2.8;
 pub(super) const LW_H0: f64 = 0.6;
 
-pub(super) fn largewave_spec(mode: Mode) -> SpecInput {
-    heave_with(mode, LW_SP, LW_H0, GAMMA, Some(snapshots(mode)))
+/// The run of experiment 7: heave h0 = [`LW_H0`] at Sp [`LW_SP`], with
+/// its waveform.
+pub(super) struct LargeWaveRuns(RunId);
+
+pub(super) fn plan_largewave(mode: Mode, runs: &mut Plan) -> LargeWaveRuns {
+    LargeWaveRuns(runs.add(
+        "7 large waveform",
+        heave_with(mode, LW_SP, LW_H0, GAMMA, Some(snapshots(mode))),
+    ))
 }
 
-pub(super) fn plan_largewave(mode: Mode) -> Vec<Job> {
-    vec![Job::new("7 large waveform", largewave_spec(mode))]
-}
-
-pub(super) fn report_largewave(ctx: &Ctx) -> Result<Section, String> {
-    let o = ctx.results.get(&largewave_spec(ctx.mode));
+pub(super) fn report_largewave(runs: &LargeWaveRuns, ctx: &Ctx) -> Result<Section, String> {
+    let o = ctx.results.get(runs.0);
     let claim = "h0 = 0.6 L at Sp 2.8: shapes far from straight; often not single-valued (not a function y(x))";
     let row = match o {
         Ok(m) if m.waveform.is_some() => {
@@ -29,13 +32,15 @@ pub(super) fn report_largewave(ctx: &Ctx) -> Result<Section, String> {
                 let n = x.len();
                 let mut back = false;
                 for i in 0..n {
-                    lines.push(format!(
-                        "{k},{},{i},{},{},{}",
-                        w.phase[k],
-                        i as f64 / (n - 1) as f64,
-                        x[i] - x_ref,
-                        y[i]
-                    ));
+                    lines.push(SnapshotRow {
+                        snapshot: k,
+                        phase: w.phase[k],
+                        bead: i,
+                        s: i as f64 / (n - 1) as f64,
+                        x: x[i] - x_ref,
+                        y: y[i],
+                        y_linear_theory: None,
+                    });
                     if i + 1 < n {
                         let (dx, dy) = (x[i + 1] - x[i], y[i + 1] - y[i]);
                         max_psi = max_psi.max(dy.atan2(dx).abs());
@@ -44,7 +49,7 @@ pub(super) fn report_largewave(ctx: &Ctx) -> Result<Section, String> {
                 }
                 folded += usize::from(back);
             }
-            ctx.csv("largewave.csv", "snapshot,phase,bead,s,x,y", &lines)?;
+            ctx.csv("largewave.csv", &lines)?;
             let mut fig = Figure::new(
                 "Waveform: heave h0 = 0.6 L, Sp = 2.8 (fig. largewave)",
                 Axis::linear("x / L"),

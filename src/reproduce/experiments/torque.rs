@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Torque, plan_torque, report_torque);
+experiment!(Torque, plan_torque, TorqueRuns, report_torque);
 
 pub(super) const TORQUE_DEG: f64 = 60.0;
 
@@ -16,22 +16,40 @@ pub(super) fn torque_grid(mode: Mode) -> Vec<f64> {
     }
 }
 
-pub(super) fn plan_torque(mode: Mode) -> Vec<Job> {
-    torque_grid(mode)
-        .into_iter()
-        .map(|sp| {
-            Job::new(
-                format!("8 torque 60 deg Sp {sp}"),
-                torque_angle(mode, sp, TORQUE_DEG),
-            )
-        })
-        .collect()
+/// The runs of experiment 8: the torque for [`TORQUE_DEG`] on the Sp grid.
+pub(super) struct TorqueRuns(Series);
+
+pub(super) fn plan_torque(mode: Mode, runs: &mut Plan) -> TorqueRuns {
+    TorqueRuns(Series::plan(runs, torque_grid(mode), |sp| {
+        (
+            format!("8 torque 60 deg Sp {sp}"),
+            torque_angle(mode, sp, TORQUE_DEG),
+        )
+    }))
 }
 
-pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
-    let grid = torque_grid(ctx.mode);
-    let get = |sp: f64| ctx.results.get(&torque_angle(ctx.mode, sp, TORQUE_DEG));
-    let pts = ok_points(&grid, get);
+/// A line of `torque.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct TorqueRow {
+    sp: f64,
+    torque_b: f64,
+    end_angle_deg: f64,
+    velocity: f64,
+    velocity_err: f64,
+    efficiency: f64,
+    efficiency_err: f64,
+    power: f64,
+    power_err: f64,
+    theory_b: f64,
+    theory_velocity: f64,
+    theory_efficiency: f64,
+    converged: bool,
+}
+
+pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, String> {
+    let grid = runs.0.xs();
+    let outcomes = runs.0.outcomes(ctx.results);
+    let pts = ok_points(&outcomes);
     let theory = |sp: f64| -> Result<(f64, crate::sim::theory::TheoryResult), String> {
         let b = torque_for_angle(sp, TORQUE_DEG).map_err(|e| e.to_string())?;
         linear_theory(DriveKind::Torque, sp, b, GAMMA)
@@ -41,26 +59,23 @@ pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
     let mut lines = Vec::new();
     for &(sp, m) in &pts {
         let (b, t) = theory(sp)?;
-        lines.push(format!(
-            "{sp},{},{},{},{},{},{},{},{},{b},{},{},{}",
-            m.drive_amplitude,
-            m.end_angle_deg,
-            m.velocity,
-            m.velocity_err,
-            m.efficiency,
-            m.efficiency_err,
-            m.power,
-            m.power_err,
-            t.velocity,
-            t.efficiency,
-            m.converged
-        ));
+        lines.push(TorqueRow {
+            sp,
+            torque_b: m.drive_amplitude,
+            end_angle_deg: m.end_angle_deg,
+            velocity: m.velocity,
+            velocity_err: m.velocity_err,
+            efficiency: m.efficiency,
+            efficiency_err: m.efficiency_err,
+            power: m.power,
+            power_err: m.power_err,
+            theory_b: b,
+            theory_velocity: t.velocity,
+            theory_efficiency: t.efficiency,
+            converged: m.converged,
+        });
     }
-    ctx.csv(
-        "torque.csv",
-        "sp,torque_b,end_angle_deg,velocity,velocity_err,efficiency,efficiency_err,power,power_err,theory_b,theory_velocity,theory_efficiency,converged",
-        &lines,
-    )?;
+    ctx.csv("torque.csv", &lines)?;
     let dense = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 100);
     let th: Vec<(f64, f64, f64)> = dense
         .iter()
@@ -139,7 +154,7 @@ pub(super) fn report_torque(ctx: &Ctx) -> Result<Section, String> {
                 g(last.1.efficiency / pe.1)
             ),
             verdict: Verdict::from(pe.1 + 2.0 * ee < 0.01),
-            note: failed_note(&grid, |sp| status(get(sp))).trim().to_string(),
+            note: failed_note(&outcomes).trim().to_string(),
         });
     }
     Ok(Section {

@@ -2,7 +2,7 @@
 
 use super::*;
 
-experiment!(Velocity, plan_velocity, report_velocity);
+experiment!(Velocity, plan_velocity, VelocityRuns, report_velocity);
 
 pub(super) fn sp_grid(mode: Mode) -> Vec<f64> {
     match mode {
@@ -19,26 +19,45 @@ pub(super) fn sp_grid(mode: Mode) -> Vec<f64> {
 /// deviation from the theory.
 pub(super) const SIDE_H0: [f64; 2] = [0.005, 0.02];
 
-pub(super) fn plan_velocity(mode: Mode) -> Vec<Job> {
-    let grid = sp_grid(mode);
-    let last = grid[grid.len() - 1];
-    grid.into_iter()
-        .map(|sp| Job::new(format!("2 velocity Sp {sp}"), heave(mode, sp, SMALL)))
-        .chain(SIDE_H0.iter().map(|&h0| {
-            Job::new(
-                format!("2 velocity Sp {last} h0 {h0}"),
-                heave(mode, last, h0),
-            )
-        }))
-        .collect()
+/// The runs of experiment 2: h0 = 0.01 on the Sp grid, and h0 = 0.005,
+/// 0.01, 0.02 at the largest Sp.
+pub(super) struct VelocityRuns {
+    small: Series,
+    sp_last: f64,
+    side: Series,
+}
+
+/// h0 = 0.01 on the Sp grid (experiment 3 plans them too).
+pub(super) fn plan_small(mode: Mode, runs: &mut Plan) -> Series {
+    Series::plan(runs, sp_grid(mode), |sp| {
+        (format!("2 velocity Sp {sp}"), heave(mode, sp, SMALL))
+    })
+}
+
+pub(super) fn plan_velocity(mode: Mode, runs: &mut Plan) -> VelocityRuns {
+    let small = plan_small(mode, runs);
+    let grid = small.xs();
+    let sp_last = grid[grid.len() - 1];
+    let side = Series::plan(runs, [SIDE_H0[0], SMALL, SIDE_H0[1]], |h0| {
+        (
+            format!("2 velocity Sp {sp_last} h0 {h0}"),
+            heave(mode, sp_last, h0),
+        )
+    });
+    VelocityRuns {
+        small,
+        sp_last,
+        side,
+    }
 }
 
 /// Relative deviations from the linear theory at the largest Sp for
 /// h0 = 0.005, 0.01, 0.02, as text, and the exponent of their growth with h0.
-pub(super) fn nonlinear_note(ctx: &Ctx, sp: f64) -> Result<String, String> {
+pub(super) fn nonlinear_note(runs: &VelocityRuns, ctx: &Ctx) -> Result<String, String> {
+    let sp = runs.sp_last;
     let mut devs = Vec::new();
-    for h0 in [SIDE_H0[0], SMALL, SIDE_H0[1]] {
-        if let Ok(m) = ctx.results.get(&heave(ctx.mode, sp, h0)) {
+    for (h0, o) in runs.side.outcomes(ctx.results) {
+        if let Ok(m) = o {
             let th = th_heave(sp, h0, GAMMA)?.velocity;
             devs.push((h0, m.velocity / th - 1.0, rel_v(m)));
         }
@@ -72,10 +91,32 @@ pub(super) fn nonlinear_note(ctx: &Ctx, sp: f64) -> Result<String, String> {
     })
 }
 
-pub(super) fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
-    let grid = sp_grid(ctx.mode);
-    let get = |sp: f64| ctx.results.get(&heave(ctx.mode, sp, SMALL));
-    let pts = ok_points(&grid, get);
+/// A line of `velocity_sp.csv`.
+#[derive(Serialize, Default)]
+pub(super) struct VelocityRow {
+    sp: f64,
+    velocity: f64,
+    velocity_err: f64,
+    raw_velocity: f64,
+    raw_velocity_err: f64,
+    theory_velocity: f64,
+    relative_deviation: f64,
+    power: f64,
+    power_err: f64,
+    theory_power: f64,
+    efficiency: f64,
+    efficiency_err: f64,
+    theory_efficiency: f64,
+    beads: usize,
+    steps_per_cycle: usize,
+    cycles_run: usize,
+    converged: bool,
+}
+
+pub(super) fn report_velocity(runs: &VelocityRuns, ctx: &Ctx) -> Result<Section, String> {
+    let grid = runs.small.xs();
+    let outcomes = runs.small.outcomes(ctx.results);
+    let pts = ok_points(&outcomes);
     let mut lines = Vec::new();
     let mut worst: f64 = 0.0;
     let mut worst_est: f64 = 0.0;
@@ -84,31 +125,27 @@ pub(super) fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
         let dev = m.velocity / th.velocity - 1.0;
         worst = worst.max(dev.abs());
         worst_est = worst_est.max(rel_v(m));
-        lines.push(format!(
-            "{sp},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            m.velocity,
-            m.velocity_err,
-            m.raw_velocity,
-            m.raw_velocity_err,
-            th.velocity,
-            dev,
-            m.power,
-            m.power_err,
-            th.power,
-            m.efficiency,
-            m.efficiency_err,
-            th.efficiency,
-            m.beads,
-            m.steps_per_cycle,
-            m.cycles_run,
-            m.converged
-        ));
+        lines.push(VelocityRow {
+            sp,
+            velocity: m.velocity,
+            velocity_err: m.velocity_err,
+            raw_velocity: m.raw_velocity,
+            raw_velocity_err: m.raw_velocity_err,
+            theory_velocity: th.velocity,
+            relative_deviation: dev,
+            power: m.power,
+            power_err: m.power_err,
+            theory_power: th.power,
+            efficiency: m.efficiency,
+            efficiency_err: m.efficiency_err,
+            theory_efficiency: th.efficiency,
+            beads: m.beads,
+            steps_per_cycle: m.steps_per_cycle,
+            cycles_run: m.cycles_run,
+            converged: m.converged,
+        });
     }
-    ctx.csv(
-        "velocity_sp.csv",
-        "sp,velocity,velocity_err,raw_velocity,raw_velocity_err,theory_velocity,relative_deviation,power,power_err,theory_power,efficiency,efficiency_err,theory_efficiency,beads,steps_per_cycle,cycles_run,converged",
-        &lines,
-    )?;
+    ctx.csv("velocity_sp.csv", &lines)?;
     let dense = logspace(0.45, 33.0, 160);
     let theory: Vec<(f64, f64)> = dense
         .iter()
@@ -140,11 +177,7 @@ pub(super) fn report_velocity(ctx: &Ctx) -> Result<Section, String> {
             pct(worst_est)
         ),
         verdict: Verdict::from(worst <= 0.01 || worst <= 2.0 * worst_est + 1e-3),
-        note: format!(
-            "{}{}",
-            nonlinear_note(ctx, grid[grid.len() - 1])?,
-            failed_note(&grid, |sp| status(get(sp)))
-        ),
+        note: format!("{}{}", nonlinear_note(runs, ctx)?, failed_note(&outcomes)),
     }];
     // Sp^4 at small Sp: slope between the two smallest Sp.
     if pts.len() >= 2 {

@@ -2,20 +2,20 @@
 
 use super::*;
 
-experiment!(Waveforms, plan_waveforms, report_waveforms);
+experiment!(Waveforms, plan_waveforms, WaveformRuns, report_waveforms);
 
 pub(super) const WAVE_SP: [f64; 3] = [2.46, 4.29, 22.61];
 
-pub(super) fn plan_waveforms(mode: Mode) -> Vec<Job> {
-    WAVE_SP
-        .iter()
-        .map(|&sp| {
-            Job::new(
-                format!("1 waveform Sp {sp}"),
-                heave_with(mode, sp, SMALL, GAMMA, Some(snapshots(mode))),
-            )
-        })
-        .collect()
+/// The runs of experiment 1: a waveform at each Sp of [`WAVE_SP`].
+pub(super) struct WaveformRuns(Series);
+
+pub(super) fn plan_waveforms(mode: Mode, runs: &mut Plan) -> WaveformRuns {
+    WaveformRuns(Series::plan(runs, WAVE_SP, |sp| {
+        (
+            format!("1 waveform Sp {sp}"),
+            heave_with(mode, sp, SMALL, GAMMA, Some(snapshots(mode))),
+        )
+    }))
 }
 
 /// Shape measures of a waveform's first harmonic Y1(s) (or of the theory's H(s)).
@@ -80,19 +80,26 @@ pub(super) fn snapshot_curves(w: &Waveform, color: &'static str, max_points: usi
         .collect()
 }
 
-pub(super) fn report_waveforms(ctx: &Ctx) -> Result<Section, String> {
+/// A line of `waveform_sp*.csv` and of `largewave.csv` (experiment 7):
+/// one bead of one snapshot; `y_linear_theory` only in the former.
+#[derive(Serialize, Default)]
+pub(super) struct SnapshotRow {
+    pub snapshot: usize,
+    pub phase: f64,
+    pub bead: usize,
+    pub s: f64,
+    pub x: f64,
+    pub y: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y_linear_theory: Option<f64>,
+}
+
+pub(super) fn report_waveforms(runs: &WaveformRuns, ctx: &Ctx) -> Result<Section, String> {
     let mut rows = Vec::new();
     let mut figures = Vec::new();
     let mut csvs = Vec::new();
     let h0 = SMALL;
-    for (idx, &sp) in WAVE_SP.iter().enumerate() {
-        let o = ctx.results.get(&heave_with(
-            ctx.mode,
-            sp,
-            h0,
-            GAMMA,
-            Some(snapshots(ctx.mode)),
-        ));
+    for (idx, (sp, o)) in runs.0.outcomes(ctx.results).into_iter().enumerate() {
         let claim = match idx {
             0 => "Sp 2.46: bending dominates; the filament pivots about a fixed point (almost reciprocal motion)",
             1 => "Sp 4.29: a damped wave travels along the filament (not reciprocal)",
@@ -141,22 +148,18 @@ pub(super) fn report_waveforms(ctx: &Ctx) -> Result<Section, String> {
         let mut lines = Vec::with_capacity(n * w.y.len());
         for (k, (x, y)) in w.x.iter().zip(&w.y).enumerate() {
             for i in 0..n {
-                lines.push(format!(
-                    "{k},{},{},{},{},{},{}",
-                    w.phase[k],
-                    i,
-                    s[i],
-                    x[i] - x_ref,
-                    y[i],
-                    shape.displacement(s[i], w.t[k])
-                ));
+                lines.push(SnapshotRow {
+                    snapshot: k,
+                    phase: w.phase[k],
+                    bead: i,
+                    s: s[i],
+                    x: x[i] - x_ref,
+                    y: y[i],
+                    y_linear_theory: Some(shape.displacement(s[i], w.t[k])),
+                });
             }
         }
-        ctx.csv(
-            &format!("{file}.csv"),
-            "snapshot,phase,bead,s,x,y,y_linear_theory",
-            &lines,
-        )?;
+        ctx.csv(&format!("{file}.csv"), &lines)?;
         let env: Vec<(f64, f64)> = (0..=200)
             .map(|i| {
                 let si = i as f64 / 200.0;
