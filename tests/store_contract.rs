@@ -301,6 +301,28 @@ fn sweep_cancel_ends_queued_points_and_flags_running_ones() {
     });
 }
 
+/// The ids of every job, listed in `order` three at a time, each page
+/// after (or before, newest first) the last one's cursor; lists carry no
+/// results.
+fn every_page(s: &dyn Store, order: ListOrder) -> Vec<String> {
+    let mut seen = Vec::new();
+    let mut cursor: Option<String> = None;
+    loop {
+        let page = s
+            .list_jobs(None, order, cursor.as_deref(), 3)
+            .expect("list");
+        if page.is_empty() {
+            return seen;
+        }
+        assert!(
+            page.iter().all(|j| j.result.is_none()),
+            "no results in lists"
+        );
+        cursor = page.last().map(|j| j.id.clone());
+        seen.extend(page.into_iter().map(|j| j.id));
+    }
+}
+
 #[test]
 fn lists_page_by_cursor_with_a_status_filter() {
     both("list", |s| {
@@ -309,22 +331,7 @@ fn lists_page_by_cursor_with_a_status_filter() {
         for _ in 0..2 {
             s.claim("w", LEASE).expect("claim").expect("job");
         }
-        let mut seen = Vec::new();
-        let mut after: Option<String> = None;
-        loop {
-            let page = s
-                .list_jobs(None, ListOrder::Oldest, after.as_deref(), 3)
-                .expect("list");
-            if page.is_empty() {
-                break;
-            }
-            assert!(
-                page.iter().all(|j| j.result.is_none()),
-                "no results in lists"
-            );
-            after = page.last().map(|j| j.id.clone());
-            seen.extend(page.into_iter().map(|j| j.id));
-        }
+        let seen = every_page(s, ListOrder::Oldest);
         let all: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
         assert_eq!(seen, all, "every job once, in creation order");
         let queued = s
@@ -347,18 +354,7 @@ fn lists_page_by_cursor_with_a_status_filter() {
         assert_eq!(running.len(), 2);
 
         // Newest first: the same jobs backwards, a page before its cursor.
-        let mut newest = Vec::new();
-        let mut before: Option<String> = None;
-        loop {
-            let page = s
-                .list_jobs(None, ListOrder::Newest, before.as_deref(), 3)
-                .expect("list");
-            if page.is_empty() {
-                break;
-            }
-            before = page.last().map(|j| j.id.clone());
-            newest.extend(page.into_iter().map(|j| j.id));
-        }
+        let newest = every_page(s, ListOrder::Newest);
         let backwards: Vec<String> = all.iter().rev().cloned().collect();
         assert_eq!(newest, backwards, "every job once, newest first");
         let queued_before = s
