@@ -119,9 +119,12 @@ fn two_apis_three_workers_and_three_worker_sigkills() {
             |s| s["progress"]["done"].as_u64().unwrap_or(0) >= target,
         );
         // Kill a worker while all three hold a job (each holds at most one).
+        // A precondition, not a claim: a worker restarted a moment ago may
+        // take seconds to claim on a loaded machine (CI once saw two busy
+        // for all of 10 s), so wait up to 30 s.
         let start = Instant::now();
-        while running_jobs(&read_from) < 3 && start.elapsed() < Duration::from_secs(10) {
-            std::thread::sleep(Duration::from_millis(10));
+        while running_jobs(&read_from) < 3 && start.elapsed() < Duration::from_secs(30) {
+            std::thread::sleep(Duration::from_millis(20));
         }
         let busy = running_jobs(&read_from);
         check(
