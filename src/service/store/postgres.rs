@@ -584,33 +584,6 @@ fn status_of(key: &str, s: &str) -> Result<JobStatus, StoreError> {
     })
 }
 
-impl PgStore {
-    /// The jobs `query` (LIST_JOBS or LIST_JOBS_NEWEST) pages to.
-    fn jobs_page(
-        &self,
-        query: &'static str,
-        status: Option<JobStatus>,
-        cursor: Option<&str>,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError> {
-        let pool = self.pool.clone();
-        let (status, cursor, limit) = page_params(status, cursor, limit);
-        self.run(async move {
-            let c = pool.get().await.map_err(pg)?;
-            let rows = c
-                .query(query, &[&cursor, &status, &limit])
-                .await
-                .map_err(pg)?;
-            rows.iter()
-                .map(|r| {
-                    let id: &str = r.get(0);
-                    decode::<Row>(id, r.get(1)).map(|row| row.job)
-                })
-                .collect()
-        })
-    }
-}
-
 impl Store for PgStore {
     fn create(
         &self,
@@ -732,7 +705,21 @@ impl Store for PgStore {
             ListOrder::Oldest => LIST_JOBS,
             ListOrder::Newest => LIST_JOBS_NEWEST,
         };
-        self.jobs_page(query, status, cursor, limit)
+        let pool = self.pool.clone();
+        let (status, cursor, limit) = page_params(status, cursor, limit);
+        self.run(async move {
+            let c = pool.get().await.map_err(pg)?;
+            let rows = c
+                .query(query, &[&cursor, &status, &limit])
+                .await
+                .map_err(pg)?;
+            rows.iter()
+                .map(|r| {
+                    let id: &str = r.get(0);
+                    decode::<Row>(id, r.get(1)).map(|row| row.job)
+                })
+                .collect()
+        })
     }
 
     fn list_sweeps(
