@@ -210,6 +210,32 @@ pub struct LinearShape {
     repr: Repr,
 }
 
+/// The four coefficients that meet the four boundary conditions
+/// `(m, s, value)`, each giving one row of the system through `row`
+/// (its entries and right-hand side); a singular or overflowing system is
+/// [`TheoryError::Singular`].
+fn solve_coefficients(
+    conditions: [(usize, f64, C64); 4],
+    sp: f64,
+    row: impl Fn(usize, f64, C64) -> ([C64; 4], C64),
+) -> Result<[C64; 4], TheoryError> {
+    let mut mat = Matrix4::<C64>::zeros();
+    let mut rhs = Vector4::<C64>::zeros();
+    for (i, (m, s, value)) in conditions.into_iter().enumerate() {
+        let (entries, b) = row(m, s, value);
+        for (j, z) in entries.into_iter().enumerate() {
+            mat[(i, j)] = z;
+        }
+        rhs[i] = b;
+    }
+    let sol = mat.lu().solve(&rhs).ok_or(TheoryError::Singular { sp })?;
+    let c = [sol[0], sol[1], sol[2], sol[3]];
+    if c.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        return Err(TheoryError::Singular { sp });
+    }
+    Ok(c)
+}
+
 /// Coefficients of `H^(m)(s)` on `(a_0, a_1, a_2, a_3)` in the series
 /// representation: `H^(m)(s) = sum_k a_{k+m} s^k / k!` with
 /// `a_{4n + r} = lambda^n a_r`. Requires `|lambda| <= 1` for the stopping rule
@@ -271,61 +297,42 @@ impl LinearShape {
         }
     }
 
-    fn roots_for(sp: f64) -> [C64; 4] {
-        unit_roots().map(|p| p * sp)
+    fn with_repr(kind: DriveKind, sp: f64, amplitude: f64, repr: Repr) -> Self {
+        Self {
+            kind,
+            sp,
+            amplitude,
+            roots: unit_roots().map(|p| p * sp),
+            repr,
+        }
     }
 
     fn new_exponential(kind: DriveKind, sp: f64, amplitude: f64) -> Result<Self, TheoryError> {
         let p = unit_roots();
         let growing = p.map(|pj| pj.re > 0.0);
-        let mut mat = Matrix4::<C64>::zeros();
-        let mut rhs = Vector4::<C64>::zeros();
-        for (row, &(m, s, value)) in Self::conditions(kind, amplitude).iter().enumerate() {
-            // Row divided by Sp^m: entries p_j^m phi_j(s).
-            for j in 0..4 {
+        // Row divided by Sp^m: entries p_j^m phi_j(s).
+        let c = solve_coefficients(Self::conditions(kind, amplitude), sp, |m, s, value| {
+            let entry = |j: usize| {
                 let shift = if growing[j] { 1.0 } else { 0.0 };
-                let phi = (p[j] * (sp * (s - shift))).exp();
-                mat[(row, j)] = p[j].powu(m as u32) * phi;
-            }
-            rhs[row] = value / sp.powi(m as i32);
-        }
-        let sol = mat.lu().solve(&rhs).ok_or(TheoryError::Singular { sp })?;
-        let c = [sol[0], sol[1], sol[2], sol[3]];
-        if c.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
-            return Err(TheoryError::Singular { sp });
-        }
-        Ok(Self {
-            kind,
-            sp,
-            amplitude,
-            roots: Self::roots_for(sp),
-            repr: Repr::Exponential { c, growing },
-        })
+                p[j].powu(m as u32) * (p[j] * (sp * (s - shift))).exp()
+            };
+            (std::array::from_fn(entry), value / sp.powi(m as i32))
+        })?;
+        let repr = Repr::Exponential { c, growing };
+        Ok(Self::with_repr(kind, sp, amplitude, repr))
     }
 
     fn new_series(kind: DriveKind, sp: f64, amplitude: f64) -> Result<Self, TheoryError> {
         let lambda = C64::new(0.0, -sp.powi(4));
-        let mut mat = Matrix4::<C64>::zeros();
-        let mut rhs = Vector4::<C64>::zeros();
-        for (row, &(m, s, value)) in Self::conditions(kind, amplitude).iter().enumerate() {
-            let coeffs = series_row(lambda, m, s);
-            for (j, z) in coeffs.iter().enumerate() {
-                mat[(row, j)] = *z;
-            }
-            rhs[row] = value;
-        }
-        let sol = mat.lu().solve(&rhs).ok_or(TheoryError::Singular { sp })?;
-        let a = [sol[0], sol[1], sol[2], sol[3]];
-        if a.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
-            return Err(TheoryError::Singular { sp });
-        }
-        Ok(Self {
+        let a = solve_coefficients(Self::conditions(kind, amplitude), sp, |m, s, value| {
+            (series_row(lambda, m, s), value)
+        })?;
+        Ok(Self::with_repr(
             kind,
             sp,
             amplitude,
-            roots: Self::roots_for(sp),
-            repr: Repr::Series { a, lambda },
-        })
+            Repr::Series { a, lambda },
+        ))
     }
 
     /// The drive.
@@ -566,6 +573,40 @@ mod tests {
 
     const KINDS: [DriveKind; 2] = [DriveKind::Heave, DriveKind::Torque];
 
+    /// Calls `f` for both drives at each Sp.
+    fn each_scene(sps: &[f64], mut f: impl FnMut(DriveKind, f64)) {
+        for kind in KINDS {
+            for &sp in sps {
+                f(kind, sp);
+            }
+        }
+    }
+
+    /// Calls `f` with the linear shape of amplitude `amp` for both drives
+    /// at each Sp.
+    fn each_shape(sps: &[f64], amp: f64, mut f: impl FnMut(DriveKind, f64, &LinearShape)) {
+        each_scene(sps, |kind, sp| f(kind, sp, &shape(kind, sp, amp)));
+    }
+
+    /// Sp over the decades the tests of the shape cover.
+    const DECADES: [f64; 8] = [1e-3, 0.05, 0.5, 1.0, 4.0, 20.0, 100.0, 1000.0];
+
+    /// The largest relative error a test met under its bound, printed at
+    /// the end so that a run shows the margin.
+    struct Worst(f64);
+
+    impl Worst {
+        /// Asserts `err < bound`, the panic naming the case.
+        fn check(&mut self, err: f64, bound: f64, case: impl FnOnce() -> String) {
+            self.0 = self.0.max(err);
+            assert!(err < bound, "{} (rel err {err:e})", case());
+        }
+
+        fn print(&self, what: &str) {
+            println!("{what}: worst relative error {:.2e}", self.0);
+        }
+    }
+
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
     }
@@ -597,23 +638,18 @@ mod tests {
 
     #[test]
     fn boundary_conditions_hold() {
-        let mut worst: f64 = 0.0;
-        for kind in KINDS {
-            for sp in [1e-3, 0.05, 0.5, 1.0, 4.0, 20.0, 100.0, 1000.0] {
-                let amp = 0.3;
-                let h = shape(kind, sp, amp);
-                for (m, s, want) in LinearShape::conditions(kind, amp) {
-                    let got = h.derivative(s, m);
-                    let err = (got - want).norm() / scale(&h, m);
-                    worst = worst.max(err);
-                    assert!(
-                        err < 1e-10,
-                        "{kind:?} Sp={sp}: H^({m})({s}) = {got}, expected {want} (rel err {err:e})"
-                    );
-                }
+        let mut worst = Worst(0.0);
+        let amp = 0.3;
+        each_shape(&DECADES, amp, |kind, sp, h| {
+            for (m, s, want) in LinearShape::conditions(kind, amp) {
+                let got = h.derivative(s, m);
+                let err = (got - want).norm() / scale(h, m);
+                worst.check(err, 1e-10, || {
+                    format!("{kind:?} Sp={sp}: H^({m})({s}) = {got}, expected {want}")
+                });
             }
-        }
-        println!("boundary conditions: worst relative residual {worst:.2e}");
+        });
+        worst.print("boundary conditions");
     }
 
     #[test]
@@ -621,65 +657,61 @@ mod tests {
         // 4th-order central differences of H^(m) against H^(m+1), and of
         // H''' against H'''' = -i Sp^4 H; all relative to the scale of H^(m+1).
         // The truncation error is about (Sp d)^4 / 30 <= 3e-10.
-        let mut worst: f64 = 0.0;
-        for kind in KINDS {
-            for sp in [1e-3, 0.05, 0.5, 1.0, 4.0, 20.0, 100.0, 1000.0] {
-                let amp = 1.0;
-                let h = shape(kind, sp, amp);
-                // Step well inside the boundary layer (width 1 / Sp); at small
-                // Sp the derivatives are small compared with the functions, so
-                // a longer step keeps the rounding error of the difference down.
-                let d = (0.01 / sp).min(0.1);
-                let lambda = C64::new(0.0, -sp.powi(4));
-                let pts = [0.5 / sp, 2.0 / sp, 5.0 / sp, 0.3, 0.7]
-                    .map(|s: f64| s.clamp(2.0 * d, 1.0 - 2.0 * d));
-                for s in pts {
-                    for m in 0..=3 {
-                        let f = |x: f64| h.derivative(x, m);
-                        let fd = (f(s - 2.0 * d) - f(s + 2.0 * d) + (f(s + d) - f(s - d)) * 8.0)
-                            / (12.0 * d);
-                        let exact = if m == 3 {
-                            lambda * h.derivative(s, 0)
-                        } else {
-                            h.derivative(s, m + 1)
-                        };
-                        let err = (fd - exact).norm() / scale(&h, m + 1);
-                        worst = worst.max(err);
-                        assert!(
-                            err < 2e-8,
-                            "{kind:?} Sp={sp} s={s}: d/ds H^({m}) = {fd} by FD, expected {exact} (rel err {err:e})"
-                        );
-                    }
+        let mut worst = Worst(0.0);
+        each_shape(&DECADES, 1.0, |kind, sp, h| {
+            // Step well inside the boundary layer (width 1 / Sp); at small
+            // Sp the derivatives are small compared with the functions, so
+            // a longer step keeps the rounding error of the difference down.
+            let d = (0.01 / sp).min(0.1);
+            let lambda = C64::new(0.0, -sp.powi(4));
+            let pts = [0.5 / sp, 2.0 / sp, 5.0 / sp, 0.3, 0.7]
+                .map(|s: f64| s.clamp(2.0 * d, 1.0 - 2.0 * d));
+            for s in pts {
+                for m in 0..=3 {
+                    let f = |x: f64| h.derivative(x, m);
+                    let fd = (f(s - 2.0 * d) - f(s + 2.0 * d) + (f(s + d) - f(s - d)) * 8.0)
+                        / (12.0 * d);
+                    let exact = if m == 3 {
+                        lambda * h.derivative(s, 0)
+                    } else {
+                        h.derivative(s, m + 1)
+                    };
+                    let err = (fd - exact).norm() / scale(h, m + 1);
+                    worst.check(err, 2e-8, || {
+                        format!(
+                            "{kind:?} Sp={sp} s={s}: d/ds H^({m}) = {fd} by FD, expected {exact}"
+                        )
+                    });
                 }
             }
-        }
-        println!("ODE by finite differences: worst relative error {worst:.2e}");
+        });
+        worst.print("ODE by finite differences");
     }
 
     #[test]
     fn power_equals_dissipation() {
-        let mut worst: f64 = 0.0;
-        for kind in KINDS {
-            for sp in [
+        let mut worst = Worst(0.0);
+        each_scene(
+            &[
                 1e-12, 0.05, 0.5, 0.99, 1.0, 2.0, 4.0, 10.0, 50.0, 300.0, 1e4, 1e6,
-            ] {
+            ],
+            |kind, sp| {
                 let r = theory(kind, sp, 0.01, 1.5);
                 let e = rel(r.power, r.dissipation);
-                worst = worst.max(e);
-                assert!(
-                    e < 1e-9,
-                    "{kind:?} Sp={sp}: power {} vs dissipation {} (rel {e:e})",
-                    r.power,
-                    r.dissipation
-                );
+                worst.check(e, 1e-9, || {
+                    format!(
+                        "{kind:?} Sp={sp}: power {} vs dissipation {}",
+                        r.power, r.dissipation
+                    )
+                });
                 assert!(
                     r.power > 0.0,
                     "{kind:?} Sp={sp}: power {} should be > 0",
                     r.power
                 );
-            }
-        }
-        println!("power vs dissipation: worst relative difference {worst:.2e}");
+            },
+        );
+        worst.print("power vs dissipation");
     }
 
     #[test]
@@ -742,54 +774,50 @@ mod tests {
 
     #[test]
     fn drag_ratio_controls_sign() {
-        for kind in KINDS {
-            for sp in [0.5, 4.0, 30.0] {
-                let v1 = theory(kind, sp, 0.1, 1.0).velocity;
-                assert!(
-                    v1.abs() < 1e-15,
-                    "{kind:?} Sp={sp}: gamma=1 velocity {v1}, expected 0"
-                );
-                let vp = theory(kind, sp, 0.1, 1.5).velocity;
-                let vm = theory(kind, sp, 0.1, 1.0 / 1.5).velocity;
-                let want = (1.5 - 1.0) / (1.0 / 1.5 - 1.0);
-                assert!(
-                    vp * vm < 0.0 && rel(vp / vm, want) < 1e-12,
-                    "{kind:?} Sp={sp}: v(1.5)/v(1/1.5) = {}, expected {want}",
-                    vp / vm
-                );
-                assert!(
-                    vp < 0.0,
-                    "{kind:?} Sp={sp}: v(gamma=1.5) = {vp}, expected < 0"
-                );
-            }
-        }
+        each_scene(&[0.5, 4.0, 30.0], |kind, sp| {
+            let v1 = theory(kind, sp, 0.1, 1.0).velocity;
+            assert!(
+                v1.abs() < 1e-15,
+                "{kind:?} Sp={sp}: gamma=1 velocity {v1}, expected 0"
+            );
+            let vp = theory(kind, sp, 0.1, 1.5).velocity;
+            let vm = theory(kind, sp, 0.1, 1.0 / 1.5).velocity;
+            let want = (1.5 - 1.0) / (1.0 / 1.5 - 1.0);
+            assert!(
+                vp * vm < 0.0 && rel(vp / vm, want) < 1e-12,
+                "{kind:?} Sp={sp}: v(1.5)/v(1/1.5) = {}, expected {want}",
+                vp / vm
+            );
+            assert!(
+                vp < 0.0,
+                "{kind:?} Sp={sp}: v(gamma=1.5) = {vp}, expected < 0"
+            );
+        });
     }
 
     #[test]
     fn quadratic_in_amplitude() {
-        for kind in KINDS {
-            for sp in [0.7, 4.0, 40.0] {
-                let a = theory(kind, sp, 0.01, 1.5);
-                let b = theory(kind, sp, 0.03, 1.5);
-                for (name, x, y) in [
-                    ("velocity", a.velocity, b.velocity),
-                    ("power", a.power, b.power),
-                    ("dissipation", a.dissipation, b.dissipation),
-                ] {
-                    assert!(
-                        rel(y / x, 9.0) < 1e-12,
-                        "{kind:?} Sp={sp}: {name} ratio at 3x amplitude = {}, expected 9",
-                        y / x
-                    );
-                }
-                let e = rel(b.efficiency / a.efficiency, 9.0);
+        each_scene(&[0.7, 4.0, 40.0], |kind, sp| {
+            let a = theory(kind, sp, 0.01, 1.5);
+            let b = theory(kind, sp, 0.03, 1.5);
+            for (name, x, y) in [
+                ("velocity", a.velocity, b.velocity),
+                ("power", a.power, b.power),
+                ("dissipation", a.dissipation, b.dissipation),
+            ] {
                 assert!(
-                    e < 1e-12,
-                    "{kind:?} Sp={sp}: efficiency ratio {}, expected 9",
-                    b.efficiency / a.efficiency
+                    rel(y / x, 9.0) < 1e-12,
+                    "{kind:?} Sp={sp}: {name} ratio at 3x amplitude = {}, expected 9",
+                    y / x
                 );
             }
-        }
+            let e = rel(b.efficiency / a.efficiency, 9.0);
+            assert!(
+                e < 1e-12,
+                "{kind:?} Sp={sp}: efficiency ratio {}, expected 9",
+                b.efficiency / a.efficiency
+            );
+        });
     }
 
     #[test]
@@ -901,41 +929,30 @@ mod tests {
 
     #[test]
     fn closed_form_integrals_match_simpson() {
-        let mut worst: f64 = 0.0;
-        for kind in KINDS {
-            for sp in [4.0, 0.5] {
-                let h = shape(kind, sp, 1.0);
-                for (m, n) in [(0, 0), (1, 0), (1, 1), (2, 2), (3, 0), (2, 1)] {
-                    let exact = h.integral(m, n);
-                    let brute = simpson(|s| h.derivative(s, m) * h.derivative(s, n).conj(), 20000);
-                    let err = (exact - brute).norm() / brute.norm();
-                    worst = worst.max(err);
-                    assert!(
-                        err < 1e-8,
-                        "{kind:?} Sp={sp}: int H^({m}) conj H^({n}) = {exact} closed form vs {brute} Simpson (rel {err:e})"
-                    );
-                }
+        let mut worst = Worst(0.0);
+        each_shape(&[4.0, 0.5], 1.0, |kind, sp, h| {
+            for (m, n) in [(0, 0), (1, 0), (1, 1), (2, 2), (3, 0), (2, 1)] {
+                let exact = h.integral(m, n);
+                let brute = simpson(|s| h.derivative(s, m) * h.derivative(s, n).conj(), 20000);
+                let err = (exact - brute).norm() / brute.norm();
+                worst.check(err, 1e-8, || format!("{kind:?} Sp={sp}: int H^({m}) conj H^({n}) = {exact} closed form vs {brute} Simpson"));
             }
-        }
-        println!("closed form vs Simpson (20000 intervals): worst relative difference {worst:.2e}");
+        });
+        worst.print("closed form vs Simpson (20000 intervals)");
     }
 
     #[test]
     fn real_part_identity() {
         // Re int H' conj(H) ds = (|H(1)|^2 - |H(0)|^2) / 2.
-        for kind in KINDS {
-            for sp in [0.3, 1.0, 4.0, 100.0, 1e4] {
-                let h = shape(kind, sp, 1.0);
-                let want =
-                    0.5 * (h.derivative(1.0, 0).norm_sqr() - h.derivative(0.0, 0).norm_sqr());
-                let got = h.integral(1, 0).re;
-                let sc = h.integral(0, 0).re * sp.max(1.0);
-                assert!(
-                    (got - want).abs() < 1e-12 * sc,
-                    "{kind:?} Sp={sp}: Re int H' conj H = {got}, expected {want}"
-                );
-            }
-        }
+        each_shape(&[0.3, 1.0, 4.0, 100.0, 1e4], 1.0, |kind, sp, h| {
+            let want = 0.5 * (h.derivative(1.0, 0).norm_sqr() - h.derivative(0.0, 0).norm_sqr());
+            let got = h.integral(1, 0).re;
+            let sc = h.integral(0, 0).re * sp.max(1.0);
+            assert!(
+                (got - want).abs() < 1e-12 * sc,
+                "{kind:?} Sp={sp}: Re int H' conj H = {got}, expected {want}"
+            );
+        });
     }
 
     #[test]
@@ -944,67 +961,57 @@ mod tests {
         // h'(0) h'''(0) - h''(0)^2 / 2 at every instant. Averaged: heave
         // (h''(0) = 0) gives Re(H'(0) conj H'''(0)) / 2; torque
         // (h'''(0) = 0, |H''(0)| = B) gives exactly -B^2 / 4 at every Sp.
-        let mut worst: f64 = 0.0;
-        for kind in KINDS {
-            for sp in [
-                1e-4, 0.01, 0.3, 0.7, 1.0, 1.5, 3.0, 4.0, 10.0, 77.0, 1e3, 1e5,
-            ] {
-                let amp = 0.2;
-                let h = shape(kind, sp, amp);
-                let from_integral = h.mean_slope_rate();
-                let from_ends = match kind {
-                    DriveKind::Heave => {
-                        0.5 * (h.derivative(0.0, 1) * h.derivative(0.0, 3).conj()).re
-                    }
-                    DriveKind::Torque => -0.25 * amp * amp,
-                };
-                let e = rel(from_integral, from_ends);
-                worst = worst.max(e);
-                assert!(
-                    e < 1e-10,
-                    "{kind:?} Sp={sp}: int <h' h_t> = {from_integral} from the closed-form integral, {from_ends} from the end values (rel {e:e})"
-                );
-            }
-        }
-        println!("velocity integral vs end-value identity: worst relative difference {worst:.2e}");
+        let mut worst = Worst(0.0);
+        let amp = 0.2;
+        let sps = [
+            1e-4, 0.01, 0.3, 0.7, 1.0, 1.5, 3.0, 4.0, 10.0, 77.0, 1e3, 1e5,
+        ];
+        each_shape(&sps, amp, |kind, sp, h| {
+            let from_integral = h.mean_slope_rate();
+            let from_ends = match kind {
+                DriveKind::Heave => 0.5 * (h.derivative(0.0, 1) * h.derivative(0.0, 3).conj()).re,
+                DriveKind::Torque => -0.25 * amp * amp,
+            };
+            let e = rel(from_integral, from_ends);
+            worst.check(e, 1e-10, || format!("{kind:?} Sp={sp}: int <h' h_t> = {from_integral} from the closed-form integral, {from_ends} from the end values"));
+        });
+        worst.print("velocity integral vs end-value identity");
     }
 
     #[test]
     fn series_and_exponential_agree() {
-        for kind in KINDS {
-            for sp in [0.8, 0.9, 1.0, 1.2, 1.5] {
-                let a = match LinearShape::new_series(kind, sp, 1.0) {
-                    Ok(x) => x,
-                    Err(e) => panic!("series {kind:?} {sp}: {e}"),
-                };
-                let b = match LinearShape::new_exponential(kind, sp, 1.0) {
-                    Ok(x) => x,
-                    Err(e) => panic!("exponential {kind:?} {sp}: {e}"),
-                };
-                for s in [0.0, 0.25, 0.6, 1.0] {
-                    for m in 0..=3 {
-                        let (x, y) = (a.derivative(s, m), b.derivative(s, m));
-                        let err = (x - y).norm() / scale(&a, m);
-                        assert!(
-                            err < 1e-12,
-                            "{kind:?} Sp={sp} H^({m})({s}): series {x} vs exponential {y} (rel {err:e})"
-                        );
-                    }
-                }
-                for (m, n) in [(0, 0), (1, 0)] {
-                    let (x, y) = (a.integral(m, n), b.integral(m, n));
+        each_scene(&[0.8, 0.9, 1.0, 1.2, 1.5], |kind, sp| {
+            let a = match LinearShape::new_series(kind, sp, 1.0) {
+                Ok(x) => x,
+                Err(e) => panic!("series {kind:?} {sp}: {e}"),
+            };
+            let b = match LinearShape::new_exponential(kind, sp, 1.0) {
+                Ok(x) => x,
+                Err(e) => panic!("exponential {kind:?} {sp}: {e}"),
+            };
+            for s in [0.0, 0.25, 0.6, 1.0] {
+                for m in 0..=3 {
+                    let (x, y) = (a.derivative(s, m), b.derivative(s, m));
+                    let err = (x - y).norm() / scale(&a, m);
                     assert!(
-                        (x - y).norm() < 1e-12 * x.norm(),
-                        "{kind:?} Sp={sp} I{m}{n}: series {x} vs exponential {y}"
-                    );
+                    err < 1e-12,
+                    "{kind:?} Sp={sp} H^({m})({s}): series {x} vs exponential {y} (rel {err:e})"
+                );
                 }
-                let (x, y) = (a.integral(1, 0).im, b.integral(1, 0).im);
+            }
+            for (m, n) in [(0, 0), (1, 0)] {
+                let (x, y) = (a.integral(m, n), b.integral(m, n));
                 assert!(
-                    rel(y, x) < 1e-10,
-                    "{kind:?} Sp={sp} Im I10: series {x} vs exponential {y}"
+                    (x - y).norm() < 1e-12 * x.norm(),
+                    "{kind:?} Sp={sp} I{m}{n}: series {x} vs exponential {y}"
                 );
             }
-        }
+            let (x, y) = (a.integral(1, 0).im, b.integral(1, 0).im);
+            assert!(
+                rel(y, x) < 1e-10,
+                "{kind:?} Sp={sp} Im I10: series {x} vs exponential {y}"
+            );
+        });
     }
 
     #[test]
