@@ -39,6 +39,7 @@ use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio_postgres::config::SslMode;
+use tokio_postgres::types::ToSql;
 use tokio_postgres::{AsyncMessage, NoTls};
 
 /// Deadline of one store operation, connection included.
@@ -251,6 +252,19 @@ impl PgStore {
                 Ok(r) => r,
                 Err(_) => Err(pg(format!("no answer within {} s", OP_TIMEOUT.as_secs()))),
             }
+        })
+    }
+
+    /// The rows of one statement outside a transaction (a read: each
+    /// statement sees a committed state on its own).
+    fn query(
+        &self,
+        sql: &str,
+        params: &[&(dyn ToSql + Sync)],
+    ) -> Result<Vec<tokio_postgres::Row>, StoreError> {
+        self.run(async {
+            let c = self.pool.get().await.map_err(pg)?;
+            c.query(sql, params).await.map_err(pg)
         })
     }
 
@@ -656,42 +670,26 @@ impl Store for PgStore {
     }
 
     fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError> {
-        let pool = self.pool.clone();
-        let ids = ids.to_vec();
-        self.run(async move {
-            let c = pool.get().await.map_err(pg)?;
-            let rows = c
-                .query(
-                    "SELECT id, row_json, result FROM jobs WHERE id = ANY($1)",
-                    &[&ids],
-                )
-                .await
-                .map_err(pg)?;
-            let mut by_id = std::collections::HashMap::new();
-            for r in rows {
-                let id: String = r.get(0);
-                let mut job = decode::<Row>(&id, r.get(1))?.job;
-                let result: Option<&[u8]> = r.get(2);
-                if let Some(b) = result {
-                    job.result = Some(decode(&id, b)?);
-                }
-                by_id.insert(id, job);
+        let rows = self.query(
+            "SELECT id, row_json, result FROM jobs WHERE id = ANY($1)",
+            &[&ids],
+        )?;
+        let mut by_id = std::collections::HashMap::new();
+        for r in rows {
+            let id: String = r.get(0);
+            let mut job = decode::<Row>(&id, r.get(1))?.job;
+            let result: Option<&[u8]> = r.get(2);
+            if let Some(b) = result {
+                job.result = Some(decode(&id, b)?);
             }
-            Ok(ids.iter().filter_map(|id| by_id.remove(id)).collect())
-        })
+            by_id.insert(id, job);
+        }
+        Ok(ids.iter().filter_map(|id| by_id.remove(id)).collect())
     }
 
     fn get_sweep(&self, id: &str) -> Result<Option<SweepRecord>, StoreError> {
-        let pool = self.pool.clone();
-        let id = id.to_string();
-        self.run(async move {
-            let c = pool.get().await.map_err(pg)?;
-            let r = c
-                .query_opt("SELECT record FROM sweeps WHERE id = $1", &[&id])
-                .await
-                .map_err(pg)?;
-            r.map(|r| decode(&id, r.get(0))).transpose()
-        })
+        let rows = self.query("SELECT record FROM sweeps WHERE id = $1", &[&id])?;
+        rows.first().map(|r| decode(id, r.get(0))).transpose()
     }
 
     fn list_jobs(
@@ -705,21 +703,14 @@ impl Store for PgStore {
             ListOrder::Oldest => LIST_JOBS,
             ListOrder::Newest => LIST_JOBS_NEWEST,
         };
-        let pool = self.pool.clone();
         let (status, cursor, limit) = page_params(status, cursor, limit);
-        self.run(async move {
-            let c = pool.get().await.map_err(pg)?;
-            let rows = c
-                .query(query, &[&cursor, &status, &limit])
-                .await
-                .map_err(pg)?;
-            rows.iter()
-                .map(|r| {
-                    let id: &str = r.get(0);
-                    decode::<Row>(id, r.get(1)).map(|row| row.job)
-                })
-                .collect()
-        })
+        self.query(query, &[&cursor, &status, &limit])?
+            .iter()
+            .map(|r| {
+                let id: &str = r.get(0);
+                decode::<Row>(id, r.get(1)).map(|row| row.job)
+            })
+            .collect()
     }
 
     fn list_sweeps(
@@ -728,54 +719,36 @@ impl Store for PgStore {
         before: Option<&str>,
         limit: usize,
     ) -> Result<Vec<SweepEntry>, StoreError> {
-        let pool = self.pool.clone();
         let (status, before, limit) = page_params(status, before, limit);
-        self.run(async move {
-            let c = pool.get().await.map_err(pg)?;
-            let rows = c
-                .query(LIST_SWEEPS, &[&before, &status, &limit])
-                .await
-                .map_err(pg)?;
-            rows.iter()
-                .map(|r| {
-                    let id: &str = r.get(0);
-                    let n = |i: usize| r.get::<_, i64>(i).max(0) as usize;
-                    Ok(SweepEntry {
-                        record: decode(id, r.get(1))?,
-                        tally: SweepTally {
-                            total: n(2),
-                            queued: n(3),
-                            succeeded: n(4),
-                            failed: n(5),
-                            done: n(6),
-                        },
-                    })
+        self.query(LIST_SWEEPS, &[&before, &status, &limit])?
+            .iter()
+            .map(|r| {
+                let id: &str = r.get(0);
+                let n = |i: usize| r.get::<_, i64>(i).max(0) as usize;
+                Ok(SweepEntry {
+                    record: decode(id, r.get(1))?,
+                    tally: SweepTally {
+                        total: n(2),
+                        queued: n(3),
+                        succeeded: n(4),
+                        failed: n(5),
+                        done: n(6),
+                    },
                 })
-                .collect()
-        })
+            })
+            .collect()
     }
 
     fn counts(&self) -> Result<Counts, StoreError> {
-        let pool = self.pool.clone();
-        self.run(async move {
-            let c = pool.get().await.map_err(pg)?;
-            let mut counts = Counts::default();
-            for r in c
-                .query("SELECT status, count(*) FROM jobs GROUP BY status", &[])
-                .await
-                .map_err(pg)?
-            {
-                let n: i64 = r.get(1);
-                counts.jobs.insert(status_of("counts", r.get(0))?, n as u64);
-            }
-            let n: i64 = c
-                .query_one("SELECT count(*) FROM sweeps", &[])
-                .await
-                .map_err(pg)?
-                .get(0);
-            counts.sweeps = n as u64;
-            Ok(counts)
-        })
+        let mut counts = Counts::default();
+        for r in self.query("SELECT status, count(*) FROM jobs GROUP BY status", &[])? {
+            let n: i64 = r.get(1);
+            counts.jobs.insert(status_of("counts", r.get(0))?, n as u64);
+        }
+        let sweeps = self.query("SELECT count(*) FROM sweeps", &[])?;
+        let n: i64 = sweeps.first().map_or(0, |r| r.get(0));
+        counts.sweeps = n as u64;
+        Ok(counts)
     }
 
     fn claim(&self, owner: &str, lease: Duration) -> Result<Option<Claim>, StoreError> {
