@@ -74,6 +74,21 @@ pub enum BandedError {
     SingularPivot { column: usize },
 }
 
+/// The order of a square band matrix and its numbers of sub- (`kl`) and
+/// super-diagonals (`ku`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BandShape {
+    pub n: usize,
+    pub kl: usize,
+    pub ku: usize,
+}
+
+impl BandShape {
+    pub fn new(n: usize, kl: usize, ku: usize) -> Self {
+        Self { n, kl, ku }
+    }
+}
+
 /// Square band matrix of order n with kl sub- and ku super-diagonals.
 #[derive(Debug, Clone)]
 pub struct BandMatrix {
@@ -98,16 +113,8 @@ impl BandMatrix {
         }
     }
 
-    pub fn order(&self) -> usize {
-        self.n
-    }
-
-    pub fn kl(&self) -> usize {
-        self.kl
-    }
-
-    pub fn ku(&self) -> usize {
-        self.ku
+    pub fn shape(&self) -> BandShape {
+        BandShape::new(self.n, self.kl, self.ku)
     }
 
     /// Sets every entry to zero, keeping the shape (no allocation).
@@ -270,16 +277,8 @@ impl BandLu {
         }
     }
 
-    pub fn order(&self) -> usize {
-        self.n
-    }
-
-    pub fn kl(&self) -> usize {
-        self.kl
-    }
-
-    pub fn ku(&self) -> usize {
-        self.ku
+    pub fn shape(&self) -> BandShape {
+        BandShape::new(self.n, self.kl, self.ku)
     }
 
     /// True once a factorisation has succeeded, so `solve_in_place` may be called.
@@ -624,7 +623,7 @@ mod tests {
     }
 
     fn to_dense(a: &BandMatrix) -> DMatrix<f64> {
-        DMatrix::from_fn(a.order(), a.order(), |i, j| a.get(i, j))
+        DMatrix::from_fn(a.shape().n, a.shape().n, |i, j| a.get(i, j))
     }
 
     fn norm_inf(v: &[f64]) -> f64 {
@@ -762,7 +761,7 @@ mod tests {
     #[test]
     fn kkt_saddle_point_needs_pivoting_and_matches_dense() {
         let a = kkt_matrix(40);
-        let n = a.order();
+        let n = a.shape().n;
         assert_eq!(unpivoted_breakdown(to_dense(&a)), Some(0));
         let b = Rng::new(3).vector(n);
         let mut lu = BandLu::new(n, 4, 4);
@@ -904,7 +903,7 @@ mod tests {
         let mut rng = Rng::new(6);
         let (n, kl, ku) = (50, 3, 4);
         let mut lu = BandLu::new(n, kl, ku);
-        assert_eq!((lu.order(), lu.kl(), lu.ku()), (n, kl, ku));
+        assert_eq!(lu.shape(), BandShape::new(n, kl, ku));
         let first = random_band(n, kl, ku, &mut rng);
         let second = random_band(n, kl, ku, &mut rng);
         let b = rng.vector(n);
@@ -972,7 +971,7 @@ mod tests {
         assert_eq!(to_dense(&c), to_dense(&a));
         c.clear();
         assert_eq!(to_dense(&c), DMatrix::zeros(10, 10));
-        assert_eq!((c.order(), c.kl(), c.ku()), (10, 2, 1));
+        assert_eq!(c.shape(), BandShape::new(10, 2, 1));
     }
 
     #[test]
