@@ -183,45 +183,51 @@ mod tests {
             .collect()
     }
 
+    /// Asserts that `force` is minus `gradient` (or the product the
+    /// name says) within `tol` at every coordinate.
+    fn assert_opposite(force: &[f64], gradient: &[f64], tol: f64, name: &str) {
+        for (k, (f, g)) in force.iter().zip(gradient).enumerate() {
+            assert!((f + g).abs() < tol, "k={k}: force {f} vs -{name} {}", -g);
+        }
+    }
+
+    /// On the wiggly shape of `n` beads: the positions, the force `add`
+    /// gives with constant `a`, and the gradient of `energy` by differences.
+    fn force_and_gradient(
+        n: usize,
+        a: f64,
+        add: fn(&[f64], f64, &mut [f64]),
+        energy: fn(&[f64], f64) -> f64,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let r = wiggly(n);
+        let mut f = vec![0.0; r.len()];
+        add(&r, a, &mut f);
+        let g = fd_gradient(&r, |x| energy(x, a));
+        (r, f, g)
+    }
+
     #[test]
     fn cosine_bending_force_is_minus_energy_gradient() {
-        let r = wiggly(9);
-        let a = 8.5;
-        let mut f = vec![0.0; r.len()];
-        add_cosine_bending_force(&r, a, &mut f);
-        let g = fd_gradient(&r, |x| cosine_bending_energy(x, a));
-        for k in 0..r.len() {
-            assert!(
-                (f[k] + g[k]).abs() < 1e-5,
-                "k={k}: force {} vs -grad {}",
-                f[k],
-                -g[k]
-            );
-        }
+        let (_, f, g) = force_and_gradient(9, 8.5, add_cosine_bending_force, cosine_bending_energy);
+        assert_opposite(&f, &g, 1e-5, "grad");
     }
 
     #[test]
     fn quadratic_bending_force_is_minus_energy_gradient_and_matches_stencil() {
-        let r = wiggly(7);
-        let scale = 3.0;
-        let mut f = vec![0.0; r.len()];
-        add_quadratic_bending_force(&r, scale, &mut f);
-        let g = fd_gradient(&r, |x| quadratic_bending_energy(x, scale));
-        let n = 7;
+        let (n, scale) = (7, 3.0);
+        let (r, f, g) = force_and_gradient(
+            n,
+            scale,
+            add_quadratic_bending_force,
+            quadratic_bending_energy,
+        );
         let mut kr = vec![0.0; r.len()];
         for_each_bending_entry(n, scale, |i, j, v| {
             kr[2 * i] += v * r[2 * j];
             kr[2 * i + 1] += v * r[2 * j + 1];
         });
-        for k in 0..r.len() {
-            assert!((f[k] + g[k]).abs() < 1e-6, "k={k}: {} vs {}", f[k], -g[k]);
-            assert!(
-                (f[k] + kr[k]).abs() < 1e-12,
-                "k={k}: {} vs {}",
-                f[k],
-                -kr[k]
-            );
-        }
+        assert_opposite(&f, &g, 1e-6, "grad");
+        assert_opposite(&f, &kr, 1e-12, "K r");
     }
 
     #[test]
