@@ -25,6 +25,18 @@ impl SpecError {
     }
 }
 
+/// `v` when it is finite and > 0, else the error naming `field`.
+pub(crate) fn check_positive(field: &str, v: f64) -> Result<f64, SpecError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SpecError::new(
+            field,
+            format!("must be a finite number > 0; got {v}"),
+        ))
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
     #[error(transparent)]

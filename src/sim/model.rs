@@ -10,7 +10,7 @@
 //! and nothing downstream re-checks it. A scene serialises back to the spec
 //! "as run", with every default written out.
 
-use crate::sim::error::SpecError;
+use crate::sim::error::{check_positive, SpecError};
 use crate::sim::physical::{Physical, PhysicalInput};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -395,17 +395,6 @@ pub const DEFAULT_CYCLES: usize = 400;
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 /// Default drag ratio, the paper's choice.
 pub const DEFAULT_DRAG_RATIO: f64 = 1.5;
-
-fn check_positive(field: &str, v: f64) -> Result<f64, SpecError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(SpecError::new(
-            field,
-            format!("must be a finite number > 0; got {v}"),
-        ))
-    }
-}
 
 fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, SpecError> {
     if v.is_finite() && v > lo && v <= hi {

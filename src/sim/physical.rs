@@ -16,7 +16,7 @@
 //! lengths per cycle is v L f um/s, and the dimensionless power unit
 //! k^2 / (xi_perp L^5) is in pN um / s = 1e-6 pW.
 
-use crate::sim::error::SpecError;
+use crate::sim::error::{check_positive, SpecError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -52,26 +52,15 @@ pub struct Physical {
     pub xi_par: f64,
 }
 
-fn positive(field: &str, v: f64) -> Result<f64, SpecError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(SpecError::new(
-            field,
-            format!("must be a finite number > 0; got {v}"),
-        ))
-    }
-}
-
 impl Physical {
     /// Validates the lab units and derives the drag coefficients.
     pub fn from_input(p: &PhysicalInput) -> Result<Physical, SpecError> {
-        positive("physical.length_um", p.length_um)?;
-        positive(
+        check_positive("physical.length_um", p.length_um)?;
+        check_positive(
             "physical.bending_rigidity_pn_um2",
             p.bending_rigidity_pn_um2,
         )?;
-        positive("physical.frequency_hz", p.frequency_hz)?;
+        check_positive("physical.frequency_hz", p.frequency_hz)?;
         let (xi_perp, xi_par) = match (
             p.viscosity_mpa_s,
             p.radius_nm,
@@ -79,8 +68,8 @@ impl Physical {
             p.xi_par_pn_s_um2,
         ) {
             (Some(eta), Some(r), None, None) => {
-                let eta = positive("physical.viscosity_mpa_s", eta)? * 1e-3; // Pa s = pN s / um^2
-                let r = positive("physical.radius_nm", r)? * 1e-3; // um
+                let eta = check_positive("physical.viscosity_mpa_s", eta)? * 1e-3; // Pa s = pN s / um^2
+                let r = check_positive("physical.radius_nm", r)? * 1e-3; // um
                 let log = (p.length_um / r).ln();
                 if log <= 1.0 {
                     return Err(SpecError::new(
@@ -91,8 +80,8 @@ impl Physical {
                 (4.0 * PI * eta / (log + 0.5), 2.0 * PI * eta / (log - 0.5))
             }
             (None, None, Some(perp), Some(par)) => (
-                positive("physical.xi_perp_pn_s_um2", perp)?,
-                positive("physical.xi_par_pn_s_um2", par)?,
+                check_positive("physical.xi_perp_pn_s_um2", perp)?,
+                check_positive("physical.xi_par_pn_s_um2", par)?,
             ),
             _ => {
                 return Err(SpecError::new(
