@@ -499,7 +499,9 @@ impl Integrator for Implicit {
     }
 
     fn time(&self) -> f64 {
-        self.step_index as f64 * self.p.dt
+        // The time of the state, set by the last (sub-)step: after a whole
+        // step it is step_index * dt exactly.
+        self.t_now
     }
 
     fn drive_force(&self) -> f64 {
