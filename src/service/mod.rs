@@ -18,7 +18,7 @@ pub mod worker;
 
 pub use access::Access;
 use axum::extract::DefaultBodyLimit;
-use axum::routing::{delete, get, post};
+use axum::routing::{get, post};
 use axum::Extension;
 use axum::Router;
 use jobs::{Limits, Service};
@@ -77,15 +77,21 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
         .route("/metrics", get(routes::metrics))
         .route("/openapi.yaml", get(routes::openapi))
         .route("/v1/jobs", post(routes::jobs_create).get(routes::jobs_list))
-        .route("/v1/jobs/{id}", get(routes::jobs_get))
-        .route("/v1/jobs/{id}", delete(routes::jobs_delete))
+        .route(
+            "/v1/jobs/{id}",
+            get(routes::jobs_get).delete(routes::jobs_delete),
+        )
         .route("/v1/jobs/{id}/cancel", post(routes::jobs_cancel))
         .route("/v1/jobs/{id}/events", get(routes::jobs_events))
         .route("/v1/jobs/{id}/waveform.svg", get(routes::jobs_waveform))
-        .route("/v1/sweeps", post(routes::sweeps_create))
-        .route("/v1/sweeps", get(routes::sweeps_list))
-        .route("/v1/sweeps/{id}", get(routes::sweeps_get))
-        .route("/v1/sweeps/{id}", delete(routes::sweeps_delete))
+        .route(
+            "/v1/sweeps",
+            post(routes::sweeps_create).get(routes::sweeps_list),
+        )
+        .route(
+            "/v1/sweeps/{id}",
+            get(routes::sweeps_get).delete(routes::sweeps_delete),
+        )
         .route("/v1/sweeps/{id}/cancel", post(routes::sweeps_cancel))
         .route("/v1/sweeps/{id}/plot.svg", get(routes::sweeps_plot))
         .route("/v1/sweeps/{id}/events", get(routes::sweeps_events))
