@@ -14,7 +14,7 @@
 //! ```
 
 use filament::service::model::{JobRecord, JobStatus, Progress};
-use filament::service::store::{self, StoreSpec};
+use filament::service::store::{self, NewWork, StoreSpec};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
@@ -35,9 +35,12 @@ fn main() -> Result<(), String> {
         .map(|_| JobRecord::new(spec.clone(), 5, None))
         .collect();
     for chunk in jobs.chunks(1000) {
-        store
-            .create(None, chunk, usize::MAX)
-            .map_err(|e| e.to_string())?;
+        let work = NewWork {
+            sweep: None,
+            jobs: chunk,
+            max_queue: usize::MAX,
+        };
+        store.create(work, None).map_err(|e| e.to_string())?;
     }
     let lease = Duration::from_secs(60);
     let claims = AtomicU64::new(0);

@@ -21,8 +21,8 @@ mod pg;
 
 use filament::service::model::{JobRecord, JobStatus, Progress, SweepPoint, SweepRecord};
 use filament::service::store::{
-    Created, Deleted, Keyed, ListOrder, PgStore, RedbStore, Store, Submitted, SweepEntry,
-    IDEMPOTENCY_TTL,
+    Created, Deleted, JobsPage, KeyHold, Keyed, ListOrder, NewWork, PgStore, RedbStore, Store,
+    Submitted, SweepEntry, IDEMPOTENCY_TTL,
 };
 use filament::service::sweep::{RangeInput, VaryInput};
 use std::collections::HashSet;
@@ -88,7 +88,7 @@ fn sweep_and_jobs_are_created_together_and_counted() {
     both("create", |s| {
         let js = jobs(3, Some("swp-a"));
         let sw = sweep_of("swp-a", &js);
-        assert_eq!(s.create(Some(&sw), &js, 100).expect("create"), Created::Yes);
+        assert_eq!(create(s, Some(&sw), &js, 100), Created::Yes);
         let got = s.get_sweep("swp-a").expect("get").expect("stored");
         assert_eq!(got, sw);
         let ids: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
@@ -103,9 +103,9 @@ fn sweep_and_jobs_are_created_together_and_counted() {
 #[test]
 fn queue_limit_stores_nothing() {
     both("limit", |s| {
-        assert_eq!(s.create(None, &jobs(2, None), 3).expect("c"), Created::Yes);
+        assert_eq!(create(s, None, &jobs(2, None), 3), Created::Yes);
         let js = jobs(2, Some("swp-b"));
-        let r = s.create(Some(&sweep_of("swp-b", &js)), &js, 3).expect("c");
+        let r = create(s, Some(&sweep_of("swp-b", &js)), &js, 3);
         assert_eq!(r, Created::QueueFull { queued: 2 });
         assert!(s.get_sweep("swp-b").expect("get").is_none());
         assert!(s.get_job(&js[0].id).expect("get").is_none());
@@ -117,7 +117,7 @@ fn queue_limit_stores_nothing() {
 fn claims_take_the_oldest_and_never_one_job_twice() {
     both("claims", |s| {
         let js = jobs(24, None);
-        s.create(None, &js, 100).expect("create");
+        create(s, None, &js, 100);
         let first = s.claim("w", LEASE).expect("claim").expect("a job");
         assert_eq!(first.job.id, js[0].id, "the oldest job first");
         assert_eq!((first.job.status, first.attempt), (JobStatus::Running, 1));
@@ -147,7 +147,7 @@ fn claims_take_the_oldest_and_never_one_job_twice() {
 fn writes_are_fenced_by_the_attempt_number() {
     both("fencing", |s| {
         let js = jobs(1, None);
-        s.create(None, &js, 10).expect("create");
+        create(s, None, &js, 10);
         let short = Duration::from_millis(200);
         let a = s.claim("a", short).expect("claim").expect("job");
         std::thread::sleep(Duration::from_millis(400));
@@ -196,7 +196,7 @@ fn writes_are_fenced_by_the_attempt_number() {
 #[test]
 fn an_expired_lease_is_reclaimed_within_two_lease_periods() {
     both("lease", |s| {
-        s.create(None, &jobs(1, None), 10).expect("create");
+        create(s, None, &jobs(1, None), 10);
         let lease = Duration::from_secs(1);
         let a = s.claim("dead", lease).expect("claim").expect("job");
         let start = Instant::now();
@@ -223,7 +223,7 @@ fn an_expired_lease_is_reclaimed_within_two_lease_periods() {
 fn release_requeues_and_cancels_end_or_flag() {
     both("cancel", |s| {
         let js = jobs(3, None);
-        s.create(None, &js, 10).expect("create");
+        create(s, None, &js, 10);
         let c = s.claim("w", LEASE).expect("claim").expect("job");
         assert!(s.release(&c.job.id, c.attempt).expect("release"));
         let back = s.get_job(&c.job.id).expect("get").expect("job");
@@ -271,8 +271,7 @@ fn release_requeues_and_cancels_end_or_flag() {
 fn sweep_cancel_ends_queued_points_and_flags_running_ones() {
     both("sweep-cancel", |s| {
         let js = jobs(3, Some("swp-c"));
-        s.create(Some(&sweep_of("swp-c", &js)), &js, 10)
-            .expect("create");
+        create(s, Some(&sweep_of("swp-c", &js)), &js, 10);
         let c = s.claim("w", LEASE).expect("claim").expect("job");
         assert!(s.cancel_sweep("swp-c").expect("cancel"));
         assert!(!s.cancel_sweep("swp-none").expect("cancel"));
@@ -301,6 +300,45 @@ fn sweep_cancel_ends_queued_points_and_flags_running_ones() {
     });
 }
 
+/// Stores `jobs` (and `sweep`) with no idempotency key.
+fn create(
+    s: &dyn Store,
+    sweep: Option<&SweepRecord>,
+    jobs: &[JobRecord],
+    max_queue: usize,
+) -> Created {
+    let work = NewWork {
+        sweep,
+        jobs,
+        max_queue,
+    };
+    match s.create(work, None).expect("create") {
+        Submitted::New(c) => c,
+        Submitted::Existing(k) => panic!("a submission without a key found {k:?}"),
+    }
+}
+
+/// Stores `jobs` (and `sweep`) under `keyed`, remembered for `ttl`.
+fn create_keyed(
+    s: &dyn Store,
+    keyed: &Keyed,
+    ttl: Duration,
+    sweep: Option<&SweepRecord>,
+    jobs: &[JobRecord],
+    max_queue: usize,
+) -> Submitted {
+    let work = NewWork {
+        sweep,
+        jobs,
+        max_queue,
+    };
+    let key = KeyHold {
+        keyed: keyed.clone(),
+        ttl,
+    };
+    s.create(work, Some(&key)).expect("create keyed")
+}
+
 /// The ids of every job, listed in `order` three at a time, each page
 /// after (or before, newest first) the last one's cursor; lists carry no
 /// results.
@@ -309,7 +347,12 @@ fn every_page(s: &dyn Store, order: ListOrder) -> Vec<String> {
     let mut cursor: Option<String> = None;
     loop {
         let page = s
-            .list_jobs(None, order, cursor.as_deref(), 3)
+            .list_jobs(JobsPage {
+                status: None,
+                order,
+                cursor: cursor.as_deref(),
+                limit: 3,
+            })
             .expect("list");
         if page.is_empty() {
             return seen;
@@ -327,7 +370,7 @@ fn every_page(s: &dyn Store, order: ListOrder) -> Vec<String> {
 fn lists_page_by_cursor_with_a_status_filter() {
     both("list", |s| {
         let js = jobs(7, None);
-        s.create(None, &js, 100).expect("create");
+        create(s, None, &js, 100);
         for _ in 0..2 {
             s.claim("w", LEASE).expect("claim").expect("job");
         }
@@ -335,21 +378,36 @@ fn lists_page_by_cursor_with_a_status_filter() {
         let all: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
         assert_eq!(seen, all, "every job once, in creation order");
         let queued = s
-            .list_jobs(Some(JobStatus::Queued), ListOrder::Oldest, None, 100)
+            .list_jobs(JobsPage {
+                status: Some(JobStatus::Queued),
+                order: ListOrder::Oldest,
+                cursor: None,
+                limit: 100,
+            })
             .expect("list");
         assert_eq!(
             queued.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
             all[2..].to_vec()
         );
         let after2 = s
-            .list_jobs(Some(JobStatus::Queued), ListOrder::Oldest, Some(&all[3]), 2)
+            .list_jobs(JobsPage {
+                status: Some(JobStatus::Queued),
+                order: ListOrder::Oldest,
+                cursor: Some(&all[3]),
+                limit: 2,
+            })
             .expect("list");
         assert_eq!(
             after2.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
             all[4..6].to_vec()
         );
         let running = s
-            .list_jobs(Some(JobStatus::Running), ListOrder::Oldest, None, 100)
+            .list_jobs(JobsPage {
+                status: Some(JobStatus::Running),
+                order: ListOrder::Oldest,
+                cursor: None,
+                limit: 100,
+            })
             .expect("list");
         assert_eq!(running.len(), 2);
 
@@ -358,7 +416,12 @@ fn lists_page_by_cursor_with_a_status_filter() {
         let backwards: Vec<String> = all.iter().rev().cloned().collect();
         assert_eq!(newest, backwards, "every job once, newest first");
         let queued_before = s
-            .list_jobs(Some(JobStatus::Queued), ListOrder::Newest, Some(&all[5]), 2)
+            .list_jobs(JobsPage {
+                status: Some(JobStatus::Queued),
+                order: ListOrder::Newest,
+                cursor: Some(&all[5]),
+                limit: 2,
+            })
             .expect("list");
         assert_eq!(
             queued_before
@@ -388,21 +451,20 @@ fn ids_and_status(page: &[SweepEntry]) -> Vec<(String, JobStatus)> {
 #[test]
 fn sweeps_list_newest_first_by_derived_status() {
     both("sweep-list", |s| {
-        let create = |id: &str, n: usize| {
+        let new_sweep = |id: &str, n: usize| {
             let js = jobs(n, Some(id));
-            s.create(Some(&sweep_of(id, &js)), &js, 100)
-                .expect("create");
+            create(s, Some(&sweep_of(id, &js)), &js, 100);
         };
-        create("swp-1", 1);
+        new_sweep("swp-1", 1);
         end_claimed(s, JobStatus::Succeeded);
-        create("swp-2", 2);
+        new_sweep("swp-2", 2);
         end_claimed(s, JobStatus::Failed);
         end_claimed(s, JobStatus::Succeeded);
-        create("swp-3", 2);
+        new_sweep("swp-3", 2);
         s.claim("w", LEASE).expect("claim").expect("job");
-        create("swp-4", 2);
+        new_sweep("swp-4", 2);
         assert!(s.cancel_sweep("swp-4").expect("cancel"));
-        create("swp-5", 3);
+        new_sweep("swp-5", 3);
 
         use JobStatus::*;
         let expected: Vec<(String, JobStatus)> = [
@@ -452,7 +514,7 @@ fn sweeps_list_newest_first_by_derived_status() {
 fn deletes_take_only_what_has_ended() {
     both("delete", |s| {
         let lone = jobs(2, None);
-        s.create(None, &lone, 100).expect("create");
+        create(s, None, &lone, 100);
         end_claimed(s, JobStatus::Succeeded); // lone[0]
         assert_eq!(s.delete_job("job-none").expect("delete"), Deleted::NotFound);
         assert_eq!(
@@ -469,8 +531,7 @@ fn deletes_take_only_what_has_ended() {
         assert_eq!(s.delete_job(&lone[0].id).expect("again"), Deleted::NotFound);
 
         let pts = jobs(2, Some("swp-d"));
-        s.create(Some(&sweep_of("swp-d", &pts)), &pts, 100)
-            .expect("create");
+        create(s, Some(&sweep_of("swp-d", &pts)), &pts, 100);
         end_claimed(s, JobStatus::Failed); // pts[0]
         assert_eq!(
             s.delete_job(&pts[0].id).expect("delete"),
@@ -496,7 +557,12 @@ fn deletes_take_only_what_has_ended() {
         assert!(s.list_sweeps(None, None, 100).expect("list").is_empty());
 
         let left: Vec<String> = s
-            .list_jobs(None, ListOrder::Oldest, None, 100)
+            .list_jobs(JobsPage {
+                status: None,
+                order: ListOrder::Oldest,
+                cursor: None,
+                limit: 100,
+            })
             .expect("list")
             .into_iter()
             .map(|j| j.id)
@@ -527,7 +593,12 @@ fn deletes_take_only_what_has_ended() {
             .expect("finish"));
         assert_eq!(s.delete_job(&running.job.id).expect("delete"), Deleted::Yes);
         assert!(s
-            .list_jobs(None, ListOrder::Oldest, None, 100)
+            .list_jobs(JobsPage {
+                status: None,
+                order: ListOrder::Oldest,
+                cursor: None,
+                limit: 100
+            })
             .expect("list")
             .is_empty());
     });
@@ -544,23 +615,20 @@ fn keyed_submissions_create_once_per_key_until_it_expires() {
         let a = jobs(1, None);
         let ka = keyed("jobs:k1", "h1", &a);
         assert_eq!(
-            s.create_keyed(&ka, IDEMPOTENCY_TTL, None, &a, 100)
-                .expect("create"),
+            create_keyed(s, &ka, IDEMPOTENCY_TTL, None, &a, 100),
             Submitted::New(Created::Yes)
         );
         let b = jobs(1, None);
         let kb = keyed("jobs:k1", "h2", &b);
         assert_eq!(
-            s.create_keyed(&kb, IDEMPOTENCY_TTL, None, &b, 100)
-                .expect("again"),
+            create_keyed(s, &kb, IDEMPOTENCY_TTL, None, &b, 100),
             Submitted::Existing(ka.clone()),
             "the first submission's id and hash"
         );
         assert_eq!(s.get_job(&b[0].id).expect("get"), None, "nothing created");
         let other = keyed("sweeps:k1", "h1", &b);
         assert_eq!(
-            s.create_keyed(&other, IDEMPOTENCY_TTL, None, &b, 100)
-                .expect("other scope"),
+            create_keyed(s, &other, IDEMPOTENCY_TTL, None, &b, 100),
             Submitted::New(Created::Yes)
         );
 
@@ -570,12 +638,11 @@ fn keyed_submissions_create_once_per_key_until_it_expires() {
         let kc = keyed("jobs:k1", "h3", &c);
         let short = Duration::from_millis(50);
         assert_eq!(
-            s.create_keyed(&kc, short, None, &c, 100).expect("expired"),
+            create_keyed(s, &kc, short, None, &c, 100),
             Submitted::New(Created::Yes)
         );
         assert_eq!(
-            s.create_keyed(&kb, IDEMPOTENCY_TTL, None, &b, 100)
-                .expect("after"),
+            create_keyed(s, &kb, IDEMPOTENCY_TTL, None, &b, 100),
             Submitted::Existing(kc)
         );
 
@@ -584,15 +651,13 @@ fn keyed_submissions_create_once_per_key_until_it_expires() {
         let d = jobs(2, None);
         let kd = keyed("jobs:k2", "h4", &d);
         assert_eq!(
-            s.create_keyed(&kd, IDEMPOTENCY_TTL, None, &d, queued + 1)
-                .expect("full"),
+            create_keyed(s, &kd, IDEMPOTENCY_TTL, None, &d, queued + 1),
             Submitted::New(Created::QueueFull {
                 queued: queued as u64
             })
         );
         assert_eq!(
-            s.create_keyed(&kd, IDEMPOTENCY_TTL, None, &d, 100)
-                .expect("room"),
+            create_keyed(s, &kd, IDEMPOTENCY_TTL, None, &d, 100),
             Submitted::New(Created::Yes)
         );
         let sw = jobs(2, Some("swp-k"));
@@ -602,14 +667,14 @@ fn keyed_submissions_create_once_per_key_until_it_expires() {
             ..ks
         };
         assert_eq!(
-            s.create_keyed(
+            create_keyed(
+                s,
                 &ks,
                 IDEMPOTENCY_TTL,
                 Some(&sweep_of("swp-k", &sw)),
                 &sw,
                 100
-            )
-            .expect("sweep"),
+            ),
             Submitted::New(Created::Yes)
         );
         assert!(s.get_sweep("swp-k").expect("get").is_some());
@@ -629,7 +694,7 @@ fn signals_wake_a_waiting_worker() {
             start.elapsed()
         });
         std::thread::sleep(Duration::from_millis(300));
-        s.create(None, &jobs(1, None), 10).expect("create");
+        create(s, None, &jobs(1, None), 10);
         let waited = waiter.join().expect("waiter");
         assert!(
             waited < Duration::from_secs(20),
@@ -654,9 +719,7 @@ fn tls_when_the_url_says_sslmode_require() {
     std::env::set_var("PGSSLROOTCERT", &ca);
     let store = PgStore::connect(&format!("{url}?sslmode=require"))
         .unwrap_or_else(|e| panic!("connect with sslmode=require: {e}"));
-    store
-        .create(None, &jobs(1, None), 10)
-        .expect("create over TLS");
+    create(&store, None, &jobs(1, None), 10);
     let c = store
         .claim("w", LEASE)
         .expect("claim over TLS")
@@ -668,7 +731,7 @@ fn tls_when_the_url_says_sslmode_require() {
 fn a_cancel_leaves_a_running_job_with_its_worker() {
     both("cancel-keeps-lease", |s| {
         let js = jobs(1, None);
-        s.create(None, &js, 10).expect("create");
+        create(s, None, &js, 10);
         let c = s.claim("w", LEASE).expect("claim").expect("job");
         s.cancel_job(&c.job.id).expect("cancel").expect("known");
         // No one else may take it (its lease holds) until its worker ends it.

@@ -15,7 +15,8 @@ use crate::provenance::now_rfc3339;
 use crate::service::error::{ApiError, ErrorCode};
 use crate::service::model::{new_id, JobRecord, JobStatus, SweepPoint, SweepRecord, SweepTally};
 use crate::service::store::{
-    Created, Deleted, Keyed, ListOrder, Store, StoreError, Submitted, SweepEntry, IDEMPOTENCY_TTL,
+    Created, Deleted, JobsPage, KeyHold, Keyed, ListOrder, NewWork, Store, StoreError, Submitted,
+    SweepEntry, IDEMPOTENCY_TTL,
 };
 use crate::service::sweep::{expand, Point, SweepInput};
 use crate::service::worker::Workers;
@@ -223,23 +224,28 @@ impl Service {
         jobs: &[JobRecord],
     ) -> Result<Option<String>, ApiError> {
         let max = self.limits.max_queue;
-        let created = match idem {
-            None => self.store.create(sweep, jobs, max)?,
-            Some(i) => {
-                let keyed = Keyed {
-                    key: format!("{scope}:{}", i.key),
-                    body_hash: i.body_hash.clone(),
-                    resource_id: resource_id.to_string(),
-                };
-                match self
-                    .store
-                    .create_keyed(&keyed, IDEMPOTENCY_TTL, sweep, jobs, max)?
-                {
-                    Submitted::New(c) => c,
-                    Submitted::Existing(k) if k.body_hash == i.body_hash => {
-                        return Ok(Some(k.resource_id))
+        let key = idem.map(|i| KeyHold {
+            keyed: Keyed {
+                key: format!("{scope}:{}", i.key),
+                body_hash: i.body_hash.clone(),
+                resource_id: resource_id.to_string(),
+            },
+            ttl: IDEMPOTENCY_TTL,
+        });
+        let work = NewWork {
+            sweep,
+            jobs,
+            max_queue: max,
+        };
+        let created = match self.store.create(work, key.as_ref())? {
+            Submitted::New(c) => c,
+            // Only a keyed submission finds an earlier one.
+            Submitted::Existing(k) => {
+                return match idem {
+                    Some(i) if k.body_hash != i.body_hash => {
+                        Err(ApiError::idempotency_mismatch(&i.key))
                     }
-                    Submitted::Existing(_) => return Err(ApiError::idempotency_mismatch(&i.key)),
+                    _ => Ok(Some(k.resource_id)),
                 }
             }
         };
@@ -377,7 +383,12 @@ impl Service {
         page_size: usize,
         token: Option<&str>,
     ) -> Result<(Vec<JobRecord>, Option<String>), ApiError> {
-        let mut out = self.store.list_jobs(status, order, token, page_size + 1)?;
+        let mut out = self.store.list_jobs(JobsPage {
+            status,
+            order,
+            cursor: token,
+            limit: page_size + 1,
+        })?;
         let more = out.len() > page_size;
         out.truncate(page_size);
         let next = if more {

@@ -70,7 +70,7 @@ pub struct Beat {
     pub cancel_requested: bool,
 }
 
-/// The outcome of a submission.
+/// Whether a submission's jobs were stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Created {
     Yes,
@@ -95,10 +95,26 @@ pub struct Keyed {
     pub resource_id: String,
 }
 
-/// The outcome of a keyed submission.
+/// What one submission stores: queued jobs, the sweep they make up (if
+/// any), and the bound on the queue they must fit under.
+#[derive(Debug, Clone, Copy)]
+pub struct NewWork<'a> {
+    pub sweep: Option<&'a SweepRecord>,
+    pub jobs: &'a [JobRecord],
+    pub max_queue: usize,
+}
+
+/// An idempotency key to submit under, and how long it is remembered.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KeyHold {
+    pub keyed: Keyed,
+    pub ttl: Duration,
+}
+
+/// The outcome of a submission, keyed or not.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Submitted {
-    /// The key was new (or expired): as [`Store::create`] answers.
+    /// No key, or a new (or expired) one: whether the jobs were stored.
     New(Created),
     /// The key is stored: nothing was created; this is what it names.
     Existing(Keyed),
@@ -162,45 +178,36 @@ pub enum ListOrder {
     Newest,
 }
 
+/// Which jobs a list asks for: at most `limit` of one status if given, in
+/// id (creation) order from the end `order` names: the ids after
+/// `cursor` oldest first, or before it newest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JobsPage<'a> {
+    pub status: Option<JobStatus>,
+    pub order: ListOrder,
+    pub cursor: Option<&'a str>,
+    pub limit: usize,
+}
+
 /// What the service keeps, and the queue its workers take jobs from.
 pub trait Store: Send + Sync {
-    /// Stores `jobs` (all queued) and, when given, their sweep, in one
-    /// transaction, unless the queued jobs would then number more than
-    /// `max_queue`. Wakes idle workers.
-    fn create(
-        &self,
-        sweep: Option<&SweepRecord>,
-        jobs: &[JobRecord],
-        max_queue: usize,
-    ) -> Result<Created, StoreError>;
-    /// [`Store::create`] under an idempotency key, in the same
-    /// transaction: when `keyed.key` is stored and younger than `ttl`,
-    /// nothing is created and the stored entry is returned; otherwise the
-    /// jobs are created and the key stored with them (not when the queue
-    /// is full). Keys older than `ttl` are removed on the way (lazily: no
-    /// timer is needed, and a key is never dropped before `ttl`).
-    fn create_keyed(
-        &self,
-        keyed: &Keyed,
-        ttl: Duration,
-        sweep: Option<&SweepRecord>,
-        jobs: &[JobRecord],
-        max_queue: usize,
-    ) -> Result<Submitted, StoreError>;
+    /// Stores the jobs of `work` (all queued) and, when given, their
+    /// sweep, in one transaction, unless the queued jobs would then number
+    /// more than `work.max_queue`. Wakes idle workers.
+    ///
+    /// Under a `key`, in the same transaction: when `key.keyed.key` is
+    /// stored and younger than `key.ttl`, nothing is created and the stored
+    /// entry is returned; otherwise the jobs are created and the key stored
+    /// with them (not when the queue is full). Keys older than the ttl are
+    /// removed on the way (lazily: no timer is needed, and a key is never
+    /// dropped before its ttl).
+    fn create(&self, work: NewWork, key: Option<&KeyHold>) -> Result<Submitted, StoreError>;
     fn get_job(&self, id: &str) -> Result<Option<JobRecord>, StoreError>;
     /// The jobs of these ids, in that order (missing ones left out).
     fn get_jobs(&self, ids: &[String]) -> Result<Vec<JobRecord>, StoreError>;
     fn get_sweep(&self, id: &str) -> Result<Option<SweepRecord>, StoreError>;
-    /// At most `limit` jobs of one status if given, without their
-    /// results, in id (creation) order from the end `order` names: the
-    /// ids after `cursor` oldest first, or before it newest first.
-    fn list_jobs(
-        &self,
-        status: Option<JobStatus>,
-        order: ListOrder,
-        cursor: Option<&str>,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError>;
+    /// The jobs `page` asks for, without their results.
+    fn list_jobs(&self, page: JobsPage) -> Result<Vec<JobRecord>, StoreError>;
     /// At most `limit` sweeps with ids before `before`, newest first, of
     /// one derived status ([`SweepTally::status`]) if given.
     fn list_sweeps(

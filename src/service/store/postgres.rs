@@ -28,8 +28,8 @@
 //! on it.
 
 use super::{
-    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, ListOrder, Row, Signals,
-    Store, StoreError, Submitted, SweepEntry,
+    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, JobsPage, KeyHold, Keyed, ListOrder,
+    NewWork, Row, Signals, Store, StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use deadpool_postgres::GenericClient;
@@ -441,6 +441,49 @@ async fn locked_row(c: &Tx<'_>, id: &str, attempt: Option<u32>) -> Result<Option
     r.map(|r| decode::<Row>(id, r.get(0))).transpose()
 }
 
+/// The sweep `id`, locked for the rest of the transaction.
+async fn locked_sweep(c: &Tx<'_>, id: &str) -> Result<Option<SweepRecord>, StoreError> {
+    let r = c
+        .query_opt("SELECT record FROM sweeps WHERE id = $1 FOR UPDATE", &[&id])
+        .await
+        .map_err(pg)?;
+    r.map(|r| decode(id, r.get(0))).transpose()
+}
+
+/// Stores `key` unless a younger entry holds its key, which is returned
+/// instead; expired keys are removed on the way. A concurrent submission
+/// with the same key waits on the insert for the other to commit, then
+/// finds its key.
+async fn hold_key(tx: &Tx<'_>, key: &KeyHold) -> Result<Option<Keyed>, StoreError> {
+    let ttl_ms = key.ttl.as_millis().min(i64::MAX as u128) as i64;
+    let expire = format!("DELETE FROM idempotency_keys WHERE created_ms < {NOW_MS} - $1");
+    tx.execute(expire.as_str(), &[&ttl_ms]).await.map_err(pg)?;
+    let insert = format!(
+        "INSERT INTO idempotency_keys (key, body_hash, resource_id, created_ms) \
+         VALUES ($1, $2, $3, {NOW_MS}) ON CONFLICT (key) DO NOTHING"
+    );
+    let k = &key.keyed;
+    let n = tx
+        .execute(insert.as_str(), &[&k.key, &k.body_hash, &k.resource_id])
+        .await
+        .map_err(pg)?;
+    if n > 0 {
+        return Ok(None);
+    }
+    let r = tx
+        .query_one(
+            "SELECT body_hash, resource_id FROM idempotency_keys WHERE key = $1",
+            &[&k.key],
+        )
+        .await
+        .map_err(pg)?;
+    Ok(Some(Keyed {
+        key: k.key.clone(),
+        body_hash: r.get(0),
+        resource_id: r.get(1),
+    }))
+}
+
 /// What a write does to a row's lease.
 #[derive(Debug, Clone, Copy)]
 enum Lease {
@@ -599,66 +642,25 @@ fn status_of(key: &str, s: &str) -> Result<JobStatus, StoreError> {
 }
 
 impl Store for PgStore {
-    fn create(
-        &self,
-        sweep: Option<&SweepRecord>,
-        jobs: &[JobRecord],
-        max_queue: usize,
-    ) -> Result<Created, StoreError> {
-        let (sweep, rows) = encode_create(sweep, jobs)?;
-        self.tx(move |tx| {
-            Box::pin(async move { create_in(tx, sweep.as_ref(), &rows, max_queue).await })
-        })
-    }
-
-    fn create_keyed(
-        &self,
-        keyed: &Keyed,
-        ttl: Duration,
-        sweep: Option<&SweepRecord>,
-        jobs: &[JobRecord],
-        max_queue: usize,
-    ) -> Result<Submitted, StoreError> {
-        let (sweep, rows) = encode_create(sweep, jobs)?;
-        let keyed = keyed.clone();
-        let ttl_ms = ttl.as_millis().min(i64::MAX as u128) as i64;
+    fn create(&self, work: NewWork, key: Option<&KeyHold>) -> Result<Submitted, StoreError> {
+        let (sweep, rows) = encode_create(work.sweep, work.jobs)?;
+        let max_queue = work.max_queue;
+        let key = key.cloned();
         self.tx(move |tx| {
             Box::pin(async move {
-                let expire =
-                    format!("DELETE FROM idempotency_keys WHERE created_ms < {NOW_MS} - $1");
-                tx.execute(expire.as_str(), &[&ttl_ms]).await.map_err(pg)?;
-                // A concurrent submission with the same key waits here for
-                // the other to commit, then finds its key.
-                let insert = format!(
-                    "INSERT INTO idempotency_keys (key, body_hash, resource_id, created_ms) \
-                     VALUES ($1, $2, $3, {NOW_MS}) ON CONFLICT (key) DO NOTHING"
-                );
-                let n = tx
-                    .execute(
-                        insert.as_str(),
-                        &[&keyed.key, &keyed.body_hash, &keyed.resource_id],
+                if let Some(k) = &key {
+                    if let Some(existing) = hold_key(tx, k).await? {
+                        return Ok(Submitted::Existing(existing));
+                    }
+                }
+                let created = create_in(tx, sweep.as_ref(), &rows, max_queue).await?;
+                if let (Some(k), false) = (&key, created == Created::Yes) {
+                    tx.execute(
+                        "DELETE FROM idempotency_keys WHERE key = $1",
+                        &[&k.keyed.key],
                     )
                     .await
                     .map_err(pg)?;
-                if n == 0 {
-                    let r = tx
-                        .query_one(
-                            "SELECT body_hash, resource_id FROM idempotency_keys WHERE key = $1",
-                            &[&keyed.key],
-                        )
-                        .await
-                        .map_err(pg)?;
-                    return Ok(Submitted::Existing(Keyed {
-                        key: keyed.key,
-                        body_hash: r.get(0),
-                        resource_id: r.get(1),
-                    }));
-                }
-                let created = create_in(tx, sweep.as_ref(), &rows, max_queue).await?;
-                if created != Created::Yes {
-                    tx.execute("DELETE FROM idempotency_keys WHERE key = $1", &[&keyed.key])
-                        .await
-                        .map_err(pg)?;
                 }
                 Ok(Submitted::New(created))
             })
@@ -692,13 +694,13 @@ impl Store for PgStore {
         rows.first().map(|r| decode(id, r.get(0))).transpose()
     }
 
-    fn list_jobs(
-        &self,
-        status: Option<JobStatus>,
-        order: ListOrder,
-        cursor: Option<&str>,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError> {
+    fn list_jobs(&self, page: JobsPage) -> Result<Vec<JobRecord>, StoreError> {
+        let JobsPage {
+            status,
+            order,
+            cursor,
+            limit,
+        } = page;
         let query = match order {
             ListOrder::Oldest => LIST_JOBS,
             ListOrder::Newest => LIST_JOBS_NEWEST,
@@ -868,14 +870,9 @@ impl Store for PgStore {
         let id = id.to_string();
         let points = self.tx(move |tx| {
             Box::pin(async move {
-                let Some(r) = tx
-                    .query_opt("SELECT record FROM sweeps WHERE id = $1 FOR UPDATE", &[&id])
-                    .await
-                    .map_err(pg)?
-                else {
+                let Some(mut sweep) = locked_sweep(tx, &id).await? else {
                     return Ok(None);
                 };
-                let mut sweep: SweepRecord = decode(&id, r.get(0))?;
                 sweep.cancel_requested = true;
                 tx.execute(
                     "UPDATE sweeps SET record = $2 WHERE id = $1",
@@ -926,14 +923,9 @@ impl Store for PgStore {
         let id = id.to_string();
         self.tx(move |tx| {
             Box::pin(async move {
-                let Some(r) = tx
-                    .query_opt("SELECT record FROM sweeps WHERE id = $1 FOR UPDATE", &[&id])
-                    .await
-                    .map_err(pg)?
-                else {
+                let Some(sweep) = locked_sweep(tx, &id).await? else {
                     return Ok(Deleted::NotFound);
                 };
-                let sweep: SweepRecord = decode(&id, r.get(0))?;
                 // Locked, so that no point is claimed between the check
                 // and the delete (a claim skips locked rows).
                 let rows = tx

@@ -21,8 +21,8 @@
 //! a previous process left running (its owner is gone for sure).
 
 use super::{
-    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Keyed, ListOrder, Row,
-    Signals, Store, StoreError, Submitted, SweepEntry,
+    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, JobsPage, KeyHold, Keyed,
+    ListOrder, NewWork, Row, Signals, Store, StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
@@ -342,57 +342,57 @@ fn remove_row(tx: &WriteTransaction, row: &Row) -> Result<(), StoreError> {
     bump(tx, row.job.status.as_str(), -1)
 }
 
-/// Ids of one status in id order, starting after `after`, at most `limit`.
+/// Ids of one status from the end `order` names, past `cursor` on the
+/// side it pages to, at most `limit`.
 fn ids_of<T: ReadableTable<&'static str, ()>>(
     idx: &T,
     status: JobStatus,
-    after: Option<&str>,
+    order: ListOrder,
+    cursor: Option<&str>,
     limit: usize,
 ) -> Result<Vec<String>, StoreError> {
+    use std::ops::Bound::{Excluded, Included};
     let (lo, hi) = status_range(status);
-    let start = after.map_or(lo.clone(), |a| index_key(status, a));
-    let mut out = Vec::new();
-    for item in idx.range(start.as_str()..hi.as_str()).map_err(backend)? {
-        let (k, _) = item.map_err(backend)?;
-        let id = &k.value()[lo.len()..];
-        if after.is_some_and(|a| id <= a) {
-            continue;
-        }
-        out.push(id.to_string());
-        if out.len() == limit {
-            break;
-        }
-    }
-    Ok(out)
+    let at = cursor.map(|c| index_key(status, c));
+    let bounds = match (order, &at) {
+        (ListOrder::Oldest, Some(c)) => (Excluded(c.as_str()), Excluded(hi.as_str())),
+        (ListOrder::Newest, Some(c)) => (Included(lo.as_str()), Excluded(c.as_str())),
+        (_, None) => (Included(lo.as_str()), Excluded(hi.as_str())),
+    };
+    let range = idx.range::<&str>(bounds).map_err(backend)?;
+    ordered(range, order)
+        .take(limit)
+        .map(|item| {
+            let (k, _) = item.map_err(backend)?;
+            Ok(k.value()[lo.len()..].to_string())
+        })
+        .collect()
 }
 
-/// Ids of one status, newest first, before `before`, at most `limit`.
-fn newest_ids_of<T: ReadableTable<&'static str, ()>>(
+/// Every id of one status, in id order.
+fn all_ids_of<T: ReadableTable<&'static str, ()>>(
     idx: &T,
     status: JobStatus,
-    before: Option<&str>,
-    limit: usize,
 ) -> Result<Vec<String>, StoreError> {
-    let (lo, hi) = status_range(status);
-    let end = before.map_or(hi, |b| index_key(status, b));
-    let mut out = Vec::new();
-    for item in idx
-        .range(lo.as_str()..end.as_str())
-        .map_err(backend)?
-        .rev()
-        .take(limit)
-    {
-        let (k, _) = item.map_err(backend)?;
-        out.push(k.value()[lo.len()..].to_string());
+    ids_of(idx, status, ListOrder::Oldest, None, usize::MAX)
+}
+
+/// A range of keys read from the end `order` names.
+fn ordered<'a, I: DoubleEndedIterator + 'a>(
+    range: I,
+    order: ListOrder,
+) -> Box<dyn Iterator<Item = I::Item> + 'a> {
+    match order {
+        ListOrder::Oldest => Box::new(range),
+        ListOrder::Newest => Box::new(range.rev()),
     }
-    Ok(out)
 }
 
 /// Requeues (or ends, if a cancel was asked) every running job.
 fn recover(tx: &WriteTransaction) -> Result<(), StoreError> {
     let running = {
         let idx = tx.open_table(BY_STATUS).map_err(backend)?;
-        ids_of(&idx, JobStatus::Running, None, usize::MAX)?
+        all_ids_of(&idx, JobStatus::Running)?
     };
     for id in running {
         let Some(mut row) = get_row(tx, &id)? else {
@@ -423,124 +423,70 @@ fn cancel_in(tx: &WriteTransaction, id: &str) -> Result<Option<Cancelled>, Store
     }))
 }
 
-impl RedbStore {
-    /// At most `limit` jobs in id order after `cursor`, or with `newest`
-    /// in reverse id order before it, of one status if given.
-    fn jobs_page(
-        &self,
-        status: Option<JobStatus>,
-        cursor: Option<&str>,
-        newest: bool,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError> {
-        self.read(|tx| {
-            let t = tx.open_table(JOBS).map_err(backend)?;
-            let mut out = Vec::with_capacity(limit.min(1024));
-            match status {
-                Some(s) => {
-                    let idx = tx.open_table(BY_STATUS).map_err(backend)?;
-                    let ids = if newest {
-                        newest_ids_of(&idx, s, cursor, limit)?
-                    } else {
-                        ids_of(&idx, s, cursor, limit)?
-                    };
-                    for id in ids {
-                        if let Some(v) = t.get(id.as_str()).map_err(backend)? {
-                            out.push(decode::<Row>(&id, v.value())?.job);
-                        }
-                    }
-                }
-                None => {
-                    use std::ops::Bound::{Excluded, Unbounded};
-                    let range = match (cursor, newest) {
-                        (Some(c), false) => t.range::<&str>((Excluded(c), Unbounded)),
-                        (Some(c), true) => t.range::<&str>(..c),
-                        (None, _) => t.range::<&str>(..),
-                    }
-                    .map_err(backend)?;
-                    let items: Box<dyn Iterator<Item = _>> = if newest {
-                        Box::new(range.rev())
-                    } else {
-                        Box::new(range)
-                    };
-                    for item in items.take(limit) {
-                        let (k, v) = item.map_err(backend)?;
-                        out.push(decode::<Row>(k.value(), v.value())?.job);
-                    }
-                }
-            }
-            Ok(out)
-        })
+/// The submission stored under `key`'s key if it is younger than its
+/// ttl; expired keys (this one too) are removed on the way.
+fn held_key(tx: &WriteTransaction, key: &KeyHold, now: u64) -> Result<Option<Keyed>, StoreError> {
+    let cutoff = now.saturating_sub(key.ttl.as_millis() as u64);
+    expire_keys(tx, cutoff)?;
+    let found: Option<StoredKey> = {
+        let t = tx.open_table(IDEM).map_err(backend)?;
+        let v = t.get(key.keyed.key.as_str()).map_err(backend)?;
+        v.map(|v| decode(&key.keyed.key, v.value())).transpose()?
+    };
+    match found {
+        Some(k) if k.created_ms >= cutoff => return Ok(Some(k.keyed)),
+        Some(k) => {
+            tx.open_table(IDEM_BY_TIME)
+                .map_err(backend)?
+                .remove(time_key(k.created_ms, &k.keyed.key).as_str())
+                .map_err(backend)?;
+        }
+        None => {}
     }
+    Ok(None)
+}
+
+/// Remembers `keyed` from `now` on.
+fn store_key(tx: &WriteTransaction, keyed: &Keyed, now: u64) -> Result<(), StoreError> {
+    let stored = StoredKey {
+        keyed: keyed.clone(),
+        created_ms: now,
+    };
+    let bytes = serde_json::to_vec(&stored).map_err(backend)?;
+    tx.open_table(IDEM)
+        .map_err(backend)?
+        .insert(keyed.key.as_str(), bytes.as_slice())
+        .map_err(backend)?;
+    tx.open_table(IDEM_BY_TIME)
+        .map_err(backend)?
+        .insert(time_key(now, &keyed.key).as_str(), ())
+        .map_err(backend)?;
+    Ok(())
+}
+
+/// A sweep's id and its record as stored.
+fn encode_sweep(sweep: Option<&SweepRecord>) -> Result<Option<(String, Vec<u8>)>, StoreError> {
+    sweep
+        .map(|s| serde_json::to_vec(s).map(|b| (s.id.clone(), b)))
+        .transpose()
+        .map_err(backend)
 }
 
 impl Store for RedbStore {
-    fn create(
-        &self,
-        sweep: Option<&SweepRecord>,
-        jobs: &[JobRecord],
-        max_queue: usize,
-    ) -> Result<Created, StoreError> {
-        let sweep_bytes = sweep
-            .map(|s| serde_json::to_vec(s).map(|b| (s.id.clone(), b)))
-            .transpose()
-            .map_err(backend)?;
-        let jobs = jobs.to_vec();
-        let created = self.write(move |tx| create_in(tx, sweep_bytes.as_ref(), jobs, max_queue))?;
-        if created == Created::Yes {
-            self.signals.work();
-        }
-        Ok(created)
-    }
-
-    fn create_keyed(
-        &self,
-        keyed: &Keyed,
-        ttl: Duration,
-        sweep: Option<&SweepRecord>,
-        jobs: &[JobRecord],
-        max_queue: usize,
-    ) -> Result<Submitted, StoreError> {
-        let sweep_bytes = sweep
-            .map(|s| serde_json::to_vec(s).map(|b| (s.id.clone(), b)))
-            .transpose()
-            .map_err(backend)?;
-        let jobs = jobs.to_vec();
-        let keyed = keyed.clone();
+    fn create(&self, work: NewWork, key: Option<&KeyHold>) -> Result<Submitted, StoreError> {
+        let sweep_bytes = encode_sweep(work.sweep)?;
+        let (jobs, max_queue) = (work.jobs.to_vec(), work.max_queue);
+        let key = key.cloned();
         let out = self.write(move |tx| {
             let now = now_ms();
-            let cutoff = now.saturating_sub(ttl.as_millis() as u64);
-            expire_keys(tx, cutoff)?;
-            let found: Option<StoredKey> = {
-                let t = tx.open_table(IDEM).map_err(backend)?;
-                let v = t.get(keyed.key.as_str()).map_err(backend)?;
-                v.map(|v| decode(&keyed.key, v.value())).transpose()?
-            };
-            match found {
-                Some(k) if k.created_ms >= cutoff => return Ok(Submitted::Existing(k.keyed)),
-                Some(k) => {
-                    tx.open_table(IDEM_BY_TIME)
-                        .map_err(backend)?
-                        .remove(time_key(k.created_ms, &k.keyed.key).as_str())
-                        .map_err(backend)?;
+            if let Some(k) = &key {
+                if let Some(existing) = held_key(tx, k, now)? {
+                    return Ok(Submitted::Existing(existing));
                 }
-                None => {}
             }
             let created = create_in(tx, sweep_bytes.as_ref(), jobs, max_queue)?;
-            if created == Created::Yes {
-                let stored = StoredKey {
-                    keyed: keyed.clone(),
-                    created_ms: now,
-                };
-                let bytes = serde_json::to_vec(&stored).map_err(backend)?;
-                tx.open_table(IDEM)
-                    .map_err(backend)?
-                    .insert(keyed.key.as_str(), bytes.as_slice())
-                    .map_err(backend)?;
-                tx.open_table(IDEM_BY_TIME)
-                    .map_err(backend)?
-                    .insert(time_key(now, &keyed.key).as_str(), ())
-                    .map_err(backend)?;
+            if let (Some(k), Created::Yes) = (&key, created) {
+                store_key(tx, &k.keyed, now)?;
             }
             Ok(Submitted::New(created))
         })?;
@@ -581,14 +527,41 @@ impl Store for RedbStore {
         })
     }
 
-    fn list_jobs(
-        &self,
-        status: Option<JobStatus>,
-        order: ListOrder,
-        cursor: Option<&str>,
-        limit: usize,
-    ) -> Result<Vec<JobRecord>, StoreError> {
-        self.jobs_page(status, cursor, order == ListOrder::Newest, limit)
+    fn list_jobs(&self, page: JobsPage) -> Result<Vec<JobRecord>, StoreError> {
+        let JobsPage {
+            status,
+            order,
+            cursor,
+            limit,
+        } = page;
+        self.read(|tx| {
+            let t = tx.open_table(JOBS).map_err(backend)?;
+            let mut out = Vec::with_capacity(limit.min(1024));
+            match status {
+                Some(s) => {
+                    let idx = tx.open_table(BY_STATUS).map_err(backend)?;
+                    for id in ids_of(&idx, s, order, cursor, limit)? {
+                        if let Some(v) = t.get(id.as_str()).map_err(backend)? {
+                            out.push(decode::<Row>(&id, v.value())?.job);
+                        }
+                    }
+                }
+                None => {
+                    use std::ops::Bound::{Excluded, Unbounded};
+                    let range = match (cursor, order) {
+                        (Some(c), ListOrder::Oldest) => t.range::<&str>((Excluded(c), Unbounded)),
+                        (Some(c), ListOrder::Newest) => t.range::<&str>(..c),
+                        (None, _) => t.range::<&str>(..),
+                    }
+                    .map_err(backend)?;
+                    for item in ordered(range, order).take(limit) {
+                        let (k, v) = item.map_err(backend)?;
+                        out.push(decode::<Row>(k.value(), v.value())?.job);
+                    }
+                }
+            }
+            Ok(out)
+        })
     }
 
     fn list_sweeps(
@@ -654,12 +627,12 @@ impl Store for RedbStore {
         // costs no commit, when nothing is queued and no lease has expired.
         let claimable = self.read(|tx| {
             let idx = tx.open_table(BY_STATUS).map_err(backend)?;
-            if !ids_of(&idx, JobStatus::Queued, None, 1)?.is_empty() {
+            if !ids_of(&idx, JobStatus::Queued, ListOrder::Oldest, None, 1)?.is_empty() {
                 return Ok(true);
             }
             let t = tx.open_table(JOBS).map_err(backend)?;
             let now = now_ms();
-            for id in ids_of(&idx, JobStatus::Running, None, usize::MAX)? {
+            for id in all_ids_of(&idx, JobStatus::Running)? {
                 if let Some(v) = t.get(id.as_str()).map_err(backend)? {
                     if decode::<Row>(&id, v.value())?.lease_until_ms < now {
                         return Ok(true);
@@ -677,8 +650,8 @@ impl Store for RedbStore {
             let (queued, running) = {
                 let idx = tx.open_table(BY_STATUS).map_err(backend)?;
                 (
-                    ids_of(&idx, JobStatus::Queued, None, 1)?,
-                    ids_of(&idx, JobStatus::Running, None, usize::MAX)?,
+                    ids_of(&idx, JobStatus::Queued, ListOrder::Oldest, None, 1)?,
+                    all_ids_of(&idx, JobStatus::Running)?,
                 )
             };
             // Expired leases first: their jobs are the oldest claimed.
