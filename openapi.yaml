@@ -1574,7 +1574,7 @@ components:
         steps_per_cycle: {type: integer, description: "Steps per cycle chosen."}
         iterations: {type: integer, description: "Resolutions tried."}
         met: {type: boolean, description: "Whether the estimated relative error of velocity and power is below the tolerance."}
-        relative_error_velocity: {type: number, description: "Estimated relative error of the reported velocity."}
+        relative_error_velocity: {type: number, description: "Estimated relative error of the reported velocity (relative to 1e-6 of T sqrt(drag_ratio power), an efficiency of 1e-12, when the velocity is smaller: equal drags)."}
         relative_error_power: {type: number, description: "Estimated relative error of the reported power."}
         reason: {type: string, description: "Why the tolerance was not met (only when met is false)."}
         total_run_time_s: {type: number, description: "Wall time of every resolution tried, seconds."}

@@ -15,22 +15,26 @@
 
 use filament::service::model::{JobRecord, JobStatus, Progress};
 use filament::service::store::{self, NewWork, StoreSpec};
+use filament::sim::estimate::Parallel;
+use filament::sim::{solve, Scene};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 const JOBS: usize = 20_000;
 const THREADS: usize = 8;
 const SECONDS: u64 = 10;
+const SPEC: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 20,
+    "steps_per_cycle": 50, "cycles": 5}"#;
 
 fn main() -> Result<(), String> {
     let target = std::env::args()
         .nth(1)
         .ok_or("usage: store_load postgres://...|DIR")?;
     let store = store::open(&StoreSpec::parse(&target)).map_err(|e| e.to_string())?;
-    let spec: filament::sim::SpecInput = serde_json::from_str(
-        r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 20, "steps_per_cycle": 50, "cycles": 5}"#,
-    )
-    .map_err(|e| e.to_string())?;
+    let spec: filament::sim::SpecInput = serde_json::from_str(SPEC).map_err(|e| e.to_string())?;
+    // One real result, stored again for every job: its size is a job's.
+    let scene = Scene::from_json(SPEC).map_err(|e| e.to_string())?;
+    let result = solve(&scene, &|_| true, Parallel::No).map_err(|e| e.to_string())?;
     let jobs: Vec<JobRecord> = (0..JOBS)
         .map(|_| JobRecord::new(spec.clone(), 5, None))
         .collect();
@@ -47,14 +51,14 @@ fn main() -> Result<(), String> {
     let deadline = Instant::now() + Duration::from_secs(SECONDS);
     std::thread::scope(|s| {
         for t in 0..THREADS {
-            let (store, claims) = (&store, &claims);
+            let (store, claims, result) = (&store, &claims, &result);
             s.spawn(move || {
                 while Instant::now() < deadline {
                     match store.claim(&format!("load-{t}"), lease) {
                         Ok(Some(c)) => {
                             let mut done = c.job.clone();
                             done.status = JobStatus::Succeeded;
-                            done.result = Some(serde_json::json!({"cycles": 5}));
+                            done.result = Some(result.clone());
                             if store.finish(&c.job.id, c.attempt, &done).unwrap_or(false) {
                                 claims.fetch_add(1, Ordering::Relaxed);
                             }

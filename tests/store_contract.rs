@@ -25,6 +25,8 @@ use filament::service::store::{
     Submitted, SweepEntry, IDEMPOTENCY_TTL,
 };
 use filament::service::sweep::{RangeInput, VaryInput};
+use filament::sim::estimate::Parallel;
+use filament::sim::{solve, Estimated, Scene};
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -34,6 +36,24 @@ fn spec() -> filament::sim::SpecInput {
         "drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0
     }))
     .expect("spec")
+}
+
+/// A real (coarse) result whose velocity is `velocity`, so that a store
+/// is seen to keep the bits of a value it did not compute.
+fn result(velocity: f64) -> Estimated {
+    static RUN: std::sync::OnceLock<Estimated> = std::sync::OnceLock::new();
+    let mut r = RUN
+        .get_or_init(|| {
+            let scene = Scene::from_json(
+                r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 5,
+                    "steps_per_cycle": 20, "cycles": 3}"#,
+            )
+            .expect("scene");
+            solve(&scene, &|_| true, Parallel::No).expect("run")
+        })
+        .clone();
+    r.run.cycle_averages.velocity = velocity;
+    r
 }
 
 fn jobs(n: usize, sweep: Option<&str>) -> Vec<JobRecord> {
@@ -174,13 +194,13 @@ fn writes_are_fenced_by_the_attempt_number() {
         assert_eq!(s.get_job(&b.job.id).expect("get").expect("job").progress, p);
         let mut done = a.job.clone();
         done.status = JobStatus::Succeeded;
-        done.result = Some(serde_json::json!({"from": "a"}));
+        done.result = Some(result(1.0));
         assert!(
             !s.finish(&a.job.id, a.attempt, &done).expect("finish"),
             "a's claim is gone"
         );
         assert!(!s.release(&a.job.id, a.attempt).expect("release"));
-        done.result = Some(serde_json::json!({"from": "b", "x": 0.1 + 0.2}));
+        done.result = Some(result(0.1 + 0.2));
         assert!(s.finish(&b.job.id, b.attempt, &done).expect("finish"));
         let stored = s.get_job(&b.job.id).expect("get").expect("job");
         assert_eq!(stored.result, done.result, "b's result, bit for bit");

@@ -81,17 +81,17 @@ pub struct RowEstimate {
 
 impl SweepRow {
     /// The row of point `index`, run as `job`.
-    pub fn of(index: usize, p: &SweepPoint, job: &JobRecord) -> Result<SweepRow, ApiError> {
+    pub fn of(index: usize, p: &SweepPoint, job: &JobRecord) -> SweepRow {
         let result = match job.status {
-            JobStatus::Succeeded => job.result_view().map_err(|e| ApiError::encoding(&e))?,
+            JobStatus::Succeeded => job.result.as_ref(),
             _ => None,
         };
-        let estimate = result.as_ref().and_then(|r| r.error_estimate.as_ref());
-        Ok(SweepRow {
+        let estimate = result.and_then(|r| r.error_estimate.as_ref());
+        SweepRow {
             index,
             status: job.status,
             point: p.clone(),
-            averages: result.as_ref().map(|r| r.cycle_averages.clone()),
+            averages: result.map(|r| r.run.cycle_averages.clone()),
             failure: job.error.as_ref().map(|e| RowFailure {
                 error: format!("{}: {}", e.code, e.message),
                 error_code: e.code.clone(),
@@ -106,12 +106,12 @@ impl SweepRow {
                     reported: e.reported,
                 }
             }),
-        })
+        }
     }
 }
 
 /// One row per point, in the sweep's order.
-pub fn sweep_rows(view: &SweepView) -> Result<Vec<SweepRow>, ApiError> {
+pub fn sweep_rows(view: &SweepView) -> Vec<SweepRow> {
     view.record
         .points
         .iter()
@@ -141,7 +141,7 @@ fn cell(v: Option<&Value>) -> String {
 pub fn sweep_csv(view: &SweepView) -> Result<String, ApiError> {
     let mut out = COLUMNS.join(",");
     out.push('\n');
-    for row in sweep_rows(view)? {
+    for row in sweep_rows(view) {
         let row = serde_json::to_value(&row).map_err(|e| ApiError::encoding(&e))?;
         let cells: Vec<String> = COLUMNS.iter().map(|c| cell(row.get(*c))).collect();
         out.push_str(&cells.join(","));

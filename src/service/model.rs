@@ -2,10 +2,7 @@
 
 use crate::provenance::now_rfc3339;
 use crate::service::sweep::VaryInput;
-use crate::sim::estimate::ErrorEstimate;
-use crate::sim::observe::Waveform;
-use crate::sim::run::CycleAverages;
-use crate::sim::SpecInput;
+use crate::sim::{Estimated, SpecInput};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -132,7 +129,7 @@ pub struct JobRecord {
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub cancel_requested: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub result: Option<serde_json::Value>,
+    pub result: Option<Estimated>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<JobError>,
 }
@@ -158,15 +155,6 @@ impl JobRecord {
         }
     }
 
-    /// The parts of a succeeded job's result that the service reads, as
-    /// the simulator's types; `None` when there is no result.
-    pub fn result_view(&self) -> Result<Option<ResultView>, serde_json::Error> {
-        self.result
-            .as_ref()
-            .map(ResultView::deserialize)
-            .transpose()
-    }
-
     /// The job without its spec and result (for events).
     pub fn summary(&self) -> Result<serde_json::Value, serde_json::Error> {
         self.without(&["spec", "result"])
@@ -187,25 +175,6 @@ impl JobRecord {
         }
         Ok(v)
     }
-}
-
-/// What the service reads from a stored result (`sim::Estimated` as
-/// JSON): the spec as run, the cycle averages, their error estimate and
-/// the waveform, each as the simulator's own type, so a renamed field is
-/// a deserialisation error and not an empty CSV column. Other fields of
-/// the result are passed through to clients untouched.
-///
-/// The result itself stays stored as the JSON the worker wrote, so that a
-/// store written by another version of the service (with fields this one
-/// does not know) still serves every job's result as it was computed.
-#[derive(Debug, Clone, Deserialize)]
-pub struct ResultView {
-    pub spec: SpecInput,
-    pub cycle_averages: CycleAverages,
-    #[serde(default)]
-    pub error_estimate: Option<ErrorEstimate>,
-    #[serde(default)]
-    pub waveform: Option<Waveform>,
 }
 
 /// One point of a sweep: its job and the values varied there.

@@ -122,10 +122,10 @@ pub fn waveform_svg(rec: &JobRecord) -> Result<String, ApiError> {
             rec.status.as_str()
         )));
     }
-    let view = rec.result_view().map_err(|e| ApiError::encoding(&e))?;
-    let (spec, w) = view
+    let (spec, w) = rec
+        .result
         .as_ref()
-        .and_then(|v| Some((&v.spec, v.waveform.as_ref()?)))
+        .and_then(|r| Some((&r.run.spec, r.run.waveform.as_ref()?)))
         .ok_or_else(|| {
             ApiError::new(
                 ErrorCode::NotFound,
@@ -289,7 +289,7 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
     let y = plotted.name();
     let varied = Varied::first(&view.record.vary);
     let x = varied.key();
-    let rows = crate::service::csv::sweep_rows(view)?;
+    let rows = crate::service::csv::sweep_rows(view);
     let (points, errors): (Vec<(f64, f64)>, Vec<f64>) = rows
         .iter()
         .filter_map(|r| {
@@ -297,16 +297,11 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
             Some(((varied.of(r)?, value), error.unwrap_or(f64::NAN)))
         })
         .unzip();
-    let succeeded: Vec<SpecInput> = view
+    let succeeded: Vec<&SpecInput> = view
         .jobs
         .iter()
         .filter(|j| j.status == JobStatus::Succeeded)
-        .map(JobRecord::result_view)
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| ApiError::encoding(&e))?
-        .into_iter()
-        .flatten()
-        .map(|r| r.spec)
+        .filter_map(|j| Some(&j.result.as_ref()?.run.spec))
         .collect();
     let Some(first) = succeeded.first().filter(|_| !points.is_empty()) else {
         let fig = Figure::new(

@@ -519,7 +519,7 @@ pub async fn sweeps_cancel(
 }
 
 fn sweep_json(view: &SweepView) -> Result<Value, ApiError> {
-    let rows = to_json(&crate::service::csv::sweep_rows(view)?)?;
+    let rows = to_json(&crate::service::csv::sweep_rows(view))?;
     Ok(json!({
         "id": view.record.id,
         "status": view.status(),

@@ -21,7 +21,7 @@ use crate::provenance::now_rfc3339;
 use crate::service::model::{JobError, JobRecord, JobStatus, Progress};
 use crate::service::store::{Claim, Local, Store, StoreError};
 use crate::sim::estimate::Parallel;
-use crate::sim::{solve, Scene, SimError};
+use crate::sim::{solve, Estimated, Scene, SimError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -286,15 +286,16 @@ fn simulate(ctx: &Ctx, local: &Local, rec: &mut JobRecord, scene: &Scene) {
             let message = format!("the simulator failed unexpectedly: {what}");
             fail(rec, "internal", message, None);
         }
-        Ok(Ok(result)) => match serde_json::to_value(&result) {
-            Ok(v) => {
+        Ok(Ok(result)) => match reads_back(&result) {
+            Ok(()) => {
                 rec.status = JobStatus::Succeeded;
                 rec.progress.fraction = 1.0;
-                rec.result = Some(v);
+                rec.result = Some(result);
             }
-            // Never a null result: a job whose result cannot be stored failed.
+            // Never a result that cannot be read again (JSON has no NaN:
+            // it would be stored as null): such a job failed.
             Err(e) => {
-                tracing::error!(job = %rec.id, "result not serialisable: {e}");
+                tracing::error!(job = %rec.id, "result not storable: {e}");
                 fail(
                     rec,
                     "internal",
@@ -305,6 +306,19 @@ fn simulate(ctx: &Ctx, local: &Local, rec: &mut JobRecord, scene: &Scene) {
         },
         Ok(Err(SimError::Cancelled { .. })) => rec.status = JobStatus::Cancelled,
         Ok(Err(e)) => fail(rec, e.code(), e.to_string(), e.time()),
+    }
+}
+
+/// Whether `result` is read back from its JSON as itself, as the store
+/// will read it.
+fn reads_back(result: &Estimated) -> Result<(), serde_json::Error> {
+    let back: Estimated = serde_json::from_slice(&serde_json::to_vec(result)?)?;
+    if back == *result {
+        Ok(())
+    } else {
+        Err(serde::de::Error::custom(
+            "a value changed on its way through JSON",
+        ))
     }
 }
 

@@ -43,7 +43,8 @@
 //! `beads` and/or `steps_per_cycle` out, [`solve`] starts coarse and refines
 //! each left-out resolution by the factor its error part predicts, until
 //! the estimated relative error of the reported velocity and power is
-//! below the tolerance, or a limit (beads, steps, cycles, run time) stops
+//! below the tolerance (the velocity's relative to [`STILL_VELOCITY`] of
+//! its natural scale when it is smaller), or a limit (beads, steps, cycles, run time) stops
 //! it, which the result says (`met: false` and the reason). A step that
 //! fails, or whose main run turns [`erratic`] (too long for the stroke),
 //! doubles the steps without waiting for the iteration's end.
@@ -52,7 +53,7 @@ use crate::sim::error::{SimError, SpecError};
 #[cfg(doc)]
 use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
-use crate::sim::observe::erratic;
+use crate::sim::observe::{erratic, unit_efficiency_velocity, STILL_VELOCITY};
 use crate::sim::run::{run_with, CompanionRole, CompanionRun, Progress, RunResult};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -141,7 +142,7 @@ impl ErrorEstimate {
 }
 
 /// How the resolution was chosen, when the solver chose it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Resolution {
     pub beads: usize,
     pub steps_per_cycle: usize,
@@ -158,7 +159,7 @@ pub struct Resolution {
 }
 
 /// A result with its error estimate.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Estimated {
     #[serde(flatten)]
     pub run: RunResult,
@@ -337,7 +338,8 @@ fn sum(parts: &[Triple]) -> Triple {
 /// as wholly uncertain rather than infinite (null in JSON).
 fn unsettled(r: &RunResult) -> [f64; 2] {
     let cap = |x: f64| if x.is_finite() { x.min(1.0) } else { 1.0 };
-    [cap(r.remaining.0), cap(r.remaining.1)]
+    let (v, p) = r.remaining.0;
+    [cap(v), cap(p)]
 }
 
 /// Accepted observed orders in n, around the discretisation's order p:
@@ -737,12 +739,15 @@ pub fn solve(
         };
         let est = assess(&s, &runs);
         let x = est.extrapolated;
+        let still =
+            STILL_VELOCITY * unit_efficiency_velocity(x.power, scene.drag_ratio(), scene.period());
         let rel = |e: f64, v: f64| e / v.abs().max(1e-300);
-        let (ev, ep) = (rel(est.velocity, x.velocity), rel(est.power, x.power));
+        let rel_v = |e: f64| rel(e, x.velocity.abs().max(still));
+        let (ev, ep) = (rel_v(est.velocity), rel(est.power, x.power));
         let space = est.space.unwrap_or_default();
         let (tv, sv) = (
-            rel(est.time.velocity, x.velocity).max(rel(est.time.power, x.power)),
-            rel(space.velocity, x.velocity).max(rel(space.power, x.power)),
+            rel_v(est.time.velocity).max(rel(est.time.power, x.power)),
+            rel_v(space.velocity).max(rel(space.power, x.power)),
         );
         let met = ev <= tol && ep <= tol;
         let target = 0.4 * tol;

@@ -15,7 +15,7 @@ use crate::sim::filament::{axis_angle, centroid, end_angle, wrap_angle};
 use serde::Serialize;
 
 /// Averages over one drive period.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct CycleAverage {
     /// Swimming velocity: centroid displacement along the cycle's mean
     /// axis, lengths per cycle.
@@ -27,7 +27,30 @@ pub struct CycleAverage {
     /// Mean drive power.
     pub power: f64,
     pub efficiency: f64,
+    /// [`STILL_VELOCITY`] of [`unit_efficiency_velocity`] for this
+    /// cycle's power: velocities below it count as no swimming when
+    /// deciding whether the averages have settled.
+    #[serde(skip)]
+    pub still_velocity: RunOnly<f64>,
 }
+
+/// A value a run keeps for its own decisions while it runs: never
+/// serialised (`#[serde(skip)]` where it is a field), so no part of a
+/// result, and equal in every result.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOnly<T>(pub T);
+
+impl<T> PartialEq for RunOnly<T> {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// Below this fraction of [`unit_efficiency_velocity`] (an efficiency of
+/// 1e-12) a velocity's changes and errors are measured against that floor,
+/// not against the velocity itself: a filament that does not swim (equal
+/// drags) has no relative change to settle or relative error to refine for.
+pub const STILL_VELOCITY: f64 = 1e-6;
 
 /// eta = xi_par L U^2 / P with xi_par = 1 / drag_ratio (units of docs/model.md).
 pub fn efficiency(velocity_per_cycle: f64, power: f64, drag_ratio: f64, period: f64) -> f64 {
@@ -37,6 +60,13 @@ pub fn efficiency(velocity_per_cycle: f64, power: f64, drag_ratio: f64, period: 
     } else {
         0.0
     }
+}
+
+/// The velocity per cycle at which the efficiency would be 1 for this
+/// power: `T sqrt(gamma <P>)`, the inverse of [`efficiency`]. A scale for
+/// velocities that does not vanish when the filament does not swim.
+pub fn unit_efficiency_velocity(power: f64, drag_ratio: f64, period: f64) -> f64 {
+    period * (drag_ratio * power.max(0.0)).sqrt()
 }
 
 /// Accumulates one cycle: centroid displacement, work, axis and end angle.
@@ -83,6 +113,9 @@ impl CycleMeter {
             velocity_y: dy,
             power,
             efficiency: efficiency(velocity, power, drag_ratio, period),
+            still_velocity: RunOnly(
+                STILL_VELOCITY * unit_efficiency_velocity(power, drag_ratio, period),
+            ),
         };
         let angles = CycleAngles {
             axis,
@@ -234,11 +267,15 @@ fn tails(history: &[CycleAverage]) -> Option<[Tail; 2]> {
             tail: tail / scale,
         }
     };
-    Some([est(|c| c.velocity, 1e-12), est(|c| c.power, 1e-300)])
+    let still = history[k - 1].still_velocity.0;
+    Some([
+        est(|c| c.velocity, still.max(1e-300)),
+        est(|c| c.power, 1e-300),
+    ])
 }
 
 /// Stroboscopic snapshots over one cycle, at steps round(m N / k).
-#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Waveform {
     /// Snapshot times, from the start of the cycle, in periods.
     pub phase: Vec<f64>,
@@ -301,7 +338,7 @@ impl WaveformRecorder {
 }
 
 /// Sampled time series over the run.
-#[derive(Debug, Clone, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, Default)]
 pub struct TimeSeries {
     pub t: Vec<f64>,
     pub centroid_x: Vec<f64>,
@@ -384,6 +421,7 @@ mod tests {
             velocity_y: 0.0,
             power: p,
             efficiency: 0.0,
+            still_velocity: RunOnly(0.0),
         }
     }
 
@@ -424,5 +462,7 @@ mod tests {
         // U = 0.1 / 0.5 = 0.2, xi_par = 1 / 2: eta = 0.5 * 0.04 / 0.01.
         assert!((efficiency(0.1, 0.01, 2.0, 0.5) - 2.0).abs() < 1e-12);
         assert_eq!(efficiency(0.1, 0.0, 2.0, 0.5), 0.0);
+        let v = unit_efficiency_velocity(0.01, 2.0, 0.5);
+        assert!((efficiency(v, 0.01, 2.0, 0.5) - 1.0).abs() < 1e-12, "{v}");
     }
 }

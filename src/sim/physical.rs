@@ -135,7 +135,7 @@ impl Physical {
 }
 
 /// A result's dimensional values, for a spec given in physical units.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PhysicalReport {
     /// The Sperm number derived from the physical values.
     pub sp: f64,

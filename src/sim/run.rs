@@ -19,8 +19,8 @@ use crate::sim::integrate::paper::{self, Paper};
 use crate::sim::integrate::{Forcing, Integrator, Params};
 use crate::sim::model::{Drive, IntegratorKind, Scene, SpecInput, Start};
 use crate::sim::observe::{
-    is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, TimeSeries,
-    Waveform, WaveformRecorder,
+    is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, RunOnly,
+    TimeSeries, Waveform, WaveformRecorder,
 };
 use crate::sim::theory::{torque_for_angle, DriveKind, LinearShape};
 use rayon::prelude::*;
@@ -31,7 +31,7 @@ use std::time::Instant;
 const MAX_ANGLE_ITERATIONS: usize = 12;
 
 /// The drive as run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct DriveReport {
     pub kind: DriveKind,
     /// h0 / L (heave) or B L / k (torque), the value used.
@@ -65,7 +65,7 @@ pub struct CycleAverages {
 }
 
 /// How the answer was computed.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Numerics {
     pub integrator: IntegratorKind,
     pub beads: usize,
@@ -120,7 +120,7 @@ pub struct CompanionRun {
 }
 
 /// Everything a run returns. Optional outputs are absent unless asked for.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct RunResult {
     pub spec: SpecInput,
     pub drive: DriveReport,
@@ -135,7 +135,7 @@ pub struct RunResult {
     /// Estimated relative change of (velocity, power) still to come
     /// (`observe::remaining_change`); used by the error estimate.
     #[serde(skip)]
-    pub remaining: (f64, f64),
+    pub remaining: RunOnly<(f64, f64)>,
 }
 
 /// Progress after each cycle, for a caller that shows or cancels.
@@ -443,9 +443,11 @@ pub fn run_from(
             companion_runs: Vec::new(),
         },
         waveform: waveform.and_then(WaveformRecorder::into_last),
-        remaining: remaining_change(&history[settling_from.min(history.len().saturating_sub(1))..])
-            .or_else(|| remaining_change(&history))
-            .unwrap_or((f64::INFINITY, f64::INFINITY)),
+        remaining: RunOnly(
+            remaining_change(&history[settling_from.min(history.len().saturating_sub(1))..])
+                .or_else(|| remaining_change(&history))
+                .unwrap_or((f64::INFINITY, f64::INFINITY)),
+        ),
         cycles: history,
         time_series: series,
     })

@@ -1,9 +1,12 @@
 //! Conservation: with equal drags (drag ratio 1) the filament cannot swim
 //! (the paper's appendix), so the simulated velocity is zero to round-off;
 //! with the drags swapped (drag ratio 1 / 1.5) it swims the other way, with
-//! the (gamma - 1) scaling of the linear theory at small amplitude.
+//! the (gamma - 1) scaling of the linear theory at small amplitude. A
+//! tolerance-driven run of equal drags is done at its first resolution.
 
-use crate::common::run_ok;
+use crate::common::{run_ok, scene};
+use filament::sim::estimate::{solve, Parallel};
+use filament::sim::observe::{unit_efficiency_velocity, STILL_VELOCITY};
 use serde_json::{json, Value};
 
 fn spec(drive: Value, gamma: f64) -> Value {
@@ -52,4 +55,39 @@ fn swapped_drags_reverse_the_swimming_direction() {
         "ratio {} vs {expected}",
         rev / fwd
     );
+}
+
+#[test]
+fn equal_drags_meet_a_tolerance_at_the_first_resolution() {
+    // Zero by symmetry, the velocity has no relative error to refine for:
+    // the solver measures it against 1e-6 of the velocity scale
+    // T sqrt(gamma <P>) instead (docs/numerics.md), and settles at once.
+    for drive in [
+        json!({"kind": "heave", "amplitude": 0.1}),
+        json!({"kind": "torque", "amplitude": 2.0}),
+    ] {
+        let spec = json!({"drive": drive, "sp": 4.0, "drag_ratio": 1.0, "tolerance": 1e-2});
+        let e = solve(&scene(spec.clone()), &|_| true, Parallel::Yes).expect("run");
+        let res = e.resolution.as_ref().expect("a tolerance-driven run");
+        let c = &e.run.cycle_averages;
+        eprintln!(
+            "{drive}: velocity {:.2e}, {} iterations, {} cycles, {:.2} s",
+            c.velocity, res.iterations, c.cycles_run, res.total_run_time_s
+        );
+        assert!(
+            res.met && res.iterations == 1,
+            "{spec}: met {} after {} iterations ({:?})",
+            res.met,
+            res.iterations,
+            res.reason
+        );
+        assert!(c.converged && c.cycles_run < 40, "{spec}: {c:?}");
+        let scale = STILL_VELOCITY
+            * unit_efficiency_velocity(c.power, 1.0, 2.0 * std::f64::consts::PI / 4f64.powi(4));
+        assert!(
+            c.velocity.abs() < scale,
+            "{spec}: |v| = {:.2e} above the no-swimming floor {scale:.2e}",
+            c.velocity.abs()
+        );
+    }
 }
