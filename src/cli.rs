@@ -9,6 +9,7 @@ pub mod args;
 pub mod logging;
 pub mod progress;
 
+use crate::bench::BenchError;
 use crate::reproduce::ReproduceError;
 use crate::service::ServiceError;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, TheoryError};
@@ -37,9 +38,8 @@ pub enum CliError {
     Output(#[from] serde_json::Error),
     #[error(transparent)]
     Service(#[from] ServiceError),
-    /// `filament bench` reports its failures as text (src/bench).
-    #[error("{0}")]
-    Bench(String),
+    #[error(transparent)]
+    Bench(#[from] BenchError),
     #[error(transparent)]
     Reproduce(#[from] ReproduceError),
 }
@@ -163,14 +163,13 @@ pub fn theory(a: &TheoryArgs) -> Result<String, CliError> {
 
 /// `filament bench`.
 pub fn bench(quick: bool) -> Result<String, CliError> {
-    crate::bench::table(quick).map_err(CliError::Bench)
+    Ok(crate::bench::table(quick)?)
 }
 
 /// `filament bench precision`: the work-precision study; CSV and SVGs go to `out`.
 pub fn bench_precision(out: &str, quick: bool) -> Result<String, CliError> {
     let table =
-        crate::bench::precision::run(std::path::Path::new(out), quick, &|m| eprintln!("{m}"))
-            .map_err(CliError::Bench)?;
+        crate::bench::precision::run(std::path::Path::new(out), quick, &|m| eprintln!("{m}"))?;
     Ok(format!(
         "## Error against run time{}\n\n{}\n{table}",
         if quick { " (--quick)" } else { "" },

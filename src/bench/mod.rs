@@ -11,15 +11,18 @@
 //! Speed is never asserted in tests (machines here are noisy); this table
 //! is where it is measured.
 
+pub mod error;
 pub mod precision;
 pub mod targets;
+
+pub use error::BenchError;
 
 use crate::provenance::provenance;
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::Paper;
 use crate::sim::integrate::{Forcing, Integrator};
 use crate::sim::model::{Discretisation, DriveInput, IntegratorKind};
-use crate::sim::{run, Scene, SpecInput};
+use crate::sim::{run, Scene, SimError, SpecInput};
 use std::fmt::Write;
 use std::time::Instant;
 
@@ -28,12 +31,54 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// How a column of a Markdown table is aligned: text left, numbers right.
+#[derive(Clone, Copy)]
+enum Align {
+    Left,
+    Right,
+}
+
+/// The header row of a Markdown table and its alignment row, from one
+/// list of columns (so the two cannot disagree in number).
+fn table_head(out: &mut String, columns: &[(&str, Align)]) {
+    let names: Vec<&str> = columns.iter().map(|c| c.0).collect();
+    let rule: Vec<&str> = columns
+        .iter()
+        .map(|c| match c.1 {
+            Align::Left => "---",
+            Align::Right => "---:",
+        })
+        .collect();
+    writeln!(out, "| {} |\n|{}|", names.join(" | "), rule.join("|")).ok();
+}
+
+/// A scene of the speed table, with the name its errors carry.
+struct Named {
+    name: String,
+    scene: Scene,
+}
+
+impl Named {
+    /// The failure of a run of this scene.
+    fn failed(&self, source: SimError) -> BenchError {
+        BenchError::Run {
+            scene: self.name.clone(),
+            source,
+        }
+    }
+}
+
 fn heave_scene(
     beads: usize,
     integrator: IntegratorKind,
     steps: Option<usize>,
     tol: f64,
-) -> Result<Scene, String> {
+) -> Result<Named, BenchError> {
+    let name = format!(
+        "heave h0 0.1 at Sp 4, {beads} beads, {} integrator, {} steps/cycle, tolerance {tol:e}",
+        integrator.name(),
+        steps.map_or("default".to_string(), |s| s.to_string())
+    );
     let spec = SpecInput {
         beads: Some(beads),
         integrator: Some(integrator),
@@ -43,18 +88,25 @@ fn heave_scene(
         steps_per_cycle: steps,
         ..SpecInput::new(DriveInput::Heave { amplitude: 0.1 }, 4.0)
     };
-    Scene::from_input(&spec).map_err(|e| e.to_string())
+    match Scene::from_input(&spec) {
+        Ok(scene) => Ok(Named { name, scene }),
+        Err(source) => Err(BenchError::Spec {
+            scene: name,
+            source,
+        }),
+    }
 }
 
 /// Median seconds per step of `steps` steps, over `repeats` fresh starts.
-fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f64, String> {
+fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f64, BenchError> {
     let kind = if paper {
         IntegratorKind::Paper
     } else {
         IntegratorKind::Implicit
     };
-    let s = heave_scene(beads, kind, None, 1e-4)?;
-    let p = crate::sim::run::params_for(&s);
+    let named = heave_scene(beads, kind, None, 1e-4)?;
+    let s = &named.scene;
+    let p = crate::sim::run::params_for(s);
     let forcing = Forcing::Heave {
         h0: 0.1,
         omega: s.omega(),
@@ -63,32 +115,37 @@ fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f
     for _ in 0..repeats {
         let r0 = crate::sim::filament::straight(beads);
         let mut integ: Box<dyn Integrator> = if paper {
-            Box::new(Paper::new(p, forcing, r0, None, s.period()).map_err(|e| e.to_string())?)
+            let integ = Paper::new(p, forcing, r0, None, s.period());
+            Box::new(integ.map_err(|e| named.failed(e))?)
         } else {
             Box::new(Implicit::new(p, forcing, r0))
         };
         let t0 = Instant::now();
         for _ in 0..steps {
-            integ.step().map_err(|e| e.to_string())?;
+            integ.step().map_err(|e| named.failed(e))?;
         }
         times.push(t0.elapsed().as_secs_f64() / steps as f64);
     }
     Ok(median(times))
 }
 
-fn cost_table(out: &mut String, quick: bool) -> Result<(), String> {
+fn cost_table(out: &mut String, quick: bool) -> Result<(), BenchError> {
+    use Align::Right;
     let ns: &[usize] = if quick {
         &[20, 40, 80]
     } else {
         &[20, 40, 80, 160, 320, 640]
     };
     writeln!(out, "## Cost per step (median of 5 runs)\n").ok();
-    writeln!(
+    table_head(
         out,
-        "| beads | implicit (us/step) | paper (us/step) | ratio |"
-    )
-    .ok();
-    writeln!(out, "|---:|---:|---:|---:|").ok();
+        &[
+            ("beads", Right),
+            ("implicit (us/step)", Right),
+            ("paper (us/step)", Right),
+            ("ratio", Right),
+        ],
+    );
     for &n in ns {
         let imp = per_step(n, false, 400, 5)?;
         let pap = per_step(n, true, 4000, 5)?;
@@ -112,16 +169,21 @@ struct Timed {
     steps_per_cycle: usize,
 }
 
-fn timed_run(s: &Scene, repeats: usize) -> Result<Timed, String> {
-    let mut times = Vec::new();
-    let mut last = None;
-    for _ in 0..repeats {
+/// Median wall time of `repeats` runs of `s` (at least one), with the
+/// last run's answer.
+fn timed_run(s: &Named, repeats: usize) -> Result<Timed, BenchError> {
+    let once = || {
         let t0 = Instant::now();
-        let r = run(s).map_err(|e| e.to_string())?;
-        times.push(t0.elapsed().as_secs_f64());
-        last = Some(r);
+        let r = run(&s.scene).map_err(|e| s.failed(e))?;
+        Ok::<_, BenchError>((t0.elapsed().as_secs_f64(), r))
+    };
+    let (t, mut r) = once()?;
+    let mut times = vec![t];
+    for _ in 1..repeats {
+        let (t, again) = once()?;
+        times.push(t);
+        r = again;
     }
-    let r = last.ok_or("no run")?;
     Ok(Timed {
         seconds: median(times),
         velocity: r.cycle_averages.velocity,
@@ -131,7 +193,8 @@ fn timed_run(s: &Scene, repeats: usize) -> Result<Timed, String> {
     })
 }
 
-fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Result<(), String> {
+fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Result<(), BenchError> {
+    use Align::{Left, Right};
     let reference = timed_run(
         &heave_scene(beads, IntegratorKind::Implicit, Some(6400), 1e-9)?,
         1,
@@ -147,12 +210,16 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
     )
     .ok();
     writeln!(out, "Error: largest relative error of velocity and power against the same {beads}-bead model at 6400 steps/cycle, tolerance 1e-9.\n").ok();
-    writeln!(
+    table_head(
         out,
-        "| integrator | steps/cycle | cycles | wall time (s, median) | error |"
-    )
-    .ok();
-    writeln!(out, "|---|---:|---:|---:|---:|").ok();
+        &[
+            ("integrator", Left),
+            ("steps/cycle", Right),
+            ("cycles", Right),
+            ("wall time (s, median)", Right),
+            ("error", Right),
+        ],
+    );
     let mut implicit_at = Vec::new();
     for steps in [200, 300, 400, 800, 1600] {
         let t = timed_run(
@@ -199,7 +266,7 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
 }
 
 /// The whole table, as Markdown.
-pub fn table(quick: bool) -> Result<String, String> {
+pub fn table(quick: bool) -> Result<String, BenchError> {
     let mut out = String::new();
     writeln!(
         out,

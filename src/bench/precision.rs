@@ -13,8 +13,9 @@
 //! for the implicit integrator's extrapolated values against the time of
 //! the main run plus its companions).
 
+use super::BenchError;
 use crate::plot::{loglog, Series};
-use crate::sim::estimate::{estimate_at, Estimated, Parallel};
+use crate::sim::estimate::{estimate_at, ErrorEstimate, Estimated, Parallel};
 use crate::sim::model::{Discretisation, DriveInput, IntegratorKind, Start};
 use crate::sim::{Scene, SpecInput};
 use std::fmt::Write;
@@ -87,7 +88,20 @@ struct Row {
     extrapolated_estimated: f64,
 }
 
-fn spec(sc: &Scenario, m: Method, beads: usize, steps: Option<usize>) -> Result<Scene, String> {
+/// One rung of the study, run with its error estimate on one thread: the
+/// run and the estimate (taken out of it, which every rung has).
+fn measure(
+    sc: &Scenario,
+    m: Method,
+    beads: usize,
+    steps: Option<usize>,
+) -> Result<(Estimated, ErrorEstimate), BenchError> {
+    let name = format!(
+        "{}, {}, {beads} beads, {} steps/cycle",
+        sc.name,
+        m.label,
+        steps.map_or("default".to_string(), |s| s.to_string())
+    );
     let spec = SpecInput {
         beads: Some(beads),
         integrator: Some(m.integrator),
@@ -98,15 +112,21 @@ fn spec(sc: &Scenario, m: Method, beads: usize, steps: Option<usize>) -> Result<
         steps_per_cycle: steps,
         ..SpecInput::new(DriveInput::Heave { amplitude: sc.h0 }, sc.sp)
     };
-    Scene::from_input(&spec).map_err(|e| e.to_string())
+    let scene = Scene::from_input(&spec).map_err(|source| BenchError::Spec {
+        scene: name.clone(),
+        source,
+    })?;
+    let mut e = estimate_at(&scene, &|_| true, Parallel::No).map_err(|source| BenchError::Run {
+        scene: name.clone(),
+        source,
+    })?;
+    match e.error_estimate.take() {
+        Some(est) => Ok((e, est)),
+        None => Err(BenchError::NoEstimate { scene: name }),
+    }
 }
 
-fn measure(scene: &Scene) -> Result<Estimated, String> {
-    estimate_at(scene, &|_| true, Parallel::No).map_err(|e| e.to_string())
-}
-
-fn row(method: Method, e: &Estimated, reference: f64) -> Result<Row, String> {
-    let est = e.error_estimate.as_ref().ok_or("no error estimate")?;
+fn row(method: Method, (e, est): &(Estimated, ErrorEstimate), reference: f64) -> Row {
     let v = est.raw.velocity;
     let companions: f64 = e
         .run
@@ -116,7 +136,7 @@ fn row(method: Method, e: &Estimated, reference: f64) -> Result<Row, String> {
         .map(|c| c.run_time_s)
         .sum();
     let rel = |a: f64| (a / reference - 1.0).abs();
-    Ok(Row {
+    Row {
         method,
         beads: e.run.numerics.beads,
         steps: e.run.numerics.steps_per_cycle,
@@ -128,7 +148,7 @@ fn row(method: Method, e: &Estimated, reference: f64) -> Result<Row, String> {
         extrapolated: est.extrapolated.velocity,
         extrapolated_true: rel(est.extrapolated.velocity),
         extrapolated_estimated: est.extrapolated_error.velocity / est.extrapolated.velocity.abs(),
-    })
+    }
 }
 
 /// The resolutions of one scene's study.
@@ -165,7 +185,11 @@ fn ladders(sc: &Scenario, quick: bool) -> Ladders {
     }
 }
 
-fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Vec<Row>), String> {
+fn study(
+    sc: &Scenario,
+    quick: bool,
+    progress: &dyn Fn(&str),
+) -> Result<(f64, Vec<Row>), BenchError> {
     let Ladders {
         implicit,
         paper,
@@ -175,18 +199,9 @@ fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Ve
         "{}: reference, implicit {rb} beads, {rs} steps/cycle",
         sc.name
     ));
-    let r = measure(&spec(
-        sc,
-        TRAPEZOID,
-        rb.min(crate::sim::estimate::MAX_ESTIMATED_BEADS),
-        Some(rs),
-    )?)?;
-    let reference = r
-        .error_estimate
-        .as_ref()
-        .ok_or("no estimate")?
-        .extrapolated
-        .velocity;
+    let beads = rb.min(crate::sim::estimate::MAX_ESTIMATED_BEADS);
+    let (_, r) = measure(sc, TRAPEZOID, beads, Some(rs))?;
+    let reference = r.extrapolated.velocity;
     let mut rows = Vec::new();
     for m in [TRAPEZOID, IMPLICIT_PAPER] {
         for &(b, s) in &implicit {
@@ -194,16 +209,12 @@ fn study(sc: &Scenario, quick: bool, progress: &dyn Fn(&str)) -> Result<(f64, Ve
                 "{}: {} {b} beads, {s} steps/cycle",
                 sc.name, m.label
             ));
-            rows.push(row(m, &measure(&spec(sc, m, b, Some(s))?)?, reference)?);
+            rows.push(row(m, &measure(sc, m, b, Some(s))?, reference));
         }
     }
     for b in paper {
         progress(&format!("{}: {} {b} beads", sc.name, PAPER.label));
-        rows.push(row(
-            PAPER,
-            &measure(&spec(sc, PAPER, b, None)?)?,
-            reference,
-        )?);
+        rows.push(row(PAPER, &measure(sc, PAPER, b, None)?, reference));
     }
     Ok((reference, rows))
 }
@@ -239,8 +250,11 @@ fn plot(sc: &Scenario, rows: &[Row]) -> String {
 }
 
 /// Runs the study, writes CSV and SVGs into `out`, returns the Markdown table.
-pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, BenchError> {
+    std::fs::create_dir_all(out).map_err(|source| BenchError::Out {
+        path: out.to_path_buf(),
+        source,
+    })?;
     let mut csv = String::from("scenario,integrator,discretisation,beads,steps_per_cycle,run_time_s,total_time_s,velocity,reference_velocity,true_error,estimated_error,extrapolated_velocity,extrapolated_true_error,extrapolated_estimated_error\n");
     let mut md = String::new();
     for sc in &SCENARIOS {
@@ -286,10 +300,16 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, S
             );
         }
         let svg = out.join(format!("{}.svg", sc.file));
-        std::fs::write(&svg, plot(sc, &rows)).map_err(|e| format!("{}: {e}", svg.display()))?;
+        write(&svg, plot(sc, &rows))?;
         let _ = writeln!(md, "\n![{}]({})", sc.name, svg.display());
     }
-    let path = out.join("precision.csv");
-    std::fs::write(&path, csv).map_err(|e| format!("{}: {e}", path.display()))?;
+    write(&out.join("precision.csv"), csv)?;
     Ok(md)
+}
+
+fn write(path: &Path, text: String) -> Result<(), BenchError> {
+    std::fs::write(path, text).map_err(|source| BenchError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
 }

@@ -6,10 +6,11 @@
 //! parsing and output count, as they do for a user. Wall times are medians;
 //! the rows that take minutes run once.
 
-use super::median;
+use super::{median, table_head, Align, BenchError};
 use serde_json::Value;
 use std::fmt::Write;
 use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -38,29 +39,32 @@ fn field(v: &Value, path: &[&str]) -> Option<f64> {
     path.iter().try_fold(v, |v, k| v.get(k))?.as_f64()
 }
 
+/// This program's executable, to start `child` (`filament run` or `filament serve`).
+fn exe(child: &'static str) -> Result<PathBuf, BenchError> {
+    std::env::current_exe().map_err(|source| BenchError::CurrentExe { child, source })
+}
+
 /// Median wall time of `repeats` `filament run` processes on `spec`.
-fn run_process(spec: &str, repeats: usize) -> Result<Answer, String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+fn run_process(spec: &str, repeats: usize) -> Result<Answer, BenchError> {
+    let child = format!("filament run on {spec}");
+    let exe = exe("filament run")?;
     let path = std::env::temp_dir().join(format!("filament-target-{}.json", std::process::id()));
-    std::fs::write(&path, spec).map_err(|e| e.to_string())?;
-    let mut times = Vec::new();
-    let mut out = Vec::new();
-    for _ in 0..repeats {
-        let t0 = Instant::now();
-        let o = Command::new(&exe)
-            .arg("run")
-            .arg(&path)
-            .output()
-            .map_err(|e| e.to_string())?;
-        times.push(t0.elapsed().as_secs_f64());
-        if !o.status.success() {
-            return Err(String::from_utf8_lossy(&o.stderr).into_owned());
-        }
-        out = o.stdout;
-    }
+    std::fs::write(&path, spec).map_err(|source| BenchError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    let runs = time_runs(&exe, &path, repeats, &child);
     let _ = std::fs::remove_file(&path);
-    let v: Value = serde_json::from_slice(&out).map_err(|e| e.to_string())?;
-    let velocity = field(&v, &["cycle_averages", "velocity"]).ok_or("no velocity")?;
+    let (times, out) = runs?;
+    let v: Value = serde_json::from_slice(&out).map_err(|source| BenchError::Json {
+        from: child.clone(),
+        source,
+    })?;
+    let velocity =
+        field(&v, &["cycle_averages", "velocity"]).ok_or_else(|| BenchError::Missing {
+            from: child.clone(),
+            field: "cycle_averages.velocity",
+        })?;
     let count = |k: &str| v["numerics"][k].as_u64().unwrap_or(0);
     Ok(Answer {
         seconds: median(times),
@@ -71,20 +75,57 @@ fn run_process(spec: &str, repeats: usize) -> Result<Answer, String> {
     })
 }
 
+/// The wall times of `repeats` `filament run SPEC_FILE` processes, and
+/// the last one's stdout; `child` names them in errors.
+fn time_runs(
+    exe: &Path,
+    spec_file: &Path,
+    repeats: usize,
+    child: &str,
+) -> Result<(Vec<f64>, Vec<u8>), BenchError> {
+    let mut times = Vec::new();
+    let mut out = Vec::new();
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let o = Command::new(exe)
+            .arg("run")
+            .arg(spec_file)
+            .output()
+            .map_err(|source| BenchError::Child {
+                child: child.to_string(),
+                source,
+            })?;
+        times.push(t0.elapsed().as_secs_f64());
+        if !o.status.success() {
+            return Err(BenchError::ChildFailed {
+                child: child.to_string(),
+                status: o.status,
+                stderr: String::from_utf8_lossy(&o.stderr).trim().to_string(),
+            });
+        }
+        out = o.stdout;
+    }
+    Ok((times, out))
+}
+
 /// A `filament serve` child on an ephemeral port with its own data folder.
 struct Server {
     child: Child,
     base: String,
-    data: std::path::PathBuf,
+    data: PathBuf,
 }
 
 impl Server {
-    fn start(workers: usize) -> Result<Server, String> {
-        let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    fn start(workers: usize) -> Result<Server, BenchError> {
+        const SERVE: &str = "filament serve";
+        let failed = |source| BenchError::Child {
+            child: SERVE.to_string(),
+            source,
+        };
         let data =
             std::env::temp_dir().join(format!("filament-bench-serve-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&data);
-        let mut child = Command::new(exe)
+        let child = Command::new(exe(SERVE)?)
             .args(["serve", "--addr", "127.0.0.1:0", "--workers"])
             .arg(workers.to_string())
             .arg("--data")
@@ -92,36 +133,46 @@ impl Server {
             .stderr(Stdio::piped())
             .stdout(Stdio::null())
             .spawn()
-            .map_err(|e| e.to_string())?;
-        let stderr = child.stderr.take().ok_or("no stderr")?;
+            .map_err(failed)?;
+        // Kills the child on every return below.
+        let mut server = Server {
+            child,
+            base: String::new(),
+            data,
+        };
+        let stderr = server.child.stderr.take();
+        let stderr = stderr.ok_or_else(|| failed(std::io::Error::other("no stderr pipe")))?;
         let mut reader = BufReader::new(stderr);
         let mut line = String::new();
-        reader.read_line(&mut line).map_err(|e| e.to_string())?;
+        reader.read_line(&mut line).map_err(failed)?;
         // Keep reading its logs: a closed pipe would fail the server's writes.
         std::thread::spawn(move || std::io::copy(&mut reader, &mut std::io::sink()));
-        let base = line
+        server.base = line
             .split_whitespace()
             .find(|w| w.starts_with("http://"))
-            .ok_or_else(|| format!("serve did not say where it listens: {line}"))?
+            .ok_or_else(|| BenchError::NoAddress {
+                line: line.trim_end().to_string(),
+            })?
             .to_string();
-        Ok(Server { child, base, data })
+        Ok(server)
     }
 
     /// Posts a sweep and waits until it has finished; the wall time from
     /// the request to the last point, and how many points succeeded.
-    fn sweep(&self, body: &str) -> Result<(f64, usize), String> {
+    fn sweep(&self, body: &str) -> Result<(f64, usize), BenchError> {
         let t0 = Instant::now();
-        let mut created = ureq::post(&format!("{}/v1/sweeps", self.base))
+        let url = format!("{}/v1/sweeps", self.base);
+        let created = ureq::post(&url)
             .header("Content-Type", "application/json")
-            .send(body)
-            .map_err(|e| e.to_string())?;
-        let v: Value = read_json(created.body_mut())?;
-        let id = v["id"].as_str().ok_or("no sweep id")?.to_string();
+            .send(body);
+        let v = read_json("POST", &url, created)?;
+        let id = v["id"].as_str().ok_or_else(|| BenchError::Missing {
+            from: format!("POST {url}"),
+            field: "id",
+        })?;
+        let url = format!("{}/v1/sweeps/{id}", self.base);
         loop {
-            let mut r = ureq::get(&format!("{}/v1/sweeps/{id}", self.base))
-                .call()
-                .map_err(|e| e.to_string())?;
-            let s: Value = read_json(r.body_mut())?;
+            let s = read_json("GET", &url, ureq::get(&url).call())?;
             let status = s["status"].as_str().unwrap_or("");
             if matches!(status, "succeeded" | "failed" | "cancelled") {
                 let ok = s["rows"].as_array().map_or(0, |rows| {
@@ -142,9 +193,26 @@ impl Drop for Server {
     }
 }
 
-fn read_json(body: &mut ureq::Body) -> Result<Value, String> {
-    let text = body.read_to_string().map_err(|e| e.to_string())?;
-    serde_json::from_str(&text).map_err(|e| e.to_string())
+/// The JSON body of the answer to `method url`.
+fn read_json(
+    method: &'static str,
+    url: &str,
+    response: Result<ureq::http::Response<ureq::Body>, ureq::Error>,
+) -> Result<Value, BenchError> {
+    let http = |source| BenchError::Http {
+        method,
+        url: url.to_string(),
+        source,
+    };
+    let text = response
+        .map_err(http)?
+        .body_mut()
+        .read_to_string()
+        .map_err(http)?;
+    serde_json::from_str(&text).map_err(|source| BenchError::Json {
+        from: format!("{method} {url}"),
+        source,
+    })
 }
 
 /// The 100-point sweep of the targets: Sp 1 to 16 (log), heave h0 0.1.
@@ -168,14 +236,20 @@ fn answer_row(out: &mut String, label: &str, a: &Answer, target: &str) {
 }
 
 /// The table of targets; `quick` leaves out the rows that take minutes.
-pub fn table(out: &mut String, quick: bool) -> Result<(), String> {
+pub fn table(out: &mut String, quick: bool) -> Result<(), BenchError> {
+    use Align::{Left, Right};
     writeln!(out, "\n## Targets: whole processes, median wall time\n").ok();
-    writeln!(
+    table_head(
         out,
-        "| scene | wall time | velocity | its estimated error | resolution | target |"
-    )
-    .ok();
-    writeln!(out, "|---|---:|---:|---:|---|---|").ok();
+        &[
+            ("scene", Left),
+            ("wall time", Right),
+            ("velocity", Right),
+            ("its estimated error", Right),
+            ("resolution", Left),
+            ("target", Left),
+        ],
+    );
     let ours = run_process(SP4_TOL2, 9)?;
     answer_row(
         out,
@@ -215,7 +289,7 @@ pub fn table(out: &mut String, quick: bool) -> Result<(), String> {
     sweep_rows(out, quick)
 }
 
-fn sweep_rows(out: &mut String, quick: bool) -> Result<(), String> {
+fn sweep_rows(out: &mut String, quick: bool) -> Result<(), BenchError> {
     writeln!(
         out,
         "\n## Targets: a 100-point sweep through `filament serve --workers 2`\n"
@@ -226,8 +300,16 @@ fn sweep_rows(out: &mut String, quick: bool) -> Result<(), String> {
         "Sp 1 to 16 (log), heave h0 0.1; wall time from the POST to the last point.\n"
     )
     .ok();
-    writeln!(out, "| tolerance | wall time | points succeeded | target |").ok();
-    writeln!(out, "|---:|---:|---:|---|").ok();
+    use Align::{Left, Right};
+    table_head(
+        out,
+        &[
+            ("tolerance", Right),
+            ("wall time", Right),
+            ("points succeeded", Right),
+            ("target", Left),
+        ],
+    );
     let server = Server::start(2)?;
     let tolerances: &[(f64, &str)] = if quick {
         &[(1e-2, "<= 1 s")]
