@@ -27,6 +27,7 @@
 mod experiments;
 pub mod runner;
 
+use crate::sim::theory::TheoryError;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -39,18 +40,34 @@ pub enum Mode {
     Full,
 }
 
-/// Why a reproduction stopped: the output directory could not be made, or
-/// an experiment could not write its files or read its runs (the message
-/// names the file or the run).
+/// Why a reproduction stopped: the output directory could not be made, an
+/// experiment could not write one of its files (the message names it), or
+/// the linear theory it compares with refused an input. A run that fails
+/// is no error: the experiments report it in their tables.
 #[derive(Debug, thiserror::Error)]
 pub enum ReproduceError {
+    /// The output directory could not be made.
     #[error("{}: {source}", path.display())]
     Out {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{0}")]
-    Report(String),
+    /// A file of the output (CSV, SVG, `index.md`) could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A CSV's rows could not be encoded.
+    #[error("{}: {source}", path.display())]
+    Csv { path: PathBuf, source: csv::Error },
+    /// The linear theory refused a scene an experiment compares with (the
+    /// error names the field and its value).
+    #[error(transparent)]
+    Theory(#[from] TheoryError),
+    /// A curve an experiment finds the maximum of had no points.
+    #[error("{curve}: no points, so no maximum")]
+    NoPeak { curve: &'static str },
 }
 
 /// What `filament reproduce` was asked for.
@@ -136,9 +153,9 @@ pub struct Ctx<'a> {
 
 impl Ctx<'_> {
     /// Writes a file into the output directory.
-    pub fn write(&self, name: &str, text: &str) -> Result<(), String> {
-        let p = self.out.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
+    pub fn write(&self, name: &str, text: impl AsRef<[u8]>) -> Result<(), ReproduceError> {
+        let path = self.out.join(name);
+        std::fs::write(&path, text).map_err(|source| ReproduceError::Write { path, source })
     }
 
     /// Writes a CSV of `rows` with the `csv` crate: a header line of the
@@ -146,23 +163,34 @@ impl Ctx<'_> {
     /// then one line per row; numbers in their shortest round-trip form,
     /// `None` as an empty field. With no rows the file still has the
     /// header (taken from `T::default()`).
-    pub fn csv<T: Serialize + Default>(&self, name: &str, rows: &[T]) -> Result<(), String> {
-        let p = self.out.join(name);
-        let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", p.display());
-        let mut w = csv::Writer::from_writer(Vec::with_capacity(64 * (rows.len() + 1)));
-        if rows.is_empty() {
-            w.serialize(T::default()).map_err(|e| fail(&e))?;
-        }
-        for r in rows {
-            w.serialize(r).map_err(|e| fail(&e))?;
-        }
-        let mut bytes = w.into_inner().map_err(|e| fail(&e))?;
-        if rows.is_empty() {
-            let header = bytes.iter().position(|&b| b == b'\n').map_or(0, |i| i + 1);
-            bytes.truncate(header);
-        }
-        std::fs::write(&p, bytes).map_err(|e| fail(&e))
+    pub fn csv<T: Serialize + Default>(
+        &self,
+        name: &str,
+        rows: &[T],
+    ) -> Result<(), ReproduceError> {
+        let bytes = csv_bytes(rows).map_err(|source| ReproduceError::Csv {
+            path: self.out.join(name),
+            source,
+        })?;
+        self.write(name, bytes)
     }
+}
+
+/// The bytes of [`Ctx::csv`]'s file.
+fn csv_bytes<T: Serialize + Default>(rows: &[T]) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::with_capacity(64 * (rows.len() + 1)));
+    if rows.is_empty() {
+        w.serialize(T::default())?;
+    }
+    for r in rows {
+        w.serialize(r)?;
+    }
+    let mut bytes = w.into_inner().map_err(|e| e.into_error())?;
+    if rows.is_empty() {
+        let header = bytes.iter().position(|&b| b == b'\n').map_or(0, |i| i + 1);
+        bytes.truncate(header);
+    }
+    Ok(bytes)
 }
 
 /// Drops trailing zeros of a decimal (not of an exponent form).
@@ -245,14 +273,12 @@ pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, 
     let sections = reports
         .iter()
         .map(|r| r.report(&ctx))
-        .collect::<Result<Vec<Section>, String>>()
-        .map_err(ReproduceError::Report)?;
+        .collect::<Result<Vec<Section>, ReproduceError>>()?;
     let unstable = results.unstable();
     let wall_s = started.elapsed().as_secs_f64();
     let table = summary_table(&sections);
     let index = index_md(opts, &sections, &table, &results, &unstable, wall_s);
-    ctx.write("index.md", &index)
-        .map_err(ReproduceError::Report)?;
+    ctx.write("index.md", &index)?;
     Ok(Summary {
         index: opts.out.join("index.md"),
         table,
@@ -369,5 +395,30 @@ mod tests {
         assert_eq!(g2(0.0013), "0.0013");
         assert_eq!(pm(4.0, 0.0031), "4 ± 0.0031");
         assert_eq!(pct(0.002104), "0.2104 %");
+    }
+
+    #[test]
+    fn a_file_that_cannot_be_written_names_its_path() {
+        #[derive(Serialize, Default)]
+        struct Line {
+            x: f64,
+        }
+        let results = runner::Results::default();
+        let out = std::env::temp_dir()
+            .join(format!("filament-no-such-dir-{}", std::process::id()))
+            .join("below");
+        let ctx = Ctx {
+            mode: Mode::Quick,
+            results: &results,
+            out: &out,
+        };
+        let err = ctx
+            .csv("lines.csv", &[Line { x: 1.0 }])
+            .expect_err("a directory that does not exist");
+        assert!(
+            matches!(&err, ReproduceError::Write { path, .. } if path.ends_with("lines.csv")),
+            "{err:?}"
+        );
+        assert!(err.to_string().contains("lines.csv"), "{err}");
     }
 }

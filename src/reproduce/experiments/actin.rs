@@ -100,7 +100,7 @@ pub(super) struct ActinRow {
     status: String,
 }
 
-pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let a = &ACTIN;
     let sp = a.sp();
     let mut lines = Vec::new();
@@ -212,7 +212,7 @@ pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, Strin
         COLORS[1],
         vec![(sp, curve_sim.first().map_or(f64::NAN, |c| c.1))],
     ));
-    ctx.write("actin.svg", &fig.render())?;
+    ctx.write("actin.svg", fig.render())?;
     Ok(Section {
         exp: 10,
         title: "The actin example".into(),

@@ -44,7 +44,7 @@ pub(super) struct AmplitudeRow {
     converged: bool,
 }
 
-pub(super) fn report_amplitude(runs: &AmplitudeRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_amplitude(runs: &AmplitudeRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let grid = runs.0.xs();
     let pts = ok_points(&runs.0.outcomes(ctx.results));
     let mut lines = Vec::new();
@@ -100,7 +100,7 @@ pub(super) fn report_amplitude(runs: &AmplitudeRuns, ctx: &Ctx) -> Result<Sectio
             ],
         ));
     }
-    ctx.write("amplitude.svg", &fig.render())?;
+    ctx.write("amplitude.svg", fig.render())?;
     // Where the theory stops holding within 10 %.
     let mut threshold = None;
     for w in ratios.windows(2) {

@@ -1,6 +1,7 @@
 //! Analysis shared by the experiments: log spacing, log-log slopes, peaks
 //! and extrema refined by a parabola in ln x, the first harmonic of a
-//! waveform, run status for the tables.
+//! waveform, run status for the tables (and the row of a run that gave
+//! no waveform).
 
 use super::*;
 
@@ -10,12 +11,9 @@ pub(super) fn logspace(a: f64, b: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-pub(super) fn th_heave(
-    sp: f64,
-    h0: f64,
-    ratio: f64,
-) -> Result<crate::sim::theory::TheoryResult, String> {
-    linear_theory(DriveKind::Heave, sp, h0, ratio).map_err(|e| e.to_string())
+/// The linear theory of heave `h0` at `sp` and drag ratio `ratio`.
+pub(super) fn th_heave(sp: f64, h0: f64, ratio: f64) -> Result<TheoryResult, TheoryError> {
+    linear_theory(DriveKind::Heave, sp, h0, ratio)
 }
 
 /// Log-log slope between two points.
@@ -93,6 +91,23 @@ pub(super) fn status(o: &Outcome) -> String {
         Ok(m) if m.converged => "ok".into(),
         Ok(m) => format!("not_converged({})", m.cycles_run),
         Err(f) => format!("failed({})", f.code),
+    }
+}
+
+/// A run's numbers and its waveform, when it succeeded with one.
+pub(super) fn with_waveform(o: &Outcome) -> Option<(&Measured, &Waveform)> {
+    let m = o.as_ref().ok()?;
+    Some((m, m.waveform.as_ref()?))
+}
+
+/// Experiment `exp`'s row for `claim` when its run `o` gave no waveform.
+pub(super) fn no_waveform(exp: u32, claim: &str, o: &Outcome) -> Row {
+    Row {
+        exp,
+        claim: claim.into(),
+        ours: format!("no waveform: {}", status(o)),
+        verdict: Verdict::Differs,
+        note: "the run failed".into(),
     }
 }
 

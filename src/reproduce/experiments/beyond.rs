@@ -95,7 +95,7 @@ pub(super) struct BeyondRow {
     cycles_run: Option<usize>,
 }
 
-pub(super) fn report_beyond(runs: &BeyondRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_beyond(runs: &BeyondRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let mut lines = Vec::new();
     let mut fig = Figure::new(
         "Efficiency beyond 60 deg (torque) and h0 = L/2 (heave)",
@@ -167,7 +167,7 @@ pub(super) fn report_beyond(runs: &BeyondRuns, ctx: &Ctx) -> Result<Section, Str
         unstable_pts,
     ));
     ctx.csv("efficiency_beyond.csv", &lines)?;
-    ctx.write("efficiency_beyond.svg", &fig.render())?;
+    ctx.write("efficiency_beyond.svg", fig.render())?;
     let ours = match &best {
         Some((e, de, name, sp)) => format!(
             "largest efficiency of a stable run {} % ({name}, Sp {}); unstable or unresolved: {}",

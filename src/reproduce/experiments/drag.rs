@@ -50,7 +50,7 @@ pub(super) struct DragRow {
     theory_ratio: f64,
 }
 
-pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let sps: Vec<f64> = runs.0.iter().map(|(sp, _)| *sp).collect();
     let mut lines = Vec::new();
     let mut equal_worst: Option<f64> = None;
@@ -109,7 +109,7 @@ pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, String>
     for c in curves {
         fig = fig.curve(c);
     }
-    ctx.write("drag_ratio.svg", &fig.render())?;
+    ctx.write("drag_ratio.svg", fig.render())?;
     let sw = swapped
         .iter()
         .map(|(sp, r, e)| format!("{} at Sp {}", pm(*r, *e), g(*sp)))

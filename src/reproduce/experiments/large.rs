@@ -59,7 +59,7 @@ pub(super) struct LargeRow {
     converged: bool,
 }
 
-pub(super) fn report_large(runs: &LargeRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_large(runs: &LargeRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let grid = large_grid(ctx.mode);
     let mut lines = Vec::new();
     let mut rows = Vec::new();
@@ -68,7 +68,9 @@ pub(super) fn report_large(runs: &LargeRuns, ctx: &Ctx) -> Result<Section, Strin
         .iter()
         .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, -t.velocity / (SMALL * SMALL))))
         .collect::<Result<_, _>>()?;
-    let th_peak = peak(&theory).ok_or("no theory")?;
+    let th_peak = peak(&theory).ok_or(ReproduceError::NoPeak {
+        curve: "the linear theory's velocity / h0^2",
+    })?;
     let last_sp = grid[grid.len() - 1];
     let th_ratio = -th_heave(last_sp, SMALL, GAMMA)?.velocity / (SMALL * SMALL) / th_peak.1;
     let mut fig = Figure::new(
@@ -168,7 +170,7 @@ pub(super) fn report_large(runs: &LargeRuns, ctx: &Ctx) -> Result<Section, Strin
         });
     }
     ctx.csv("large_amplitude.csv", &lines)?;
-    ctx.write("large_amplitude.svg", &fig.render())?;
+    ctx.write("large_amplitude.svg", fig.render())?;
     Ok(Section {
         exp: 5,
         title: "Large amplitudes against Sp (fig. largampli)".into(),

@@ -18,12 +18,11 @@ pub(super) fn plan_largewave(mode: Mode, runs: &mut Plan) -> LargeWaveRuns {
     ))
 }
 
-pub(super) fn report_largewave(runs: &LargeWaveRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_largewave(runs: &LargeWaveRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let o = ctx.results.get(runs.0);
     let claim = "h0 = 0.6 L at Sp 2.8: shapes far from straight; often not single-valued (not a function y(x))";
-    let row = match o {
-        Ok(m) if m.waveform.is_some() => {
-            let w = m.waveform.as_ref().ok_or("no waveform")?;
+    let row = match with_waveform(o) {
+        Some((m, w)) => {
             let mut lines = Vec::new();
             let mut folded = 0;
             let mut max_psi: f64 = 0.0;
@@ -64,7 +63,7 @@ pub(super) fn report_largewave(runs: &LargeWaveRuns, ctx: &Ctx) -> Result<Sectio
             for c in snapshot_curves(w, COLORS[0], 400) {
                 fig = fig.curve(c);
             }
-            ctx.write("largewave.svg", &fig.render())?;
+            ctx.write("largewave.svg", fig.render())?;
             Row {
                 exp: 7,
                 claim: claim.into(),
@@ -86,13 +85,7 @@ pub(super) fn report_largewave(runs: &LargeWaveRuns, ctx: &Ctx) -> Result<Sectio
                 },
             }
         }
-        other => Row {
-            exp: 7,
-            claim: claim.into(),
-            ours: format!("no waveform: {}", status(other)),
-            verdict: Verdict::Differs,
-            note: "the run failed".into(),
-        },
+        None => no_waveform(7, claim, o),
     };
     Ok(Section {
         exp: 7,

@@ -34,7 +34,7 @@ macro_rules! experiment {
         }
 
         impl Report for $runs {
-            fn report(&self, ctx: &Ctx) -> Result<Section, String> {
+            fn report(&self, ctx: &Ctx) -> Result<Section, ReproduceError> {
                 $report(self, ctx)
             }
         }
@@ -55,13 +55,14 @@ mod waveforms;
 mod y;
 
 use super::runner::{Measured, Outcome, Plan, Results, RunId};
-use super::{g, g2, pct, pm, Ctx, Mode, Row, Section, Verdict};
+use super::{g, g2, pct, pm, Ctx, Mode, ReproduceError, Row, Section, Verdict};
 use crate::plot::{Axis, Curve, Figure, Style};
 use crate::sim::estimate::MAX_ESTIMATED_BEADS;
 use crate::sim::model::{default_beads, default_steps_per_cycle};
 use crate::sim::model::{Discretisation, DriveInput, OutputsRequest, Start, WaveformRequest};
 use crate::sim::observe::Waveform;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, LinearShape};
+use crate::sim::theory::{TheoryError, TheoryResult};
 use crate::sim::SpecInput;
 use nalgebra::Complex;
 use serde::Serialize;
@@ -88,7 +89,7 @@ pub trait Experiment: Sync {
 pub trait Report {
     /// Its section of `index.md` from its runs' outcomes
     /// (`ctx.results.get(id)`), writing its CSV and SVG files into `ctx.out`.
-    fn report(&self, ctx: &Ctx) -> Result<Section, String>;
+    fn report(&self, ctx: &Ctx) -> Result<Section, ReproduceError>;
 }
 
 /// The experiments in the order of the index.

@@ -46,15 +46,13 @@ pub(super) struct TorqueRow {
     converged: bool,
 }
 
-pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let grid = runs.0.xs();
     let outcomes = runs.0.outcomes(ctx.results);
     let pts = ok_points(&outcomes);
-    let theory = |sp: f64| -> Result<(f64, crate::sim::theory::TheoryResult), String> {
-        let b = torque_for_angle(sp, TORQUE_DEG).map_err(|e| e.to_string())?;
-        linear_theory(DriveKind::Torque, sp, b, GAMMA)
-            .map(|t| (b, t))
-            .map_err(|e| e.to_string())
+    let theory = |sp: f64| -> Result<(f64, TheoryResult), TheoryError> {
+        let b = torque_for_angle(sp, TORQUE_DEG)?;
+        linear_theory(DriveKind::Torque, sp, b, GAMMA).map(|t| (b, t))
     };
     let mut lines = Vec::new();
     for &(sp, m) in &pts {
@@ -96,7 +94,7 @@ pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, Str
         COLORS[1],
         pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect(),
     ));
-    ctx.write("torque_velocity.svg", &fig_v.render())?;
+    ctx.write("torque_velocity.svg", fig_v.render())?;
     let fig_e = Figure::new(
         "Torque drive, 60 deg at the driven end: efficiency (fig. torque)",
         Axis::log("Sp"),
@@ -114,7 +112,7 @@ pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, Str
             .map(|&(sp, m)| (sp, 100.0 * m.efficiency))
             .collect(),
     ));
-    ctx.write("torque_efficiency.svg", &fig_e.render())?;
+    ctx.write("torque_efficiency.svg", fig_e.render())?;
     let v_pts: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect();
     let e_pts: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, m.efficiency)).collect();
     let near = |sp: f64| {

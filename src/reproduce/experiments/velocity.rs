@@ -53,7 +53,7 @@ pub(super) fn plan_velocity(mode: Mode, runs: &mut Plan) -> VelocityRuns {
 
 /// Relative deviations from the linear theory at the largest Sp for
 /// h0 = 0.005, 0.01, 0.02, as text, and the exponent of their growth with h0.
-pub(super) fn nonlinear_note(runs: &VelocityRuns, ctx: &Ctx) -> Result<String, String> {
+pub(super) fn nonlinear_note(runs: &VelocityRuns, ctx: &Ctx) -> Result<String, TheoryError> {
     let sp = runs.sp_last;
     let mut devs = Vec::new();
     for (h0, o) in runs.side.outcomes(ctx.results) {
@@ -113,7 +113,7 @@ pub(super) struct VelocityRow {
     converged: bool,
 }
 
-pub(super) fn report_velocity(runs: &VelocityRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_velocity(runs: &VelocityRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let grid = runs.small.xs();
     let outcomes = runs.small.outcomes(ctx.results);
     let pts = ok_points(&outcomes);
@@ -162,7 +162,7 @@ pub(super) fn report_velocity(runs: &VelocityRuns, ctx: &Ctx) -> Result<Section,
         COLORS[1],
         pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect(),
     ));
-    ctx.write("velocity_sp.svg", &fig.render())?;
+    ctx.write("velocity_sp.svg", fig.render())?;
     let mut rows = vec![Row {
         exp: 2,
         claim:
@@ -262,7 +262,7 @@ pub(super) fn efficiency_rows(
     sim: &[(f64, f64)],
     theory: &[(f64, f64)],
     speed_peak: f64,
-) -> Result<Vec<Row>, String> {
+) -> Result<Vec<Row>, TheoryError> {
     let (max, min) = max_then_min(sim);
     let (th_max, th_min) = max_then_min(theory);
     let at = |p: Option<(f64, f64)>| p.map_or("none".to_string(), |(x, _)| format!("Sp {}", g(x)));

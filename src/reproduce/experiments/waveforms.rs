@@ -94,7 +94,7 @@ pub(super) struct SnapshotRow {
     pub y_linear_theory: Option<f64>,
 }
 
-pub(super) fn report_waveforms(runs: &WaveformRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_waveforms(runs: &WaveformRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let mut rows = Vec::new();
     let mut figures = Vec::new();
     let mut csvs = Vec::new();
@@ -105,22 +105,13 @@ pub(super) fn report_waveforms(runs: &WaveformRuns, ctx: &Ctx) -> Result<Section
             1 => "Sp 4.29: a damped wave travels along the filament (not reciprocal)",
             _ => "Sp 22.61: the travelling wave is damped within a short length",
         };
-        let (m, w) = match o {
-            Ok(m) if m.waveform.is_some() => (m, m.waveform.as_ref().ok_or("no waveform")?),
-            other => {
-                rows.push(Row {
-                    exp: 1,
-                    claim: claim.into(),
-                    ours: format!("no waveform: {}", status(other)),
-                    verdict: Verdict::Differs,
-                    note: "the run failed".into(),
-                });
-                continue;
-            }
+        let Some((m, w)) = with_waveform(o) else {
+            rows.push(no_waveform(1, claim, o));
+            continue;
         };
         let n = w.x.first().map_or(0, Vec::len);
         let s: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
-        let shape = LinearShape::new(DriveKind::Heave, sp, h0).map_err(|e| e.to_string())?;
+        let shape = LinearShape::new(DriveKind::Heave, sp, h0)?;
         let omega = sp.powi(4);
         let y1 = first_harmonic(w, omega);
         let hs: Vec<Complex<f64>> = s.iter().map(|&si| shape.derivative(si, 0)).collect();
@@ -188,7 +179,7 @@ pub(super) fn report_waveforms(runs: &WaveformRuns, ctx: &Ctx) -> Result<Section
         for c in snapshot_curves(w, COLORS[0], 400) {
             fig = fig.curve(c);
         }
-        ctx.write(&format!("{file}.svg"), &fig.render())?;
+        ctx.write(&format!("{file}.svg"), fig.render())?;
         figures.push((
             format!("{file}.svg"),
             format!("Stroboscopic snapshots at Sp = {sp} (paper fig. 2)"),

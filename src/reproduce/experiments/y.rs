@@ -19,7 +19,7 @@ pub(super) struct YRow {
     y_theory: f64,
 }
 
-pub(super) fn report_y(runs: &YRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_y(runs: &YRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let dense = logspace(0.2, 100.0, 300);
     let y: Vec<(f64, f64)> = dense
         .iter()
@@ -47,8 +47,10 @@ pub(super) fn report_y(runs: &YRuns, ctx: &Ctx) -> Result<Section, String> {
         COLORS[1],
         sim,
     ));
-    ctx.write("y_sp.svg", &fig.render())?;
-    let (pk_sp, pk) = peak(&y).ok_or("no Y")?;
+    ctx.write("y_sp.svg", fig.render())?;
+    let (pk_sp, pk) = peak(&y).ok_or(ReproduceError::NoPeak {
+        curve: "the linear theory's Y(Sp)",
+    })?;
     let small = y[0].1 / y[0].0.powi(4);
     let small2 = y[10].1 / y[10].0.powi(4);
     let big = y[y.len() - 1].1;
