@@ -40,19 +40,14 @@ pub enum Mode {
     Full,
 }
 
-/// Why a reproduction stopped: the output directory could not be made, an
-/// experiment could not write one of its files (the message names it), or
-/// the linear theory it compares with refused an input. A run that fails
+/// Why a reproduction stopped: the output directory or one of the
+/// experiments' files could not be made (the message names it), or the
+/// linear theory an experiment compares with refused an input. A run that fails
 /// is no error: the experiments report it in their tables.
 #[derive(Debug, thiserror::Error)]
 pub enum ReproduceError {
-    /// The output directory could not be made.
-    #[error("{}: {source}", path.display())]
-    Out {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    /// A file of the output (CSV, SVG, `index.md`) could not be written.
+    /// The output directory, or a file in it (CSV, SVG, `index.md`),
+    /// could not be made.
     #[error("{}: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -248,7 +243,7 @@ fn cell(s: &str) -> String {
 pub fn run(opts: &Options, progress: &(dyn Fn(&str) + Sync)) -> Result<Summary, ReproduceError> {
     let started = Instant::now();
     let mode = if opts.quick { Mode::Quick } else { Mode::Full };
-    std::fs::create_dir_all(&opts.out).map_err(|source| ReproduceError::Out {
+    std::fs::create_dir_all(&opts.out).map_err(|source| ReproduceError::Write {
         path: opts.out.clone(),
         source,
     })?;
