@@ -188,20 +188,19 @@ pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, Repro
     ctx.csv("actin.csv", &lines)?;
     // The actin point on the h0 = 0.25 curve of exp. 5 (speed in um/s against Sp).
     let grid = runs.curve.xs();
-    let curve: Vec<(f64, f64)> = ok_points(&runs.curve.outcomes(ctx.results))
-        .iter()
-        .map(|&(s, m)| (s, -a.um_per_s(m.velocity)))
-        .collect();
-    let th_curve: Vec<(f64, f64)> = logspace(grid[0], grid[grid.len() - 1] * 1.1, 80)
-        .into_iter()
-        .map(|s| th_heave(s, a.amplitude, GAMMA).map(|t| (s, -a.um_per_s(t.velocity))))
-        .collect::<Result<_, _>>()?;
-    let fig = Figure::new(
+    let curve = column(&ok_points(&runs.curve.outcomes(ctx.results)), |m| {
+        -a.um_per_s(m.velocity)
+    });
+    let dense = logspace(grid[0], grid[grid.len() - 1] * 1.1, 80);
+    let th_curve = theory_at(&dense, |s| {
+        Ok(-a.um_per_s(th_heave(s, a.amplitude, GAMMA)?.velocity))
+    })?;
+    let fig = against_theory(
         "Actin, 50 um at 1 Hz, h0 = 0.25 L: speed if only Sp varied",
         Axis::log("Sp"),
         Axis::log("speed (um/s)"),
+        ("linear theory", th_curve),
     )
-    .curve(Curve::dashed("linear theory", "black", th_curve))
     .curve(Curve::line_markers(
         "simulation, h0 = 0.25 L",
         COLORS[0],

@@ -74,21 +74,16 @@ pub(super) fn report_amplitude(runs: &AmplitudeRuns, ctx: &Ctx) -> Result<Sectio
         });
     }
     ctx.csv("amplitude.csv", &lines)?;
-    let th_line: Vec<(f64, f64)> = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 50)
-        .into_iter()
-        .map(|h0| th_heave(AMP_SP, h0, GAMMA).map(|t| (h0, -t.velocity)))
-        .collect::<Result<_, _>>()?;
-    let mut fig = Figure::new(
+    let dense = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 50);
+    let th_line = theory_at(&dense, |h0| Ok(-th_heave(AMP_SP, h0, GAMMA)?.velocity))?;
+    let sim = column(&pts, |m| -m.velocity);
+    let mut fig = against_theory(
         "Velocity against amplitude, heave at Sp = 4 (fig. ampli)",
         Axis::log("h0 / L"),
         Axis::log("-velocity (lengths per cycle)"),
+        ("linear theory (h0^2)", th_line),
     )
-    .curve(Curve::dashed("linear theory (h0^2)", "black", th_line))
-    .curve(Curve::markers(
-        "simulation",
-        COLORS[1],
-        pts.iter().map(|&(h0, m)| (h0, -m.velocity)).collect(),
-    ));
+    .curve(Curve::markers("simulation", COLORS[1], sim));
     if let Some(&(h, m)) = pts.iter().rev().find(|(h0, _)| *h0 <= PAPER_MAX_H0 + 1e-9) {
         let v = -m.velocity;
         fig = fig.curve(Curve::line(

@@ -96,16 +96,14 @@ pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, Reprodu
         ));
     }
     ctx.csv("drag_ratio.csv", &lines)?;
-    let mut fig = Figure::new(
+    // The theory's ratio (gamma - 1) / 0.5 is a line: its ends suffice.
+    let theory = vec![(0.5, -1.0), (2.0, 2.0)];
+    let mut fig = against_theory(
         "Velocity against drag ratio, heave h0 = 0.01 L",
         Axis::linear("drag ratio xi_perp / xi_par"),
         Axis::linear("velocity / velocity at drag ratio 1.5"),
-    )
-    .curve(Curve::dashed(
-        "linear theory, (gamma - 1) / 0.5",
-        "black",
-        vec![(0.5, -1.0), (2.0, 2.0)],
-    ));
+        ("linear theory, (gamma - 1) / 0.5", theory),
+    );
     for c in curves {
         fig = fig.curve(c);
     }

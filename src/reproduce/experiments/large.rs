@@ -64,21 +64,20 @@ pub(super) fn report_large(runs: &LargeRuns, ctx: &Ctx) -> Result<Section, Repro
     let mut lines = Vec::new();
     let mut rows = Vec::new();
     let dense = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 120);
-    let theory: Vec<(f64, f64)> = dense
-        .iter()
-        .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, -t.velocity / (SMALL * SMALL))))
-        .collect::<Result<_, _>>()?;
+    let theory = theory_at(&dense, |sp| {
+        Ok(-th_heave(sp, SMALL, GAMMA)?.velocity / (SMALL * SMALL))
+    })?;
     let th_peak = peak(&theory).ok_or(ReproduceError::NoPeak {
         curve: "the linear theory's velocity / h0^2",
     })?;
     let last_sp = grid[grid.len() - 1];
     let th_ratio = -th_heave(last_sp, SMALL, GAMMA)?.velocity / (SMALL * SMALL) / th_peak.1;
-    let mut fig = Figure::new(
+    let mut fig = against_theory(
         "Velocity / h0^2 against Sp for several amplitudes (fig. largampli)",
         Axis::log("Sp"),
         Axis::log("-velocity / h0^2 (lengths per cycle)"),
-    )
-    .curve(Curve::dashed("linear theory", "black", theory));
+        ("linear theory", theory),
+    );
     let mut prev_ratio = f64::INFINITY;
     for (k, (h0, series)) in runs.0.iter().enumerate() {
         let h0 = *h0;

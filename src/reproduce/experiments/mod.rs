@@ -11,8 +11,9 @@
 //! what its plan asked for.
 //!
 //! Shared by all of them: `scenes` (the paper's constants, the typed spec
-//! builders and [`Series`], runs along one axis) and `analysis` (peaks,
-//! slopes, the first harmonic, run status), which has its own unit tests.
+//! builders and [`Series`], runs along one axis), `analysis` (peaks,
+//! slopes, the first harmonic, run status), which has its own unit tests,
+//! and `plots` (the linear theory on a dense grid, drawn under the runs).
 //!
 //! To add an experiment: a file here with a runs struct, a plan function
 //! that fills it, a report function that reads it, `experiment!` to tie
@@ -48,6 +49,7 @@ mod beyond;
 mod drag;
 mod large;
 mod largewave;
+mod plots;
 mod scenes;
 mod torque;
 mod velocity;
@@ -68,11 +70,12 @@ use nalgebra::Complex;
 use serde::Serialize;
 use std::f64::consts::{PI, SQRT_2};
 // What the files share, seen by each through `use super::*`: the scenes,
-// the analysis, and what some plans and reports take from others
+// the analysis, the plots, and what some plans and reports take from others
 // (experiment 3 plans experiment 2's Sp grid again, 7 draws its snapshots
 // as 1 does, 10 plans experiment 5's h0 = 0.25 series again).
 use analysis::*;
 use large::*;
+use plots::*;
 use scenes::*;
 use velocity::*;
 use waveforms::*;

@@ -75,46 +75,41 @@ pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, Rep
     }
     ctx.csv("torque.csv", &lines)?;
     let dense = logspace(grid[0] * 0.9, grid[grid.len() - 1] * 1.1, 100);
-    let th: Vec<(f64, f64, f64)> = dense
-        .iter()
-        .map(|&sp| theory(sp).map(|(_, t)| (sp, -t.velocity, t.efficiency)))
-        .collect::<Result<_, _>>()?;
-    let fig_v = Figure::new(
-        "Torque drive, 60 deg at the driven end: velocity (fig. torque)",
-        Axis::log("Sp"),
-        Axis::log("-velocity (lengths per cycle)"),
-    )
-    .curve(Curve::dashed(
-        "linear theory, B for 60 deg",
-        "black",
-        th.iter().map(|t| (t.0, t.1)).collect(),
-    ))
-    .curve(Curve::markers(
-        "simulation",
-        COLORS[1],
-        pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect(),
-    ));
-    ctx.write("torque_velocity.svg", fig_v.render())?;
-    let fig_e = Figure::new(
-        "Torque drive, 60 deg at the driven end: efficiency (fig. torque)",
-        Axis::log("Sp"),
-        Axis::linear("efficiency (%)"),
-    )
-    .curve(Curve::dashed(
-        "linear theory, B for 60 deg",
-        "black",
-        th.iter().map(|t| (t.0, 100.0 * t.2)).collect(),
-    ))
-    .curve(Curve::markers(
-        "simulation",
-        COLORS[2],
-        pts.iter()
-            .map(|&(sp, m)| (sp, 100.0 * m.efficiency))
-            .collect(),
-    ));
-    ctx.write("torque_efficiency.svg", fig_e.render())?;
-    let v_pts: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect();
-    let e_pts: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, m.efficiency)).collect();
+    let th_v = theory_at(&dense, |sp| Ok(-theory(sp)?.1.velocity))?;
+    let th_e = theory_at(&dense, |sp| Ok(theory(sp)?.1.efficiency))?;
+    let v_pts = column(&pts, |m| -m.velocity);
+    let e_pts = column(&pts, |m| m.efficiency);
+    let percent = |p: &[Point]| p.iter().map(|&(x, y)| (x, 100.0 * y)).collect::<Vec<_>>();
+    // The speed and the efficiency (in %), each against the theory at the
+    // B for 60 deg.
+    for (file, quantity, y, th, sim, color) in [
+        (
+            "torque_velocity.svg",
+            "velocity",
+            Axis::log("-velocity (lengths per cycle)"),
+            th_v.clone(),
+            v_pts.clone(),
+            COLORS[1],
+        ),
+        (
+            "torque_efficiency.svg",
+            "efficiency",
+            Axis::linear("efficiency (%)"),
+            percent(&th_e),
+            percent(&e_pts),
+            COLORS[2],
+        ),
+    ] {
+        let title = format!("Torque drive, 60 deg at the driven end: {quantity} (fig. torque)");
+        let fig = against_theory(
+            &title,
+            Axis::log("Sp"),
+            y,
+            ("linear theory, B for 60 deg", th),
+        )
+        .curve(Curve::markers("simulation", color, sim));
+        ctx.write(file, fig.render())?;
+    }
     let near = |sp: f64| {
         pts.iter()
             .min_by(|a, b| (a.0 / sp).ln().abs().total_cmp(&(b.0 / sp).ln().abs()))
@@ -137,8 +132,8 @@ pub(super) fn report_torque(runs: &TorqueRuns, ctx: &Ctx) -> Result<Section, Rep
             verdict: Verdict::from((pe.0 / pv.0 - 1.0).abs() > 0.05),
             note: format!(
                 "linear theory at the B for 60 deg: speed peak at Sp {}, efficiency peak at Sp {}",
-                peak(&th.iter().map(|t| (t.0, t.1)).collect::<Vec<_>>()).map_or("-".into(), |p| g(p.0)),
-                peak(&th.iter().map(|t| (t.0, t.2)).collect::<Vec<_>>()).map_or("-".into(), |p| g(p.0))
+                peak(&th_v).map_or("-".into(), |p| g(p.0)),
+                peak(&th_e).map_or("-".into(), |p| g(p.0))
             ),
         });
         rows.push(Row {

@@ -69,24 +69,22 @@ pub(super) fn nonlinear_note(runs: &VelocityRuns, ctx: &Ctx) -> Result<String, T
     let err = devs.iter().map(|d| d.2).fold(0.0, f64::max);
     let list = devs.iter().map(|d| pct(d.1)).collect::<Vec<_>>().join(", ");
     let nonlinear = (1.5..2.6).contains(&p) && devs[2].1.abs() > 3.0 * err;
+    // What both readings say: where, at which amplitudes, within what error.
+    let (sp, err) = (g(sp), pct(err));
+    let h0s = format!(
+        "h0 = {}, {} and {}",
+        g(devs[0].0),
+        g(devs[1].0),
+        g(devs[2].0)
+    );
     Ok(if nonlinear {
         format!(
-            "At Sp {} the deviation is {list} at h0 = {}, {} and {} (each ± {} or less): it grows as h0^{}, the nonlinear correction (~(h0 Sp)^2), not numerical error.",
-            g(sp),
-            g(devs[0].0),
-            g(devs[1].0),
-            g(devs[2].0),
-            pct(err),
+            "At Sp {sp} the deviation is {list} at {h0s} (each ± {err} or less): it grows as h0^{}, the nonlinear correction (~(h0 Sp)^2), not numerical error.",
             g2(p)
         )
     } else {
         format!(
-            "At Sp {} the deviations at h0 = {}, {} and {} ({list}) are within the estimated numerical error (± {}).",
-            g(sp),
-            g(devs[0].0),
-            g(devs[1].0),
-            g(devs[2].0),
-            pct(err)
+            "At Sp {sp} the deviations at {h0s} ({list}) are within the estimated numerical error (± {err})."
         )
     })
 }
@@ -147,21 +145,15 @@ pub(super) fn report_velocity(runs: &VelocityRuns, ctx: &Ctx) -> Result<Section,
     }
     ctx.csv("velocity_sp.csv", &lines)?;
     let dense = logspace(0.45, 33.0, 160);
-    let theory: Vec<(f64, f64)> = dense
-        .iter()
-        .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, -t.velocity)))
-        .collect::<Result<_, _>>()?;
-    let fig = Figure::new(
+    let theory = theory_at(&dense, |sp| Ok(-th_heave(sp, SMALL, GAMMA)?.velocity))?;
+    let sim_v = column(&pts, |m| -m.velocity);
+    let fig = against_theory(
         "Velocity against Sp, heave h0 = 0.01 L (fig. 3)",
         Axis::log("Sp"),
         Axis::log("-velocity (lengths per cycle)"),
+        ("linear theory", theory.clone()),
     )
-    .curve(Curve::dashed("linear theory", "black", theory.clone()))
-    .curve(Curve::markers(
-        "simulation",
-        COLORS[1],
-        pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect(),
-    ));
+    .curve(Curve::markers("simulation", COLORS[1], sim_v.clone()));
     ctx.write("velocity_sp.svg", fig.render())?;
     let mut rows = vec![Row {
         exp: 2,
@@ -201,12 +193,8 @@ pub(super) fn report_velocity(runs: &VelocityRuns, ctx: &Ctx) -> Result<Section,
             note: String::new(),
         });
     }
-    let sim_v: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, -m.velocity)).collect();
-    let sim_eta: Vec<(f64, f64)> = pts.iter().map(|&(sp, m)| (sp, m.efficiency)).collect();
-    let th_eta: Vec<(f64, f64)> = dense
-        .iter()
-        .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, t.efficiency)))
-        .collect::<Result<_, _>>()?;
+    let sim_eta = column(&pts, |m| m.efficiency);
+    let th_eta = theory_at(&dense, |sp| Ok(th_heave(sp, SMALL, GAMMA)?.efficiency))?;
     if let (Some(pv), Some(pt)) = (peak(&sim_v), peak(&theory)) {
         let last = pts[pts.len() - 1];
         let plateau = -last.1.velocity / pv.1;
@@ -296,10 +284,9 @@ pub(super) fn efficiency_rows(
     let (k, th_hi) = (sim.len(), th_heave(1000.0, SMALL, GAMMA)?);
     let last = sim[k - 1];
     let th_last = th_heave(last.0, SMALL, GAMMA)?.efficiency;
-    let th_pair: Vec<(f64, f64)> = [sim[k - 2].0, last.0]
-        .iter()
-        .map(|&sp| th_heave(sp, SMALL, GAMMA).map(|t| (sp, t.efficiency)))
-        .collect::<Result<_, _>>()?;
+    let th_pair = theory_at(&[sim[k - 2].0, last.0], |sp| {
+        Ok(th_heave(sp, SMALL, GAMMA)?.efficiency)
+    })?;
     let plateau = Row {
         exp: 2,
         claim: "... then the efficiency relaxes to a plateau".into(),

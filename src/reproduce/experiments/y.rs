@@ -20,11 +20,9 @@ pub(super) struct YRow {
 }
 
 pub(super) fn report_y(runs: &YRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
-    let dense = logspace(0.2, 100.0, 300);
-    let y: Vec<(f64, f64)> = dense
-        .iter()
-        .map(|&sp| th_heave(sp, 1.0, GAMMA).map(|t| (sp, t.y.unwrap_or(f64::NAN))))
-        .collect::<Result<_, _>>()?;
+    let y = theory_at(&logspace(0.2, 100.0, 300), |sp| {
+        Ok(th_heave(sp, 1.0, GAMMA)?.y.unwrap_or(f64::NAN))
+    })?;
     let lines: Vec<YRow> = y
         .iter()
         .map(|&(sp, y_theory)| YRow { sp, y_theory })
@@ -32,10 +30,9 @@ pub(super) fn report_y(runs: &YRuns, ctx: &Ctx) -> Result<Section, ReproduceErro
     ctx.csv("y_sp.csv", &lines)?;
     // Y from the simulated velocity: v per cycle = -Y pi (gamma - 1) h0^2 / (2 sqrt 2).
     let to_y = |v: f64| -2.0 * SQRT_2 * v / (PI * (GAMMA - 1.0) * SMALL * SMALL);
-    let sim: Vec<(f64, f64)> = ok_points(&runs.0.outcomes(ctx.results))
-        .iter()
-        .map(|&(sp, m)| (sp, to_y(m.velocity)))
-        .collect();
+    let sim = column(&ok_points(&runs.0.outcomes(ctx.results)), |m| {
+        to_y(m.velocity)
+    });
     let fig = Figure::new(
         "Wiggins-Goldstein scaling function Y(Sp)",
         Axis::log("Sp"),
