@@ -12,17 +12,16 @@ pub mod progress;
 use crate::bench::BenchError;
 use crate::reproduce::ReproduceError;
 use crate::service::ServiceError;
-use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, TheoryError};
+use crate::sim::theory::{linear_theory, torque_for_angle, TheoryError};
 use crate::sim::{solve, Scene, SimError, SpecError};
-use args::{BenchStudy, Cli, Command};
+use args::{BenchStudy, Cli, Command, FlagError, TheoryAmplitude, TheoryFlags};
 use std::io::Read;
 
 /// Why a subcommand failed; its message is what the binary prints.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    /// A flag, or a combination of flags, that cannot be used.
-    #[error("{0}")]
-    Flag(String),
+    #[error(transparent)]
+    Flag(#[from] FlagError),
     #[error("spec: cannot read {path}: {source}")]
     ReadSpec {
         path: String,
@@ -53,10 +52,10 @@ pub fn execute(cli: &Cli) -> Result<String, CliError> {
         Command::Serve(_) | Command::Worker(_) => "warn,filament=info",
         _ => "warn",
     };
-    logging::init(&cli.log, default_level).map_err(CliError::Flag)?;
+    logging::init(&cli.log, default_level)?;
     match &cli.command {
         Command::Serve(s) => {
-            crate::service::serve(s.config().map_err(CliError::Flag)?)?;
+            crate::service::serve(s.config()?)?;
             Ok(String::new())
         }
         Command::Worker(w) => {
@@ -64,7 +63,7 @@ pub fn execute(cli: &Cli) -> Result<String, CliError> {
             Ok(String::new())
         }
         Command::Run(r) => run_spec(&r.spec),
-        Command::Theory(t) => theory(&t.into()),
+        Command::Theory(t) => theory(t),
         Command::Bench(b) => match &b.study {
             Some(BenchStudy::Precision { out, quick }) => {
                 bench_precision(&out.to_string_lossy(), *quick || b.quick)
@@ -76,16 +75,6 @@ pub fn execute(cli: &Cli) -> Result<String, CliError> {
             quick: r.quick,
         }),
     }
-}
-
-/// Arguments of `filament theory`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TheoryArgs {
-    pub drive: String,
-    pub sp: f64,
-    pub amplitude: Option<f64>,
-    pub max_angle_deg: Option<f64>,
-    pub drag_ratio: Option<f64>,
 }
 
 /// A message folded onto one line: its non-blank lines, trimmed, joined
@@ -139,23 +128,11 @@ pub fn run_spec(path: &str) -> Result<String, CliError> {
 
 /// `filament theory ...`: the linear theory's JSON, with B for a torque
 /// given by its end angle.
-pub fn theory(a: &TheoryArgs) -> Result<String, CliError> {
-    let flag = |m: &str| Err(CliError::Flag(m.to_string()));
-    let kind = match a.drive.as_str() {
-        "heave" => DriveKind::Heave,
-        "torque" => DriveKind::Torque,
-        other => return flag(&format!("--drive: must be heave or torque; got {other}")),
-    };
-    let amplitude = match (kind, a.amplitude, a.max_angle_deg) {
-        (_, Some(_), Some(_)) => {
-            return flag("--amplitude and --max-angle-deg: give one, not both")
-        }
-        (DriveKind::Torque, None, Some(deg)) => torque_for_angle(a.sp, deg)?,
-        (DriveKind::Heave, None, Some(_)) => {
-            return flag("--max-angle-deg: only for --drive torque")
-        }
-        (_, Some(amp), None) => amp,
-        (_, None, None) => return flag("--amplitude: required"),
+pub fn theory(a: &TheoryFlags) -> Result<String, CliError> {
+    let (kind, amplitude) = a.drive_and_amplitude()?;
+    let amplitude = match amplitude {
+        TheoryAmplitude::Given(amp) => amp,
+        TheoryAmplitude::ForAngle(deg) => torque_for_angle(a.sp, deg)?,
     };
     let result = linear_theory(kind, a.sp, amplitude, a.drag_ratio.unwrap_or(1.5))?;
     to_json(&result)

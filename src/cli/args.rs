@@ -14,13 +14,17 @@
 //! Flags that subcommands share belong in a `#[command(flatten)]` group
 //! like [`LogArgs`] and [`StoreArgs`] (the store of `serve` and `worker`).
 
+use crate::cli::logging::{self, FilterError};
+use crate::service::access::{self, OriginError};
 use crate::service::jobs::Limits;
 use crate::service::store::StoreSpec;
 use crate::service::worker::{WorkerConfig, DEFAULT_LEASE};
-use crate::service::{access, Access, ServeConfig};
+use crate::service::{Access, ServeConfig};
+use crate::sim::theory::DriveKind;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::str::FromStr;
 use std::sync::LazyLock;
 use std::time::Duration;
 
@@ -222,62 +226,88 @@ impl WorkerArgs {
 #[derive(Debug, Clone)]
 pub struct Origins(pub Vec<String>);
 
-fn origins(s: &str) -> Result<Origins, String> {
+fn origins(s: &str) -> Result<Origins, OriginError> {
     access::parse_origins(s).map(Origins)
 }
 
-fn positive(s: &str) -> Result<usize, String> {
-    s.parse::<usize>()
-        .ok()
-        .filter(|n| *n > 0)
-        .ok_or_else(|| "must be a positive integer".to_string())
+/// A flag's value that is not of its kind; clap's message adds the flag
+/// and the value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum ValueError {
+    #[error("must be a positive integer")]
+    NotPositive,
+    #[error("must be a whole number (0: API only)")]
+    NotWhole,
+    #[error("must be a positive number of seconds")]
+    NotSeconds,
+    #[error("must be a finite number >= 1 like 1e8")]
+    NotCap,
 }
 
-fn whole(s: &str) -> Result<usize, String> {
-    s.parse::<usize>()
-        .map_err(|_| "must be a whole number (0: API only)".to_string())
+/// `s` as a `T` that passes `ok`, else `err`.
+fn number<T: FromStr>(s: &str, ok: fn(&T) -> bool, err: ValueError) -> Result<T, ValueError> {
+    s.parse::<T>().ok().filter(ok).ok_or(err)
 }
 
-fn seconds(s: &str) -> Result<f64, String> {
-    s.parse::<f64>()
-        .ok()
-        .filter(|x| x.is_finite() && *x > 0.0)
-        .ok_or_else(|| "must be a positive number of seconds".to_string())
+fn positive(s: &str) -> Result<usize, ValueError> {
+    number(s, |n| *n > 0, ValueError::NotPositive)
 }
 
-fn cap(s: &str) -> Result<f64, String> {
-    s.parse::<f64>()
-        .ok()
-        .filter(|x| x.is_finite() && *x >= 1.0)
-        .ok_or_else(|| "must be a finite number >= 1 like 1e8".to_string())
+fn whole(s: &str) -> Result<usize, ValueError> {
+    number(s, |_| true, ValueError::NotWhole)
 }
 
-fn parse_filter(s: &str) -> Result<String, String> {
-    tracing_subscriber::EnvFilter::builder()
-        .parse(s)
-        .map(|_| s.to_string())
-        .map_err(|e| format!("not a log level or filter: {e}"))
+fn seconds(s: &str) -> Result<f64, ValueError> {
+    number(s, |x| x.is_finite() && *x > 0.0, ValueError::NotSeconds)
+}
+
+fn cap(s: &str) -> Result<f64, ValueError> {
+    number(s, |x| x.is_finite() && *x >= 1.0, ValueError::NotCap)
+}
+
+fn parse_filter(s: &str) -> Result<String, FilterError> {
+    logging::filter(s).map(|_| s.to_string())
+}
+
+/// A flag, or a combination of flags, that cannot be used; the message
+/// names the flags.
+#[derive(Debug, thiserror::Error)]
+pub enum FlagError {
+    #[error("--token: must not be empty")]
+    EmptyToken,
+    #[error(
+        "--addr {addr}: not a loopback address, and no token: anyone who can reach it could \
+         submit, read and cancel jobs. Give a token with --token TOKEN or the environment \
+         variable FILAMENT_TOKEN (clients send Authorization: Bearer TOKEN), or serve \
+         without one with --allow-anonymous"
+    )]
+    Anonymous { addr: SocketAddr },
+    #[error("--drive: must be heave or torque; got {drive}")]
+    Drive { drive: String },
+    #[error("--amplitude and --max-angle-deg: give one, not both")]
+    AmplitudeAndAngle,
+    #[error("--max-angle-deg: only for --drive torque")]
+    AngleWithoutTorque,
+    #[error("--amplitude: required")]
+    NoAmplitude,
+    /// `RUST_LOG` (or `--log`, though clap checks that first).
+    #[error("--log (or RUST_LOG): {0}")]
+    Log(FilterError),
 }
 
 impl ServeArgs {
     /// The service's configuration; refuses an address other than loopback
     /// without a token unless `--allow-anonymous` says the risk is taken.
-    pub fn config(&self) -> Result<ServeConfig, String> {
+    pub fn config(&self) -> Result<ServeConfig, FlagError> {
         // An empty FILAMENT_TOKEN (`docker run -e FILAMENT_TOKEN=`) means
         // none; an empty --token is a mistake.
         let token = match self.token.as_deref() {
             Some("") if std::env::var("FILAMENT_TOKEN").is_ok_and(|t| t.is_empty()) => None,
-            Some("") => return Err("--token: must not be empty".into()),
+            Some("") => return Err(FlagError::EmptyToken),
             t => t.map(str::to_string),
         };
         if !self.addr.ip().is_loopback() && token.is_none() && !self.allow_anonymous {
-            return Err(format!(
-                "--addr {}: not a loopback address, and no token: anyone who can reach it could \
-                 submit, read and cancel jobs. Give a token with --token TOKEN or the environment \
-                 variable FILAMENT_TOKEN (clients send Authorization: Bearer TOKEN), or serve \
-                 without one with --allow-anonymous",
-                self.addr
-            ));
+            return Err(FlagError::Anonymous { addr: self.addr });
         }
         let defaults = ServeConfig::default();
         Ok(ServeConfig {
@@ -331,15 +361,37 @@ pub struct TheoryFlags {
     pub drag_ratio: Option<f64>,
 }
 
-impl From<&TheoryFlags> for crate::cli::TheoryArgs {
-    fn from(f: &TheoryFlags) -> Self {
-        crate::cli::TheoryArgs {
-            drive: f.drive.clone(),
-            sp: f.sp,
-            amplitude: f.amplitude,
-            max_angle_deg: f.max_angle_deg,
-            drag_ratio: f.drag_ratio,
-        }
+/// How `filament theory` was given the drive's amplitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TheoryAmplitude {
+    /// `--amplitude`.
+    Given(f64),
+    /// `--max-angle-deg` of a torque: the B that gives this end angle.
+    ForAngle(f64),
+}
+
+impl TheoryFlags {
+    /// The drive and how its amplitude was given; refuses a drive other
+    /// than heave or torque, and an amplitude given twice, not at all, or
+    /// as an angle for heave.
+    pub fn drive_and_amplitude(&self) -> Result<(DriveKind, TheoryAmplitude), FlagError> {
+        let kind = match self.drive.as_str() {
+            "heave" => DriveKind::Heave,
+            "torque" => DriveKind::Torque,
+            other => {
+                return Err(FlagError::Drive {
+                    drive: other.to_string(),
+                })
+            }
+        };
+        let amplitude = match (kind, self.amplitude, self.max_angle_deg) {
+            (_, Some(_), Some(_)) => return Err(FlagError::AmplitudeAndAngle),
+            (DriveKind::Torque, None, Some(deg)) => TheoryAmplitude::ForAngle(deg),
+            (DriveKind::Heave, None, Some(_)) => return Err(FlagError::AngleWithoutTorque),
+            (_, Some(amp), None) => TheoryAmplitude::Given(amp),
+            (_, None, None) => return Err(FlagError::NoAmplitude),
+        };
+        Ok((kind, amplitude))
     }
 }
 
@@ -389,6 +441,52 @@ mod tests {
     }
 
     #[test]
+    fn theory_takes_one_amplitude_for_heave_or_torque() {
+        let flags = |drive: &str, amplitude, max_angle_deg| TheoryFlags {
+            drive: drive.into(),
+            sp: 4.0,
+            amplitude,
+            max_angle_deg,
+            drag_ratio: None,
+        };
+        let given = flags("heave", Some(0.1), None).drive_and_amplitude();
+        assert!(matches!(given, Ok((DriveKind::Heave, TheoryAmplitude::Given(a))) if a == 0.1));
+        let angle = flags("torque", None, Some(60.0)).drive_and_amplitude();
+        assert!(
+            matches!(angle, Ok((DriveKind::Torque, TheoryAmplitude::ForAngle(d))) if d == 60.0)
+        );
+        for (f, expected) in [
+            (
+                flags("spin", Some(0.1), None),
+                "--drive: must be heave or torque; got spin",
+            ),
+            (
+                flags("torque", Some(1.0), Some(60.0)),
+                "--amplitude and --max-angle-deg: give one, not both",
+            ),
+            (
+                flags("heave", None, Some(60.0)),
+                "--max-angle-deg: only for --drive torque",
+            ),
+            (flags("heave", None, None), "--amplitude: required"),
+        ] {
+            let err = f.drive_and_amplitude().expect_err(expected);
+            assert_eq!(err.to_string(), expected);
+        }
+    }
+
+    #[test]
+    fn values_of_the_wrong_kind_say_what_they_must_be() {
+        assert_eq!(positive("3"), Ok(3));
+        assert_eq!(positive("0"), Err(ValueError::NotPositive));
+        assert_eq!(whole("0"), Ok(0));
+        assert_eq!(whole("-1"), Err(ValueError::NotWhole));
+        assert_eq!(seconds("inf"), Err(ValueError::NotSeconds));
+        assert_eq!(cap("0.5"), Err(ValueError::NotCap));
+        assert_eq!(cap("1e8"), Ok(1e8));
+    }
+
+    #[test]
     fn text_defaults_are_the_library_defaults() {
         let cli = Cli::try_parse_from(["filament", "serve"]).expect("serve parses");
         let Command::Serve(s) = cli.command else {
@@ -413,7 +511,7 @@ mod tests {
         };
         // FILAMENT_TOKEN in the test's environment would be read by clap.
         if std::env::var_os("FILAMENT_TOKEN").is_none() {
-            let err = parse(&[]).expect_err("0.0.0.0 without a token");
+            let err = parse(&[]).expect_err("0.0.0.0 without a token").to_string();
             for needle in ["--token", "FILAMENT_TOKEN", "--allow-anonymous"] {
                 assert!(err.contains(needle), "{err:?} should name {needle}");
             }

@@ -31,10 +31,19 @@ impl std::fmt::Debug for Access {
     }
 }
 
+/// An entry of a `--cors-origin` value that is not `*` or
+/// `scheme://host[:port]`; clap's message adds the flag and the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("not an origin like http://localhost:3000 or *: {origin}")]
+pub struct OriginError {
+    /// The entry, trimmed.
+    pub origin: String,
+}
+
 /// Splits a `--cors-origin` value (one origin or a comma list) and checks
 /// that each is `*` or `scheme://host[:port]` (no path, no trailing slash:
 /// what a browser sends in `Origin`).
-pub fn parse_origins(text: &str) -> Result<Vec<String>, String> {
+pub fn parse_origins(text: &str) -> Result<Vec<String>, OriginError> {
     text.split(',')
         .map(str::trim)
         .filter(|o| !o.is_empty())
@@ -48,9 +57,9 @@ pub fn parse_origins(text: &str) -> Result<Vec<String>, String> {
             if ok {
                 Ok(o.to_string())
             } else {
-                Err(format!(
-                    "--cors-origin: not an origin like http://localhost:3000 or *: {o}"
-                ))
+                Err(OriginError {
+                    origin: o.to_string(),
+                })
             }
         })
         .collect()
@@ -175,7 +184,12 @@ mod tests {
             vec!["http://a.test", "https://b.test:8443"]
         );
         assert_eq!(parse_origins("*").unwrap(), vec!["*"]);
-        assert!(parse_origins("a.test").is_err());
+        assert_eq!(
+            parse_origins("http://a.test, a.test"),
+            Err(OriginError {
+                origin: "a.test".into()
+            })
+        );
         assert!(parse_origins("http://a.test/").is_err());
         assert!(parse_origins("http://").is_err());
     }
