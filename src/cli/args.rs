@@ -9,7 +9,9 @@
 //! - every flag value is checked here, so that what reaches the library is
 //!   valid; a bad value fails with a message naming the flag;
 //! - `filament serve` on an address other than loopback needs a token or
-//!   an explicit `--allow-anonymous` ([`ServeArgs::config`]).
+//!   an explicit `--allow-anonymous` ([`ServeArgs::config`]);
+//! - no value read from the environment shows in `--help` (one rule for
+//!   every subcommand's flags, `hide_env_values`).
 //!
 //! Flags that subcommands share belong in a `#[command(flatten)]` group
 //! like [`LogArgs`] and [`StoreArgs`] (the store of `serve` and `worker`).
@@ -38,7 +40,12 @@ static VERSION: LazyLock<String> = LazyLock::new(crate::version::long);
 /// transverse drag per length xi_perp = 1, so omega = Sp^4 and the period
 /// is T = 2 pi / Sp^4 (docs/model.md).
 #[derive(Debug, Parser)]
-#[command(name = "filament", version = VERSION.as_str(), propagate_version = true)]
+#[command(
+    name = "filament",
+    version = VERSION.as_str(),
+    propagate_version = true,
+    mut_subcommands = hide_env_values
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -129,12 +136,7 @@ pub struct ServeArgs {
     pub max_samples: f64,
     /// Bearer token every route but /healthz requires
     /// (`Authorization: Bearer TOKEN`) [default: none].
-    #[arg(
-        long,
-        env = "FILAMENT_TOKEN",
-        hide_env_values = true,
-        value_name = "TOKEN"
-    )]
+    #[arg(long, env = "FILAMENT_TOKEN", value_name = "TOKEN")]
     pub token: Option<String>,
     /// Serve without a token on an address other than loopback: anyone who
     /// can reach the port may submit, read and cancel jobs.
@@ -167,12 +169,7 @@ pub struct StoreArgs {
     /// for TLS), shared by any number of serve and worker processes on any
     /// hosts; when given it takes precedence over --data. (Its value, which
     /// may hold a password, is never shown in this help.)
-    #[arg(
-        long,
-        env = "FILAMENT_STORE",
-        hide_env_values = true,
-        value_name = "URL"
-    )]
+    #[arg(long, env = "FILAMENT_STORE", value_name = "URL")]
     pub store: Option<String>,
     /// Seconds a claim on a job lasts without a heartbeat: the job of a
     /// worker that died runs elsewhere after this long.
@@ -267,6 +264,19 @@ fn cap(s: &str) -> Result<f64, ValueError> {
 
 fn parse_filter(s: &str) -> Result<String, FilterError> {
     logging::filter(s).map(|_| s.to_string())
+}
+
+/// Every flag read from the environment keeps its value out of `--help`:
+/// the two there, the token and the store URL, are secrets (the URL may
+/// hold a password).
+fn hide_env_values(sub: clap::Command) -> clap::Command {
+    sub.mut_args(|a| {
+        if a.get_env().is_some() {
+            a.hide_env_values(true)
+        } else {
+            a
+        }
+    })
 }
 
 /// A flag, or a combination of flags, that cannot be used; the message
@@ -438,6 +448,28 @@ mod tests {
     #[test]
     fn grammar_is_consistent() {
         Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn no_value_from_the_environment_shows_in_help() {
+        fn check(cmd: &clap::Command, seen: &mut usize) {
+            for a in cmd.get_arguments().filter(|a| a.get_env().is_some()) {
+                *seen += 1;
+                assert!(
+                    a.is_hide_env_values_set(),
+                    "{} --{}: its environment value would show in --help",
+                    cmd.get_name(),
+                    a.get_id()
+                );
+            }
+            for sub in cmd.get_subcommands() {
+                check(sub, seen);
+            }
+        }
+        let mut seen = 0;
+        check(&Cli::command(), &mut seen);
+        // --token of serve, --store of serve and of worker.
+        assert_eq!(seen, 3, "flags read from the environment");
     }
 
     #[test]
