@@ -89,7 +89,8 @@ struct Row {
 }
 
 /// One rung of the study, run with its error estimate on one thread: the
-/// run and the estimate (taken out of it, which every rung has).
+/// run, and its estimate taken out of it (the study compares the
+/// estimate, so a run without one is an error).
 fn measure(
     sc: &Scenario,
     m: Method,
