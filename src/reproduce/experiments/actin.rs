@@ -100,7 +100,7 @@ pub(super) struct ActinRow {
     status: String,
 }
 
-pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let a = &ACTIN;
     let sp = a.sp();
     let mut lines = Vec::new();
@@ -188,20 +188,19 @@ pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, Strin
     ctx.csv("actin.csv", &lines)?;
     // The actin point on the h0 = 0.25 curve of exp. 5 (speed in um/s against Sp).
     let grid = runs.curve.xs();
-    let curve: Vec<(f64, f64)> = ok_points(&runs.curve.outcomes(ctx.results))
-        .iter()
-        .map(|&(s, m)| (s, -a.um_per_s(m.velocity)))
-        .collect();
-    let th_curve: Vec<(f64, f64)> = logspace(grid[0], grid[grid.len() - 1] * 1.1, 80)
-        .into_iter()
-        .map(|s| th_heave(s, a.amplitude, GAMMA).map(|t| (s, -a.um_per_s(t.velocity))))
-        .collect::<Result<_, _>>()?;
-    let fig = Figure::new(
+    let curve = column(&ok_points(&runs.curve.outcomes(ctx.results)), |m| {
+        -a.um_per_s(m.velocity)
+    });
+    let dense = logspace(grid[0], grid[grid.len() - 1] * 1.1, 80);
+    let th_curve = theory_at(&dense, |s| {
+        Ok(-a.um_per_s(th_heave(s, a.amplitude, GAMMA)?.velocity))
+    })?;
+    let fig = against_theory(
         "Actin, 50 um at 1 Hz, h0 = 0.25 L: speed if only Sp varied",
         Axis::log("Sp"),
         Axis::log("speed (um/s)"),
+        ("linear theory", th_curve),
     )
-    .curve(Curve::dashed("linear theory", "black", th_curve))
     .curve(Curve::line_markers(
         "simulation, h0 = 0.25 L",
         COLORS[0],
@@ -212,7 +211,7 @@ pub(super) fn report_actin(runs: &ActinRuns, ctx: &Ctx) -> Result<Section, Strin
         COLORS[1],
         vec![(sp, curve_sim.first().map_or(f64::NAN, |c| c.1))],
     ));
-    ctx.write("actin.svg", &fig.render())?;
+    ctx.write("actin.svg", fig.render())?;
     Ok(Section {
         exp: 10,
         title: "The actin example".into(),

@@ -50,7 +50,7 @@ pub(super) struct DragRow {
     theory_ratio: f64,
 }
 
-pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, String> {
+pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, ReproduceError> {
     let sps: Vec<f64> = runs.0.iter().map(|(sp, _)| *sp).collect();
     let mut lines = Vec::new();
     let mut equal_worst: Option<f64> = None;
@@ -96,20 +96,18 @@ pub(super) fn report_drag(runs: &DragRuns, ctx: &Ctx) -> Result<Section, String>
         ));
     }
     ctx.csv("drag_ratio.csv", &lines)?;
-    let mut fig = Figure::new(
+    // The theory's ratio (gamma - 1) / 0.5 is a line: its ends suffice.
+    let theory = vec![(0.5, -1.0), (2.0, 2.0)];
+    let mut fig = against_theory(
         "Velocity against drag ratio, heave h0 = 0.01 L",
         Axis::linear("drag ratio xi_perp / xi_par"),
         Axis::linear("velocity / velocity at drag ratio 1.5"),
-    )
-    .curve(Curve::dashed(
-        "linear theory, (gamma - 1) / 0.5",
-        "black",
-        vec![(0.5, -1.0), (2.0, 2.0)],
-    ));
+        ("linear theory, (gamma - 1) / 0.5", theory),
+    );
     for c in curves {
         fig = fig.curve(c);
     }
-    ctx.write("drag_ratio.svg", &fig.render())?;
+    ctx.write("drag_ratio.svg", fig.render())?;
     let sw = swapped
         .iter()
         .map(|(sp, r, e)| format!("{} at Sp {}", pm(*r, *e), g(*sp)))

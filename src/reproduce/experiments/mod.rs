@@ -11,8 +11,9 @@
 //! what its plan asked for.
 //!
 //! Shared by all of them: `scenes` (the paper's constants, the typed spec
-//! builders and [`Series`], runs along one axis) and `analysis` (peaks,
-//! slopes, the first harmonic, run status), which has its own unit tests.
+//! builders and [`Series`], runs along one axis), `analysis` (peaks,
+//! slopes, the first harmonic, run status), which has its own unit tests,
+//! and `plots` (the linear theory on a dense grid, drawn under the runs).
 //!
 //! To add an experiment: a file here with a runs struct, a plan function
 //! that fills it, a report function that reads it, `experiment!` to tie
@@ -34,7 +35,7 @@ macro_rules! experiment {
         }
 
         impl Report for $runs {
-            fn report(&self, ctx: &Ctx) -> Result<Section, String> {
+            fn report(&self, ctx: &Ctx) -> Result<Section, ReproduceError> {
                 $report(self, ctx)
             }
         }
@@ -48,6 +49,7 @@ mod beyond;
 mod drag;
 mod large;
 mod largewave;
+mod plots;
 mod scenes;
 mod torque;
 mod velocity;
@@ -55,23 +57,25 @@ mod waveforms;
 mod y;
 
 use super::runner::{Measured, Outcome, Plan, Results, RunId};
-use super::{g, g2, pct, pm, Ctx, Mode, Row, Section, Verdict};
+use super::{g, g2, pct, pm, Ctx, Mode, ReproduceError, Row, Section, Verdict};
 use crate::plot::{Axis, Curve, Figure, Style};
 use crate::sim::estimate::MAX_ESTIMATED_BEADS;
 use crate::sim::model::{default_beads, default_steps_per_cycle};
 use crate::sim::model::{Discretisation, DriveInput, OutputsRequest, Start, WaveformRequest};
 use crate::sim::observe::Waveform;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind, LinearShape};
+use crate::sim::theory::{TheoryError, TheoryResult};
 use crate::sim::SpecInput;
 use nalgebra::Complex;
 use serde::Serialize;
 use std::f64::consts::{PI, SQRT_2};
 // What the files share, seen by each through `use super::*`: the scenes,
-// the analysis, and what some plans and reports take from others
+// the analysis, the plots, and what some plans and reports take from others
 // (experiment 3 plans experiment 2's Sp grid again, 7 draws its snapshots
 // as 1 does, 10 plans experiment 5's h0 = 0.25 series again).
 use analysis::*;
 use large::*;
+use plots::*;
 use scenes::*;
 use velocity::*;
 use waveforms::*;
@@ -88,7 +92,7 @@ pub trait Experiment: Sync {
 pub trait Report {
     /// Its section of `index.md` from its runs' outcomes
     /// (`ctx.results.get(id)`), writing its CSV and SVG files into `ctx.out`.
-    fn report(&self, ctx: &Ctx) -> Result<Section, String>;
+    fn report(&self, ctx: &Ctx) -> Result<Section, ReproduceError>;
 }
 
 /// The experiments in the order of the index.
