@@ -2,7 +2,7 @@
 //! (the paper's appendix), so the simulated velocity is zero to round-off;
 //! with the drags swapped (drag ratio 1 / 1.5) it swims the other way, with
 //! the (gamma - 1) scaling of the linear theory at small amplitude. A
-//! tolerance-driven run of equal drags is done at its first resolution.
+//! tolerance-driven run of equal drags is done at once.
 
 use crate::common::{run_ok, scene};
 use filament::sim::estimate::{solve, Parallel};
@@ -58,10 +58,13 @@ fn swapped_drags_reverse_the_swimming_direction() {
 }
 
 #[test]
-fn equal_drags_meet_a_tolerance_at_the_first_resolution() {
+fn equal_drags_meet_a_tolerance_at_once() {
     // Zero by symmetry, the velocity has no relative error to refine for:
     // the solver measures it against 1e-6 of the velocity scale
-    // T sqrt(gamma <P>) instead (docs/numerics.md), and settles at once.
+    // T sqrt(gamma <P>) instead (docs/numerics.md), and settles at once;
+    // only the power may ask for one refinement (torque: 21 then 31 beads).
+    // Before, each resolution ran all 400 cycles and the solver refined
+    // towards its limits.
     for drive in [
         json!({"kind": "heave", "amplitude": 0.1}),
         json!({"kind": "torque", "amplitude": 2.0}),
@@ -75,7 +78,7 @@ fn equal_drags_meet_a_tolerance_at_the_first_resolution() {
             c.velocity, res.iterations, c.cycles_run, res.total_run_time_s
         );
         assert!(
-            res.met && res.iterations == 1,
+            res.met && res.iterations <= 2,
             "{spec}: met {} after {} iterations ({:?})",
             res.met,
             res.iterations,
