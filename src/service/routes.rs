@@ -10,7 +10,8 @@ use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::SpecInput;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{Path, Query, State};
+use axum::extract::{FromRequestParts, Path, Query, State};
+use axum::http::request::Parts;
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
@@ -34,6 +35,39 @@ async fn blocking<T: Send + 'static>(
     tokio::task::spawn_blocking(move || f(&svc))
         .await
         .map_err(|_| ApiError::new(ErrorCode::Unavailable, "internal task failed"))?
+}
+
+/// The service and the `{id}` a path names: what the handlers of one job
+/// or sweep start from. A path whose id is not UTF-8 is refused as an
+/// `invalid_parameter` on `id`, like any other parameter.
+pub struct Named {
+    svc: AppState,
+    id: String,
+}
+
+impl FromRequestParts<AppState> for Named {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, svc: &AppState) -> Result<Self, ApiError> {
+        let Path(id) = Path::<String>::from_request_parts(parts, svc)
+            .await
+            .map_err(|r| ApiError::bad_parameter("id", r.body_text()))?;
+        Ok(Named {
+            svc: Arc::clone(svc),
+            id,
+        })
+    }
+}
+
+impl Named {
+    /// `f` of the service and the id, off the async workers.
+    async fn run<T: Send + 'static>(
+        self,
+        f: impl FnOnce(&Service, &str) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let id = self.id;
+        blocking(&self.svc, move |s| f(s, &id)).await
+    }
 }
 
 /// The body's bytes, with every failure (too large, unreadable) as ApiError.
@@ -136,36 +170,22 @@ fn to_json<T: serde::Serialize>(v: &T) -> Result<Value, ApiError> {
     serde_json::to_value(v).map_err(|e| ApiError::encoding(&e))
 }
 
-pub async fn jobs_get(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<Json<Value>, ApiError> {
-    let rec = blocking(&svc, move |s| s.job(&id)).await?;
-    Ok(Json(job_json(&rec)?))
+pub async fn jobs_get(job: Named) -> Result<Json<Value>, ApiError> {
+    Ok(Json(job_json(&job.run(Service::job).await?)?))
 }
 
-pub async fn jobs_delete(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<StatusCode, ApiError> {
-    blocking(&svc, move |s| s.delete_job(&id)).await?;
+pub async fn jobs_delete(job: Named) -> Result<StatusCode, ApiError> {
+    job.run(Service::delete_job).await?;
     Ok(StatusCode::NO_CONTENT)
 }
 
-pub async fn sweeps_delete(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<StatusCode, ApiError> {
-    blocking(&svc, move |s| s.delete_sweep(&id)).await?;
+pub async fn sweeps_delete(sweep: Named) -> Result<StatusCode, ApiError> {
+    sweep.run(Service::delete_sweep).await?;
     Ok(StatusCode::NO_CONTENT)
 }
 
-pub async fn jobs_cancel(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<Json<Value>, ApiError> {
-    let rec = blocking(&svc, move |s| s.cancel_job(&id)).await?;
-    Ok(Json(job_json(&rec)?))
+pub async fn jobs_cancel(job: Named) -> Result<Json<Value>, ApiError> {
+    Ok(Json(job_json(&job.run(Service::cancel_job).await?)?))
 }
 
 /// A list's query: `status`, `page_size` (1 to 1000, default 100) and
@@ -390,19 +410,15 @@ async fn event_stream(
 }
 
 /// Server-sent progress events until the job ends.
-pub async fn jobs_events(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<Response, ApiError> {
+pub async fn jobs_events(job: Named) -> Result<Response, ApiError> {
+    let Named { svc, id } = job;
     event_stream(svc, move |s| s.job(&id).and_then(|r| job_tick(&r))).await
 }
 
 /// Server-sent progress events of a sweep (points ended of all) until
 /// every point has ended: what the browser page follows.
-pub async fn sweeps_events(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<Response, ApiError> {
+pub async fn sweeps_events(sweep: Named) -> Result<Response, ApiError> {
+    let Named { svc, id } = sweep;
     event_stream(svc, move |s| s.sweep(&id).map(|v| sweep_tick(&v))).await
 }
 
@@ -462,13 +478,12 @@ fn wants_csv(q: &HashMap<String, String>, headers: &HeaderMap) -> Result<bool, A
 }
 
 pub async fn sweeps_get(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
+    sweep: Named,
     Query(q): Query<HashMap<String, String>>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     let csv = wants_csv(&q, &headers)?;
-    let view = blocking(&svc, move |s| s.sweep(&id)).await?;
+    let view = sweep.run(Service::sweep).await?;
     if csv {
         Ok((
             [(header::CONTENT_TYPE, "text/csv; charset=utf-8")],
@@ -485,18 +500,14 @@ fn svg(body: String) -> Response {
 }
 
 /// The job's stroboscopic snapshots as SVG (the job must ask for `outputs.waveform`).
-pub async fn jobs_waveform(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<Response, ApiError> {
-    let rec = blocking(&svc, move |s| s.job(&id)).await?;
+pub async fn jobs_waveform(job: Named) -> Result<Response, ApiError> {
+    let rec = job.run(Service::job).await?;
     Ok(svg(crate::service::plots::waveform_svg(&rec)?))
 }
 
 /// A sweep's velocity or efficiency as SVG, the linear theory drawn over a sweep in Sp.
 pub async fn sweeps_plot(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
+    sweep: Named,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Response, ApiError> {
     if let Some(k) = q.keys().find(|k| k.as_str() != "y") {
@@ -506,16 +517,12 @@ pub async fn sweeps_plot(
         ));
     }
     let y = q.get("y").cloned().unwrap_or_else(|| "velocity".into());
-    let view = blocking(&svc, move |s| s.sweep(&id)).await?;
+    let view = sweep.run(Service::sweep).await?;
     Ok(svg(crate::service::plots::sweep_svg(&view, &y)?))
 }
 
-pub async fn sweeps_cancel(
-    State(svc): State<AppState>,
-    Path(id): Path<String>,
-) -> Result<Json<Value>, ApiError> {
-    let view = blocking(&svc, move |s| s.cancel_sweep(&id)).await?;
-    Ok(Json(sweep_json(&view)?))
+pub async fn sweeps_cancel(sweep: Named) -> Result<Json<Value>, ApiError> {
+    Ok(Json(sweep_json(&sweep.run(Service::cancel_sweep).await?)?))
 }
 
 fn sweep_json(view: &SweepView) -> Result<Value, ApiError> {
