@@ -626,13 +626,16 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
         crate::sim::model::Discretisation::Trapezoid => 3.0,
         crate::sim::model::Discretisation::Paper => 4.0,
     };
+    let (min_steps, max_beads) = scene.output_limits();
     let beads = if scene.adaptive_beads() {
-        ((links_per_damping_length * scene.sp()).ceil() as usize + 1).clamp(21, MAX_ESTIMATED_BEADS)
+        ((links_per_damping_length * scene.sp()).ceil() as usize + 1)
+            .clamp(21, MAX_ESTIMATED_BEADS)
+            .min(max_beads)
     } else {
         scene.beads()
     };
     let steps = if scene.adaptive_steps() {
-        start_steps(scene.sp())
+        start_steps(scene.sp()).max(min_steps)
     } else {
         scene.steps_per_cycle()
     };
@@ -718,6 +721,8 @@ pub fn solve(
     let started = Instant::now();
     let tol = scene.tolerance();
     let (mut beads, mut steps) = start_resolution(scene);
+    // A waveform's snapshots x beads is bounded (`Scene::output_limits`).
+    let bead_cap = MAX_ESTIMATED_BEADS.min(scene.output_limits().1).max(beads);
     // The cycle-to-cycle part gets a tenth of the budget.
     let budget = scene.with_tolerance(tol / 10.0)?.with_error_estimate(true);
     let mut iterations = 0;
@@ -755,7 +760,7 @@ pub fn solve(
         if scene.adaptive_beads() && sv > target {
             // What is left after extrapolation shrinks at the next order.
             let g = growth(sv, target, s.discretisation().order() + 1.0);
-            next_beads = ((((beads - 1) as f64) * g).ceil() as usize + 1).min(MAX_ESTIMATED_BEADS);
+            next_beads = ((((beads - 1) as f64) * g).ceil() as usize + 1).min(bead_cap);
         }
         if scene.adaptive_steps() && tv > target {
             next_steps = (((steps as f64) * growth(tv, target, 2.0)).ceil() as usize)
@@ -767,7 +772,7 @@ pub fn solve(
             None
         } else if stuck {
             Some(format!(
-                "resolution limit reached (beads <= {MAX_ESTIMATED_BEADS}, steps_per_cycle <= {MAX_ADAPTIVE_STEPS}) or the error is not from resolution (transient: raise cycles)"
+                "resolution limit reached (beads <= {bead_cap}, steps_per_cycle <= {MAX_ADAPTIVE_STEPS}) or the error is not from resolution (transient: raise cycles)"
             ))
         } else if iterations >= MAX_REFINEMENTS {
             Some(format!("{MAX_REFINEMENTS} refinements made"))

@@ -644,20 +644,31 @@ impl Scene {
         }
     }
 
-    /// The same scene at another resolution: `beads` and `steps_per_cycle`
-    /// are checked as [`Scene::from_input`] checks them (same fields, same
-    /// rules). The outputs stay as validated at the scene's own resolution
-    /// (a waveform at fewer steps than snapshots repeats a step).
+    /// The same scene at another resolution: `beads`, `steps_per_cycle`
+    /// and the outputs at that resolution are checked as
+    /// [`Scene::from_input`] checks them (same fields, same rules).
     pub fn with_resolution(
         &self,
         beads: usize,
         steps_per_cycle: usize,
     ) -> Result<Scene, SpecError> {
+        let (beads, steps_per_cycle) = (check_beads(beads)?, check_steps(steps_per_cycle)?);
+        validate_outputs(&self.outputs, steps_per_cycle, beads)?;
         Ok(Scene {
-            beads: check_beads(beads)?,
-            steps_per_cycle: check_steps(steps_per_cycle)?,
+            beads,
+            steps_per_cycle,
             ..self.clone()
         })
+    }
+
+    /// The fewest steps per cycle and the most beads its outputs allow: a
+    /// snapshot or sample takes a step of its own, and a waveform holds at
+    /// most [`MAX_WAVEFORM_POINTS`] bead positions.
+    pub fn output_limits(&self) -> (usize, usize) {
+        let snapshots = self.outputs.waveform.as_ref().map_or(0, |w| w.snapshots);
+        let samples = (self.outputs.time_series.as_ref()).map_or(0, |t| t.samples_per_cycle);
+        let max_beads = MAX_WAVEFORM_POINTS.checked_div(snapshots).unwrap_or(MAX_BEADS);
+        (snapshots.max(samples).max(1), max_beads)
     }
 
     /// The same scene stopping at another cycle-to-cycle `tolerance`,
@@ -1169,6 +1180,20 @@ mod tests {
             let e = s.with_resolution(beads, steps).expect_err("out of range");
             assert_eq!(e.field, field, "{e}");
         }
+        // The outputs are checked at the new resolution: 500 snapshots need
+        // 500 steps, and allow at most 400 beads.
+        let w = scene(with(
+            heave(),
+            json!({"beads": 100, "steps_per_cycle": 1000,
+                   "outputs": {"waveform": {"snapshots": 500}}}),
+        ))
+        .expect("valid");
+        assert_eq!(w.output_limits(), (500, MAX_WAVEFORM_POINTS / 500));
+        for (beads, steps) in [(30, 200), (MAX_WAVEFORM_POINTS / 500 + 1, 1000)] {
+            let e = w.with_resolution(beads, steps).expect_err("outputs");
+            assert_eq!(e.field, "outputs.waveform.snapshots", "{e}");
+        }
+        assert_eq!(s.without_outputs().output_limits(), (1, MAX_BEADS));
         let t = s.with_tolerance(1e-6).expect("in range");
         assert_eq!(t.tolerance(), 1e-6);
         assert_eq!(t.with_tolerance(s.tolerance()), Ok(s.clone()));
