@@ -806,6 +806,28 @@ mod tests {
     use super::*;
 
     #[test]
+    fn results_read_back_from_json_as_themselves() {
+        // The service stores a result as JSON and reads it back as this
+        // type: every optional part, present or absent, must survive.
+        for spec in [
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 5,
+                "steps_per_cycle": 20, "cycles": 3, "error_estimate": false}"#,
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "tolerance": 1e-2,
+                "outputs": {"waveform": {"snapshots": 4}, "time_series": {"samples_per_cycle": 5}}}"#,
+            r#"{"drive": {"kind": "torque", "max_angle_deg": 30}, "beads": 11, "steps_per_cycle": 40,
+                "cycles": 6, "physical": {"length_um": 10, "bending_rigidity_pn_um2": 0.04,
+                "frequency_hz": 1, "viscosity_mpa_s": 1, "radius_nm": 4}}"#,
+        ] {
+            let scene = Scene::from_json(spec).expect("scene");
+            let e = solve(&scene, &|_| true, Parallel::No).expect("run");
+            let json = serde_json::to_string(&e).expect("serialise");
+            let back: Estimated = serde_json::from_str(&json).expect("read back");
+            assert_eq!(back, e, "{spec}");
+            assert_eq!(serde_json::to_string(&back).expect("again"), json);
+        }
+    }
+
+    #[test]
     fn growth_follows_the_order_within_bounds() {
         assert!((growth(16.0, 1.0, 2.0) - 4.0).abs() < 1e-12);
         assert_eq!(growth(1000.0, 1.0, 1.0), 8.0);

@@ -667,7 +667,9 @@ impl Scene {
     pub fn output_limits(&self) -> (usize, usize) {
         let snapshots = self.outputs.waveform.as_ref().map_or(0, |w| w.snapshots);
         let samples = (self.outputs.time_series.as_ref()).map_or(0, |t| t.samples_per_cycle);
-        let max_beads = MAX_WAVEFORM_POINTS.checked_div(snapshots).unwrap_or(MAX_BEADS);
+        let max_beads = MAX_WAVEFORM_POINTS
+            .checked_div(snapshots)
+            .unwrap_or(MAX_BEADS);
         (snapshots.max(samples).max(1), max_beads)
     }
 

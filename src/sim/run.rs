@@ -82,7 +82,7 @@ pub struct Numerics {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stability_bound: Option<f64>,
     /// The error estimate's companion runs, with their run times.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub companion_runs: Vec<CompanionRun>,
 }
 
