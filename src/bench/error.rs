@@ -59,9 +59,6 @@ pub enum BenchError {
         from: String,
         source: serde_json::Error,
     },
-    /// A child's answer without a field the table reads.
-    #[error("{from}: no {field} in the answer")]
-    Missing { from: String, field: &'static str },
     /// `filament serve` did not print the address it listens on first.
     #[error("`filament serve` did not say where it listens; its first line: {line:?}")]
     NoAddress { line: String },

@@ -7,7 +7,8 @@
 //! the rows that take minutes run once.
 
 use super::{median, table_head, Align, BenchError};
-use serde_json::Value;
+use crate::service::model::JobStatus;
+use crate::sim::Estimated;
 use std::fmt::Write;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -35,10 +36,6 @@ struct Answer {
     steps_per_cycle: u64,
 }
 
-fn field(v: &Value, path: &[&str]) -> Option<f64> {
-    path.iter().try_fold(v, |v, k| v.get(k))?.as_f64()
-}
-
 /// This program's executable, to start `child` (`filament run` or `filament serve`).
 fn exe(child: &'static str) -> Result<PathBuf, BenchError> {
     std::env::current_exe().map_err(|source| BenchError::CurrentExe { child, source })
@@ -56,22 +53,17 @@ fn run_process(spec: &str, repeats: usize) -> Result<Answer, BenchError> {
     let runs = time_runs(&exe, &path, repeats, &child);
     let _ = std::fs::remove_file(&path);
     let (times, out) = runs?;
-    let v: Value = serde_json::from_slice(&out).map_err(|source| BenchError::Json {
+    let e: Estimated = serde_json::from_slice(&out).map_err(|source| BenchError::Json {
         from: child.clone(),
         source,
     })?;
-    let velocity =
-        field(&v, &["cycle_averages", "velocity"]).ok_or_else(|| BenchError::Missing {
-            from: child.clone(),
-            field: "cycle_averages.velocity",
-        })?;
-    let count = |k: &str| v["numerics"][k].as_u64().unwrap_or(0);
+    let velocity = e.run.cycle_averages.velocity;
     Ok(Answer {
         seconds: median(times),
         velocity,
-        relative_error: field(&v, &["error_estimate", "velocity"]).map(|e| e / velocity.abs()),
-        beads: count("beads"),
-        steps_per_cycle: count("steps_per_cycle"),
+        relative_error: e.error_estimate.map(|x| x.velocity / velocity.abs()),
+        beads: e.run.numerics.beads as u64,
+        steps_per_cycle: e.run.numerics.steps_per_cycle as u64,
     })
 }
 
@@ -165,20 +157,13 @@ impl Server {
         let created = ureq::post(&url)
             .header("Content-Type", "application/json")
             .send(body);
-        let v = read_json("POST", &url, created)?;
-        let id = v["id"].as_str().ok_or_else(|| BenchError::Missing {
-            from: format!("POST {url}"),
-            field: "id",
-        })?;
-        let url = format!("{}/v1/sweeps/{id}", self.base);
+        let created: Created = read_json("POST", &url, created)?;
+        let url = format!("{}/v1/sweeps/{}", self.base, created.id);
         loop {
-            let s = read_json("GET", &url, ureq::get(&url).call())?;
-            let status = s["status"].as_str().unwrap_or("");
-            if matches!(status, "succeeded" | "failed" | "cancelled") {
-                let ok = s["rows"].as_array().map_or(0, |rows| {
-                    rows.iter().filter(|r| r["status"] == "succeeded").count()
-                });
-                return Ok((t0.elapsed().as_secs_f64(), ok));
+            let s: SweepState = read_json("GET", &url, ureq::get(&url).call())?;
+            if s.status.is_final() {
+                let ok = s.rows.iter().filter(|r| r.status == JobStatus::Succeeded);
+                return Ok((t0.elapsed().as_secs_f64(), ok.count()));
             }
             std::thread::sleep(Duration::from_millis(20));
         }
@@ -193,12 +178,31 @@ impl Drop for Server {
     }
 }
 
-/// The JSON body of the answer to `method url`.
-fn read_json(
+/// What the bench reads of `POST /v1/sweeps`.
+#[derive(serde::Deserialize)]
+struct Created {
+    id: String,
+}
+
+/// What the bench reads of `GET /v1/sweeps/{id}`: its status and each
+/// point's.
+#[derive(serde::Deserialize)]
+struct SweepState {
+    status: JobStatus,
+    rows: Vec<PointState>,
+}
+
+#[derive(serde::Deserialize)]
+struct PointState {
+    status: JobStatus,
+}
+
+/// The JSON body of the answer to `method url`, as `T`.
+fn read_json<T: serde::de::DeserializeOwned>(
     method: &'static str,
     url: &str,
     response: Result<ureq::http::Response<ureq::Body>, ureq::Error>,
-) -> Result<Value, BenchError> {
+) -> Result<T, BenchError> {
     let http = |source| BenchError::Http {
         method,
         url: url.to_string(),
