@@ -53,8 +53,8 @@ pub enum BenchError {
         /// Its stderr, trimmed (one line: the CLI's error).
         stderr: String,
     },
-    /// A child's answer (stdout, or an HTTP body) that is not JSON.
-    #[error("{from}: not JSON: {source}")]
+    /// A child's answer (stdout, or an HTTP body) that is not JSON of the shape read.
+    #[error("{from}: not the JSON expected: {source}")]
     Json {
         from: String,
         source: serde_json::Error,

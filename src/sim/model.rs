@@ -110,8 +110,17 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Jso
 }
 
 /// How the filament is driven at s = 0 (docs/model.md, "The drives").
+///
+/// Read through [`DriveFields`]: serde buffers an internally tagged enum's
+/// content before it picks the variant, and the path of a wrong-typed
+/// value inside it would stop at `drive`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    try_from = "DriveFields"
+)]
 pub enum DriveInput {
     /// Prescribed transverse position of the first bead, y_1 = h0 sin(omega t).
     Heave {
@@ -127,6 +136,39 @@ pub enum DriveInput {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         max_angle_deg: Option<f64>,
     },
+}
+
+/// A drive as written, before its kind picks the fields it may have.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a drive: an object with kind `heave` or `torque`"
+)]
+struct DriveFields {
+    kind: crate::sim::theory::DriveKind,
+    amplitude: Option<f64>,
+    max_angle_deg: Option<f64>,
+}
+
+impl TryFrom<DriveFields> for DriveInput {
+    /// The message reads as serde's own for an unknown or missing field,
+    /// so that [`parse_json`] names the field and the cause from it.
+    type Error = String;
+
+    fn try_from(d: DriveFields) -> Result<Self, String> {
+        use crate::sim::theory::DriveKind;
+        match (d.kind, d.amplitude, d.max_angle_deg) {
+            (DriveKind::Heave, _, Some(_)) => {
+                Err("unknown field `max_angle_deg`, expected `amplitude`".into())
+            }
+            (DriveKind::Heave, Some(amplitude), None) => Ok(DriveInput::Heave { amplitude }),
+            (DriveKind::Heave, None, None) => Err("missing field `amplitude`".into()),
+            (DriveKind::Torque, amplitude, max_angle_deg) => Ok(DriveInput::Torque {
+                amplitude,
+                max_angle_deg,
+            }),
+        }
+    }
 }
 
 /// Which time integrator advances the filament.
@@ -972,16 +1014,36 @@ mod tests {
                 with(heave(), json!({"drive": {"kind": "wiggle"}})).to_string(),
                 "drive.kind",
             ),
-            // Inside the drive (an internally tagged enum, read whole) the
-            // place named is the drive itself.
+            // Inside the drive, read through DriveFields: the field itself.
             (
                 with(
                     heave(),
                     json!({"drive": {"kind": "heave", "amplitude": "big"}}),
                 )
                 .to_string(),
-                "drive",
+                "drive.amplitude",
             ),
+            (
+                with(
+                    heave(),
+                    json!({"drive": {"kind": "torque", "max_angle_deg": [60]}}),
+                )
+                .to_string(),
+                "drive.max_angle_deg",
+            ),
+            (
+                with(
+                    heave(),
+                    json!({"drive": {"kind": "heave", "max_angle_deg": 60}}),
+                )
+                .to_string(),
+                "drive.max_angle_deg",
+            ),
+            (
+                with(heave(), json!({"drive": {"kind": "heave"}})).to_string(),
+                "drive.amplitude",
+            ),
+            (with(heave(), json!({"drive": 3})).to_string(), "drive"),
             (
                 with(heave(), json!({"outputs": {"waveform": {"frames": 3}}})).to_string(),
                 "outputs.waveform.frames",
