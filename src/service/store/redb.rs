@@ -58,7 +58,7 @@ fn time_key(ms: u64, key: &str) -> String {
 /// Most writes in one group commit (bounds one transaction's size).
 const MAX_BATCH: usize = 512;
 
-type Reply = Box<dyn FnOnce(Result<(), String>) + Send>;
+type Reply = Box<dyn FnOnce(Result<(), StoreError>) + Send>;
 type Run = Box<dyn FnOnce(Option<&WriteTransaction>) -> (bool, Reply) + Send>;
 /// One write: runs inside the batch's transaction (None if none could be
 /// begun) and says whether it failed; its reply is sent after the commit.
@@ -165,7 +165,7 @@ impl RedbStore {
             let reply: Reply = Box::new(move |commit| {
                 let out = match (r, commit) {
                     (Err(e), _) => Err(e),
-                    (Ok(_), Err(c)) => Err(StoreError::Backend(c)),
+                    (Ok(_), Err(c)) => Err(c),
                     (Ok(v), Ok(())) => Ok(v),
                 };
                 let _ = tx.send(out);
@@ -213,13 +213,15 @@ fn committer(db: &Database, rx: &mpsc::Receiver<Op>) {
             replies.push(reply);
         }
         let commit = match wtx {
-            Err(e) => Err(format!("begin write: {e}")),
+            Err(e) => Err(backend(format!("begin write: {e}"))),
             Ok(w) if failed => {
                 // One write failed half-way: keep none of the batch.
                 let _ = w.abort();
-                Err("a write in the same commit failed; nothing was stored".into())
+                Err(StoreError::Backend(
+                    "a write in the same commit failed; nothing was stored".into(),
+                ))
             }
-            Ok(w) => w.commit().map_err(|e| format!("commit: {e}")),
+            Ok(w) => w.commit().map_err(|e| backend(format!("commit: {e}"))),
         };
         for reply in replies {
             reply(commit.clone());
