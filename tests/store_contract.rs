@@ -327,12 +327,7 @@ fn create(
     jobs: &[JobRecord],
     max_queue: usize,
 ) -> Created {
-    let work = NewWork {
-        sweep,
-        jobs,
-        max_queue,
-    };
-    match s.create(work, None).expect("create") {
+    match submit(s, None, sweep, jobs, max_queue) {
         Submitted::New(c) => c,
         Submitted::Existing(k) => panic!("a submission without a key found {k:?}"),
     }
@@ -347,16 +342,26 @@ fn create_keyed(
     jobs: &[JobRecord],
     max_queue: usize,
 ) -> Submitted {
+    let key = KeyHold {
+        keyed: keyed.clone(),
+        ttl,
+    };
+    submit(s, Some(&key), sweep, jobs, max_queue)
+}
+
+fn submit(
+    s: &dyn Store,
+    key: Option<&KeyHold>,
+    sweep: Option<&SweepRecord>,
+    jobs: &[JobRecord],
+    max_queue: usize,
+) -> Submitted {
     let work = NewWork {
         sweep,
         jobs,
         max_queue,
     };
-    let key = KeyHold {
-        keyed: keyed.clone(),
-        ttl,
-    };
-    s.create(work, Some(&key)).expect("create keyed")
+    s.create(work, key).expect("create")
 }
 
 /// The ids of every job, listed in `order` three at a time, each page

@@ -695,17 +695,11 @@ impl Store for PgStore {
     }
 
     fn list_jobs(&self, page: JobsPage) -> Result<Vec<JobRecord>, StoreError> {
-        let JobsPage {
-            status,
-            order,
-            cursor,
-            limit,
-        } = page;
-        let query = match order {
+        let query = match page.order {
             ListOrder::Oldest => LIST_JOBS,
             ListOrder::Newest => LIST_JOBS_NEWEST,
         };
-        let (status, cursor, limit) = page_params(status, cursor, limit);
+        let (status, cursor, limit) = page_params(page.status, page.cursor, page.limit);
         self.query(query, &[&cursor, &status, &limit])?
             .iter()
             .map(|r| {
