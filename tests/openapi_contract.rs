@@ -19,24 +19,36 @@ fn spec_doc() -> Value {
     serde_norway::from_str(&text).expect("openapi.yaml parses")
 }
 
-/// (METHOD, path) pairs the router is built with, read from its source.
+/// (METHOD, path) pairs the router is built with, read from its source:
+/// each `.route(..)` call's arguments, however rustfmt wraps them.
 fn served_routes() -> Vec<(String, String)> {
     let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/service/mod.rs"))
         .expect("router source");
     let mut out = Vec::new();
-    for line in src
-        .lines()
-        .map(str::trim)
-        .filter(|l| l.starts_with(".route(\""))
-    {
-        let path = line.split('"').nth(1).expect("quoted path").to_string();
+    for rest in src.split(".route(").skip(1) {
+        let args = balanced(rest);
+        let path = args.split('"').nth(1).expect("quoted path").to_string();
         for m in ["get", "post", "put", "delete", "patch"] {
-            if line.contains(&format!("{m}(routes::")) {
+            if args.contains(&format!("{m}(routes::")) {
                 out.push((m.to_uppercase(), path.clone()));
             }
         }
     }
     out
+}
+
+/// The text up to the parenthesis that closes the one opened just before it.
+fn balanced(text: &str) -> &str {
+    let mut depth = 0usize;
+    for (i, c) in text.char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' if depth == 0 => return &text[..i],
+            ')' => depth -= 1,
+            _ => {}
+        }
+    }
+    panic!("unclosed .route( call in the router source")
 }
 
 fn documented_routes(doc: &Value) -> Vec<(String, String)> {
