@@ -15,9 +15,10 @@
 //! slopes, the first harmonic, run status), which has its own unit tests,
 //! and `plots` (the linear theory on a dense grid, drawn under the runs).
 //!
-//! To add an experiment: a file here with a runs struct, a plan function
-//! that fills it, a report function that reads it, `experiment!` to tie
-//! them to a unit struct, and its place in [`all`].
+//! To add an experiment: a file here (and its `mod` line) with a runs
+//! struct, a plan function that fills it, a report function that reads
+//! it, `experiment!` to tie them to a unit struct, and its place in
+//! [`all`]; CONTRIBUTING.md lists the docs and tests that name it.
 
 /// The unit struct of one experiment, its [`Experiment`] impl and its
 /// runs struct's [`Report`] impl, from the file's plan and report
