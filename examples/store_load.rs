@@ -59,7 +59,7 @@ fn main() -> Result<(), String> {
                             let mut done = c.job.clone();
                             done.status = JobStatus::Succeeded;
                             done.result = Some(result.clone());
-                            if store.finish(&c.job.id, c.attempt, &done).unwrap_or(false) {
+                            if store.finish(c.held(), &done).unwrap_or(false) {
                                 claims.fetch_add(1, Ordering::Relaxed);
                             }
                         }
@@ -88,7 +88,7 @@ fn main() -> Result<(), String> {
                 let mut p = Progress::default();
                 while Instant::now() < deadline {
                     p.cycles_done += 1;
-                    if let Ok(b) = store.heartbeat(&c.job.id, c.attempt, p, lease) {
+                    if let Ok(b) = store.heartbeat(c.held(), p, lease) {
                         if b.held {
                             beats.fetch_add(1, Ordering::Relaxed);
                         }

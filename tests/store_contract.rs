@@ -181,34 +181,23 @@ fn writes_are_fenced_by_the_attempt_number() {
             cycles_done: 10,
             max_cycles: 20,
         };
-        assert!(
-            !s.heartbeat(&a.job.id, a.attempt, p, LEASE)
-                .expect("beat")
-                .held
-        );
-        assert!(
-            s.heartbeat(&b.job.id, b.attempt, p, LEASE)
-                .expect("beat")
-                .held
-        );
+        assert!(!s.heartbeat(a.held(), p, LEASE).expect("beat").held);
+        assert!(s.heartbeat(b.held(), p, LEASE).expect("beat").held);
         assert_eq!(s.get_job(&b.job.id).expect("get").expect("job").progress, p);
         let mut done = a.job.clone();
         done.status = JobStatus::Succeeded;
         done.result = Some(result(1.0));
         assert!(
-            !s.finish(&a.job.id, a.attempt, &done).expect("finish"),
+            !s.finish(a.held(), &done).expect("finish"),
             "a's claim is gone"
         );
-        assert!(!s.release(&a.job.id, a.attempt).expect("release"));
+        assert!(!s.release(a.held()).expect("release"));
         done.result = Some(result(0.1 + 0.2));
-        assert!(s.finish(&b.job.id, b.attempt, &done).expect("finish"));
+        assert!(s.finish(b.held(), &done).expect("finish"));
         let stored = s.get_job(&b.job.id).expect("get").expect("job");
         assert_eq!(stored.result, done.result, "b's result, bit for bit");
         assert_eq!(stored.status, JobStatus::Succeeded);
-        assert!(
-            !s.finish(&b.job.id, b.attempt, &done).expect("again"),
-            "final is final"
-        );
+        assert!(!s.finish(b.held(), &done).expect("again"), "final is final");
         assert!(s.claim("c", LEASE).expect("claim").is_none());
     });
 }
@@ -245,7 +234,7 @@ fn release_requeues_and_cancels_end_or_flag() {
         let js = jobs(3, None);
         create(s, None, &js, 10);
         let c = s.claim("w", LEASE).expect("claim").expect("job");
-        assert!(s.release(&c.job.id, c.attempt).expect("release"));
+        assert!(s.release(c.held()).expect("release"));
         let back = s.get_job(&c.job.id).expect("get").expect("job");
         assert_eq!((back.status, back.started_at), (JobStatus::Queued, None));
         let c = s.claim("w", LEASE).expect("claim").expect("job again");
@@ -257,7 +246,7 @@ fn release_requeues_and_cancels_end_or_flag() {
             (JobStatus::Running, JobStatus::Running, true)
         );
         let beat = s
-            .heartbeat(&c.job.id, c.attempt, Progress::default(), LEASE)
+            .heartbeat(c.held(), Progress::default(), LEASE)
             .expect("beat");
         assert!(beat.held && beat.cancel_requested);
         let q = s.cancel_job(&js[1].id).expect("cancel").expect("known");
@@ -279,7 +268,7 @@ fn release_requeues_and_cancels_end_or_flag() {
             (JobStatus::Running, true)
         );
         assert!(
-            s.heartbeat(&c.job.id, c.attempt, Progress::default(), LEASE)
+            s.heartbeat(c.held(), Progress::default(), LEASE)
                 .expect("beat")
                 .held,
             "the cancel left the claim with its worker"
@@ -464,7 +453,7 @@ fn end_claimed(s: &dyn Store, status: JobStatus) {
     let c = s.claim("w", LEASE).expect("claim").expect("a queued job");
     let mut done = c.job.clone();
     done.status = status;
-    assert!(s.finish(&c.job.id, c.attempt, &done).expect("finish"));
+    assert!(s.finish(c.held(), &done).expect("finish"));
 }
 
 fn ids_and_status(page: &[SweepEntry]) -> Vec<(String, JobStatus)> {
@@ -613,9 +602,7 @@ fn deletes_take_only_what_has_ended() {
         );
         let mut done = running.job.clone();
         done.status = JobStatus::Succeeded;
-        assert!(s
-            .finish(&running.job.id, running.attempt, &done)
-            .expect("finish"));
+        assert!(s.finish(running.held(), &done).expect("finish"));
         assert_eq!(s.delete_job(&running.job.id).expect("delete"), Deleted::Yes);
         assert!(s
             .list_jobs(JobsPage {
@@ -768,7 +755,7 @@ fn a_cancel_leaves_a_running_job_with_its_worker() {
         );
         let mut end = c.job.clone();
         end.status = JobStatus::Cancelled;
-        assert!(s.finish(&c.job.id, c.attempt, &end).expect("finish"));
+        assert!(s.finish(c.held(), &end).expect("finish"));
         let done = s.get_job(&c.job.id).expect("get").expect("job");
         assert_eq!(
             (done.status, done.cancel_requested),

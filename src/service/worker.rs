@@ -19,7 +19,7 @@
 
 use crate::provenance::now_rfc3339;
 use crate::service::model::{JobError, JobRecord, JobStatus, Progress};
-use crate::service::store::{Claim, Local, Store, StoreError};
+use crate::service::store::{Claim, Held, Local, Store, StoreError};
 use crate::sim::estimate::Parallel;
 use crate::sim::{solve, Estimated, Scene, SimError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -143,7 +143,7 @@ impl Workers {
         let mut n = 0;
         for (id, local) in signals.locals() {
             local.lost.store(true, Ordering::SeqCst);
-            match self.ctx.store.release(&id, local.attempt) {
+            match self.ctx.store.release(local.held(&id)) {
                 Ok(true) => {
                     tracing::info!(job = %id, "job returned to the queue");
                     n += 1;
@@ -211,7 +211,7 @@ fn heartbeat(ctx: &Ctx) {
                 continue;
             }
             let progress = *local.progress.lock().unwrap_or_else(|p| p.into_inner());
-            match ctx.store.heartbeat(&id, local.attempt, progress, ctx.lease) {
+            match ctx.store.heartbeat(local.held(&id), progress, ctx.lease) {
                 Ok(beat) => {
                     if !beat.held {
                         if local.finishing.load(Ordering::SeqCst) {
@@ -335,13 +335,17 @@ fn fail(rec: &mut JobRecord, code: &str, message: String, t: Option<f64>) {
 /// Commits the outcome while the claim holds, retrying while the store is
 /// unreachable (the heartbeat keeps the lease meanwhile).
 fn commit(ctx: &Ctx, local: &Local, rec: &JobRecord, attempt: u32, started: Instant) {
+    let token = Held {
+        id: &rec.id,
+        attempt,
+    };
     let mut paused = false;
     loop {
         if local.lost.load(Ordering::SeqCst) {
             tracing::info!(job = %rec.id, attempt, "claim lost; outcome dropped");
             return;
         }
-        match ctx.store.finish(&rec.id, attempt, rec) {
+        match ctx.store.finish(token, rec) {
             Ok(true) => {
                 let secs = started.elapsed().as_secs_f64();
                 match rec.status {

@@ -60,6 +60,25 @@ pub struct Claim {
     pub attempt: u32,
 }
 
+impl Claim {
+    /// The claim's fencing token.
+    pub fn held(&self) -> Held<'_> {
+        Held {
+            id: &self.job.id,
+            attempt: self.attempt,
+        }
+    }
+}
+
+/// A claim's fencing token: the job and the attempt that holds it. Every
+/// write of a held job names it, and is refused (false) once the job's
+/// attempt has moved on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Held<'a> {
+    pub id: &'a str,
+    pub attempt: u32,
+}
+
 /// What a heartbeat learns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Beat {
@@ -223,18 +242,17 @@ pub trait Store: Send + Sync {
     /// Extends the lease of a held claim and records its progress.
     fn heartbeat(
         &self,
-        id: &str,
-        attempt: u32,
+        token: Held,
         progress: Progress,
         lease: Duration,
     ) -> Result<Beat, StoreError>;
     /// Commits the final record of a job (status, progress, result or
-    /// error, finished_at) if the claim `attempt` still holds; false (and
-    /// nothing written) otherwise.
-    fn finish(&self, id: &str, attempt: u32, job: &JobRecord) -> Result<bool, StoreError>;
+    /// error, finished_at) if the claim still holds; false (and nothing
+    /// written) otherwise.
+    fn finish(&self, token: Held, job: &JobRecord) -> Result<bool, StoreError>;
     /// Puts a held job back in the queue (a draining worker); false if the
     /// claim no longer holds.
-    fn release(&self, id: &str, attempt: u32) -> Result<bool, StoreError>;
+    fn release(&self, token: Held) -> Result<bool, StoreError>;
     /// Cancels a queued job at once, or flags a running one for its worker
     /// (and signals it); None if there is no such job.
     fn cancel_job(&self, id: &str) -> Result<Option<Cancelled>, StoreError>;
@@ -269,6 +287,16 @@ pub struct Local {
     /// for itself whether the claim held.
     pub finishing: AtomicBool,
     pub progress: Mutex<Progress>,
+}
+
+impl Local {
+    /// The fencing token of this worker's claim on job `id`.
+    pub fn held<'a>(&self, id: &'a str) -> Held<'a> {
+        Held {
+            id,
+            attempt: self.attempt,
+        }
+    }
 }
 
 /// Wake-ups from the store to this process. Locks here guard only plain

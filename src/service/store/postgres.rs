@@ -28,8 +28,8 @@
 //! on it.
 
 use super::{
-    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, JobsPage, KeyHold, Keyed, ListOrder,
-    NewWork, Row, Signals, Store, StoreError, Submitted, SweepEntry,
+    backend, Beat, Cancelled, Claim, Counts, Created, Deleted, Held, JobsPage, KeyHold, Keyed,
+    ListOrder, NewWork, Row, Signals, Store, StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use deadpool_postgres::GenericClient;
@@ -794,12 +794,11 @@ impl Store for PgStore {
 
     fn heartbeat(
         &self,
-        id: &str,
-        attempt: u32,
+        token: Held,
         progress: Progress,
         lease: Duration,
     ) -> Result<Beat, StoreError> {
-        let id = id.to_string();
+        let (id, attempt) = (token.id.to_string(), token.attempt);
         self.tx(move |tx| {
             Box::pin(async move {
                 let Some(mut row) = locked_row(tx, &id, Some(attempt)).await? else {
@@ -819,8 +818,8 @@ impl Store for PgStore {
         })
     }
 
-    fn finish(&self, id: &str, attempt: u32, job: &JobRecord) -> Result<bool, StoreError> {
-        let id = id.to_string();
+    fn finish(&self, token: Held, job: &JobRecord) -> Result<bool, StoreError> {
+        let (id, attempt) = (token.id.to_string(), token.attempt);
         let job = job.clone();
         self.tx(move |tx| {
             Box::pin(async move {
@@ -835,8 +834,8 @@ impl Store for PgStore {
         })
     }
 
-    fn release(&self, id: &str, attempt: u32) -> Result<bool, StoreError> {
-        let id = id.to_string();
+    fn release(&self, token: Held) -> Result<bool, StoreError> {
+        let (id, attempt) = (token.id.to_string(), token.attempt);
         self.tx(move |tx| {
             Box::pin(async move {
                 let Some(mut row) = locked_row(tx, &id, Some(attempt)).await? else {

@@ -21,8 +21,8 @@
 //! a previous process left running (its owner is gone for sure).
 
 use super::{
-    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, JobsPage, KeyHold, Keyed,
-    ListOrder, NewWork, Row, Signals, Store, StoreError, Submitted, SweepEntry,
+    backend, now_ms, Beat, Cancelled, Claim, Counts, Created, Deleted, Held, JobsPage, KeyHold,
+    Keyed, ListOrder, NewWork, Row, Signals, Store, StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
@@ -693,12 +693,11 @@ impl Store for RedbStore {
 
     fn heartbeat(
         &self,
-        id: &str,
-        attempt: u32,
+        token: Held,
         progress: Progress,
         lease: Duration,
     ) -> Result<Beat, StoreError> {
-        let id = id.to_string();
+        let (id, attempt) = (token.id.to_string(), token.attempt);
         let beat = self.write_lazy(move |tx| {
             let Some(mut row) = held(tx, &id, attempt)? else {
                 return Ok(Beat {
@@ -718,8 +717,8 @@ impl Store for RedbStore {
         Ok(beat)
     }
 
-    fn finish(&self, id: &str, attempt: u32, job: &JobRecord) -> Result<bool, StoreError> {
-        let id = id.to_string();
+    fn finish(&self, token: Held, job: &JobRecord) -> Result<bool, StoreError> {
+        let (id, attempt) = (token.id.to_string(), token.attempt);
         let job = job.clone();
         let done = self.write(move |tx| {
             let Some(mut row) = held(tx, &id, attempt)? else {
@@ -733,8 +732,8 @@ impl Store for RedbStore {
         Ok(done)
     }
 
-    fn release(&self, id: &str, attempt: u32) -> Result<bool, StoreError> {
-        let id = id.to_string();
+    fn release(&self, token: Held) -> Result<bool, StoreError> {
+        let (id, attempt) = (token.id.to_string(), token.attempt);
         let released = self.write(move |tx| {
             let Some(mut row) = held(tx, &id, attempt)? else {
                 return Ok(false);
