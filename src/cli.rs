@@ -116,7 +116,7 @@ fn to_json<T: serde::Serialize>(v: &T) -> Result<String, CliError> {
 /// `filament run SPEC`.
 pub fn run_spec(path: &str) -> Result<String, CliError> {
     let scene = Scene::from_json(&read_spec(path)?)?;
-    let bar = progress::Bar::for_stderr(scene.tolerance());
+    let bar = progress::Bar::for_stderr(&scene);
     let result = solve(
         &scene,
         &|p| bar.monitor(p),

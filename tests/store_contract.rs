@@ -391,61 +391,40 @@ fn lists_page_by_cursor_with_a_status_filter() {
         let seen = every_page(s, ListOrder::Oldest);
         let all: Vec<String> = js.iter().map(|j| j.id.clone()).collect();
         assert_eq!(seen, all, "every job once, in creation order");
-        let queued = s
-            .list_jobs(JobsPage {
-                status: Some(JobStatus::Queued),
-                order: ListOrder::Oldest,
-                cursor: None,
-                limit: 100,
-            })
-            .expect("list");
-        assert_eq!(
-            queued.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
-            all[2..].to_vec()
-        );
-        let after2 = s
-            .list_jobs(JobsPage {
-                status: Some(JobStatus::Queued),
-                order: ListOrder::Oldest,
-                cursor: Some(&all[3]),
-                limit: 2,
-            })
-            .expect("list");
-        assert_eq!(
-            after2.iter().map(|j| j.id.clone()).collect::<Vec<_>>(),
-            all[4..6].to_vec()
-        );
-        let running = s
-            .list_jobs(JobsPage {
-                status: Some(JobStatus::Running),
-                order: ListOrder::Oldest,
-                cursor: None,
-                limit: 100,
-            })
-            .expect("list");
-        assert_eq!(running.len(), 2);
+        use JobStatus::{Queued, Running};
+        use ListOrder::{Newest, Oldest};
+        assert_eq!(listed(s, Some(Queued), Oldest, None, 100), all[2..]);
+        assert_eq!(listed(s, Some(Queued), Oldest, Some(&all[3]), 2), all[4..6]);
+        assert_eq!(listed(s, Some(Running), Oldest, None, 100).len(), 2);
 
         // Newest first: the same jobs backwards, a page before its cursor.
-        let newest = every_page(s, ListOrder::Newest);
+        let newest = every_page(s, Newest);
         let backwards: Vec<String> = all.iter().rev().cloned().collect();
         assert_eq!(newest, backwards, "every job once, newest first");
-        let queued_before = s
-            .list_jobs(JobsPage {
-                status: Some(JobStatus::Queued),
-                order: ListOrder::Newest,
-                cursor: Some(&all[5]),
-                limit: 2,
-            })
-            .expect("list");
         assert_eq!(
-            queued_before
-                .iter()
-                .map(|j| j.id.clone())
-                .collect::<Vec<_>>(),
+            listed(s, Some(Queued), Newest, Some(&all[5]), 2),
             vec![all[4].clone(), all[3].clone()],
             "queued jobs before the cursor, newest first"
         );
     });
+}
+
+/// The ids of one page of jobs.
+fn listed(
+    s: &dyn Store,
+    status: Option<JobStatus>,
+    order: ListOrder,
+    cursor: Option<&str>,
+    limit: usize,
+) -> Vec<String> {
+    let page = JobsPage {
+        status,
+        order,
+        cursor,
+        limit,
+    };
+    let jobs = s.list_jobs(page).expect("list");
+    jobs.into_iter().map(|j| j.id).collect()
 }
 
 /// Ends a job a worker holds with `status`.

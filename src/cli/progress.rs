@@ -14,6 +14,7 @@
 
 use crate::sim::observe::{remaining_change, CycleAverage};
 use crate::sim::run::Progress;
+use crate::sim::Scene;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::Mutex;
@@ -36,17 +37,17 @@ struct State {
 /// A progress bar for one `filament run`, or nothing when stderr is not a
 /// terminal.
 pub struct Bar {
-    tolerance: f64,
+    scene: Scene,
     state: Option<Mutex<State>>,
 }
 
 impl Bar {
-    /// A bar for a run whose settling tolerance is `tolerance`; inert when
-    /// stderr is not a terminal.
-    pub fn for_stderr(tolerance: f64) -> Self {
+    /// A bar for a run of `scene` (its settling tolerance and no-swimming
+    /// floor); inert when stderr is not a terminal.
+    pub fn for_stderr(scene: &Scene) -> Self {
         let now = Instant::now();
         Bar {
-            tolerance,
+            scene: scene.clone(),
             state: std::io::stderr().is_terminal().then(|| {
                 Mutex::new(State {
                     started: now,
@@ -95,9 +96,11 @@ impl Bar {
             bar.set_position(p.cycles_done as u64);
         }
         let per_cycle = s.main_started.elapsed().as_secs_f64() / s.history.len().max(1) as f64;
+        let still = (s.history.last()).map_or(0.0, |c| self.scene.still_velocity(c.power));
         bar.set_message(message(
             &s.history,
-            self.tolerance,
+            self.scene.tolerance(),
+            still,
             per_cycle,
             p.max_cycles,
             s.companion_cycles,
@@ -140,6 +143,7 @@ fn relative_change(history: &[CycleAverage], back: usize) -> Option<f64> {
 fn message(
     history: &[CycleAverage],
     tolerance: f64,
+    still: f64,
     seconds_per_cycle: f64,
     max_cycles: usize,
     companion_cycles: usize,
@@ -147,7 +151,7 @@ fn message(
     let mut m = String::new();
     // The simulator's own estimate of what is still to come (last change
     // or its geometric tail, whichever is larger).
-    if let Some((v, p)) = remaining_change(history) {
+    if let Some((v, p)) = remaining_change(history, still) {
         let change = v.max(p);
         m.push_str(&format!(
             "settling change {change:.1e} (tolerance {tolerance:.0e})"

@@ -19,7 +19,7 @@
 
 use crate::provenance::now_rfc3339;
 use crate::service::model::{JobError, JobRecord, JobStatus, Progress};
-use crate::service::store::{Claim, Held, Local, Store, StoreError};
+use crate::service::store::{Claim, Local, Store, StoreError};
 use crate::sim::estimate::Parallel;
 use crate::sim::{solve, Estimated, Scene, SimError};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -252,7 +252,7 @@ fn run(ctx: &Ctx, claim: Claim) {
     }
     rec.finished_at = Some(now_rfc3339());
     local.finishing.store(true, Ordering::SeqCst);
-    commit(ctx, &local, &rec, attempt, started);
+    commit(ctx, &local, &rec, started);
     signals.end_local(&rec.id);
 }
 
@@ -334,11 +334,9 @@ fn fail(rec: &mut JobRecord, code: &str, message: String, t: Option<f64>) {
 
 /// Commits the outcome while the claim holds, retrying while the store is
 /// unreachable (the heartbeat keeps the lease meanwhile).
-fn commit(ctx: &Ctx, local: &Local, rec: &JobRecord, attempt: u32, started: Instant) {
-    let token = Held {
-        id: &rec.id,
-        attempt,
-    };
+fn commit(ctx: &Ctx, local: &Local, rec: &JobRecord, started: Instant) {
+    let token = local.held(&rec.id);
+    let attempt = token.attempt;
     let mut paused = false;
     loop {
         if local.lost.load(Ordering::SeqCst) {

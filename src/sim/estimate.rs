@@ -44,8 +44,9 @@
 //! each left-out resolution by the factor its error part predicts, until
 //! the estimated relative error of the reported velocity and power is
 //! below the tolerance (the velocity's relative to [`STILL_VELOCITY`] of
-//! its natural scale when it is smaller), or a limit (beads, steps, cycles, run time) stops
-//! it, which the result says (`met: false` and the reason). A step that
+//! its natural scale when it is smaller), or a limit (beads, steps,
+//! cycles, run time) stops it, which the result says (`met: false` and
+//! the reason). A step that
 //! fails, or whose main run turns [`erratic`] (too long for the stroke),
 //! doubles the steps without waiting for the iteration's end.
 
@@ -53,7 +54,9 @@ use crate::sim::error::{SimError, SpecError};
 #[cfg(doc)]
 use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
-use crate::sim::observe::{erratic, unit_efficiency_velocity, STILL_VELOCITY};
+use crate::sim::observe::erratic;
+#[cfg(doc)]
+use crate::sim::observe::STILL_VELOCITY;
 use crate::sim::run::{run_with, CompanionRole, CompanionRun, Progress, RunResult};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -626,20 +629,25 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
         crate::sim::model::Discretisation::Trapezoid => 3.0,
         crate::sim::model::Discretisation::Paper => 4.0,
     };
-    let (min_steps, max_beads) = scene.output_limits();
     let beads = if scene.adaptive_beads() {
         ((links_per_damping_length * scene.sp()).ceil() as usize + 1)
-            .clamp(21, MAX_ESTIMATED_BEADS)
-            .min(max_beads)
+            .max(21)
+            .min(bead_cap(scene))
     } else {
         scene.beads()
     };
     let steps = if scene.adaptive_steps() {
-        start_steps(scene.sp()).max(min_steps)
+        start_steps(scene.sp()).max(scene.output_limits().0)
     } else {
         scene.steps_per_cycle()
     };
     (beads, steps)
+}
+
+/// Most beads the solver chooses: those of the space companion's limit,
+/// and of the waveform's bound on snapshots x beads.
+fn bead_cap(scene: &Scene) -> usize {
+    MAX_ESTIMATED_BEADS.min(scene.output_limits().1)
 }
 
 /// Fewest steps per cycle a tolerance-driven solve starts at.
@@ -658,7 +666,6 @@ fn start_steps(sp: f64) -> usize {
     }
 }
 
-/// A run failure that a shorter step can cure.
 /// Watches the main run of one solver iteration and stops it, with its
 /// companions, once its cycle velocities are [`erratic`]: such a step is
 /// too long for the stroke, and running on to the cycle limit would spend
@@ -688,6 +695,7 @@ impl Watchdog {
     }
 }
 
+/// A run failure that a shorter step can cure.
 fn step_failure(e: &SimError) -> bool {
     matches!(
         e,
@@ -721,8 +729,7 @@ pub fn solve(
     let started = Instant::now();
     let tol = scene.tolerance();
     let (mut beads, mut steps) = start_resolution(scene);
-    // A waveform's snapshots x beads is bounded (`Scene::output_limits`).
-    let bead_cap = MAX_ESTIMATED_BEADS.min(scene.output_limits().1).max(beads);
+    let bead_cap = bead_cap(scene).max(beads);
     // The cycle-to-cycle part gets a tenth of the budget.
     let budget = scene.with_tolerance(tol / 10.0)?.with_error_estimate(true);
     let mut iterations = 0;
@@ -744,8 +751,7 @@ pub fn solve(
         };
         let est = assess(&s, &runs);
         let x = est.extrapolated;
-        let still =
-            STILL_VELOCITY * unit_efficiency_velocity(x.power, scene.drag_ratio(), scene.period());
+        let still = scene.still_velocity(x.power);
         let rel = |e: f64, v: f64| e / v.abs().max(1e-300);
         let rel_v = |e: f64| rel(e, x.velocity.abs().max(still));
         let (ev, ep) = (rel_v(est.velocity), rel(est.power, x.power));

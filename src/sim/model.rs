@@ -11,6 +11,7 @@
 //! "as run", with every default written out.
 
 use crate::sim::error::{check_positive, SpecError};
+use crate::sim::observe::{unit_efficiency_velocity, STILL_VELOCITY};
 use crate::sim::physical::{Physical, PhysicalInput};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -115,12 +116,7 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Jso
 /// content before it picks the variant, and the path of a wrong-typed
 /// value inside it would stop at `drive`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(
-    tag = "kind",
-    rename_all = "snake_case",
-    deny_unknown_fields,
-    try_from = "DriveFields"
-)]
+#[serde(tag = "kind", rename_all = "snake_case", try_from = "DriveFields")]
 pub enum DriveInput {
     /// Prescribed transverse position of the first bead, y_1 = h0 sin(omega t).
     Heave {
@@ -849,6 +845,13 @@ impl Scene {
     /// Drive period T = 2 pi / omega.
     pub fn period(&self) -> f64 {
         2.0 * PI / self.omega()
+    }
+
+    /// The velocity below which, at drive power `power`, this filament
+    /// counts as not swimming: [`STILL_VELOCITY`] of
+    /// [`unit_efficiency_velocity`] (an efficiency of 1e-12).
+    pub fn still_velocity(&self, power: f64) -> f64 {
+        STILL_VELOCITY * unit_efficiency_velocity(power, self.drag_ratio, self.period())
     }
 
     /// Time step.

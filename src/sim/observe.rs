@@ -27,23 +27,6 @@ pub struct CycleAverage {
     /// Mean drive power.
     pub power: f64,
     pub efficiency: f64,
-    /// [`STILL_VELOCITY`] of [`unit_efficiency_velocity`] for this
-    /// cycle's power: velocities below it count as no swimming when
-    /// deciding whether the averages have settled.
-    #[serde(skip)]
-    pub still_velocity: RunOnly<f64>,
-}
-
-/// A value a run keeps for its own decisions while it runs: never
-/// serialised (`#[serde(skip)]` where it is a field), so no part of a
-/// result, and equal in every result.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RunOnly<T>(pub T);
-
-impl<T> PartialEq for RunOnly<T> {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
 }
 
 /// Below this fraction of [`unit_efficiency_velocity`] (an efficiency of
@@ -113,9 +96,6 @@ impl CycleMeter {
             velocity_y: dy,
             power,
             efficiency: efficiency(velocity, power, drag_ratio, period),
-            still_velocity: RunOnly(
-                STILL_VELOCITY * unit_efficiency_velocity(power, drag_ratio, period),
-            ),
         };
         let angles = CycleAngles {
             axis,
@@ -213,9 +193,11 @@ pub fn erratic(velocities: &[f64]) -> bool {
 /// is the last change. Slow modes (r near 1) thus keep the run going until
 /// their tail is small, not merely their last step. A change far below the
 /// tolerance (1e-3 tol) counts as settled whatever its ratio, since
-/// round-off makes the ratio meaningless there.
-pub fn settled(history: &[CycleAverage], tol: f64) -> bool {
-    let Some(tails) = tails(history) else {
+/// round-off makes the ratio meaningless there. Velocity changes are
+/// relative to the velocity, or to `still` when it is smaller (the floor
+/// of a filament that does not swim, `Scene::still_velocity`).
+pub fn settled(history: &[CycleAverage], tol: f64, still: f64) -> bool {
+    let Some(tails) = tails(history, still) else {
         return false;
     };
     tails
@@ -224,9 +206,10 @@ pub fn settled(history: &[CycleAverage], tol: f64) -> bool {
 }
 
 /// Estimated relative change still to come in (velocity, power), or None
-/// with fewer than three cycles; infinite when the differences do not decay.
-pub fn remaining_change(history: &[CycleAverage]) -> Option<(f64, f64)> {
-    let t = tails(history)?;
+/// with fewer than three cycles; infinite when the differences do not
+/// decay. `still` as in [`settled`].
+pub fn remaining_change(history: &[CycleAverage], still: f64) -> Option<(f64, f64)> {
+    let t = tails(history, still)?;
     Some((t[0].last.max(t[0].tail), t[1].last.max(t[1].tail)))
 }
 
@@ -237,7 +220,7 @@ struct Tail {
     tail: f64,
 }
 
-fn tails(history: &[CycleAverage]) -> Option<[Tail; 2]> {
+fn tails(history: &[CycleAverage], still: f64) -> Option<[Tail; 2]> {
     let k = history.len();
     if k < 3 {
         return None;
@@ -267,7 +250,6 @@ fn tails(history: &[CycleAverage]) -> Option<[Tail; 2]> {
             tail: tail / scale,
         }
     };
-    let still = history[k - 1].still_velocity.0;
     Some([
         est(|c| c.velocity, still.max(1e-300)),
         est(|c| c.power, 1e-300),
@@ -372,6 +354,7 @@ pub fn is_sample_step(j: usize, samples: usize, steps: usize) -> bool {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
 
     /// The main run of heave h0 0.5 at Sp 30, 91 beads, 200 steps per
     /// cycle (the first 20 cycle velocities, rounded): erratic.
@@ -383,11 +366,8 @@ mod tests {
 
     #[test]
     fn a_step_too_long_for_the_stroke_is_erratic() {
-        assert!(
-            !super::erratic(&JUMPY[..super::ERRATIC_AFTER - 1]),
-            "too early to judge"
-        );
-        assert!(super::erratic(&JUMPY));
+        assert!(!erratic(&JUMPY[..ERRATIC_AFTER - 1]), "too early to judge");
+        assert!(erratic(&JUMPY));
     }
 
     #[test]
@@ -409,10 +389,9 @@ mod tests {
             ("slow ringing", &slow_ringing[..]),
             ("settled", &settled[..]),
         ] {
-            assert!(!super::erratic(v), "{name}");
+            assert!(!erratic(v), "{name}");
         }
     }
-    use super::*;
 
     fn avg(v: f64, p: f64) -> CycleAverage {
         CycleAverage {
@@ -421,7 +400,6 @@ mod tests {
             velocity_y: 0.0,
             power: p,
             efficiency: 0.0,
-            still_velocity: RunOnly(0.0),
         }
     }
 
@@ -429,16 +407,20 @@ mod tests {
     fn settled_needs_small_change_and_small_remaining_tail() {
         // Geometric approach with ratio 0.5: the tail equals the last change.
         let h: Vec<_> = (0..6).map(|k| avg(1.0 - 0.5f64.powi(k), 2.0)).collect();
-        let (v, _) = remaining_change(&h).unwrap();
+        let (v, _) = remaining_change(&h, 0.0).unwrap();
         assert!((v - 0.03125 / 0.96875).abs() < 1e-12, "{v}");
-        assert!(!settled(&h, 1e-2));
-        assert!(settled(&h, 0.05));
+        assert!(!settled(&h, 1e-2, 0.0));
+        assert!(settled(&h, 0.05, 0.0));
         // Slow decay (ratio 0.99): a small last change is not enough.
         let slow: Vec<_> = (0..4)
             .map(|k| avg(1.0 - 1e-3 * 0.99f64.powi(k), 1.0))
             .collect();
-        assert!(!settled(&slow, 1e-4), "{:?}", remaining_change(&slow));
-        assert!(remaining_change(&h[..2]).is_none());
+        assert!(
+            !settled(&slow, 1e-4, 0.0),
+            "{:?}",
+            remaining_change(&slow, 0.0)
+        );
+        assert!(remaining_change(&h[..2], 0.0).is_none());
     }
 
     #[test]

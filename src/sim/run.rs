@@ -19,8 +19,8 @@ use crate::sim::integrate::paper::{self, Paper};
 use crate::sim::integrate::{Forcing, Integrator, Params};
 use crate::sim::model::{Drive, IntegratorKind, Scene, SpecInput, Start};
 use crate::sim::observe::{
-    is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, RunOnly,
-    TimeSeries, Waveform, WaveformRecorder,
+    is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, TimeSeries,
+    Waveform, WaveformRecorder,
 };
 use crate::sim::theory::{torque_for_angle, DriveKind, LinearShape};
 use rayon::prelude::*;
@@ -117,6 +117,18 @@ pub struct CompanionRun {
     pub steps_per_cycle: usize,
     pub cycles_run: usize,
     pub run_time_s: f64,
+}
+
+/// A value a run keeps for the error estimate's decisions: never
+/// serialised (`#[serde(skip)]`), so no part of a result, and equal in
+/// every result.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOnly<T>(pub T);
+
+impl<T> PartialEq for RunOnly<T> {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Everything a run returns. Optional outputs are absent unless asked for.
@@ -376,7 +388,8 @@ pub fn run_from(
         if !monitor(&progress) {
             return Err(SimError::Cancelled { cycles: cycle + 1 });
         }
-        if !settled(&history[settling_from..], scene.tolerance()) {
+        let still = scene.still_velocity(avg.power);
+        if !settled(&history[settling_from..], scene.tolerance(), still) {
             continue;
         }
         let next_b = match (search.as_mut(), forcing) {
@@ -411,6 +424,7 @@ pub fn run_from(
         IntegratorKind::Implicit => (None, None),
     };
     let steps = (history.len() * nsteps) as u64;
+    let still_end = scene.still_velocity(last.power);
     Ok(RunResult {
         spec: scene.to_input(),
         drive: DriveReport {
@@ -444,9 +458,12 @@ pub fn run_from(
         },
         waveform: waveform.and_then(WaveformRecorder::into_last),
         remaining: RunOnly(
-            remaining_change(&history[settling_from.min(history.len().saturating_sub(1))..])
-                .or_else(|| remaining_change(&history))
-                .unwrap_or((f64::INFINITY, f64::INFINITY)),
+            remaining_change(
+                &history[settling_from.min(history.len().saturating_sub(1))..],
+                still_end,
+            )
+            .or_else(|| remaining_change(&history, still_end))
+            .unwrap_or((f64::INFINITY, f64::INFINITY)),
         ),
         cycles: history,
         time_series: series,
