@@ -121,16 +121,19 @@ fn two_apis_three_workers_and_three_worker_sigkills() {
         // Kill a worker while all three hold a job (each holds at most one).
         // A precondition, not a claim: a worker restarted a moment ago may
         // take seconds to claim on a loaded machine (CI once saw two busy
-        // for all of 10 s), so wait up to 30 s.
+        // for all of 10 s), so wait up to 30 s. Judge the reading that
+        // ended the wait: a second one may catch a worker between finishing
+        // a job and claiming the next (CI saw two busy that way).
         let start = Instant::now();
-        while running_jobs(&read_from) < 3 && start.elapsed() < Duration::from_secs(30) {
+        let mut busy = running_jobs(&read_from);
+        while busy < 3 && start.elapsed() < Duration::from_secs(30) {
             std::thread::sleep(Duration::from_millis(20));
+            busy = running_jobs(&read_from);
         }
-        let busy = running_jobs(&read_from);
         check(
             busy >= 3,
             "jobs running when a worker is killed",
-            busy,
+            format!("{busy} after {:?}", start.elapsed()),
             ">= 3 (every worker busy)",
         );
         w.kill();
