@@ -48,7 +48,8 @@
 //! cycles, run time) stops it, which the result says (`met: false` and
 //! the reason). A step that
 //! fails, or whose main run turns [`erratic`] (too long for the stroke),
-//! doubles the steps without waiting for the iteration's end.
+//! doubles the steps without waiting for the iteration's end. A half-steps
+//! companion that turns erratic is stopped and left out, at any resolution.
 
 use crate::sim::error::{SimError, SpecError};
 #[cfg(doc)]
@@ -276,11 +277,22 @@ fn run_all(
         .then(|| companion(scene, (n - 1) / 2 + 1, steps))
         .transpose()?;
     let opt = |s: &Option<Scene>| s.as_ref().map(|s| run_with(s, &quiet)).transpose();
+    // An erratic half-steps companion is left out (the estimate then takes
+    // half the time correction as what is left of it) rather than run to
+    // the cycle limit: at the hard corner one ran 400 cycles for 14 s.
+    let coarse_watch = Watchdog::default();
+    let coarse_run = || {
+        let watched = |p: &Progress| !coarse_watch.trips(p) && quiet(p);
+        match time_coarse.as_ref().map(|s| run_with(s, &watched)) {
+            Some(Err(SimError::Cancelled { .. })) if coarse_watch.tripped() => Ok(None),
+            other => other.transpose(),
+        }
+    };
     let (main, time_fine, time_coarse, space_fine, space_coarse): (Outcome, Outcome, _, _, _) =
         match parallel {
             Parallel::Yes => {
                 let ((m, tc), (t, (f, c))) = rayon::join(
-                    || rayon::join(|| run_with(scene, monitor), || opt(&time_coarse)),
+                    || rayon::join(|| run_with(scene, monitor), coarse_run),
                     || {
                         rayon::join(
                             || run_with(&time_scene, &quiet),
@@ -294,7 +306,7 @@ fn run_all(
                 // A main run that fails ends the estimate at once.
                 let m = run_with(scene, monitor)?;
                 let t = run_with(&time_scene, &quiet);
-                (Ok(m), t, opt(&time_coarse), opt(&fine), opt(&coarse))
+                (Ok(m), t, coarse_run(), opt(&fine), opt(&coarse))
             }
         };
     Ok(Runs {
@@ -666,10 +678,12 @@ fn start_steps(sp: f64) -> usize {
     }
 }
 
-/// Watches the main run of one solver iteration and stops it, with its
-/// companions, once its cycle velocities are [`erratic`]: such a step is
-/// too long for the stroke, and running on to the cycle limit would spend
-/// minutes on a state no resolution after it uses.
+/// Watches one run's cycle velocities and trips once they are
+/// [`erratic`]: the step is then too long for the stroke, and running on
+/// to the cycle limit would spend minutes on a state no result uses. The
+/// solver watches each iteration's main run (and stops its companions with
+/// it); [`run_all`] watches the half-steps companion, which a step that
+/// suits the main run can leave too long.
 #[derive(Default)]
 struct Watchdog {
     velocities: Mutex<Vec<f64>>,
@@ -677,14 +691,12 @@ struct Watchdog {
 }
 
 impl Watchdog {
-    /// Whether to stop the run that reported `p` (any run, once tripped).
+    /// Records the cycle `p` reports and says whether the run is tripped.
     fn trips(&self, p: &Progress) -> bool {
-        if !p.companion {
-            if let Ok(mut v) = self.velocities.lock() {
-                v.push(p.last.velocity);
-                if erratic(&v) {
-                    self.tripped.store(true, Ordering::Relaxed);
-                }
+        if let Ok(mut v) = self.velocities.lock() {
+            v.push(p.last.velocity);
+            if erratic(&v) {
+                self.tripped.store(true, Ordering::Relaxed);
             }
         }
         self.tripped()
@@ -738,7 +750,15 @@ pub fn solve(
         iterations += 1;
         let refinable = can_refine_steps(scene, steps, iterations);
         let watch = Watchdog::default();
-        let watched = |p: &Progress| !(refinable && watch.trips(p)) && monitor(p);
+        let watched = |p: &Progress| {
+            let stop = refinable
+                && if p.companion {
+                    watch.tripped()
+                } else {
+                    watch.trips(p)
+                };
+            !stop && monitor(p)
+        };
         let runs = match run_all(&s, &watched, parallel) {
             // A step too long for the nonlinear solve, or for the stroke
             // (the cycle averages jump about), is a resolution the solver

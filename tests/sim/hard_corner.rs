@@ -49,3 +49,30 @@ fn the_hard_corner_agrees_with_a_far_finer_run() {
         "past the erratic steps (settles at 400): {res:?}"
     );
 }
+
+/// A step that suits the main run can leave the half-steps companion too
+/// long for the stroke: at 400 steps per cycle the main run settles in 8
+/// cycles, while 200 are erratic. That companion is stopped and left out
+/// (the estimate is then the more cautious one of two step counts), not run
+/// to the cycle limit (it ran 400 cycles, 14 s, before).
+#[test]
+fn an_erratic_half_steps_companion_is_left_out() {
+    let spec = json!({"drive": {"kind": "heave", "amplitude": 0.5}, "sp": 30.0,
+        "beads": 91, "steps_per_cycle": 400, "tolerance": 1e-3});
+    let e = solve(&scene(spec), &|_| true, Parallel::Yes).expect("the run");
+    let roles: Vec<_> = e
+        .run
+        .numerics
+        .companion_runs
+        .iter()
+        .map(|c| (c.role.name(), c.cycles_run))
+        .collect();
+    assert!(
+        roles.iter().all(|(role, _)| *role != "time_coarse"),
+        "{roles:?}"
+    );
+    assert!(roles.iter().all(|(_, cycles)| *cycles < 40), "{roles:?}");
+    let est = e.error_estimate.expect("an error estimate");
+    let v = e.run.cycle_averages.velocity;
+    assert!(est.velocity < 0.05 * v.abs(), "{v} ± {}", est.velocity);
+}
