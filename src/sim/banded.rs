@@ -50,6 +50,15 @@
 //!   second buffer that is swapped in only on success.
 //!
 //! # Pivoting strategy
+//! Threshold pivoting first: the elimination keeps every diagonal pivot
+//! whose magnitude is at least [`THRESHOLD`] (0.1) of each candidate below
+//! it, so multipliers stay below 10 and `U` keeps the `ku` super-diagonals
+//! of the matrix: half the work of partial pivoting on the implicit
+//! integrator's Jacobian, whose rows it scales to pass (the integrator's
+//! module docs). A pivot that fails it, or a zero or non-finite one,
+//! stops that attempt, and the matrix is factorised again with partial
+//! pivoting, below; `BandLu::is_pivoted` says which factors it holds.
+//!
 //! Partial pivoting by rows, as in LAPACK. At step `j` the entry of largest
 //! magnitude among rows `j..=j + kl` of column `j` is swapped onto the
 //! diagonal. This keeps every multiplier at most 1 in magnitude. It also lets
@@ -60,7 +69,7 @@
 //! eliminated (`j..`). The solve therefore replays swaps and eliminations step
 //! by step: `A = P_0 L_0 P_1 L_1 ... U`.
 //!
-//! A pivot that is not finite, or smaller than [`MIN_PIVOT`] in magnitude
+//! A partial pivot that is not finite, or smaller than [`MIN_PIVOT`] in magnitude
 //! (this includes 0), stops the factorisation with
 //! [`BandedError::SingularPivot`], and so does a NaN among the candidates
 //! even when it is not the largest.
@@ -242,6 +251,19 @@ impl BandEntries<'_> {
         assert_in_band(i, j, self.n, self.kl, self.ku);
         self.data[j * self.ld + (self.kl + self.ku + i) - j] += v;
     }
+
+    /// Makes row i the row `diagonal` e_i: its entries in the band are
+    /// zeroed and its diagonal set (an equation that fixes unknown i).
+    ///
+    /// # Panics
+    /// If i is not below the order.
+    pub fn set_diagonal_row(&mut self, i: usize, diagonal: f64) {
+        assert!(i < self.n, "row {i} is outside an order-{} matrix", self.n);
+        let (kl, ku) = (self.kl, self.ku);
+        for j in i.saturating_sub(kl)..=(i + ku).min(self.n - 1) {
+            self.data[j * self.ld + (kl + ku + i) - j] = if i == j { diagonal } else { 0.0 };
+        }
+    }
 }
 
 /// LU factors of a BandMatrix with row pivots; reusable workspace.
@@ -259,6 +281,9 @@ pub struct BandLu {
     work: Vec<f64>,
     work_piv: Vec<usize>,
     factored: bool,
+    /// Whether the factors in `lu` were found with row swaps (`piv`) or
+    /// without (module docs, "Pivoting strategy").
+    pivoted: bool,
 }
 
 impl BandLu {
@@ -274,6 +299,7 @@ impl BandLu {
             work: vec![0.0; n * ld],
             work_piv: vec![0; n],
             factored: false,
+            pivoted: false,
         }
     }
 
@@ -284,6 +310,11 @@ impl BandLu {
     /// True once a factorisation has succeeded, so `solve_in_place` may be called.
     pub fn is_factored(&self) -> bool {
         self.factored
+    }
+
+    /// True if the last successful factorisation needed row swaps.
+    pub fn is_pivoted(&self) -> bool {
+        self.pivoted
     }
 
     /// True if this band has a kernel compiled for it (see the module docs),
@@ -310,7 +341,7 @@ impl BandLu {
     pub fn factor_with(
         &mut self,
         a: &BandMatrix,
-        add: impl FnOnce(&mut BandEntries<'_>),
+        add: impl Fn(&mut BandEntries<'_>),
     ) -> Result<(), BandedError> {
         assert_eq!(
             (a.n, a.kl, a.ku),
@@ -319,7 +350,34 @@ impl BandLu {
         );
         let (n, kl, ku) = (self.n, self.kl, self.ku);
         let compiled = self.is_compiled();
-        if compiled {
+        self.load(a, &add);
+        let diagonal = if compiled {
+            factor_unpivoted(COMPILED, n, &mut self.work)
+        } else {
+            factor_unpivoted(Runtime(kl, ku), n, &mut self.work)
+        };
+        let pivoted = diagonal.is_none();
+        if pivoted {
+            self.load(a, &add);
+            let (work, piv) = (&mut self.work, &mut self.work_piv);
+            if compiled {
+                factor_band(COMPILED, n, work, piv)?;
+            } else {
+                factor_band(Runtime(kl, ku), n, work, piv)?;
+            }
+        }
+        // Only now replace the previous factors, so a failure keeps them usable.
+        std::mem::swap(&mut self.lu, &mut self.work);
+        std::mem::swap(&mut self.piv, &mut self.work_piv);
+        self.factored = true;
+        self.pivoted = pivoted;
+        Ok(())
+    }
+
+    /// Loads `a` plus the entries `add` adds into `work`.
+    fn load(&mut self, a: &BandMatrix, add: &impl Fn(&mut BandEntries<'_>)) {
+        let (n, kl, ku) = (self.n, self.kl, self.ku);
+        if self.is_compiled() {
             load_band(COMPILED, n, &a.data, &mut self.work);
         } else {
             load_band(Runtime(kl, ku), n, &a.data, &mut self.work);
@@ -331,17 +389,6 @@ impl BandLu {
             ld: 2 * kl + ku + 1,
             data: &mut self.work,
         });
-        let (work, piv) = (&mut self.work, &mut self.work_piv);
-        if compiled {
-            factor_band(COMPILED, n, work, piv)?;
-        } else {
-            factor_band(Runtime(kl, ku), n, work, piv)?;
-        }
-        // Only now replace the previous factors, so a failure keeps them usable.
-        std::mem::swap(&mut self.lu, &mut self.work);
-        std::mem::swap(&mut self.piv, &mut self.work_piv);
-        self.factored = true;
-        Ok(())
     }
 
     /// Overwrites b with the solution of A x = b, using the last successful factorisation.
@@ -354,10 +401,12 @@ impl BandLu {
             "solve_in_place: no successful factorisation yet"
         );
         assert_eq!(b.len(), self.n, "solve_in_place: b has the wrong length");
-        if self.is_compiled() {
-            solve_band(COMPILED, &self.lu, &self.piv, b);
-        } else {
-            solve_band(Runtime(self.kl, self.ku), &self.lu, &self.piv, b);
+        let band = Runtime(self.kl, self.ku);
+        match (self.is_compiled(), self.pivoted) {
+            (true, true) => solve_band::<_, true>(COMPILED, &self.lu, &self.piv, b),
+            (true, false) => solve_band::<_, false>(COMPILED, &self.lu, &self.piv, b),
+            (false, true) => solve_band::<_, true>(band, &self.lu, &self.piv, b),
+            (false, false) => solve_band::<_, false>(band, &self.lu, &self.piv, b),
         }
     }
 }
@@ -411,6 +460,74 @@ fn load_band<B: Band>(band: B, n: usize, a: &[f64], work: &mut [f64]) {
         dst[..kl].fill(0.0);
         dst[kl..].copy_from_slice(src);
     }
+}
+
+/// A diagonal pivot is taken without a row swap when its magnitude is at
+/// least this fraction of every candidate below it, so the multipliers
+/// stay below 1 / THRESHOLD (threshold pivoting, as sparse direct solvers
+/// use it); otherwise the factorisation runs again with partial pivoting.
+const THRESHOLD: f64 = 0.1;
+
+/// Elimination on the diagonal, without row swaps, of the matrix loaded in
+/// `work`: `U` keeps the `ku` super-diagonals of the matrix, so a column
+/// updates `ku` columns instead of up to `kl + ku`, and nothing is swapped.
+/// None as soon as a pivot fails [`THRESHOLD`] (or is singular, as for
+/// [`pivot_offset`]); `work` is then partly eliminated.
+fn factor_unpivoted<B: Band>(band: B, n: usize, work: &mut [f64]) -> Option<()> {
+    let (kl, ku) = (band.kl(), band.ku());
+    assert!(work.len() == n * (2 * kl + ku + 1));
+    for j in 0..n {
+        let rest = n - 1 - j;
+        if rest >= kl && rest >= ku {
+            eliminate_diagonal(band, work, j, kl, ku)?;
+        } else {
+            eliminate_diagonal(band, work, j, kl.min(rest), ku.min(rest))?;
+        }
+    }
+    Some(())
+}
+
+/// Elimination step `j` of [`factor_unpivoted`], with `km` rows below the
+/// diagonal and `kc` columns to its right. Inlined, so that constant
+/// counts are seen as such.
+#[inline(always)]
+fn eliminate_diagonal<B: Band>(
+    band: B,
+    work: &mut [f64],
+    j: usize,
+    km: usize,
+    kc: usize,
+) -> Option<()> {
+    let (kl, ku) = (band.kl(), band.ku());
+    let (ld, kv) = (2 * kl + ku + 1, kl + ku);
+    let (head, tail) = work.split_at_mut((j + 1) * ld);
+    let slab = &mut head[j * ld..];
+    let pivot = slab[kv];
+    let mult = &mut slab[kv + 1..kv + 1 + km];
+    let (mut largest, mut sum) = (0.0f64, 0.0f64);
+    for m in mult.iter() {
+        largest = largest.max(m.abs());
+        sum += m.abs();
+    }
+    let size = pivot.abs();
+    if !(size.is_finite() && size >= MIN_PIVOT && size >= THRESHOLD * largest) || sum.is_nan() {
+        return None;
+    }
+    let inv = 1.0 / pivot;
+    for m in mult.iter_mut() {
+        *m *= inv;
+    }
+    for k in 1..=kc {
+        // Column j + k holds (j, j + k) at kv - k, the rows below after it.
+        let col = &mut tail[(k - 1) * ld + kv - k..][..km + 1];
+        let (u, rows) = (col[0], &mut col[1..]);
+        if u != 0.0 {
+            for i in 0..km {
+                rows[i] -= mult[i] * u;
+            }
+        }
+    }
+    Some(())
 }
 
 /// `dgbtf2` on the matrix loaded in `work`, recording the row swaps in `piv`.
@@ -500,32 +617,34 @@ fn update_trailing(mult: &[f64], p: usize, stride: usize, trailing: &mut [f64]) 
     }
 }
 
-/// `dgbtrs`: the row swaps and `L^{-1}` in elimination order, then back
-/// substitution with `U` (`kl + ku` super-diagonals), column by column.
-fn solve_band<B: Band>(band: B, lu: &[f64], piv: &[usize], b: &mut [f64]) {
+/// `dgbtrs`: the row swaps (`PIVOTED` factors only) and `L^{-1}` in
+/// elimination order, then back substitution with `U` (`kl + ku`
+/// super-diagonals when `PIVOTED`, `ku` without), column by column.
+fn solve_band<B: Band, const PIVOTED: bool>(band: B, lu: &[f64], piv: &[usize], b: &mut [f64]) {
     let (kl, ku) = (band.kl(), band.ku());
     let (n, ld, kv) = (b.len(), 2 * kl + ku + 1, kl + ku);
     assert!(lu.len() == n * ld && piv.len() == n);
     // Columns with kl multipliers (a constant count), then the last ones.
     let full = n.saturating_sub(kl);
     for j in 0..full {
-        forward_column(lu, piv, b, ld, kv, j, kl);
+        forward_column::<PIVOTED>(lu, piv, b, ld, kv, j, kl);
     }
     for j in full..n {
-        forward_column(lu, piv, b, ld, kv, j, n - 1 - j);
+        forward_column::<PIVOTED>(lu, piv, b, ld, kv, j, n - 1 - j);
     }
-    // Columns with kv entries above the diagonal, then the first ones.
-    for j in (kv.min(n)..n).rev() {
-        backward_column(lu, b, ld, kv, j, kv);
+    // Columns with `reach` entries above the diagonal, then the first ones.
+    let reach = if PIVOTED { kv } else { ku };
+    for j in (reach.min(n)..n).rev() {
+        backward_column(lu, b, ld, kv, j, reach);
     }
-    for j in (0..kv.min(n)).rev() {
+    for j in (0..reach.min(n)).rev() {
         backward_column(lu, b, ld, kv, j, j);
     }
 }
 
 /// Forward step `j`: row swap, then the `km` multipliers of column j.
 #[inline(always)]
-fn forward_column(
+fn forward_column<const PIVOTED: bool>(
     lu: &[f64],
     piv: &[usize],
     b: &mut [f64],
@@ -534,7 +653,9 @@ fn forward_column(
     j: usize,
     km: usize,
 ) {
-    b.swap(j, piv[j]);
+    if PIVOTED {
+        b.swap(j, piv[j]);
+    }
     let mult = &lu[j * ld + kv + 1..][..km];
     let (head, tail) = b.split_at_mut(j + 1);
     axpy_minus(mult, head[j], &mut tail[..km]);
@@ -822,33 +943,92 @@ mod tests {
         }
     }
 
+    /// A band dominated by its diagonal: every diagonal pivot passes the
+    /// threshold, so it is factorised without row swaps.
+    fn dominant_band(n: usize, kl: usize, ku: usize, rng: &mut Rng) -> BandMatrix {
+        let mut a = random_band(n, kl, ku, rng);
+        for k in 0..n {
+            a.add(k, k, 4.0 * (kl + ku + 1) as f64);
+        }
+        a
+    }
+
     /// The compiled kernels do the same operations as the run-time ones:
-    /// factors, pivots and solutions agree bit for bit.
+    /// factors, pivots and solutions agree bit for bit, with row swaps
+    /// (random bands) and without (dominant ones).
     #[test]
     fn compiled_band_matches_runtime_band_exactly() {
         let mut rng = Rng::new(9);
         for n in [1, 6, 7, 13, 200] {
-            let a = random_band(n, 6, 6, &mut rng);
-            let mut lu = BandLu::new(n, 6, 6);
-            assert!(lu.is_compiled());
-            lu.factor(&a).unwrap();
-            let ld = 19;
-            let (mut work, mut piv) = (vec![f64::NAN; n * ld], vec![0; n]);
-            load_band(Runtime(6, 6), n, &a.data, &mut work);
-            factor_band(Runtime(6, 6), n, &mut work, &mut piv).unwrap();
-            assert_eq!(piv, lu.piv, "n={n}");
-            let same = work
-                .iter()
-                .zip(&lu.lu)
-                .all(|(x, y)| x.to_bits() == y.to_bits());
-            assert!(same, "n={n}: factors differ");
-            let b = rng.vector(n);
-            let (mut x, mut y) = (b.clone(), b);
-            lu.solve_in_place(&mut x);
-            solve_band(Runtime(6, 6), &work, &piv, &mut y);
-            assert_eq!(x, y, "n={n}");
+            for dominant in [false, true] {
+                let a = if dominant {
+                    dominant_band(n, 6, 6, &mut rng)
+                } else {
+                    random_band(n, 6, 6, &mut rng)
+                };
+                let mut lu = BandLu::new(n, 6, 6);
+                assert!(lu.is_compiled());
+                lu.factor(&a).unwrap();
+                let label = format!("n={n}, dominant {dominant}");
+                if dominant || n == 200 {
+                    assert_eq!(lu.is_pivoted(), !dominant, "{label}");
+                }
+                let pivoted = lu.is_pivoted();
+                let ld = 19;
+                let (mut work, mut piv) = (vec![f64::NAN; n * ld], vec![0; n]);
+                load_band(Runtime(6, 6), n, &a.data, &mut work);
+                if !pivoted {
+                    factor_unpivoted(Runtime(6, 6), n, &mut work).unwrap();
+                } else {
+                    factor_band(Runtime(6, 6), n, &mut work, &mut piv).unwrap();
+                    assert_eq!(piv, lu.piv, "{label}");
+                }
+                let same = work
+                    .iter()
+                    .zip(&lu.lu)
+                    .all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "{label}: factors differ");
+                let b = rng.vector(n);
+                let (mut x, mut y) = (b.clone(), b);
+                lu.solve_in_place(&mut x);
+                if !pivoted {
+                    solve_band::<_, false>(Runtime(6, 6), &work, &piv, &mut y);
+                } else {
+                    solve_band::<_, true>(Runtime(6, 6), &work, &piv, &mut y);
+                }
+                assert_eq!(x, y, "{label}");
+            }
         }
         assert!(!BandLu::new(10, 6, 5).is_compiled());
+    }
+
+    /// Without row swaps where the diagonal passes the threshold, with them
+    /// where it does not; the same solution as dense LU either way.
+    #[test]
+    fn diagonal_pivots_are_kept_when_they_pass_the_threshold() {
+        let mut rng = Rng::new(11);
+        for &(n, kl, ku) in SHAPES {
+            let a = dominant_band(n, kl, ku, &mut rng);
+            let b = rng.vector(n);
+            let mut lu = BandLu::new(n, kl, ku);
+            let label = format!("n={n} kl={kl} ku={ku}");
+            assert_solves(&mut lu, &a, &b, &label);
+            assert!(!lu.is_pivoted(), "{label}");
+        }
+        // A diagonal entry a tenth of its column's: swapped.
+        let mut a = BandMatrix::zeros(3, 1, 1);
+        for (i, j, v) in [
+            (0, 0, 1.0),
+            (1, 0, 11.0),
+            (0, 1, 1.0),
+            (1, 1, 1.0),
+            (2, 2, 1.0),
+        ] {
+            a.add(i, j, v);
+        }
+        let mut lu = BandLu::new(3, 1, 1);
+        assert_solves(&mut lu, &a, &[1.0, 2.0, 3.0], "threshold");
+        assert!(lu.is_pivoted());
     }
 
     #[test]

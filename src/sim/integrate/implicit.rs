@@ -1,11 +1,15 @@
 //! The default integrator: linearly implicit BDF2 with exact link constraints.
 //!
-//! Each step solves, for the new positions r, link tensions lambda and (heave)
-//! the drive force mu,
+//! Each step solves, for the new positions r and link tensions lambda,
 //!
 //!   Z* (a0 r + a1 r^n + a2 r^{n-1}) / dt = -K r + F_T(t) r + G(r)^T lambda + e_y0 mu
 //!   g_l(r) = (|r_{l+1} - r_l|^2 - dl^2) / (2 dl) = 0      for every link l
 //!   y_0 = h0 sin(omega t)                                  (heave only)
+//!
+//! The heave's drive force mu enters bead 0's y equation alone, so that
+//! equation only gives mu: the system solved takes the drive's y_0 in its
+//! place, and mu follows from bead 0's y force balance once the positions
+//! and tensions are found.
 //!
 //! with BDF2 coefficients (a0, a1, a2) = (3/2, -2, 1/2) (BDF1 on the first
 //! step). K is the constant bending stiffness of the quadratic form that
@@ -18,12 +22,15 @@
 //!
 //! The nonlinear system is solved by simplified Newton from the positions
 //! extrapolated by the cubic through the last four states (tensions and
-//! drive force linearly through the last two), with the Jacobian factorised
+//! tensions linearly through the last two), with the Jacobian factorised
 //! once per step at that start (see `solve`); a step whose iteration fails is
 //! split in two. Unknowns are interleaved bead by bead,
-//! `[mu,] x_0, y_0, lambda_0, x_1, y_1, lambda_1, ..., x_{n-1}, y_{n-1}`, so
+//! `x_0, y_0, lambda_0, x_1, y_1, lambda_1, ..., x_{n-1}, y_{n-1}`, so
 //! the saddle-point Jacobian is banded with kl = ku = 6 and one step costs
-//! O(n). Newton stops when the remaining error is below 1e-11 dl, so every link
+//! O(n). The constraint rows and tension columns are scaled by the
+//! positions' diagonal scale (`tension_scale`), which balances the saddle
+//! point so that its diagonal pivots pass the band LU's threshold and it
+//! is factorised without row swaps (`banded`, "Pivoting strategy"). Newton stops when the remaining error is below 1e-11 dl, so every link
 //! length holds to ~1e-11 relative. The start only sets where Newton begins:
 //! the frozen drag stays at the linear predictor, so the scheme is unchanged.
 
@@ -74,8 +81,6 @@ fn extrapolation_weights(h: f64, back: &[f64]) -> [f64; 4] {
 pub struct Implicit {
     p: Params,
     forcing: Forcing,
-    /// Offset of bead 0's x in the unknown vector (1 when mu is present).
-    off: usize,
     /// Positions of the last four accepted states, newest first (the older
     /// ones equal to r0 until there are as many steps).
     r: Vec<f64>,
@@ -90,11 +95,14 @@ pub struct Implicit {
     /// Length of the step being attempted and its BDF coefficients.
     h: f64,
     coef: (f64, f64, f64),
-    /// Tensions and drive force of the last two accepted states.
+    /// Tensions of the last two accepted states.
     lambda: Vec<f64>,
     lambda_prev: Vec<f64>,
+    /// The heave's drive force at the current state.
     mu: f64,
-    mu_prev: f64,
+    /// Scale of the constraint rows and tension columns of the factorised
+    /// Jacobian (`tension_scale`).
+    sigma: f64,
     step_index: u64,
     /// Time of the current state (between steps while a step is split).
     t_now: f64,
@@ -118,23 +126,20 @@ pub struct Implicit {
 impl Implicit {
     pub fn new(p: Params, forcing: Forcing, r0: Vec<f64>) -> Self {
         let n = p.beads;
-        let off = usize::from(forcing.is_heave());
-        let size = off + 3 * n - 1;
+        let size = 3 * n - 1;
         let mut base = BandMatrix::zeros(size, BAND, BAND);
         let scale = p.bending / (p.dl * p.dl);
+        let heave = forcing.is_heave();
+        // Bead 0's y row is the drive's when it heaves (`factor_jacobian`).
         for_each_bending_entry(n, scale, |i, j, v| {
-            base.add(off + 3 * i, off + 3 * j, v);
-            base.add(off + 3 * i + 1, off + 3 * j + 1, v);
+            base.add(3 * i, 3 * j, v);
+            if !(heave && i == 0) {
+                base.add(3 * i + 1, 3 * j + 1, v);
+            }
         });
-        if off == 1 {
-            // mu enters bead 0's y equation as a force; its row pins y_0.
-            base.add(2, 0, -1.0);
-            base.add(0, 2, 1.0);
-        }
         Implicit {
             p,
             forcing,
-            off,
             r_prev: r0.clone(),
             r_prev2: r0.clone(),
             r_prev3: r0.clone(),
@@ -147,7 +152,7 @@ impl Implicit {
             lambda: vec![0.0; n - 1],
             lambda_prev: vec![0.0; n - 1],
             mu: 0.0,
-            mu_prev: 0.0,
+            sigma: 1.0,
             step_index: 0,
             t_now: 0.0,
             base,
@@ -176,7 +181,7 @@ impl Implicit {
 
     #[inline]
     fn ix(&self, bead: usize) -> usize {
-        self.off + 3 * bead
+        3 * bead
     }
 
     /// Variable-step BDF2 coefficients for a step h after a step h_prev
@@ -195,7 +200,7 @@ impl Implicit {
 
     /// Positions of the unknown vector into `r_new`.
     fn gather_positions(&mut self) {
-        let beads = self.z[self.off..].chunks(3);
+        let beads = self.z.chunks(3);
         for (r, zk) in self.r_new.chunks_exact_mut(2).zip(beads) {
             r[0] = zk[0];
             r[1] = zk[1];
@@ -227,11 +232,11 @@ impl Implicit {
     /// The unknowns Newton starts from. Positions: the cubic through the
     /// last four states (through as many as there are, r0 included, until
     /// then); its error is O(h^4), two orders below the predictor's, so
-    /// Newton needs one or two corrections fewer. Tensions and drive force:
+    /// Newton needs one or two corrections fewer. Tensions:
     /// linear through the last two solved values (the last one until there
     /// are two; zero on the first step).
     fn newton_start(&mut self) {
-        let (n, off) = (self.p.beads, self.off);
+        let n = self.p.beads;
         let back = [self.h_prev, self.h_prev2, self.h_prev3];
         let states = back.iter().take_while(|h| h.is_some()).count();
         let back = back.map(|h| h.unwrap_or(0.0));
@@ -240,7 +245,7 @@ impl Implicit {
         let l = extrapolation_weights(self.h, &back[..states.saturating_sub(1).min(1)]);
         let (r, r1, r2, r3) = (&self.r, &self.r_prev, &self.r_prev2, &self.r_prev3);
         for i in 0..n {
-            let k = off + 3 * i;
+            let k = 3 * i;
             for a in 0..2 {
                 let q = 2 * i + a;
                 self.z[k + a] = c[0] * r[q] + c[1] * r1[q] + c[2] * r2[q] + c[3] * r3[q];
@@ -249,24 +254,25 @@ impl Implicit {
                 self.z[k + 2] = l[0] * self.lambda[i] + l[1] * self.lambda_prev[i];
             }
         }
-        if off == 1 {
-            self.z[0] = l[0] * self.mu + l[1] * self.mu_prev;
-        }
         self.gather_positions();
     }
 
     /// Jacobian of the residual at the current unknowns, factorised: the
     /// constant `base` plus what the drag, tensions, link directions and
-    /// couple add, added straight into the factorisation's workspace.
+    /// couple add, added straight into the factorisation's workspace. The
+    /// constraint rows and tension columns are scaled by `sigma`.
     fn factor_jacobian(&mut self, t: f64) -> Result<(), SimError> {
-        let (n, off, dl) = (self.p.beads, self.off, self.p.dl);
+        let (n, dl) = (self.p.beads, self.p.dl);
         let c = self.coef.0 / self.h;
+        let sigma = self.tension_scale(c);
+        self.sigma = sigma;
+        let heave = self.forcing.is_heave();
         let ct = match self.forcing {
             Forcing::Torque { .. } => Some(self.forcing.torque(t) / (dl * dl)),
             Forcing::Heave { .. } => None,
         };
         let (drag, r, z) = (&self.drag, &self.r_new, &self.z);
-        let ix = move |bead: usize| off + 3 * bead;
+        let ix = |bead: usize| 3 * bead;
         self.factorizations += 1;
         self.lu
             .factor_with(&self.base, move |jac| {
@@ -287,7 +293,7 @@ impl Implicit {
                         jac.add(k + a, kn + a, lam);
                         jac.add(kn + a, k + a, lam);
                         jac.add(kn + a, kn + a, -lam);
-                        let g = da / dl;
+                        let g = sigma * da / dl;
                         // Force rows: -G^T; constraint row: G.
                         jac.add(k + a, k + 2, g);
                         jac.add(kn + a, k + 2, -g);
@@ -306,14 +312,28 @@ impl Implicit {
                         jac.add(row + 1, col, -sign * ct);
                     }
                 }
+                if heave {
+                    // Bead 0's y row is the drive, sigma (y_0 - h0 sin(omega t)),
+                    // at the scale of the rows around it.
+                    jac.set_diagonal_row(1, sigma);
+                }
             })
             .map_err(|_| SimError::Singular { t })
+    }
+
+    /// Scale of the constraint rows and tension columns: the positions'
+    /// diagonal, drag over the step plus bending. A tension pivot is then
+    /// about `sigma^2 / diagonal` against `sigma` below it, so the diagonal
+    /// passes the factorisation's threshold without row swaps.
+    fn tension_scale(&self, c: f64) -> f64 {
+        let p = &self.p;
+        c * p.zeta_perp + 6.0 * p.bending / (p.dl * p.dl)
     }
 
     /// Residual of the step equations at the current unknowns.
     fn residual(&mut self, t: f64) {
         self.gather_positions();
-        let (n, off, dl) = (self.p.beads, self.off, self.p.dl);
+        let (n, dl) = (self.p.beads, self.p.dl);
         let a0 = self.coef.0;
         let inv_dt = 1.0 / self.h;
         let f = &mut self.force;
@@ -324,7 +344,7 @@ impl Implicit {
         }
         let (r, z, res) = (&self.r_new, &self.z, &mut self.resid);
         for i in 0..n {
-            let k = off + 3 * i;
+            let k = 3 * i;
             let v = [
                 (a0 * r[2 * i] + self.history[2 * i]) * inv_dt,
                 (a0 * r[2 * i + 1] + self.history[2 * i + 1]) * inv_dt,
@@ -334,7 +354,7 @@ impl Implicit {
             res[k + 1] = zv[1] - f[2 * i + 1];
         }
         for l in 0..n - 1 {
-            let k = off + 3 * l;
+            let k = 3 * l;
             let d = link(r, l);
             let lam = z[k + 2] / dl;
             // -(G^T lambda): grad_{r_l} g_l = -d / dl, grad_{r_{l+1}} g_l = d / dl.
@@ -344,10 +364,29 @@ impl Implicit {
             res[k + 4] -= lam * d[1];
             res[k + 2] = (d[0] * d[0] + d[1] * d[1] - dl * dl) / (2.0 * dl);
         }
-        if off == 1 {
-            res[2] -= z[0];
-            res[0] = z[2] - self.forcing.heave_y(t);
+        if self.forcing.is_heave() {
+            res[1] = z[1] - self.forcing.heave_y(t);
         }
+    }
+
+    /// The heave's drive force at the new positions and tensions: what
+    /// bead 0's y force balance lacks (the row the drive replaced).
+    fn heave_force(&self) -> f64 {
+        let (r, dl) = (&self.r_new, self.p.dl);
+        let a0 = self.coef.0;
+        let v = [
+            (a0 * r[0] + self.history[0]) / self.h,
+            (a0 * r[1] + self.history[1]) / self.h,
+        ];
+        let drag_y = apply_drag(&self.drag[0], v)[1];
+        // Bead 0's share of the second difference at bead 1 (docs/model.md).
+        let bending_y = if self.p.beads > 2 {
+            -self.p.bending / (dl * dl) * (r[1] - 2.0 * r[3] + r[5])
+        } else {
+            0.0
+        };
+        let tension_y = self.z[2] / dl * link(r, 0)[1];
+        drag_y - bending_y + tension_y
     }
 
     /// Simplified Newton for the step's unknowns. The Jacobian is factorised
@@ -404,14 +443,23 @@ impl Implicit {
         let t = self.t_target;
         self.residual(t);
         let mut delta = std::mem::take(&mut self.resid);
-        delta.iter_mut().for_each(|v| *v = -*v);
+        let sigma = self.sigma;
+        for (k, v) in delta.iter_mut().enumerate() {
+            *v = if k % 3 == 2 { -sigma * *v } else { -*v };
+        }
+        if self.forcing.is_heave() {
+            delta[1] *= sigma;
+        }
         self.lu.solve_in_place(&mut delta);
-        for (zi, di) in self.z.iter_mut().zip(&delta) {
-            *zi += di;
+        for (k, (zi, di)) in self.z.iter_mut().zip(&mut delta).enumerate() {
+            if k % 3 == 2 {
+                *di *= sigma;
+            }
+            *zi += *di;
         }
         // The largest position correction: x and y of each bead.
         let mut step = 0.0f64;
-        for bead in delta[self.off..].chunks(3) {
+        for bead in delta.chunks(3) {
             step = step.max(bead[0].abs()).max(bead[1].abs());
         }
         self.resid = delta;
@@ -441,6 +489,9 @@ impl Implicit {
         self.t_target = t;
         self.solve(t)?;
         check_state(&self.r_new, self.p.dl, t)?;
+        if self.forcing.is_heave() {
+            self.mu = self.heave_force();
+        }
         // r_prev3 <- r_prev2 <- r_prev <- r <- r_new, without copies.
         std::mem::swap(&mut self.r_prev3, &mut self.r_prev2);
         std::mem::swap(&mut self.r_prev2, &mut self.r_prev);
@@ -450,10 +501,6 @@ impl Implicit {
         std::mem::swap(&mut self.lambda_prev, &mut self.lambda);
         for l in 0..bead_count(&self.r) - 1 {
             self.lambda[l] = self.z[self.ix(l) + 2];
-        }
-        self.mu_prev = self.mu;
-        if self.off == 1 {
-            self.mu = self.z[0];
         }
         self.t_now = t;
         let mut dq = self.drive_coordinate(&self.r) - q_before;
@@ -564,13 +611,13 @@ mod tests {
     }
 
     /// The Newton start reproduces positions cubic in time exactly (or
-    /// quadratic, while there are only three states), and tensions and drive
-    /// force linear in time, after unequal steps too.
+    /// quadratic, while there are only three states), and tensions
+    /// linear in time, after unequal steps too.
     #[test]
     fn newton_start_is_exact_for_polynomial_motion() {
         let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 5}"#;
         let (mut sim, _) = implicit(spec, true);
-        let (n, off) = (sim.p.beads, sim.off);
+        let n = sim.p.beads;
         let position = |cubic: f64| {
             move |t: f64| -> Vec<f64> {
                 (0..2 * n)
@@ -592,7 +639,6 @@ mod tests {
             (sim.h_prev3, sim.h_prev2, sim.h_prev) = (h3, Some(t1 - t2), Some(t0 - t1));
             sim.h = t - t0;
             (sim.lambda_prev, sim.lambda) = (tension(t1), tension(t0));
-            (sim.mu_prev, sim.mu) = (2.0 - t1, 2.0 - t0);
             sim.newton_start();
             for (q, want) in at(t).iter().enumerate() {
                 let got = sim.r_new[q];
@@ -602,13 +648,12 @@ mod tests {
                 );
             }
             for (l, want) in tension(t).iter().enumerate() {
-                let got = sim.z[off + 3 * l + 2];
+                let got = sim.z[3 * l + 2];
                 assert!(
                     (got - want).abs() < 1e-13,
                     "{states} states, lambda {l}: {got} vs {want}"
                 );
             }
-            assert!((sim.z[0] - (2.0 - t)).abs() < 1e-13, "mu {}", sim.z[0]);
         }
     }
 
