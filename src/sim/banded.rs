@@ -32,7 +32,10 @@
 //! * [`BandMatrix`]: `ld = kl + ku + 1`, `d = ku`.
 //! * [`BandLu`]: `ld = 2 kl + ku + 1`, `d = kl + ku`. The extra `kl`
 //!   super-diagonals hold the fill-in that row interchanges push into `U`. The
-//!   strict lower part of each slab holds the multipliers of `L`.
+//!   strict lower part of each slab holds the multipliers of `L`, and the
+//!   diagonal slot the reciprocal of `U`'s diagonal, so that back
+//!   substitution multiplies instead of dividing (a division's latency sat
+//!   on its critical path).
 //!
 //! Contiguous columns make the hot loops unit-stride: the rank-1 update of the
 //! factorisation and both triangular solves are column AXPYs. Along a row,
@@ -502,8 +505,9 @@ fn eliminate_diagonal<B: Band>(
     let (ld, kv) = (2 * kl + ku + 1, kl + ku);
     let (head, tail) = work.split_at_mut((j + 1) * ld);
     let slab = &mut head[j * ld..];
-    let pivot = slab[kv];
-    let mult = &mut slab[kv + 1..kv + 1 + km];
+    let (upper, lower) = slab.split_at_mut(kv + 1);
+    let pivot = upper[kv];
+    let mult = &mut lower[..km];
     let (mut largest, mut sum) = (0.0f64, 0.0f64);
     for m in mult.iter() {
         largest = largest.max(m.abs());
@@ -517,6 +521,7 @@ fn eliminate_diagonal<B: Band>(
     for m in mult.iter_mut() {
         *m *= inv;
     }
+    upper[kv] = inv;
     for k in 1..=kc {
         // Column j + k holds (j, j + k) at kv - k, the rows below after it.
         let col = &mut tail[(k - 1) * ld + kv - k..][..km + 1];
@@ -583,6 +588,7 @@ fn eliminate_column<B: Band>(
     let (col, rest) = window.split_at_mut(km + 1);
     col.swap(0, p);
     let inv = 1.0 / col[0];
+    col[0] = inv;
     let mult = &mut col[1..];
     for m in mult.iter_mut() {
         *m *= inv;
@@ -666,7 +672,7 @@ fn forward_column<const PIVOTED: bool>(
 #[inline(always)]
 fn backward_column(lu: &[f64], b: &mut [f64], ld: usize, kv: usize, j: usize, up: usize) {
     let slab = &lu[j * ld..(j + 1) * ld];
-    let xj = b[j] / slab[kv];
+    let xj = b[j] * slab[kv];
     b[j] = xj;
     axpy_minus(&slab[kv - up..kv], xj, &mut b[j - up..j]);
 }
