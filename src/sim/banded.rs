@@ -255,6 +255,32 @@ impl BandEntries<'_> {
         self.data[j * self.ld + (self.kl + self.ku + i) - j] += v;
     }
 
+    /// Adds the square `block` (`block[r][c]` at `(at + r, at + c)`), which
+    /// must lie inside the matrix and the band (checked once, at its
+    /// corners): each of its columns is one contiguous run of a slab, so
+    /// this costs a fraction of `M^2` calls of [`BandEntries::add`].
+    ///
+    /// # Panics
+    /// If a corner of the block is outside the band or the matrix.
+    #[inline]
+    pub fn add_square<const M: usize>(&mut self, at: usize, block: &[[f64; M]; M]) {
+        if M == 0 {
+            return;
+        }
+        let last = at + M - 1;
+        assert_in_band(at, last, self.n, self.kl, self.ku);
+        assert_in_band(last, at, self.n, self.kl, self.ku);
+        let kv = self.kl + self.ku;
+        for c in 0..M {
+            // Column at + c holds row at + r at kv + r - c of its slab.
+            let start = (at + c) * self.ld + kv - c;
+            let col = &mut self.data[start..start + M];
+            for (slot, row) in col.iter_mut().zip(block) {
+                *slot += row[c];
+            }
+        }
+    }
+
     /// Makes row i the row `diagonal` e_i: its entries in the band are
     /// zeroed and its diagonal set (an equation that fixes unknown i).
     ///
@@ -1062,6 +1088,44 @@ mod tests {
                 .unwrap();
             assert_eq!((&lu_sum.lu, &lu_sum.piv), (&lu_with.lu, &lu_with.piv));
         }
+    }
+
+    /// A block added at once is the same as its entries added one by one,
+    /// and so is a row set to a diagonal.
+    #[test]
+    fn add_square_and_set_diagonal_row_match_entry_by_entry() {
+        let mut rng = Rng::new(12);
+        let (n, kl, ku) = (12, 6, 6);
+        let a = random_band(n, kl, ku, &mut rng);
+        let block: [[f64; 5]; 5] = std::array::from_fn(|_| std::array::from_fn(|_| rng.uniform()));
+        let (mut blocks, mut entries) = (BandLu::new(n, kl, ku), BandLu::new(n, kl, ku));
+        let mut by_entry = a.clone();
+        for (r, row) in block.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                by_entry.add(4 + r, 4 + c, *v);
+            }
+        }
+        for j in 0..n.min(9 + ku) {
+            if by_entry.in_band(9, j) {
+                by_entry.add(9, j, -by_entry.get(9, j) + if j == 9 { 2.5 } else { 0.0 });
+            }
+        }
+        blocks
+            .factor_with(&a, |m| {
+                m.add_square(4, &block);
+                m.set_diagonal_row(9, 2.5);
+            })
+            .unwrap();
+        entries.factor(&by_entry).unwrap();
+        assert_eq!((&blocks.lu, blocks.pivoted), (&entries.lu, entries.pivoted));
+    }
+
+    #[test]
+    #[should_panic(expected = "outside the band")]
+    fn add_square_rejects_a_block_wider_than_the_band() {
+        let _ = BandLu::new(10, 2, 2).factor_with(&BandMatrix::zeros(10, 2, 2), |m| {
+            m.add_square(1, &[[1.0; 4]; 4])
+        });
     }
 
     #[test]

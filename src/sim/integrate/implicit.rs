@@ -78,6 +78,15 @@ fn extrapolation_weights(h: f64, back: &[f64]) -> [f64; 4] {
     w
 }
 
+/// Adds c Z_i, bead i's drag over the step, to the top-left 2 x 2 of a
+/// Jacobian block that starts at bead i's x.
+fn add_drag_block<const M: usize>(b: &mut [[f64; M]; M], c: f64, zi: &Drag) {
+    b[0][0] += c * zi[0];
+    b[0][1] += c * zi[1];
+    b[1][0] += c * zi[1];
+    b[1][1] += c * zi[2];
+}
+
 pub struct Implicit {
     p: Params,
     forcing: Forcing,
@@ -276,31 +285,32 @@ impl Implicit {
         self.factorizations += 1;
         self.lu
             .factor_with(&self.base, move |jac| {
-                for (i, zi) in drag.iter().enumerate() {
-                    let k = ix(i);
-                    jac.add(k, k, c * zi[0]);
-                    jac.add(k, k + 1, c * zi[1]);
-                    jac.add(k + 1, k, c * zi[1]);
-                    jac.add(k + 1, k + 1, c * zi[2]);
-                }
-                for l in 0..n - 1 {
-                    let (k, kn) = (ix(l), ix(l + 1));
+                // Link l's block: x_l, y_l, lambda_l, x_{l+1}, y_{l+1}, with
+                // bead l's drag; the last bead's drag on its own.
+                for (l, zl) in drag[..n - 1].iter().enumerate() {
+                    let k = ix(l);
+                    let mut b = [[0.0; 5]; 5];
+                    add_drag_block(&mut b, c, zl);
                     let d = link(r, l);
                     let lam = z[k + 2] / dl;
                     for (a, da) in d.iter().enumerate() {
                         // -lambda_l H_l, H_l = (1/dl) [[I, -I], [-I, I]].
-                        jac.add(k + a, k + a, -lam);
-                        jac.add(k + a, kn + a, lam);
-                        jac.add(kn + a, k + a, lam);
-                        jac.add(kn + a, kn + a, -lam);
+                        b[a][a] -= lam;
+                        b[a][3 + a] += lam;
+                        b[3 + a][a] += lam;
+                        b[3 + a][3 + a] -= lam;
                         let g = sigma * da / dl;
                         // Force rows: -G^T; constraint row: G.
-                        jac.add(k + a, k + 2, g);
-                        jac.add(kn + a, k + 2, -g);
-                        jac.add(k + 2, k + a, -g);
-                        jac.add(k + 2, kn + a, g);
+                        b[a][2] += g;
+                        b[3 + a][2] -= g;
+                        b[2][a] -= g;
+                        b[2][3 + a] += g;
                     }
+                    jac.add_square(k, &b);
                 }
+                let mut b = [[0.0; 2]; 2];
+                add_drag_block(&mut b, c, &drag[n - 1]);
+                jac.add_square(ix(n - 1), &b);
                 if let Some(ct) = ct {
                     let (k0, k1) = (ix(0), ix(1));
                     // The couple force is F_T r with blocks [[cJ, -cJ], [-cJ, cJ]],
@@ -444,18 +454,24 @@ impl Implicit {
         self.residual(t);
         let mut delta = std::mem::take(&mut self.resid);
         let sigma = self.sigma;
-        for (k, v) in delta.iter_mut().enumerate() {
-            *v = if k % 3 == 2 { -sigma * *v } else { -*v };
+        for bead in delta.chunks_mut(3) {
+            bead[0] = -bead[0];
+            bead[1] = -bead[1];
+            if let Some(tension) = bead.get_mut(2) {
+                *tension *= -sigma;
+            }
         }
         if self.forcing.is_heave() {
             delta[1] *= sigma;
         }
         self.lu.solve_in_place(&mut delta);
-        for (k, (zi, di)) in self.z.iter_mut().zip(&mut delta).enumerate() {
-            if k % 3 == 2 {
-                *di *= sigma;
+        for (zk, dk) in self.z.chunks_mut(3).zip(delta.chunks_mut(3)) {
+            if let Some(tension) = dk.get_mut(2) {
+                *tension *= sigma;
             }
-            *zi += *di;
+            for (zi, di) in zk.iter_mut().zip(dk.iter()) {
+                *zi += di;
+            }
         }
         // The largest position correction: x and y of each bead.
         let mut step = 0.0f64;
