@@ -1189,7 +1189,7 @@ components:
           default: 0.0001
         start:
           type: string
-          description: Initial shape; `straight` (at rest on the x axis) or `linear` (the linear theory's periodic shape at t = 0).
+          description: Initial shape; `straight` (at rest on the x axis) or `linear` (the linear theory's periodic shape at t = 0). When the solver chooses the resolution (`tolerance` without `beads` or `steps_per_cycle`), only its first iteration starts here; each refinement starts from the previous iteration's final shape, resampled to its bead count, unless `outputs.time_series` is asked for.
           enum: [straight, linear]
           default: straight
         mass:

@@ -52,13 +52,14 @@
 //! companion that turns erratic is stopped and left out, at any resolution.
 
 use crate::sim::error::{SimError, SpecError};
+use crate::sim::filament::resample;
 #[cfg(doc)]
 use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
 use crate::sim::observe::erratic;
 #[cfg(doc)]
 use crate::sim::observe::STILL_VELOCITY;
-use crate::sim::run::{run_with, CompanionRole, CompanionRun, Progress, RunResult};
+use crate::sim::run::{run_from, run_with, CompanionRole, CompanionRun, Progress, RunResult};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
@@ -250,13 +251,30 @@ impl Runs {
 /// Fewest steps per cycle a coarse time companion runs at.
 const MIN_COARSE_STEPS: usize = 10;
 
+/// Runs a scene from its own `start`, or from `shape` resampled to its
+/// bead count.
+fn run_at(
+    scene: &Scene,
+    shape: Option<&[f64]>,
+    monitor: &(dyn Fn(&Progress) -> bool + Sync),
+) -> Outcome {
+    match shape {
+        Some(r) => run_from(scene, resample(r, scene.beads()), monitor),
+        None => run_with(scene, monitor),
+    }
+}
+
+/// The main run and its companions, each from the scene's `start` or, when
+/// given, from `shape` (resampled).
 fn run_all(
     scene: &Scene,
     monitor: &(dyn Fn(&Progress) -> bool + Sync),
     parallel: Parallel,
+    shape: Option<&[f64]>,
 ) -> Result<Runs, SimError> {
     // Fail fast: companions are not worth running for a main run that cannot start.
     crate::sim::run::preflight(scene)?;
+    let run_with = |s: &Scene, m: &(dyn Fn(&Progress) -> bool + Sync)| run_at(s, shape, m);
     let quiet = |p: &Progress| {
         monitor(&Progress {
             companion: true,
@@ -626,7 +644,7 @@ pub fn estimate_at(
         };
         return Ok(e.with_physical(scene));
     }
-    let runs = run_all(scene, monitor, parallel)?;
+    let runs = run_all(scene, monitor, parallel, None)?;
     let est = assess(scene, &runs);
     Ok(package(runs, est).with_physical(scene))
 }
@@ -745,6 +763,11 @@ pub fn solve(
     // The cycle-to-cycle part gets a tenth of the budget.
     let budget = scene.with_tolerance(tol / 10.0)?.with_error_estimate(true);
     let mut iterations = 0;
+    // Where the next iteration's runs start: the last one's final shape,
+    // already near the periodic state, so their transient is short (a
+    // time series keeps the spec's start: it shows the transient).
+    let mut shape: Option<Vec<f64>> = None;
+    let warm = scene.outputs().time_series.is_none();
     loop {
         let s = budget.with_resolution(beads, steps)?;
         iterations += 1;
@@ -759,7 +782,7 @@ pub fn solve(
                 };
             !stop && monitor(p)
         };
-        let runs = match run_all(&s, &watched, parallel) {
+        let runs = match run_all(&s, &watched, parallel, shape.as_deref()) {
             // A step too long for the nonlinear solve, or for the stroke
             // (the cycle averages jump about), is a resolution the solver
             // chose: refine the step and try again.
@@ -770,6 +793,9 @@ pub fn solve(
             other => other?,
         };
         let est = assess(&s, &runs);
+        if warm {
+            shape = Some(runs.main.final_positions.0.clone());
+        }
         let x = est.extrapolated;
         let still = scene.still_velocity(x.power);
         let rel = |e: f64, v: f64| e / v.abs().max(1e-300);

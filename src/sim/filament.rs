@@ -43,6 +43,37 @@ pub fn from_link_angles(origin: [f64; 2], angles: &[f64]) -> Vec<f64> {
     r
 }
 
+/// The shape `r` resampled to `beads` beads of the same length (L = 1):
+/// its link angles, unwrapped along the filament, interpolated linearly in
+/// arc length at the new links' midpoints (extrapolated from the two end
+/// links beyond the first and last midpoints), so every new link has its
+/// rest length exactly; bead 0 stays where it is.
+pub fn resample(r: &[f64], beads: usize) -> Vec<f64> {
+    let links = bead_count(r) - 1;
+    let mut angles: Vec<f64> = Vec::with_capacity(links);
+    for l in 0..links {
+        let d = link(r, l);
+        let a = d[1].atan2(d[0]);
+        angles.push(match angles.last() {
+            Some(&prev) => prev + wrap_angle(a - prev),
+            None => a,
+        });
+    }
+    let new_links = beads - 1;
+    let at = |m: usize| {
+        // Link midpoint m of the new shape, in units of the old links,
+        // counted from the first old midpoint.
+        let s = (m as f64 + 0.5) * links as f64 / new_links as f64 - 0.5;
+        let i = (s.max(0.0).floor() as usize).min(links.saturating_sub(2));
+        match angles.get(i + 1) {
+            Some(next) => angles[i] + (s - i as f64) * (next - angles[i]),
+            None => angles[i],
+        }
+    };
+    let new: Vec<f64> = (0..new_links).map(at).collect();
+    from_link_angles(bead(r, 0), &new)
+}
+
 /// Centroid of the beads (all beads carry equal drag, so this is the
 /// centre the paper's appendix follows).
 pub fn centroid(r: &[f64]) -> [f64; 2] {
@@ -116,6 +147,51 @@ pub fn axis_angle(r: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An arc of a circle (curvature 2, turning through 2 radians), its
+    /// driven end at (0.3, -0.2), as `beads` beads.
+    fn arc(beads: usize) -> Vec<f64> {
+        let links = beads - 1;
+        let angles: Vec<f64> = (0..links)
+            .map(|l| 0.4 + 2.0 * (l as f64 + 0.5) / links as f64)
+            .collect();
+        from_link_angles([0.3, -0.2], &angles)
+    }
+
+    /// Resampling keeps the driven end and the link lengths exactly, gives
+    /// the shape back at its own bead count, and follows the curve at
+    /// another (exactly, for an arc, whose angle is linear in arc length).
+    #[test]
+    fn resample_keeps_the_shape_and_the_link_lengths() {
+        let r = arc(21);
+        let same = resample(&r, 21);
+        let d = r
+            .iter()
+            .zip(&same)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(d < 1e-14, "same count: {d:e}");
+        for beads in [5, 41, 161] {
+            let fine = resample(&r, beads);
+            assert_eq!(bead_count(&fine), beads);
+            assert_eq!(bead(&fine, 0), [0.3, -0.2]);
+            assert!(max_link_error(&fine, 1.0 / (beads - 1) as f64) < 1e-13);
+            let truth = arc(beads);
+            let off = fine
+                .iter()
+                .zip(&truth)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(off < 1e-13, "{beads} beads: {off:e} from the arc");
+        }
+        // Angles past a half turn are unwrapped, not interpolated across -pi.
+        let spiral: Vec<f64> = (0..20).map(|l| 2.5 + 0.1 * l as f64).collect();
+        let r = from_link_angles([0.0, 0.0], &spiral);
+        let back = resample(&resample(&r, 61), 21);
+        let d = r
+            .iter()
+            .zip(&back)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(d < 1e-2, "through -pi: {d:e}");
+    }
 
     #[test]
     fn straight_filament_has_exact_links_and_centroid() {

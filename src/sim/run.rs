@@ -148,6 +148,10 @@ pub struct RunResult {
     /// (`observe::remaining_change`); used by the error estimate.
     #[serde(skip)]
     pub remaining: RunOnly<(f64, f64)>,
+    /// Bead positions at the end of the run: where a finer run of the
+    /// same scene may start (`estimate::solve`).
+    #[serde(skip)]
+    pub final_positions: RunOnly<Vec<f64>>,
 }
 
 /// Progress after each cycle, for a caller that shows or cancels.
@@ -467,6 +471,7 @@ pub fn run_from(
         ),
         cycles: history,
         time_series: series,
+        final_positions: RunOnly(integ.positions().to_vec()),
     })
 }
 
