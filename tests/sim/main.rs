@@ -15,3 +15,4 @@ mod physical_units;
 mod spec_limits;
 mod start_invariance;
 mod torque_drive;
+mod warm_start;
