@@ -22,35 +22,42 @@ use crate::sim::filament::{bead_count, link};
 /// Symmetric 2x2 drag tensor [zxx, zxy, zyy] of one bead.
 pub type Drag = [f64; 3];
 
-/// Unit tangent at bead i (see the module docs for the choice).
-pub fn tangent(r: &[f64], i: usize) -> [f64; 2] {
+/// The chord that gives bead i its tangent (see the module docs for the
+/// choice): r_{i+1} - r_{i-1}, the adjacent link at the ends.
+fn chord(r: &[f64], i: usize) -> [f64; 2] {
     let n = bead_count(r);
-    let length = |c: [f64; 2]| (c, c[0].hypot(c[1]));
-    let (chord, len) = if i == 0 {
-        length(link(r, 0))
+    if i == 0 {
+        link(r, 0)
     } else if i == n - 1 {
-        length(link(r, n - 2))
+        link(r, n - 2)
     } else {
-        let (c, len) = length([r[2 * i + 2] - r[2 * i - 2], r[2 * i + 3] - r[2 * i - 1]]);
+        let c = [r[2 * i + 2] - r[2 * i - 2], r[2 * i + 3] - r[2 * i - 1]];
         // A filament folded back on itself at bead i has no chord: fall
         // back to the link ahead, which always has length dl.
-        if len > 1e-9 {
-            (c, len)
+        if c[0] * c[0] + c[1] * c[1] > 1e-18 {
+            c
         } else {
-            length(link(r, i))
+            link(r, i)
         }
-    };
-    [chord[0] / len, chord[1] / len]
+    }
 }
 
-/// Drag tensor xi_perp I + (xi_par - xi_perp) t t of bead i.
+/// Unit tangent at bead i (see the module docs for the choice).
+pub fn tangent(r: &[f64], i: usize) -> [f64; 2] {
+    let c = chord(r, i);
+    let len = c[0].hypot(c[1]);
+    [c[0] / len, c[1] / len]
+}
+
+/// Drag tensor xi_perp I + (xi_par - xi_perp) t t of bead i, with t t
+/// taken as c c / |c|^2 of its chord c (no square root).
 pub fn drag_tensor(r: &[f64], i: usize, zeta_par: f64, zeta_perp: f64) -> Drag {
-    let t = tangent(r, i);
-    let d = zeta_par - zeta_perp;
+    let c = chord(r, i);
+    let d = (zeta_par - zeta_perp) / (c[0] * c[0] + c[1] * c[1]);
     [
-        zeta_perp + d * t[0] * t[0],
-        d * t[0] * t[1],
-        zeta_perp + d * t[1] * t[1],
+        zeta_perp + d * c[0] * c[0],
+        d * c[0] * c[1],
+        zeta_perp + d * c[1] * c[1],
     ]
 }
 

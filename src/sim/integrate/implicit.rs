@@ -465,18 +465,17 @@ impl Implicit {
             delta[1] *= sigma;
         }
         self.lu.solve_in_place(&mut delta);
-        for (zk, dk) in self.z.chunks_mut(3).zip(delta.chunks_mut(3)) {
-            if let Some(tension) = dk.get_mut(2) {
-                *tension *= sigma;
-            }
-            for (zi, di) in zk.iter_mut().zip(dk.iter()) {
-                *zi += di;
-            }
-        }
-        // The largest position correction: x and y of each bead.
+        // Apply the correction and find its largest position component
+        // (x and y of each bead).
         let mut step = 0.0f64;
-        for bead in delta.chunks(3) {
-            step = step.max(bead[0].abs()).max(bead[1].abs());
+        for (zk, dk) in self.z.chunks_mut(3).zip(delta.chunks_mut(3)) {
+            zk[0] += dk[0];
+            zk[1] += dk[1];
+            step = step.max(dk[0].abs()).max(dk[1].abs());
+            if let (Some(z), Some(tension)) = (zk.get_mut(2), dk.get_mut(2)) {
+                *tension *= sigma;
+                *z += *tension;
+            }
         }
         self.resid = delta;
         step
