@@ -740,9 +740,23 @@ fn can_refine_steps(scene: &Scene, steps: usize, iterations: usize) -> bool {
     scene.adaptive_steps() && steps < MAX_ADAPTIVE_STEPS && iterations < MAX_REFINEMENTS
 }
 
-/// Growth of a resolution with error `err` (relative) towards `target`, for order p.
-fn growth(err: f64, target: f64, order: f64) -> f64 {
-    (err / target).powf(1.0 / order).clamp(1.5, 8.0)
+/// Growth of a resolution with error `err` (relative) towards `target`, for
+/// order p, within [1.5, `most`].
+fn growth(err: f64, target: f64, order: f64, most: f64) -> f64 {
+    (err / target).powf(1.0 / order).clamp(1.5, most)
+}
+
+/// Most a resolution grows in one refinement: 8x, but 4x for the steps when
+/// their ladder shows an order below 1.5. Such runs are not yet in BDF2's
+/// asymptotic range, and the growth that order 2 predicts from their
+/// estimate is a guess: at heave h0 0.25, Sp 20 the step ladder at 50 steps
+/// per cycle shows order 0.8, and 400 steps (8x) left the time error a
+/// tenth of what was asked, where 200 meet the tolerance.
+fn most_step_growth(order_steps: Option<f64>) -> f64 {
+    match order_steps {
+        Some(p) if p < 1.5 => 4.0,
+        _ => 8.0,
+    }
 }
 
 /// Runs a scene with its error estimate; when the resolution is left to
@@ -811,11 +825,12 @@ pub fn solve(
         let (mut next_beads, mut next_steps) = (beads, steps);
         if scene.adaptive_beads() && sv > target {
             // What is left after extrapolation shrinks at the next order.
-            let g = growth(sv, target, s.discretisation().order() + 1.0);
+            let g = growth(sv, target, s.discretisation().order() + 1.0, 8.0);
             next_beads = ((((beads - 1) as f64) * g).ceil() as usize + 1).min(bead_cap);
         }
         if scene.adaptive_steps() && tv > target {
-            next_steps = (((steps as f64) * growth(tv, target, 2.0)).ceil() as usize)
+            let most = most_step_growth(est.order_steps);
+            next_steps = (((steps as f64) * growth(tv, target, 2.0, most)).ceil() as usize)
                 .min(MAX_ADAPTIVE_STEPS);
         }
         let elapsed = started.elapsed().as_secs_f64();
@@ -881,9 +896,13 @@ mod tests {
 
     #[test]
     fn growth_follows_the_order_within_bounds() {
-        assert!((growth(16.0, 1.0, 2.0) - 4.0).abs() < 1e-12);
-        assert_eq!(growth(1000.0, 1.0, 1.0), 8.0);
-        assert_eq!(growth(1.01, 1.0, 1.0), 1.5);
+        assert!((growth(16.0, 1.0, 2.0, 8.0) - 4.0).abs() < 1e-12);
+        assert_eq!(growth(1000.0, 1.0, 1.0, 8.0), 8.0);
+        assert_eq!(growth(1000.0, 1.0, 1.0, 4.0), 4.0);
+        assert_eq!(growth(1.01, 1.0, 1.0, 8.0), 1.5);
+        assert_eq!(most_step_growth(Some(0.8)), 4.0);
+        assert_eq!(most_step_growth(Some(2.0)), 8.0);
+        assert_eq!(most_step_growth(None), 8.0);
     }
 
     #[test]
