@@ -651,9 +651,9 @@ pub fn estimate_at(
 
 /// Starting resolution of a tolerance-driven solve: coarse, but with the
 /// drive's damping length L / Sp spanning a few links (three with the
-/// second-order trapezoid model, four with the paper's), and a step that
-/// keeps BDF2 out of the range where it is not asymptotic
-/// ([`crate::sim::model::default_steps_per_cycle`]).
+/// second-order trapezoid model, four with the paper's), at least
+/// [`fewest_start_links`], and a step that keeps BDF2 out of the range
+/// where it is not asymptotic ([`crate::sim::model::default_steps_per_cycle`]).
 fn start_resolution(scene: &Scene) -> (usize, usize) {
     let links_per_damping_length = match scene.discretisation() {
         crate::sim::model::Discretisation::Trapezoid => 3.0,
@@ -661,7 +661,7 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
     };
     let beads = if scene.adaptive_beads() {
         ((links_per_damping_length * scene.sp()).ceil() as usize + 1)
-            .max(21)
+            .max(fewest_start_links(scene.tolerance()) + 1)
             .min(bead_cap(scene))
     } else {
         scene.beads()
@@ -672,6 +672,16 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
         scene.steps_per_cycle()
     };
     (beads, steps)
+}
+
+/// Fewest links a solve starts with: 20 at tolerances up to 1.25e-3, and
+/// fewer above, as 10 (1e-2 / tol)^(1/3) down to 10 at 1e-2. What is left
+/// of the error in n after extrapolation shrinks at order 3, so a looser
+/// tolerance is met as soon with fewer links: heave h0 0.1 at Sp 4 and
+/// tolerance 1e-2 meets it at 13 beads (estimated 0.46 %, against the
+/// continuum 0.10 %) in a third of the work of 21.
+fn fewest_start_links(tol: f64) -> usize {
+    (10.0 * (1e-2 / tol).cbrt()).clamp(10.0, 20.0).round() as usize
 }
 
 /// Most beads the solver chooses: those of the space companion's limit,
@@ -903,6 +913,10 @@ mod tests {
         assert_eq!(most_step_growth(Some(0.8)), 4.0);
         assert_eq!(most_step_growth(Some(2.0)), 8.0);
         assert_eq!(most_step_growth(None), 8.0);
+        assert_eq!(fewest_start_links(1e-2), 10);
+        assert_eq!(fewest_start_links(2e-3), 17);
+        assert_eq!(fewest_start_links(1e-3), 20);
+        assert_eq!(fewest_start_links(1.0), 10);
     }
 
     #[test]

@@ -62,7 +62,7 @@ fn equal_drags_meet_a_tolerance_at_once() {
     // Zero by symmetry, the velocity has no relative error to refine for:
     // the solver measures it against 1e-6 of the velocity scale
     // T sqrt(gamma <P>) instead (docs/numerics.md), and settles at once;
-    // only the power may ask for one refinement (torque: 21 then 31 beads).
+    // only the power may ask for refinements (torque: 13, 25 then 37 beads).
     // Before, each resolution ran all 400 cycles and the solver refined
     // towards its limits.
     for drive in [
@@ -78,7 +78,7 @@ fn equal_drags_meet_a_tolerance_at_once() {
             c.velocity, res.iterations, c.cycles_run, res.total_run_time_s
         );
         assert!(
-            res.met && res.iterations <= 2,
+            res.met && res.iterations <= 3,
             "{spec}: met {} after {} iterations ({:?})",
             res.met,
             res.iterations,
