@@ -679,7 +679,8 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
 /// of the error in n after extrapolation shrinks at order 3, so a looser
 /// tolerance is met as soon with fewer links: heave h0 0.1 at Sp 4 and
 /// tolerance 1e-2 meets it at 13 beads (estimated 0.46 %, against the
-/// continuum 0.10 %) in a third of the work of 21.
+/// continuum 0.10 %) in 64 % of the instructions of 21 (callgrind, whole
+/// process: 27.8M against 43.2M).
 fn fewest_start_links(tol: f64) -> usize {
     (10.0 * (1e-2 / tol).cbrt()).clamp(10.0, 20.0).round() as usize
 }

@@ -21,8 +21,8 @@
 //! stiff decay for the bending modes, so the step is set by accuracy alone.
 //!
 //! The nonlinear system is solved by simplified Newton from the positions
-//! extrapolated by the cubic through the last four states (tensions and
-//! tensions linearly through the last two), with the Jacobian factorised
+//! extrapolated by the cubic through the last four states (tensions
+//! linearly through the last two), with the Jacobian factorised
 //! once per step at that start (see `solve`); a step whose iteration fails is
 //! split in two. Unknowns are interleaved bead by bead,
 //! `x_0, y_0, lambda_0, x_1, y_1, lambda_1, ..., x_{n-1}, y_{n-1}`, so
@@ -30,7 +30,8 @@
 //! O(n). The constraint rows and tension columns are scaled by the
 //! positions' diagonal scale (`tension_scale`), which balances the saddle
 //! point so that its diagonal pivots pass the band LU's threshold and it
-//! is factorised without row swaps (`banded`, "Pivoting strategy"). Newton stops when the remaining error is below 1e-11 dl, so every link
+//! is factorised without row swaps (`banded`, "Pivoting strategy").
+//! Newton stops when the remaining error is below 1e-11 dl, so every link
 //! length holds to ~1e-11 relative. The start only sets where Newton begins:
 //! the frozen drag stays at the linear predictor, so the scheme is unchanged.
 
