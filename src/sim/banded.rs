@@ -1,4 +1,5 @@
-//! Band matrices and their LU factorisation with partial (row) pivoting.
+//! Band matrices and their LU factorisation: on the diagonal pivots when
+//! they pass a threshold, else with partial (row) pivoting.
 //!
 //! # Purpose
 //! The implicit integrator builds a Jacobian of order `n = 3 * beads` at every
@@ -295,7 +296,8 @@ impl BandEntries<'_> {
     }
 }
 
-/// LU factors of a BandMatrix with row pivots; reusable workspace.
+/// LU factors of a BandMatrix, with or without row swaps (module docs,
+/// "Pivoting strategy"); reusable workspace.
 #[derive(Debug, Clone)]
 pub struct BandLu {
     n: usize,
@@ -304,7 +306,8 @@ pub struct BandLu {
     /// Factors of the last successful factorisation; `(i, j)` at
     /// `j * ld + kl + ku + i - j`, with slabs of `ld = 2 kl + ku + 1`.
     lu: Vec<f64>,
-    /// Row swapped with row `j` at elimination step `j` (always `>= j`).
+    /// Row swapped with row `j` at elimination step `j` (always `>= j`);
+    /// read only when `pivoted`.
     piv: Vec<usize>,
     /// Scratch buffers for a factorisation in progress, swapped with `lu`/`piv` on success.
     work: Vec<f64>,
@@ -356,17 +359,22 @@ impl BandLu {
     /// (panics otherwise).
     ///
     /// # Errors
-    /// [`BandedError::SingularPivot`] if a pivot is not finite or its
-    /// magnitude is below [`MIN_PIVOT`] (this includes 0). The factors of the
-    /// previous successful call are then kept.
+    /// [`BandedError::SingularPivot`] if a pivot of the partial-pivoting
+    /// factorisation is not finite or its magnitude is below [`MIN_PIVOT`]
+    /// (this includes 0); a diagonal pivot that fails the threshold only
+    /// sends the matrix to that factorisation. The factors of the previous
+    /// successful call are then kept.
     pub fn factor(&mut self, a: &BandMatrix) -> Result<(), BandedError> {
         self.factor_with(a, |_| {})
     }
 
     /// Factorises `a` plus the entries that `add` adds (in the band of `a`),
     /// without forming that sum in a [`BandMatrix`] of its own: `a` is the
-    /// constant part of a matrix refactorised often, `add` the rest. Panics
-    /// and errors as [`BandLu::factor`].
+    /// constant part of a matrix refactorised often, `add` the rest. `add`
+    /// is called once, and once more when the diagonal pivots fail the
+    /// threshold and the matrix is loaded again for partial pivoting, so it
+    /// must add the same entries each time. Panics and errors as
+    /// [`BandLu::factor`].
     pub fn factor_with(
         &mut self,
         a: &BandMatrix,

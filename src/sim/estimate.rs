@@ -50,6 +50,11 @@
 //! fails, or whose main run turns [`erratic`] (too long for the stroke),
 //! doubles the steps without waiting for the iteration's end. A half-steps
 //! companion that turns erratic is stopped and left out, at any resolution.
+//! A step grows at most 4x in one refinement while its ladder shows an
+//! order below 1.5. Each refinement's runs start from the previous
+//! iteration's final shape, resampled (unless a time series is asked for):
+//! the result's `spec.start` is the first iteration's, and its absolute
+//! positions (a waveform's x) carry the earlier runs' drift.
 
 use crate::sim::error::{SimError, SpecError};
 use crate::sim::filament::resample;
@@ -274,7 +279,7 @@ fn run_all(
 ) -> Result<Runs, SimError> {
     // Fail fast: companions are not worth running for a main run that cannot start.
     crate::sim::run::preflight(scene)?;
-    let run_with = |s: &Scene, m: &(dyn Fn(&Progress) -> bool + Sync)| run_at(s, shape, m);
+    let run = |s: &Scene, m: &(dyn Fn(&Progress) -> bool + Sync)| run_at(s, shape, m);
     let quiet = |p: &Progress| {
         monitor(&Progress {
             companion: true,
@@ -294,14 +299,14 @@ fn run_all(
     let coarse = (n >= 7)
         .then(|| companion(scene, (n - 1) / 2 + 1, steps))
         .transpose()?;
-    let opt = |s: &Option<Scene>| s.as_ref().map(|s| run_with(s, &quiet)).transpose();
+    let opt = |s: &Option<Scene>| s.as_ref().map(|s| run(s, &quiet)).transpose();
     // An erratic half-steps companion is left out (the estimate then takes
     // half the time correction as what is left of it) rather than run to
     // the cycle limit: at the hard corner one ran 400 cycles for 14 s.
     let coarse_watch = Watchdog::default();
     let coarse_run = || {
         let watched = |p: &Progress| !coarse_watch.trips(p) && quiet(p);
-        match time_coarse.as_ref().map(|s| run_with(s, &watched)) {
+        match time_coarse.as_ref().map(|s| run(s, &watched)) {
             Some(Err(SimError::Cancelled { .. })) if coarse_watch.tripped() => Ok(None),
             other => other.transpose(),
         }
@@ -310,10 +315,10 @@ fn run_all(
         match parallel {
             Parallel::Yes => {
                 let ((m, tc), (t, (f, c))) = rayon::join(
-                    || rayon::join(|| run_with(scene, monitor), coarse_run),
+                    || rayon::join(|| run(scene, monitor), coarse_run),
                     || {
                         rayon::join(
-                            || run_with(&time_scene, &quiet),
+                            || run(&time_scene, &quiet),
                             || rayon::join(|| opt(&fine), || opt(&coarse)),
                         )
                     },
@@ -322,8 +327,8 @@ fn run_all(
             }
             Parallel::No => {
                 // A main run that fails ends the estimate at once.
-                let m = run_with(scene, monitor)?;
-                let t = run_with(&time_scene, &quiet);
+                let m = run(scene, monitor)?;
+                let t = run(&time_scene, &quiet);
                 (Ok(m), t, coarse_run(), opt(&fine), opt(&coarse))
             }
         };
@@ -661,7 +666,7 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
     };
     let beads = if scene.adaptive_beads() {
         ((links_per_damping_length * scene.sp()).ceil() as usize + 1)
-            .max(fewest_start_links(scene.tolerance()) + 1)
+            .max(fewest_start_links(scene.tolerance(), scene.discretisation().order()) + 1)
             .min(bead_cap(scene))
     } else {
         scene.beads()
@@ -674,15 +679,18 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
     (beads, steps)
 }
 
-/// Fewest links a solve starts with: 20 at tolerances up to 1.25e-3, and
-/// fewer above, as 10 (1e-2 / tol)^(1/3) down to 10 at 1e-2. What is left
-/// of the error in n after extrapolation shrinks at order 3, so a looser
-/// tolerance is met as soon with fewer links: heave h0 0.1 at Sp 4 and
+/// Fewest links a solve starts with: 20 at tight tolerances, and fewer
+/// above, as 10 (1e-2 / tol)^(1 / (p + 1)) down to 10 at 1e-2, p the
+/// discretisation's order in n (the trapezoid model's 2: 20 from 1.25e-3
+/// down). What is left of the error in n after extrapolation shrinks at
+/// order p + 1, so a looser tolerance is met as soon with fewer links: heave h0 0.1 at Sp 4 and
 /// tolerance 1e-2 meets it at 13 beads (estimated 0.46 %, against the
 /// continuum 0.10 %) in 64 % of the instructions of 21 (callgrind, whole
 /// process: 27.8M against 43.2M).
-fn fewest_start_links(tol: f64) -> usize {
-    (10.0 * (1e-2 / tol).cbrt()).clamp(10.0, 20.0).round() as usize
+fn fewest_start_links(tol: f64, order: f64) -> usize {
+    (10.0 * (1e-2 / tol).powf(1.0 / (order + 1.0)))
+        .clamp(10.0, 20.0)
+        .round() as usize
 }
 
 /// Most beads the solver chooses: those of the space companion's limit,
@@ -914,10 +922,11 @@ mod tests {
         assert_eq!(most_step_growth(Some(0.8)), 4.0);
         assert_eq!(most_step_growth(Some(2.0)), 8.0);
         assert_eq!(most_step_growth(None), 8.0);
-        assert_eq!(fewest_start_links(1e-2), 10);
-        assert_eq!(fewest_start_links(2e-3), 17);
-        assert_eq!(fewest_start_links(1e-3), 20);
-        assert_eq!(fewest_start_links(1.0), 10);
+        assert_eq!(fewest_start_links(1e-2, 2.0), 10);
+        assert_eq!(fewest_start_links(2e-3, 2.0), 17);
+        assert_eq!(fewest_start_links(1e-3, 2.0), 20);
+        assert_eq!(fewest_start_links(1.0, 2.0), 10);
+        assert_eq!(fewest_start_links(4e-3, 1.0), 16);
     }
 
     #[test]

@@ -47,8 +47,10 @@ pub fn from_link_angles(origin: [f64; 2], angles: &[f64]) -> Vec<f64> {
 /// its link angles, unwrapped along the filament, interpolated linearly in
 /// arc length at the new links' midpoints (extrapolated from the two end
 /// links beyond the first and last midpoints), so every new link has its
-/// rest length exactly; bead 0 stays where it is.
+/// rest length exactly; bead 0 stays where it is. `r` has at least 2
+/// beads, and so does the result.
 pub fn resample(r: &[f64], beads: usize) -> Vec<f64> {
+    debug_assert!(bead_count(r) >= 2 && beads >= 2, "resample needs two beads");
     let links = bead_count(r) - 1;
     let mut angles: Vec<f64> = Vec::with_capacity(links);
     for l in 0..links {

@@ -6,11 +6,6 @@
 //!   g_l(r) = (|r_{l+1} - r_l|^2 - dl^2) / (2 dl) = 0      for every link l
 //!   y_0 = h0 sin(omega t)                                  (heave only)
 //!
-//! The heave's drive force mu enters bead 0's y equation alone, so that
-//! equation only gives mu: the system solved takes the drive's y_0 in its
-//! place, and mu follows from bead 0's y force balance once the positions
-//! and tensions are found.
-//!
 //! with BDF2 coefficients (a0, a1, a2) = (3/2, -2, 1/2) (BDF1 on the first
 //! step). K is the constant bending stiffness of the quadratic form that
 //! equals the paper's energy on the constraint manifold (docs/model.md,
@@ -19,6 +14,11 @@
 //! tensor Z*, taken at the extrapolated state 2 r^n - r^{n-1}: a second-order
 //! IMEX split, so the scheme is second order in dt, and it is A-stable with
 //! stiff decay for the bending modes, so the step is set by accuracy alone.
+//!
+//! The heave's drive force mu enters bead 0's y equation alone, so that
+//! equation only gives mu: the system solved takes the drive's y_0 in its
+//! place, and mu follows from bead 0's y force balance once the positions
+//! and tensions are found (`heave_force`).
 //!
 //! The nonlinear system is solved by simplified Newton from the positions
 //! extrapolated by the cubic through the last four states (tensions
@@ -116,7 +116,8 @@ pub struct Implicit {
     step_index: u64,
     /// Time of the current state (between steps while a step is split).
     t_now: f64,
-    /// Constant part of the Jacobian: bending stiffness and heave rows.
+    /// Constant part of the Jacobian: the bending stiffness (without bead
+    /// 0's y row when it heaves: that row is the drive's).
     base: BandMatrix,
     lu: BandLu,
     drag: Vec<Drag>,
@@ -187,11 +188,6 @@ impl Implicit {
     /// Total Jacobian factorisations so far (a cost diagnostic).
     pub fn factorizations(&self) -> u64 {
         self.factorizations
-    }
-
-    #[inline]
-    fn ix(&self, bead: usize) -> usize {
-        3 * bead
     }
 
     /// Variable-step BDF2 coefficients for a step h after a step h_prev
@@ -282,14 +278,13 @@ impl Implicit {
             Forcing::Heave { .. } => None,
         };
         let (drag, r, z) = (&self.drag, &self.r_new, &self.z);
-        let ix = |bead: usize| 3 * bead;
         self.factorizations += 1;
         self.lu
             .factor_with(&self.base, move |jac| {
                 // Link l's block: x_l, y_l, lambda_l, x_{l+1}, y_{l+1}, with
                 // bead l's drag; the last bead's drag on its own.
                 for (l, zl) in drag[..n - 1].iter().enumerate() {
-                    let k = ix(l);
+                    let k = 3 * l;
                     let mut b = [[0.0; 5]; 5];
                     add_drag_block(&mut b, c, zl);
                     let d = link(r, l);
@@ -311,9 +306,9 @@ impl Implicit {
                 }
                 let mut b = [[0.0; 2]; 2];
                 add_drag_block(&mut b, c, &drag[n - 1]);
-                jac.add_square(ix(n - 1), &b);
+                jac.add_square(3 * (n - 1), &b);
                 if let Some(ct) = ct {
-                    let (k0, k1) = (ix(0), ix(1));
+                    let (k0, k1) = (0, 3);
                     // The couple force is F_T r with blocks [[cJ, -cJ], [-cJ, cJ]],
                     // J = [[0, -1], [1, 0]]; the residual carries -F_T r.
                     for (row, col, sign) in
@@ -381,7 +376,9 @@ impl Implicit {
     }
 
     /// The heave's drive force at the new positions and tensions: what
-    /// bead 0's y force balance lacks (the row the drive replaced).
+    /// bead 0's y force balance lacks. That balance is `residual`'s bead-0
+    /// y row before the drive replaces it (drag, bending, tension), and the
+    /// two must change together.
     fn heave_force(&self) -> f64 {
         let (r, dl) = (&self.r_new, self.p.dl);
         let a0 = self.coef.0;
@@ -516,7 +513,7 @@ impl Implicit {
         (self.h_prev3, self.h_prev2, self.h_prev) = (self.h_prev2, self.h_prev, Some(h));
         std::mem::swap(&mut self.lambda_prev, &mut self.lambda);
         for l in 0..bead_count(&self.r) - 1 {
-            self.lambda[l] = self.z[self.ix(l) + 2];
+            self.lambda[l] = self.z[3 * l + 2];
         }
         self.t_now = t;
         let mut dq = self.drive_coordinate(&self.r) - q_before;
