@@ -54,8 +54,7 @@ pub fn resample(r: &[f64], beads: usize) -> Vec<f64> {
     let links = bead_count(r) - 1;
     let mut angles: Vec<f64> = Vec::with_capacity(links);
     for l in 0..links {
-        let d = link(r, l);
-        let a = d[1].atan2(d[0]);
+        let a = link_angle(r, l);
         angles.push(match angles.last() {
             Some(&prev) => prev + wrap_angle(a - prev),
             None => a,

@@ -110,9 +110,6 @@ pub struct Implicit {
     lambda_prev: Vec<f64>,
     /// The heave's drive force at the current state.
     mu: f64,
-    /// Scale of the constraint rows and tension columns of the factorised
-    /// Jacobian (`tension_scale`).
-    sigma: f64,
     step_index: u64,
     /// Time of the current state (between steps while a step is split).
     t_now: f64,
@@ -163,7 +160,6 @@ impl Implicit {
             lambda: vec![0.0; n - 1],
             lambda_prev: vec![0.0; n - 1],
             mu: 0.0,
-            sigma: 1.0,
             step_index: 0,
             t_now: 0.0,
             base,
@@ -266,12 +262,11 @@ impl Implicit {
     /// Jacobian of the residual at the current unknowns, factorised: the
     /// constant `base` plus what the drag, tensions, link directions and
     /// couple add, added straight into the factorisation's workspace. The
-    /// constraint rows and tension columns are scaled by `sigma`.
+    /// constraint rows and tension columns are scaled by `tension_scale`.
     fn factor_jacobian(&mut self, t: f64) -> Result<(), SimError> {
         let (n, dl) = (self.p.beads, self.p.dl);
         let c = self.coef.0 / self.h;
-        let sigma = self.tension_scale(c);
-        self.sigma = sigma;
+        let sigma = self.tension_scale();
         let heave = self.forcing.is_heave();
         let ct = match self.forcing {
             Forcing::Torque { .. } => Some(self.forcing.torque(t) / (dl * dl)),
@@ -330,10 +325,11 @@ impl Implicit {
     /// Scale of the constraint rows and tension columns: the positions'
     /// diagonal, drag over the step plus bending. A tension pivot is then
     /// about `sigma^2 / diagonal` against `sigma` below it, so the diagonal
-    /// passes the factorisation's threshold without row swaps.
-    fn tension_scale(&self, c: f64) -> f64 {
+    /// passes the factorisation's threshold without row swaps. It depends
+    /// on the step only, so the Jacobian and the corrections agree on it.
+    fn tension_scale(&self) -> f64 {
         let p = &self.p;
-        c * p.zeta_perp + 6.0 * p.bending / (p.dl * p.dl)
+        self.coef.0 / self.h * p.zeta_perp + 6.0 * p.bending / (p.dl * p.dl)
     }
 
     /// Residual of the step equations at the current unknowns.
@@ -451,7 +447,7 @@ impl Implicit {
         let t = self.t_target;
         self.residual(t);
         let mut delta = std::mem::take(&mut self.resid);
-        let sigma = self.sigma;
+        let sigma = self.tension_scale();
         for bead in delta.chunks_mut(3) {
             bead[0] = -bead[0];
             bead[1] = -bead[1];
