@@ -5,6 +5,9 @@
 //! it is set (a container build has no `.git`: pass it as a build argument),
 //! else from `git rev-parse --short HEAD`. When neither gives one (no git, no
 //! repository) the build goes on without it and the version stands alone.
+//!
+//! On Linux with glibc the executable is linked position-dependent
+//! (`-no-pie`, see `link_position_dependent`).
 
 use std::process::Command;
 
@@ -22,8 +25,25 @@ fn plausible(id: &str) -> bool {
     (4..=40).contains(&id.len()) && id.chars().all(|c| c.is_ascii_hexdigit())
 }
 
+/// A position-independent executable has about 14 000 relocations that the
+/// dynamic loader applies at every start, copying the pages they touch:
+/// measured here, `filament --version` takes 176 page faults as a PIE and
+/// 128 without, and `filament run` of a 5 ms scene about 0.4 ms less. The
+/// cost is that the executable's own image is not placed at a random
+/// address (the stacks, the heap and the shared libraries still are); the
+/// code is safe Rust (`unsafe_code` is forbidden). Only the binaries are
+/// linked so: the library, tests and proc-macros keep their defaults.
+fn link_position_dependent() {
+    let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
+    let env = std::env::var("CARGO_CFG_TARGET_ENV").unwrap_or_default();
+    if os == "linux" && env == "gnu" {
+        println!("cargo:rustc-link-arg-bins=-no-pie");
+    }
+}
+
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    link_position_dependent();
     println!("cargo:rerun-if-env-changed=FILAMENT_GIT_COMMIT");
     let commit = std::env::var("FILAMENT_GIT_COMMIT")
         .ok()

@@ -314,14 +314,15 @@ fn run_all(
     let (main, time_fine, time_coarse, space_fine, space_coarse): (Outcome, Outcome, _, _, _) =
         match parallel {
             Parallel::Yes => {
-                let ((m, tc), (t, (f, c))) = rayon::join(
-                    || rayon::join(|| run(scene, monitor), coarse_run),
-                    || {
-                        rayon::join(
-                            || run(&time_scene, &quiet),
-                            || rayon::join(|| opt(&fine), || opt(&coarse)),
-                        )
-                    },
+                // Costs in units of the main run: 2 for a fine companion,
+                // 1/2 for a coarse one. This thread runs the main run (first,
+                // for the progress it reports) and the fine time companion
+                // (3); another steals the fine space companion and the
+                // coarse ones (3). Stealing, not a fixed split: on a shared
+                // machine one core may be slower.
+                let ((m, t), (f, (tc, c))) = rayon::join(
+                    || rayon::join(|| run(scene, monitor), || run(&time_scene, &quiet)),
+                    || rayon::join(|| opt(&fine), || rayon::join(coarse_run, || opt(&coarse))),
                 );
                 (m, t, tc, f, c)
             }
