@@ -673,7 +673,7 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
         scene.beads()
     };
     let steps = if scene.adaptive_steps() {
-        start_steps(scene.sp()).max(scene.output_limits().0)
+        even(start_steps(scene.sp()).max(scene.output_limits().0))
     } else {
         scene.steps_per_cycle()
     };
@@ -702,6 +702,18 @@ fn bead_cap(scene: &Scene) -> usize {
 
 /// Fewest steps per cycle a tolerance-driven solve starts at.
 const START_STEPS: usize = 50;
+
+/// The even number at or above `steps`. The solver chooses even step
+/// counts so that the half-steps companion can run: without it the time
+/// error left after extrapolation is taken as half the correction, not the
+/// spread of two extrapolations, typically 4 to 10 times larger, and a
+/// resolution that meets the tolerance is refined once more (heave h0 0.1
+/// at Sp 3.15, tolerance 1e-3: the time part alone was estimated at
+/// 1.16e-3 at 159 steps, so a third iteration ran 272; at 160 steps the
+/// whole estimate is 5.3e-4, and the solve stops there in 26 ms, not 39).
+fn even(steps: usize) -> usize {
+    steps + steps % 2
+}
 
 /// 50 steps per cycle, unless a step is then between 0.5 and 3.1 times the
 /// slowest bending mode's relaxation time (2 pi 238 / (Sp^4 N), docs of
@@ -850,7 +862,7 @@ pub fn solve(
         }
         if scene.adaptive_steps() && tv > target {
             let most = most_step_growth(est.order_steps);
-            next_steps = (((steps as f64) * growth(tv, target, 2.0, most)).ceil() as usize)
+            next_steps = even(((steps as f64) * growth(tv, target, 2.0, most)).ceil() as usize)
                 .min(MAX_ADAPTIVE_STEPS);
         }
         let elapsed = started.elapsed().as_secs_f64();
@@ -928,6 +940,31 @@ mod tests {
         assert_eq!(fewest_start_links(1e-3, 2.0), 20);
         assert_eq!(fewest_start_links(1.0, 2.0), 10);
         assert_eq!(fewest_start_links(4e-3, 1.0), 16);
+    }
+
+    /// At Sp 2 a start of 50 steps would sit in BDF2's pre-asymptotic
+    /// band, and the step that takes it out is 187 steps: the solver makes
+    /// it 188, so that its first iteration has a half-steps companion.
+    #[test]
+    fn the_solver_chooses_even_step_counts() {
+        assert_eq!((even(187), even(188), even(0)), (188, 188, 0));
+        let s = Scene::from_json(
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 2, "tolerance": 1e-3}"#,
+        )
+        .expect("scene");
+        assert_eq!(start_steps(2.0), 187);
+        let (_, steps) = start_resolution(&s);
+        assert_eq!(steps, 188);
+        let e = solve(&s, &|_| true, Parallel::No).expect("solve");
+        let roles: Vec<_> = e
+            .run
+            .numerics
+            .companion_runs
+            .iter()
+            .map(|c| c.role)
+            .collect();
+        assert!(roles.contains(&CompanionRole::TimeCoarse), "{roles:?}");
+        assert_eq!(e.run.numerics.steps_per_cycle % 2, 0);
     }
 
     #[test]
