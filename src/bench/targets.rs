@@ -227,14 +227,27 @@ fn sweep_body(tolerance: f64) -> String {
     )
 }
 
+/// A wall time: in ms to two decimals below 0.1 s (the 5 ms target would
+/// otherwise print as 0.004 or 0.006 s), else in s to three.
+fn wall_time(seconds: f64) -> String {
+    if seconds < 0.1 {
+        format!("{:.2} ms", 1e3 * seconds)
+    } else {
+        format!("{seconds:.3} s")
+    }
+}
+
 fn answer_row(out: &mut String, label: &str, a: &Answer, target: &str) {
     let err = a
         .relative_error
         .map_or("not estimated".into(), |e| format!("{:.2} %", 100.0 * e));
     writeln!(
         out,
-        "| {label} | {:.3} s | {:.6e} | {err} | {} beads, {} steps/cycle | {target} |",
-        a.seconds, a.velocity, a.beads, a.steps_per_cycle
+        "| {label} | {} | {:.6e} | {err} | {} beads, {} steps/cycle | {target} |",
+        wall_time(a.seconds),
+        a.velocity,
+        a.beads,
+        a.steps_per_cycle
     )
     .ok();
 }
@@ -325,4 +338,17 @@ fn sweep_rows(out: &mut String, quick: bool) -> Result<(), BenchError> {
         writeln!(out, "| {tol:e} | {wall:.2} s | {ok} / 100 | {target} |").ok();
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wall_time;
+
+    #[test]
+    fn short_wall_times_print_in_milliseconds() {
+        assert_eq!(wall_time(0.003_754), "3.75 ms");
+        assert_eq!(wall_time(0.0996), "99.60 ms");
+        assert_eq!(wall_time(0.157), "0.157 s");
+        assert_eq!(wall_time(2.5704), "2.570 s");
+    }
 }
