@@ -81,16 +81,23 @@ pub fn for_each_bending_entry(n: usize, scale: f64, mut f: impl FnMut(usize, usi
     }
 }
 
-/// Adds the quadratic-form bending force -K r (K = scale D^T D) to `out`.
+/// Adds the quadratic-form bending force -K r (K = scale D^T D) to `out`,
+/// which has the length of `r` (panics otherwise).
 pub fn add_quadratic_bending_force(r: &[f64], scale: f64, out: &mut [f64]) {
     let n = bead_count(r);
+    assert!(out.len() == r.len());
     for j in 1..n - 1 {
+        // Beads j - 1, j, j + 1: one window, one bounds check.
+        let (rj, oj) = (
+            &r[2 * (j - 1)..2 * (j + 2)],
+            &mut out[2 * (j - 1)..2 * (j + 2)],
+        );
         for c in 0..2 {
             // Second difference at interior bead j, pushed back through D^T.
-            let d2 = r[2 * (j - 1) + c] - 2.0 * r[2 * j + c] + r[2 * (j + 1) + c];
-            out[2 * (j - 1) + c] -= scale * d2;
-            out[2 * j + c] += 2.0 * scale * d2;
-            out[2 * (j + 1) + c] -= scale * d2;
+            let d2 = rj[c] - 2.0 * rj[2 + c] + rj[4 + c];
+            oj[c] -= scale * d2;
+            oj[2 + c] += 2.0 * scale * d2;
+            oj[4 + c] -= scale * d2;
         }
     }
 }

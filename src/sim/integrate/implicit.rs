@@ -214,11 +214,12 @@ impl Implicit {
         let n = self.p.beads;
         let (_, a1, a2) = self.coef;
         let w = self.h_prev.map_or(0.0, |hp| self.h / hp);
-        for k in 0..2 * n {
+        let states = self.r.iter().zip(&self.r_prev);
+        let out = self.r_new.iter_mut().zip(self.history.iter_mut());
+        for ((r, r1), (pred, hist)) in states.zip(out) {
             // Linear extrapolation: second-order predictor for the frozen drag.
-            let pred = self.r[k] + w * (self.r[k] - self.r_prev[k]);
-            self.r_new[k] = pred;
-            self.history[k] = a1 * self.r[k] + a2 * self.r_prev[k];
+            *pred = r + w * (r - r1);
+            *hist = a1 * r + a2 * r1;
         }
         for i in 0..n {
             let w = if i == 0 || i == n - 1 {
@@ -238,7 +239,6 @@ impl Implicit {
     /// linear through the last two solved values (the last one until there
     /// are two; zero on the first step).
     fn newton_start(&mut self) {
-        let n = self.p.beads;
         let back = [self.h_prev, self.h_prev2, self.h_prev3];
         let states = back.iter().take_while(|h| h.is_some()).count();
         let back = back.map(|h| h.unwrap_or(0.0));
@@ -246,15 +246,16 @@ impl Implicit {
         // The tensions of the first state (r0) are not solved for.
         let l = extrapolation_weights(self.h, &back[..states.saturating_sub(1).min(1)]);
         let (r, r1, r2, r3) = (&self.r, &self.r_prev, &self.r_prev2, &self.r_prev3);
-        for i in 0..n {
-            let k = 3 * i;
+        let states = r.chunks_exact(2).zip(r1.chunks_exact(2));
+        let older = r2.chunks_exact(2).zip(r3.chunks_exact(2));
+        for (zi, ((p0, p1), (p2, p3))) in self.z.chunks_mut(3).zip(states.zip(older)) {
             for a in 0..2 {
-                let q = 2 * i + a;
-                self.z[k + a] = c[0] * r[q] + c[1] * r1[q] + c[2] * r2[q] + c[3] * r3[q];
+                zi[a] = c[0] * p0[a] + c[1] * p1[a] + c[2] * p2[a] + c[3] * p3[a];
             }
-            if i + 1 < n {
-                self.z[k + 2] = l[0] * self.lambda[i] + l[1] * self.lambda_prev[i];
-            }
+        }
+        let tensions = self.lambda.iter().zip(&self.lambda_prev);
+        for (zi, (t0, t1)) in self.z.chunks_mut(3).zip(tensions) {
+            zi[2] = l[0] * t0 + l[1] * t1;
         }
         self.gather_positions();
     }
@@ -345,26 +346,25 @@ impl Implicit {
             add_torque_couple(&self.r_new, self.forcing.torque(t), dl, f);
         }
         let (r, z, res) = (&self.r_new, &self.z, &mut self.resid);
-        for i in 0..n {
-            let k = 3 * i;
-            let v = [
-                (a0 * r[2 * i] + self.history[2 * i]) * inv_dt,
-                (a0 * r[2 * i + 1] + self.history[2 * i + 1]) * inv_dt,
-            ];
-            let zv = apply_drag(&self.drag[i], v);
-            res[k] = zv[0] - f[2 * i];
-            res[k + 1] = zv[1] - f[2 * i + 1];
+        let beads = r.chunks_exact(2).zip(self.history.chunks_exact(2));
+        let forces = self.drag.iter().zip(f.chunks_exact(2));
+        for (((ri, hi), (zi, fi)), out) in beads.zip(forces).zip(res.chunks_mut(3)) {
+            let v = [(a0 * ri[0] + hi[0]) * inv_dt, (a0 * ri[1] + hi[1]) * inv_dt];
+            let zv = apply_drag(zi, v);
+            out[0] = zv[0] - fi[0];
+            out[1] = zv[1] - fi[1];
         }
         for l in 0..n - 1 {
-            let k = 3 * l;
-            let d = link(r, l);
-            let lam = z[k + 2] / dl;
+            // Bead l's and bead l + 1's entries: x, y, lambda_l, x, y.
+            let (rl, out) = (&r[2 * l..2 * l + 4], &mut res[3 * l..3 * l + 5]);
+            let d = [rl[2] - rl[0], rl[3] - rl[1]];
+            let lam = z[3 * l + 2] / dl;
             // -(G^T lambda): grad_{r_l} g_l = -d / dl, grad_{r_{l+1}} g_l = d / dl.
-            res[k] += lam * d[0];
-            res[k + 1] += lam * d[1];
-            res[k + 3] -= lam * d[0];
-            res[k + 4] -= lam * d[1];
-            res[k + 2] = (d[0] * d[0] + d[1] * d[1] - dl * dl) / (2.0 * dl);
+            out[0] += lam * d[0];
+            out[1] += lam * d[1];
+            out[3] -= lam * d[0];
+            out[4] -= lam * d[1];
+            out[2] = (d[0] * d[0] + d[1] * d[1] - dl * dl) / (2.0 * dl);
         }
         if self.forcing.is_heave() {
             res[1] = z[1] - self.forcing.heave_y(t);
