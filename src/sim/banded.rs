@@ -556,6 +556,9 @@ fn eliminate_diagonal<B: Band>(
         *m *= inv;
     }
     upper[kv] = inv;
+    // The kc columns to the right, cut to length once so that the slices
+    // below need no bounds checks of their own when the widths are constants.
+    let tail = &mut tail[..kc * ld];
     for k in 1..=kc {
         // Column j + k holds (j, j + k) at kv - k, the rows below after it.
         let col = &mut tail[(k - 1) * ld + kv - k..][..km + 1];
