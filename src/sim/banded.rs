@@ -699,9 +699,11 @@ fn forward_column<const PIVOTED: bool>(
     if PIVOTED {
         b.swap(j, piv[j]);
     }
-    let mult = &lu[j * ld + kv + 1..][..km];
-    let (head, tail) = b.split_at_mut(j + 1);
-    axpy_minus(mult, head[j], &mut tail[..km]);
+    // Column j's slab and rows j..=j + km of b, each cut once: the offsets
+    // inside them are then constants for a compiled band.
+    let slab = &lu[j * ld..(j + 1) * ld];
+    let (xj, below) = b[j..=j + km].split_at_mut(1);
+    axpy_minus(&slab[kv + 1..kv + 1 + km], xj[0], below);
 }
 
 /// Back substitution step `j`: x_j, then its `up` entries of U above the
@@ -709,9 +711,9 @@ fn forward_column<const PIVOTED: bool>(
 #[inline(always)]
 fn backward_column(lu: &[f64], b: &mut [f64], ld: usize, kv: usize, j: usize, up: usize) {
     let slab = &lu[j * ld..(j + 1) * ld];
-    let xj = b[j] * slab[kv];
-    b[j] = xj;
-    axpy_minus(&slab[kv - up..kv], xj, &mut b[j - up..j]);
+    let (above, xj) = b[j - up..=j].split_at_mut(up);
+    xj[0] *= slab[kv];
+    axpy_minus(&slab[kv - up..kv], xj[0], above);
 }
 
 /// y -= a x (skipped when x is 0). Inlined, so that a constant length is seen as one.
