@@ -256,6 +256,11 @@ fn answer_row(out: &mut String, label: &str, a: &Answer, target: &str) {
 pub fn table(out: &mut String, quick: bool) -> Result<(), BenchError> {
     use Align::{Left, Right};
     writeln!(out, "\n## Targets: whole processes, median wall time\n").ok();
+    writeln!(
+        out,
+        "`target` is the speed goal the project set for the row; the bench measures, it does not judge.\n"
+    )
+    .ok();
     table_head(
         out,
         &[

@@ -410,7 +410,9 @@ impl TheoryFlags {
 pub struct BenchArgs {
     #[command(subcommand)]
     pub study: Option<BenchStudy>,
-    /// Fewer sizes and repetitions (seconds instead of minutes).
+    /// Fewer sizes and repetitions, and without the rows that take minutes
+    /// (beads above 80, the 100-bead table, the hard corner, the tolerance
+    /// 1e-3 sweep): seconds instead of minutes.
     #[arg(long)]
     pub quick: bool,
 }
