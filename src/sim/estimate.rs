@@ -1,8 +1,8 @@
 //! Numerical error of a result, and resolution chosen to meet a tolerance.
 //!
 //! How the error is estimated (docs/model.md). Next to the main run at
-//! (n beads, N steps per cycle), companion runs of the same spec run in
-//! parallel on rayon: at 2N steps, at N/2 steps (implicit integrator only:
+//! (n beads, N steps per cycle), companion runs of the same spec run (in
+//! parallel on rayon for a lone solve, paired by cost): at 2N steps, at N/2 steps (implicit integrator only:
 //! the paper's may be unstable there), at 2n - 1 beads (twice the links)
 //! and at (n - 1)/2 + 1 beads (half). The fine ones carry the correction:
 //! a coarse companion is often outside the asymptotic range (at Sp 20 a
@@ -51,7 +51,8 @@
 //! doubles the steps without waiting for the iteration's end. A half-steps
 //! companion that turns erratic is stopped and left out, at any resolution.
 //! A step grows at most 4x in one refinement while its ladder shows an
-//! order below 1.5. Each refinement's runs start from the previous
+//! order below 1.5, and the step counts chosen are even, so that the
+//! half-steps companion can run ([`even`]). Each refinement's runs start from the previous
 //! iteration's final shape, resampled (unless a time series is asked for):
 //! the result's `spec.start` is the first iteration's, and its absolute
 //! positions (a waveform's x) carry the earlier runs' drift.
