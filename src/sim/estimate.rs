@@ -52,8 +52,9 @@
 //! companion that turns erratic is stopped and left out, at any resolution.
 //! A step grows at most 4x in one refinement while its ladder shows an
 //! order below 1.5, and the step counts chosen are even, so that the
-//! half-steps companion can run (`even`). Each refinement's runs start from the previous
-//! iteration's final shape, resampled (unless a time series is asked for):
+//! half-steps companion can run (`even`). Each refinement's runs start
+//! from the previous iteration's final shape, resampled (unless a time
+//! series is asked for):
 //! the result's `spec.start` is the first iteration's, and its absolute
 //! positions (a waveform's x) carry the earlier runs' drift.
 
