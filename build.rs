@@ -28,7 +28,8 @@ fn plausible(id: &str) -> bool {
 /// A position-independent executable has about 14 000 relocations that the
 /// dynamic loader applies at every start, copying the pages they touch:
 /// measured here, `filament --version` takes 176 page faults as a PIE and
-/// 128 without, and `filament run` of a 5 ms scene about 0.4 ms less. The
+/// 128 without, and `filament run` of a 6 ms scene about 0.35 ms less
+/// (6.03 against 5.68 ms, medians of 200 interleaved processes). The
 /// cost is that the executable's own image is not placed at a random
 /// address (the stacks, the heap and the shared libraries still are); the
 /// code is safe Rust (`unsafe_code` is forbidden). Only the binaries are

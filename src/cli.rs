@@ -118,7 +118,8 @@ pub fn run_spec(path: &str) -> Result<String, CliError> {
     let scene = Scene::from_json(&read_spec(path)?)?;
     let bar = progress::Bar::for_stderr(&scene);
     // This thread joins the pool instead of waiting for it, so a lone
-    // solve starts one thread, not two (0.2-0.3 ms of a 5 ms run here).
+    // solve starts one thread, not two (with the companions' pairing in
+    // `estimate`, 0.2-0.3 ms of a 5-6 ms run here).
     // The pool exists already when a caller built it: that one is used.
     let _ = rayon::ThreadPoolBuilder::new()
         .use_current_thread()

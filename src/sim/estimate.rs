@@ -2,9 +2,10 @@
 //!
 //! How the error is estimated (docs/model.md). Next to the main run at
 //! (n beads, N steps per cycle), companion runs of the same spec run (in
-//! parallel on rayon for a lone solve, paired by cost): at 2N steps, at N/2 steps (implicit integrator only:
-//! the paper's may be unstable there), at 2n - 1 beads (twice the links)
-//! and at (n - 1)/2 + 1 beads (half). The fine ones carry the correction:
+//! parallel on rayon for a lone solve, paired by cost): at 2N steps, at
+//! N/2 steps (implicit integrator only: the paper's may be unstable there),
+//! at 2n - 1 beads (twice the links) and at (n - 1)/2 + 1 beads (half).
+//! The fine ones carry the correction:
 //! a coarse companion is often outside the asymptotic range (at Sp 20 a
 //! 35-bead filament puts under two links in the damping length L / Sp),
 //! while a fine one is as trustworthy as the main run; the coarse ones

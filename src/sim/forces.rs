@@ -42,13 +42,6 @@ fn chord(r: &[f64], i: usize) -> [f64; 2] {
     }
 }
 
-/// Unit tangent at bead i (see the module docs for the choice).
-pub fn tangent(r: &[f64], i: usize) -> [f64; 2] {
-    let c = chord(r, i);
-    let len = c[0].hypot(c[1]);
-    [c[0] / len, c[1] / len]
-}
-
 /// Drag tensor xi_perp I + (xi_par - xi_perp) t t of bead i, with t t
 /// taken as c c / |c|^2 of its chord c (no square root).
 pub fn drag_tensor(r: &[f64], i: usize, zeta_par: f64, zeta_perp: f64) -> Drag {
@@ -267,6 +260,13 @@ mod tests {
         let torque =
             (r[0] - mx) * f[1] - (r[1] - my) * f[0] + (r[2] - mx) * f[3] - (r[3] - my) * f[2];
         assert!((torque - 0.7).abs() < 1e-12, "torque {torque}");
+    }
+
+    /// Unit tangent at bead i: its chord, normalised.
+    fn tangent(r: &[f64], i: usize) -> [f64; 2] {
+        let c = chord(r, i);
+        let len = c[0].hypot(c[1]);
+        [c[0] / len, c[1] / len]
     }
 
     #[test]

@@ -113,8 +113,8 @@ pub struct Implicit {
     step_index: u64,
     /// Time of the current state (between steps while a step is split).
     t_now: f64,
-    /// Constant part of the Jacobian: the bending stiffness (without bead
-    /// 0's y row when it heaves: that row is the drive's).
+    /// Constant part of the Jacobian: the bending stiffness (a heave's
+    /// bead-0 y row is replaced by the drive's in `factor_jacobian`).
     base: BandMatrix,
     lu: BandLu,
     drag: Vec<Drag>,
@@ -137,13 +137,9 @@ impl Implicit {
         let size = 3 * n - 1;
         let mut base = BandMatrix::zeros(size, BAND, BAND);
         let scale = p.bending / (p.dl * p.dl);
-        let heave = forcing.is_heave();
-        // Bead 0's y row is the drive's when it heaves (`factor_jacobian`).
         for_each_bending_entry(n, scale, |i, j, v| {
             base.add(3 * i, 3 * j, v);
-            if !(heave && i == 0) {
-                base.add(3 * i + 1, 3 * j + 1, v);
-            }
+            base.add(3 * i + 1, 3 * j + 1, v);
         });
         Implicit {
             p,
