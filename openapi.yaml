@@ -1535,9 +1535,12 @@ components:
       type: object
       description: |
         Numerical error of the reported cycle averages (absolute, in their
-        units): Richardson extrapolation from companion runs at twice the
-        steps (order 2) and twice and half the links (order 1), plus the
-        change still to come from the geometric decay of cycle differences.
+        units): Richardson extrapolation from companion runs at twice and
+        half the steps (order 2) and twice and half the links (order 2 for
+        the trapezoid discretisation, 1 for the paper's), plus the change
+        still to come from the geometric decay of cycle differences (the
+        main run's, and the companions' as far as the corrections carry
+        them).
       required: [reported, velocity, power, efficiency, time, transient, extrapolated, extrapolated_error, raw, raw_error]
       additionalProperties: true
       properties:

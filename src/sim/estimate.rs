@@ -18,7 +18,10 @@
 //!   so the estimate is twice the change; 2 for the trapezoid model, a
 //!   third of the change (both measured in `tests/sim/convergence_order.rs`);
 //! - `transient`: the change of the cycle averages still to come, from the
-//!   geometric decay of successive cycle differences (`observe`).
+//!   geometric decay of successive cycle differences (`observe`): the main
+//!   run's, and the companions' as far as the corrections carry them (a
+//!   companion that starts from a resampled shape settles onto its own
+//!   periodic state, so its transient need not cancel the main run's).
 //!
 //! The estimate is the sum of the three magnitudes (each an absolute error
 //! in the quantity's own unit), and `extrapolated` adds the two Richardson
@@ -37,8 +40,10 @@
 //! assumed one); then the raw ones, with the reason. Richardson's step
 //! shrinks the error for any positive order when the convergence is
 //! monotone, which is why only orders far off are refused. The raw error
-//! takes the observed order where that makes it larger (a pre-asymptotic
-//! order below the accepted range counts as the range's lower end).
+//! is the correction plus what is left after it (the correction alone
+//! falls short of the error as often as not), and takes the observed order
+//! where that makes it larger (a pre-asymptotic order below the accepted
+//! range counts as the range's lower end).
 //!
 //! Tolerance-driven resolution: when a spec gives `tolerance` and leaves
 //! `beads` and/or `steps_per_cycle` out, [`solve`] starts coarse and refines
@@ -384,6 +389,37 @@ fn unsettled(r: &RunResult) -> [f64; 2] {
     [cap(v), cap(p)]
 }
 
+/// A run's change still to come in (velocity, power), in their units.
+fn unsettled_abs(r: &RunResult) -> [f64; 2] {
+    let (u, q) = (unsettled(r), vp(r));
+    [u[0] * q[0].abs(), u[1] * q[1].abs()]
+}
+
+/// The transient parts of the (extrapolated, raw) values. Each run's
+/// cycle averages carry their own change still to come, and the Richardson
+/// corrections are differences of runs, so the companions' transients enter
+/// the correction as much as the main run's: a companion started from a
+/// resampled shape settles onto its own periodic state, not the main
+/// run's, so the two need not cancel. The extrapolated value is
+/// m + 4/3 (q_time - m) + w (q_space - m) (w = `space_weight`, negative for a
+/// coarse companion), whose transient is bounded by its weights' magnitudes;
+/// the raw value's is the main run's own, plus what the same transients do
+/// to the differences that estimate its time and space errors.
+fn transients(r: &Runs, space: Option<&RunResult>, space_weight: f64) -> ([f64; 2], [f64; 2]) {
+    const TIME_WEIGHT: f64 = 4.0 / 3.0;
+    let (em, et) = (unsettled_abs(&r.main), unsettled_abs(&r.time_fine));
+    let es = space.map_or([0.0; 2], unsettled_abs);
+    let w = space_weight.abs();
+    let main_weight = if space.is_some() {
+        (1.0 - TIME_WEIGHT - space_weight).abs()
+    } else {
+        (1.0 - TIME_WEIGHT).abs()
+    };
+    let x = [0, 1].map(|i| main_weight * em[i] + TIME_WEIGHT * et[i] + w * es[i]);
+    let raw = [0, 1].map(|i| em[i] + TIME_WEIGHT * (et[i] + em[i]) + w * (es[i] + em[i]));
+    (x, raw)
+}
+
 /// Accepted observed orders in n, around the discretisation's order p:
 /// [p / 2, p + 2] ([0.5, 3] for the paper's model, [1, 4] for the trapezoid
 /// one), and in dt (expected 2). Richardson's step with the assumed order
@@ -542,8 +578,18 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let s = s_fine.or(s_coarse);
     let s0 = s.unwrap_or([0.0, 0.0]);
     let x = by(&|i| m[i] + t[i] + s0[i]);
-    let [rv, rp] = unsettled(&r.main);
-    let transient = triple(scene, m, [rv * m[0].abs(), rp * m[1].abs()]);
+    let space_weight = match (s_fine, s_coarse) {
+        (Some(_), _) => (rp + 1.0) / rp,
+        (None, Some(_)) => -1.0 / rp,
+        (None, None) => 0.0,
+    };
+    let space_run = if s_fine.is_some() {
+        r.space_fine.as_ref()
+    } else {
+        r.space_coarse.as_ref()
+    };
+    let (x_unsettled, raw_unsettled) = transients(r, space_run, space_weight);
+    let transient = triple(scene, m, raw_unsettled);
     let dn = |i: usize| dn_fine.map_or(0.0, |d| d[i]);
     // The main run's errors, made larger where the observed convergence
     // says the assumed order understates them.
@@ -570,12 +616,15 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
         None => (t[i] / 2.0).abs(),
     };
     let t_left = by(&|i| t_spread(i) + order_mismatch(dt_fine[i], 2.0, lad.steps[i].order()));
-    let raw_time = triple(scene, m, raw_t);
-    let raw_space = raw_s.map(|s| triple(scene, m, s));
+    // The raw value's error is the correction plus what is left after it:
+    // the correction alone is as likely to fall short of the error as to
+    // exceed it.
+    let raw_time = triple(scene, m, by(&|i| raw_t[i] + t_left[i]));
+    let raw_space = raw_s.map(|s| triple(scene, m, by(&|i| s[i] + s_left[i])));
     let raw_total = sum(&[raw_time, raw_space.unwrap_or_default(), transient]);
     let x_time = triple(scene, x, t_left);
     let x_space = s.map(|_| triple(scene, x, s_left));
-    let x_transient = triple(scene, x, [rv * x[0].abs(), rp * x[1].abs()]);
+    let x_transient = triple(scene, x, x_unsettled);
     let x_total = sum(&[x_time, x_space.unwrap_or_default(), x_transient]);
     let reason = lad.distrust(r, beads_range).or_else(|| {
         s.is_none()
@@ -906,6 +955,77 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Real runs of a small scene (13 beads, 50 steps per cycle), whose
+    /// values the tests then set, so that the estimate can be checked
+    /// against errors known exactly.
+    fn runs_of_a_small_scene() -> (Scene, Runs) {
+        let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4,
+                       "beads": 13, "steps_per_cycle": 50}"#;
+        let scene = Scene::from_json(spec).unwrap();
+        let runs = run_all(&scene, &|_| true, Parallel::No, None).unwrap();
+        (scene, runs)
+    }
+
+    /// Sets a run's velocity and power to q and its change still to come
+    /// to `remaining` (relative).
+    fn set(r: &mut RunResult, q: f64, remaining: f64) {
+        r.cycle_averages.velocity = q;
+        r.cycle_averages.power = q;
+        r.remaining.0 = (remaining, remaining);
+    }
+
+    /// Runs whose values follow q(h) = 1 + h^2 + b h^3 in the link length
+    /// h (second order, the trapezoid model's, with a third-order term),
+    /// with no time error and no transient.
+    fn power_law_in_beads(b: f64) -> (Scene, Runs) {
+        let (scene, mut r) = runs_of_a_small_scene();
+        let h = 1.0 / 12.0;
+        let q = |h: f64| 1.0 + h * h + b * h * h * h;
+        set(&mut r.main, q(h), 0.0);
+        set(&mut r.time_fine, q(h), 0.0);
+        set(r.time_coarse.as_mut().unwrap(), q(h), 0.0);
+        set(r.space_fine.as_mut().unwrap(), q(h / 2.0), 0.0);
+        set(r.space_coarse.as_mut().unwrap(), q(2.0 * h), 0.0);
+        (scene, r)
+    }
+
+    #[test]
+    fn what_is_left_in_beads_bounds_the_extrapolation_error_without_inflating_it() {
+        for b in [0.5, -0.5, 2.0] {
+            let (scene, runs) = power_law_in_beads(b);
+            let e = assess(&scene, &runs);
+            assert_eq!(e.reported, Reported::Extrapolated, "b = {b}");
+            let truth = (e.extrapolated.velocity - 1.0).abs();
+            let left = e.space.unwrap().velocity;
+            // The spread of the fine and coarse extrapolations over 7 is the
+            // fine one's error exactly for this law, and the observed order's
+            // difference (orders 1.92 to 2.22 here) adds about twice as much again:
+            // 2.9 to 3.5 times the error. The spread undivided would give 9.
+            assert!(
+                left >= truth && left <= 5.0 * truth,
+                "b = {b}: left {left:e}, true error {truth:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_companions_transients_count_in_the_estimate() {
+        let (scene, mut runs) = power_law_in_beads(0.5);
+        let quiet = assess(&scene, &runs);
+        let eps = 1e-6;
+        let q = runs.time_fine.cycle_averages.velocity;
+        set(&mut runs.time_fine, q, eps);
+        let e = assess(&scene, &runs);
+        // The time correction is 4/3 of (time companion - main run).
+        let expected = 4.0 / 3.0 * eps * q.abs();
+        let added = e.transient.velocity - quiet.transient.velocity;
+        assert!(
+            (added - expected).abs() <= 1e-9 * expected,
+            "transient grew by {added:e}, expected {expected:e}"
+        );
+        assert!(e.velocity >= quiet.velocity + 0.999 * expected);
+    }
 
     #[test]
     fn results_read_back_from_json_as_themselves() {
