@@ -26,6 +26,9 @@ pub enum BenchError {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// A CSV file's rows could not be written.
+    #[error("{}: {source}", path.display())]
+    Csv { path: PathBuf, source: csv::Error },
     /// A file could not be written.
     #[error("{}: {source}", path.display())]
     Write {

@@ -18,6 +18,7 @@ use crate::plot::{loglog, Series};
 use crate::sim::estimate::{estimate_at, ErrorEstimate, Estimated, Parallel};
 use crate::sim::model::{Discretisation, DriveInput, IntegratorKind, Start};
 use crate::sim::{Scene, SpecInput};
+use serde::Serialize;
 use std::fmt::Write;
 use std::path::Path;
 
@@ -86,6 +87,35 @@ struct Row {
     extrapolated: f64,
     extrapolated_true: f64,
     extrapolated_estimated: f64,
+}
+
+/// One line of precision.csv; the columns are the fields, in order. The
+/// csv writer quotes the scenario's name, which has a comma.
+#[derive(Serialize)]
+struct CsvRow {
+    scenario: &'static str,
+    integrator: &'static str,
+    discretisation: &'static str,
+    beads: usize,
+    steps_per_cycle: usize,
+    run_time_s: f64,
+    total_time_s: f64,
+    velocity: f64,
+    reference_velocity: f64,
+    true_error: f64,
+    estimated_error: f64,
+    extrapolated_velocity: f64,
+    extrapolated_true_error: f64,
+    extrapolated_estimated_error: f64,
+}
+
+/// The bytes of precision.csv: a header, then the rows.
+fn csv_file(rows: &[CsvRow]) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
 }
 
 /// One rung of the study, run with its error estimate on one thread: the
@@ -256,7 +286,7 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, B
         path: out.to_path_buf(),
         source,
     })?;
-    let mut csv = String::from("scenario,integrator,discretisation,beads,steps_per_cycle,run_time_s,total_time_s,velocity,reference_velocity,true_error,estimated_error,extrapolated_velocity,extrapolated_true_error,extrapolated_estimated_error\n");
+    let mut csv = Vec::new();
     let mut md = String::new();
     for sc in &SCENARIOS {
         let (reference, rows) = study(sc, quick, progress)?;
@@ -281,36 +311,73 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, B
                 r.extrapolated_true,
                 r.extrapolated_estimated
             );
-            let _ = writeln!(
-                csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                sc.name,
-                r.method.integrator.name(),
-                r.method.discretisation.name(),
-                r.beads,
-                r.steps,
-                r.run_time,
-                r.total_time,
-                r.velocity,
-                reference,
-                r.true_error,
-                r.estimated,
-                r.extrapolated,
-                r.extrapolated_true,
-                r.extrapolated_estimated
-            );
+            csv.push(CsvRow {
+                scenario: sc.name,
+                integrator: r.method.integrator.name(),
+                discretisation: r.method.discretisation.name(),
+                beads: r.beads,
+                steps_per_cycle: r.steps,
+                run_time_s: r.run_time,
+                total_time_s: r.total_time,
+                velocity: r.velocity,
+                reference_velocity: reference,
+                true_error: r.true_error,
+                estimated_error: r.estimated,
+                extrapolated_velocity: r.extrapolated,
+                extrapolated_true_error: r.extrapolated_true,
+                extrapolated_estimated_error: r.extrapolated_estimated,
+            });
         }
         let svg = out.join(format!("{}.svg", sc.file));
         write(&svg, plot(sc, &rows))?;
         let _ = writeln!(md, "\n![{}]({})", sc.name, svg.display());
     }
-    write(&out.join("precision.csv"), csv)?;
+    let path = out.join("precision.csv");
+    let bytes = csv_file(&csv).map_err(|source| BenchError::Csv {
+        path: path.clone(),
+        source,
+    })?;
+    write(&path, bytes)?;
     Ok(md)
 }
 
-fn write(path: &Path, text: String) -> Result<(), BenchError> {
+fn write(path: &Path, text: impl AsRef<[u8]>) -> Result<(), BenchError> {
     std::fs::write(path, text).map_err(|source| BenchError::Write {
         path: path.to_path_buf(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scenario_name_with_a_comma_stays_one_csv_column() {
+        let row = CsvRow {
+            scenario: "Sp 4, heave h0 = 0.1",
+            integrator: "implicit",
+            discretisation: "trapezoid",
+            beads: 20,
+            steps_per_cycle: 50,
+            run_time_s: 1e-3,
+            total_time_s: 6e-3,
+            velocity: -6.4e-3,
+            reference_velocity: -6.39e-3,
+            true_error: 8.6e-3,
+            estimated_error: 3.2e-2,
+            extrapolated_velocity: -6.391e-3,
+            extrapolated_true_error: 6.3e-4,
+            extrapolated_estimated_error: 4.1e-3,
+        };
+        let bytes = csv_file(&[row]).unwrap();
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        let header = r.headers().unwrap().clone();
+        let records: Vec<_> = r.records().map(|x| x.unwrap()).collect();
+        assert_eq!(header.len(), 14);
+        assert_eq!(records.len(), 1);
+        assert_eq!(records[0].len(), header.len());
+        assert_eq!(&records[0][0], "Sp 4, heave h0 = 0.1");
+        assert_eq!(&header[13], "extrapolated_estimated_error");
+    }
 }
