@@ -449,13 +449,20 @@ enum Ladder {
 }
 
 impl Ladder {
-    fn of(coarse: &RunResult, main: &RunResult, fine: &RunResult, i: usize) -> Ladder {
+    /// `floor`: the quantity's still floor (`Scene::still_velocity` for the
+    /// velocity, 0 for the power). Three values below it are zero to the
+    /// precision the solver measures them in, so their differences are
+    /// round-off and their ladder says nothing (equal drags: the velocity is
+    /// zero by symmetry, and its ladder must not make the power's
+    /// extrapolation distrusted).
+    fn of(coarse: &RunResult, main: &RunResult, fine: &RunResult, i: usize, floor: f64) -> Ladder {
         let (c, m, f) = (vp(coarse)[i], vp(main)[i], vp(fine)[i]);
         let noise = |a: &RunResult, b: &RunResult| {
             OBSERVABLE * m.abs() * (unsettled(a)[i] + unsettled(b)[i]).max(1e-12)
         };
         let (dc, df) = (m - c, f - m);
-        if dc.abs() <= noise(coarse, main) || df.abs() <= noise(main, fine) {
+        let still = [c, m, f].iter().all(|q| q.abs() < floor);
+        if still || dc.abs() <= noise(coarse, main) || df.abs() <= noise(main, fine) {
             Ladder::Unobserved
         } else if dc * df <= 0.0 {
             Ladder::SignChange { coarse_diff: dc }
@@ -511,10 +518,12 @@ struct Ladders {
 }
 
 impl Ladders {
-    fn of(r: &Runs) -> Ladders {
+    /// `still`: the velocity's still floor ([`Ladder::of`]).
+    fn of(r: &Runs, still: f64) -> Ladders {
+        let floors = [still, 0.0];
         let three = |c: Option<&RunResult>, f: Option<&RunResult>| {
-            let at = |i| match (c, f) {
-                (Some(c), Some(f)) => Ladder::of(c, &r.main, f, i),
+            let at = |i: usize| match (c, f) {
+                (Some(c), Some(f)) => Ladder::of(c, &r.main, f, i, floors[i]),
                 _ => Ladder::Unobserved,
             };
             [at(0), at(1)]
@@ -560,7 +569,7 @@ fn order_mismatch(diff_fine: f64, assumed: f64, observed: Option<f64>) -> f64 {
 fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let m = vp(&r.main);
     let by = |f: &dyn Fn(usize) -> f64| [f(0), f(1)];
-    let lad = Ladders::of(r);
+    let lad = Ladders::of(r, scene.still_velocity(m[1]));
     let dt_fine = by(&|i| vp(&r.time_fine)[i] - m[i]);
     let dn_fine = r.space_fine.as_ref().map(|f| by(&|i| vp(f)[i] - m[i]));
     // Richardson corrections of the main run (extrapolated minus main).

@@ -62,9 +62,10 @@ fn equal_drags_meet_a_tolerance_at_once() {
     // Zero by symmetry, the velocity has no relative error to refine for:
     // the solver measures it against 1e-6 of the velocity scale
     // T sqrt(gamma <P>) instead (docs/numerics.md), and settles at once;
-    // only the power may ask for refinements (torque: 13, 25 then 37 beads).
-    // Before, each resolution ran all 400 cycles and the solver refined
-    // towards its limits.
+    // its ladder is round-off, which the estimate sets aside, so the power
+    // is extrapolated and both drives meet the tolerance at their first
+    // resolution (13 beads, 50 steps per cycle). Before, each resolution
+    // ran all 400 cycles and the solver refined towards its limits.
     for drive in [
         json!({"kind": "heave", "amplitude": 0.1}),
         json!({"kind": "torque", "amplitude": 2.0}),
@@ -78,7 +79,7 @@ fn equal_drags_meet_a_tolerance_at_once() {
             c.velocity, res.iterations, c.cycles_run, res.total_run_time_s
         );
         assert!(
-            res.met && res.iterations <= 3,
+            res.met && res.iterations == 1,
             "{spec}: met {} after {} iterations ({:?})",
             res.met,
             res.iterations,
