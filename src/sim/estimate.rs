@@ -389,6 +389,9 @@ fn unsettled(r: &RunResult) -> [f64; 2] {
     [cap(v), cap(p)]
 }
 
+/// Richardson's weight on (q_time - q_main) in dt, order 2: 2^2 / (2^2 - 1).
+const TIME_WEIGHT: f64 = 4.0 / 3.0;
+
 /// A run's change still to come in (velocity, power), in their units.
 fn unsettled_abs(r: &RunResult) -> [f64; 2] {
     let (u, q) = (unsettled(r), vp(r));
@@ -402,19 +405,14 @@ fn unsettled_abs(r: &RunResult) -> [f64; 2] {
 /// resampled shape settles onto its own periodic state, not the main
 /// run's, so the two need not cancel. The extrapolated value is
 /// m + 4/3 (q_time - m) + w (q_space - m) (w = `space_weight`, negative for a
-/// coarse companion), whose transient is bounded by its weights' magnitudes;
+/// coarse companion and 0 without one), whose transient is bounded by its weights' magnitudes;
 /// the raw value's is the main run's own, plus what the same transients do
 /// to the differences that estimate its time and space errors.
 fn transients(r: &Runs, space: Option<&RunResult>, space_weight: f64) -> ([f64; 2], [f64; 2]) {
-    const TIME_WEIGHT: f64 = 4.0 / 3.0;
     let (em, et) = (unsettled_abs(&r.main), unsettled_abs(&r.time_fine));
     let es = space.map_or([0.0; 2], unsettled_abs);
     let w = space_weight.abs();
-    let main_weight = if space.is_some() {
-        (1.0 - TIME_WEIGHT - space_weight).abs()
-    } else {
-        (1.0 - TIME_WEIGHT).abs()
-    };
+    let main_weight = (1.0 - TIME_WEIGHT - space_weight).abs();
     let x = [0, 1].map(|i| main_weight * em[i] + TIME_WEIGHT * et[i] + w * es[i]);
     let raw = [0, 1].map(|i| em[i] + TIME_WEIGHT * (et[i] + em[i]) + w * (es[i] + em[i]));
     (x, raw)
@@ -578,7 +576,7 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let p = scene.discretisation().order();
     let beads_range = order_beads_range(p);
     let rp = 2f64.powf(p) - 1.0;
-    let t = by(&|i| dt_fine[i] * 4.0 / 3.0);
+    let t = by(&|i| dt_fine[i] * TIME_WEIGHT);
     let s_fine = dn_fine.map(|d| by(&|i| d[i] * (rp + 1.0) / rp));
     let s_coarse = r
         .space_coarse
