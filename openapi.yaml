@@ -1550,13 +1550,13 @@ components:
           description: Which values cycle_averages reports. `extrapolated` (the main run plus the Richardson corrections) unless the extrapolation cannot be trusted, when `reason` says why.
         reason:
           type: string
-          description: Why the raw values are reported (a run that did not settle, an observed order of convergence far from 1 in beads or 2 in steps, differences that change sign).
+          description: Why the raw values are reported (a run that did not settle, an observed order of convergence far from the discretisation's in beads (2 for trapezoid, 1 for paper) or from 2 in steps, differences that change sign). The raw error is then each correction plus what is left after it.
         order_beads:
           type: number
-          description: Observed order of convergence of the velocity in the number of links (expected 1), when the differences are above the settling noise.
+          description: Observed order of convergence of the velocity in the number of links (expected 2 for the trapezoid discretisation, 1 for the paper's), when the differences are above the settling noise and the velocities above the still floor (equal drags give none).
         order_steps:
           type: number
-          description: Observed order of convergence of the velocity in steps per cycle (expected 2), when the differences are above the settling noise.
+          description: Observed order of convergence of the velocity in steps per cycle (expected 2), when the differences are above the settling noise and the velocities above the still floor.
         velocity: {type: number, description: "Total estimated error of the velocity, lengths per cycle."}
         power: {type: number, description: "Total estimated error of the power."}
         efficiency: {type: number, description: "Total estimated error of the efficiency."}

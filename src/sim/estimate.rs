@@ -37,7 +37,9 @@
 //! Which values are reported: the extrapolated ones, unless they cannot be
 //! trusted ([`Ladders::distrust`]: a run that did not settle, differences
 //! between resolutions that change sign, an observed order far from the
-//! assumed one); then the raw ones, with the reason. Richardson's step
+//! assumed one; a ladder whose three velocities are all below the still
+//! floor, equal drags' round-off, counts as unobserved); then the raw
+//! ones, with the reason. Richardson's step
 //! shrinks the error for any positive order when the convergence is
 //! monotone, which is why only orders far off are refused. The raw error
 //! is the correction plus what is left after it (the correction alone
@@ -392,11 +394,18 @@ fn unsettled(r: &RunResult) -> [f64; 2] {
 /// Richardson's weight on (q_time - q_main) in dt, order 2: 2^2 / (2^2 - 1).
 const TIME_WEIGHT: f64 = 4.0 / 3.0;
 
-/// A run's change still to come in (velocity, power), in their units.
-fn unsettled_abs(r: &RunResult) -> [f64; 2] {
+/// A run's change still to come in (velocity, power), in their units: the
+/// velocity's is relative to the velocity or to `still` when that is
+/// larger (`observe::settled`).
+fn unsettled_abs(r: &RunResult, still: f64) -> [f64; 2] {
     let (u, q) = (unsettled(r), vp(r));
-    [u[0] * q[0].abs(), u[1] * q[1].abs()]
+    [u[0] * q[0].abs().max(still), u[1] * q[1].abs()]
 }
+
+/// The space companion that carries the correction, and its weight w in
+/// x = ... + w (q_space - m): the fine one, (2^p) / (2^p - 1), or without it
+/// the coarse one, -1 / (2^p - 1).
+type SpaceCorrection<'a> = Option<(&'a RunResult, f64)>;
 
 /// The transient parts of the (extrapolated, raw) values. Each run's
 /// cycle averages carry their own change still to come, and the Richardson
@@ -404,13 +413,15 @@ fn unsettled_abs(r: &RunResult) -> [f64; 2] {
 /// the correction as much as the main run's: a companion started from a
 /// resampled shape settles onto its own periodic state, not the main
 /// run's, so the two need not cancel. The extrapolated value is
-/// m + 4/3 (q_time - m) + w (q_space - m) (w = `space_weight`, negative for a
-/// coarse companion and 0 without one), whose transient is bounded by its weights' magnitudes;
-/// the raw value's is the main run's own, plus what the same transients do
-/// to the differences that estimate its time and space errors.
-fn transients(r: &Runs, space: Option<&RunResult>, space_weight: f64) -> ([f64; 2], [f64; 2]) {
-    let (em, et) = (unsettled_abs(&r.main), unsettled_abs(&r.time_fine));
-    let es = space.map_or([0.0; 2], unsettled_abs);
+/// m + 4/3 (q_time - m) + w (q_space - m) ([`SpaceCorrection`]), whose
+/// transient is bounded by its weights' magnitudes; the raw value's is the
+/// main run's own, plus what the same transients do to the two corrections
+/// at these weights (the raw error may take a larger factor from an
+/// observed order, and the remainders a small share more: not counted).
+fn transients(r: &Runs, space: SpaceCorrection, still: f64) -> ([f64; 2], [f64; 2]) {
+    let abs = |run: &RunResult| unsettled_abs(run, still);
+    let (em, et) = (abs(&r.main), abs(&r.time_fine));
+    let (es, space_weight) = space.map_or(([0.0; 2], 0.0), |(run, w)| (abs(run), w));
     let w = space_weight.abs();
     let main_weight = (1.0 - TIME_WEIGHT - space_weight).abs();
     let x = [0, 1].map(|i| main_weight * em[i] + TIME_WEIGHT * et[i] + w * es[i]);
@@ -567,7 +578,8 @@ fn order_mismatch(diff_fine: f64, assumed: f64, observed: Option<f64>) -> f64 {
 fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let m = vp(&r.main);
     let by = |f: &dyn Fn(usize) -> f64| [f(0), f(1)];
-    let lad = Ladders::of(r, scene.still_velocity(m[1]));
+    let still = scene.still_velocity(m[1]);
+    let lad = Ladders::of(r, still);
     let dt_fine = by(&|i| vp(&r.time_fine)[i] - m[i]);
     let dn_fine = r.space_fine.as_ref().map(|f| by(&|i| vp(f)[i] - m[i]));
     // Richardson corrections of the main run (extrapolated minus main).
@@ -585,18 +597,11 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     let s = s_fine.or(s_coarse);
     let s0 = s.unwrap_or([0.0, 0.0]);
     let x = by(&|i| m[i] + t[i] + s0[i]);
-    let space_weight = match (s_fine, s_coarse) {
-        (Some(_), _) => (rp + 1.0) / rp,
-        (None, Some(_)) => -1.0 / rp,
-        (None, None) => 0.0,
-    };
-    let space_run = if s_fine.is_some() {
-        r.space_fine.as_ref()
-    } else {
-        r.space_coarse.as_ref()
-    };
-    let (x_unsettled, raw_unsettled) = transients(r, space_run, space_weight);
-    let transient = triple(scene, m, raw_unsettled);
+    // The run `s` came from (s_fine exists exactly when the fine companion does).
+    let correction = (r.space_fine.as_ref().map(|f| (f, (rp + 1.0) / rp)))
+        .or_else(|| r.space_coarse.as_ref().map(|c| (c, -1.0 / rp)));
+    let (x_unsettled, raw_unsettled) = transients(r, correction, still);
+    let raw_transient = triple(scene, m, raw_unsettled);
     let dn = |i: usize| dn_fine.map_or(0.0, |d| d[i]);
     // The main run's errors, made larger where the observed convergence
     // says the assumed order understates them.
@@ -628,7 +633,7 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     // exceed it.
     let raw_time = triple(scene, m, by(&|i| raw_t[i] + t_left[i]));
     let raw_space = raw_s.map(|s| triple(scene, m, by(&|i| s[i] + s_left[i])));
-    let raw_total = sum(&[raw_time, raw_space.unwrap_or_default(), transient]);
+    let raw_total = sum(&[raw_time, raw_space.unwrap_or_default(), raw_transient]);
     let x_time = triple(scene, x, t_left);
     let x_space = s.map(|_| triple(scene, x, s_left));
     let x_transient = triple(scene, x, x_unsettled);
@@ -643,7 +648,7 @@ fn assess(scene: &Scene, r: &Runs) -> ErrorEstimate {
     };
     let (time, space, transient, total) = match reported {
         Reported::Extrapolated => (x_time, x_space, x_transient, x_total),
-        Reported::Raw => (raw_time, raw_space, transient, raw_total),
+        Reported::Raw => (raw_time, raw_space, raw_transient, raw_total),
     };
     ErrorEstimate {
         reported,
@@ -1016,22 +1021,55 @@ mod tests {
         }
     }
 
+    /// Which run of [`power_law_in_beads`] a transient is put on.
+    #[derive(Clone, Copy, Debug)]
+    enum Which {
+        Main,
+        TimeFine,
+        SpaceFine,
+        SpaceCoarse,
+    }
+
+    fn run_of(r: &mut Runs, which: Which) -> &mut RunResult {
+        match which {
+            Which::Main => &mut r.main,
+            Which::TimeFine => &mut r.time_fine,
+            Which::SpaceFine => r.space_fine.as_mut().unwrap(),
+            Which::SpaceCoarse => r.space_coarse.as_mut().unwrap(),
+        }
+    }
+
     #[test]
     fn the_companions_transients_count_in_the_estimate() {
-        let (scene, mut runs) = power_law_in_beads(0.5);
-        let quiet = assess(&scene, &runs);
-        let eps = 1e-6;
-        let q = runs.time_fine.cycle_averages.velocity;
-        set(&mut runs.time_fine, q, eps);
-        let e = assess(&scene, &runs);
-        // The time correction is 4/3 of (time companion - main run).
-        let expected = 4.0 / 3.0 * eps * q.abs();
-        let added = e.transient.velocity - quiet.transient.velocity;
-        assert!(
-            (added - expected).abs() <= 1e-9 * expected,
-            "transient grew by {added:e}, expected {expected:e}"
-        );
-        assert!(e.velocity >= quiet.velocity + 0.999 * expected);
+        // The extrapolated velocity's weights (trapezoid, p = 2): with the
+        // fine space companion m (1 - 4/3 - 4/3) + 4/3 q_time + 4/3 q_fine;
+        // without it, m (1 - 4/3 + 1/3) + 4/3 q_time - 1/3 q_coarse.
+        let cases = [
+            (true, Which::TimeFine, 4.0 / 3.0),
+            (true, Which::SpaceFine, 4.0 / 3.0),
+            (true, Which::Main, 5.0 / 3.0),
+            (false, Which::SpaceCoarse, 1.0 / 3.0),
+            (false, Which::Main, 0.0),
+        ];
+        for (with_fine, which, weight) in cases {
+            let (scene, mut runs) = power_law_in_beads(0.5);
+            if !with_fine {
+                runs.space_fine = None;
+            }
+            let quiet = assess(&scene, &runs);
+            let eps = 1e-6;
+            let q = run_of(&mut runs, which).cycle_averages.velocity;
+            set(run_of(&mut runs, which), q, eps);
+            let e = assess(&scene, &runs);
+            assert_eq!(e.reported, Reported::Extrapolated, "{which:?}");
+            let expected = weight * eps * q.abs();
+            let added = e.transient.velocity - quiet.transient.velocity;
+            assert!(
+                (added - expected).abs() <= 1e-9 * eps,
+                "{which:?} (fine space companion: {with_fine}): transient grew by {added:e}, expected {expected:e}"
+            );
+            assert!(e.velocity >= quiet.velocity + 0.999 * expected);
+        }
     }
 
     #[test]
