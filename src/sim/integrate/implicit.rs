@@ -353,7 +353,7 @@ impl Implicit {
         for l in 0..n - 1 {
             // Bead l's and bead l + 1's entries: x, y, lambda_l, x, y.
             let (rl, out) = (&r[2 * l..2 * l + 4], &mut res[3 * l..3 * l + 5]);
-            let d = [rl[2] - rl[0], rl[3] - rl[1]];
+            let d = link(rl, 0);
             let lam = z[3 * l + 2] / dl;
             // -(G^T lambda): grad_{r_l} g_l = -d / dl, grad_{r_{l+1}} g_l = d / dl.
             out[0] += lam * d[0];
