@@ -1522,7 +1522,7 @@ components:
           $ref: '#/components/schemas/Resolution'
         physical:
           $ref: '#/components/schemas/PhysicalReport'
-    Triple:
+    Observables:
       type: object
       description: A value (or an absolute error) for each of the three cycle averages, in their units.
       required: [velocity, power, efficiency]
@@ -1560,13 +1560,13 @@ components:
         velocity: {type: number, description: "Total estimated error of the velocity, lengths per cycle."}
         power: {type: number, description: "Total estimated error of the power."}
         efficiency: {type: number, description: "Total estimated error of the efficiency."}
-        time: {$ref: '#/components/schemas/Triple'}
-        space: {$ref: '#/components/schemas/Triple'}
-        transient: {$ref: '#/components/schemas/Triple'}
-        extrapolated: {$ref: '#/components/schemas/Triple'}
-        extrapolated_error: {$ref: '#/components/schemas/Triple'}
-        raw: {$ref: '#/components/schemas/Triple'}
-        raw_error: {$ref: '#/components/schemas/Triple'}
+        time: {$ref: '#/components/schemas/Observables'}
+        space: {$ref: '#/components/schemas/Observables'}
+        transient: {$ref: '#/components/schemas/Observables'}
+        extrapolated: {$ref: '#/components/schemas/Observables'}
+        extrapolated_error: {$ref: '#/components/schemas/Observables'}
+        raw: {$ref: '#/components/schemas/Observables'}
+        raw_error: {$ref: '#/components/schemas/Observables'}
     Resolution:
       type: object
       description: The resolution a tolerance-driven run chose (spec with tolerance and no beads or steps_per_cycle).

@@ -187,7 +187,7 @@ fn measured(e: &Estimated, wall_s: f64, max_cycles: usize) -> Measured {
         .companion_runs
         .iter()
         .all(|r| r.cycles_run < max_cycles);
-    let unknown = crate::sim::estimate::Triple {
+    let unknown = crate::sim::estimate::Observables {
         velocity: f64::INFINITY,
         power: f64::INFINITY,
         efficiency: f64::INFINITY,

@@ -119,18 +119,6 @@ pub struct CompanionRun {
     pub run_time_s: f64,
 }
 
-/// A value a run keeps for the error estimate's decisions: never
-/// serialised (`#[serde(skip)]`), so no part of a result, and equal in
-/// every result.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RunOnly<T>(pub T);
-
-impl<T> PartialEq for RunOnly<T> {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
 /// Everything a run returns. Optional outputs are absent unless asked for.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct RunResult {
@@ -144,15 +132,31 @@ pub struct RunResult {
     pub waveform: Option<Waveform>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_series: Option<TimeSeries>,
-    /// Estimated relative change of (velocity, power) still to come
-    /// (`observe::remaining_change`); used by the error estimate.
-    #[serde(skip)]
-    pub remaining: RunOnly<(f64, f64)>,
+}
+
+/// A finished run as the solver sees it: the result it reports, and the
+/// state a refinement of the same scene goes on from.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub report: RunResult,
     /// Bead positions at the end of the run: where a finer run of the
     /// same scene may start (`estimate::solve`).
-    #[serde(skip)]
-    pub final_positions: RunOnly<Vec<f64>>,
+    pub end_shape: Vec<f64>,
+    /// Estimated relative change of the cycle averages still to come.
+    pub tail: Tail,
 }
+
+/// A run's estimated relative change still to come in velocity and power
+/// (`observe::remaining_change`), infinite when it did not settle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tail {
+    pub velocity: f64,
+    pub power: f64,
+}
+
+/// What watches a run: called after every cycle, it cancels the run by
+/// returning false.
+pub type Monitor<'a> = dyn Fn(&Progress) -> bool + Sync + 'a;
 
 /// Progress after each cycle, for a caller that shows or cancels.
 #[derive(Debug, Clone, Copy)]
@@ -256,6 +260,21 @@ struct AngleSearch {
 }
 
 impl AngleSearch {
+    /// The search a scene needs: for a torque given by angle, to match it
+    /// to the scene's tolerance.
+    fn of(scene: &Scene) -> Option<AngleSearch> {
+        match scene.drive() {
+            Drive::TorqueAngle { max_angle_deg } => Some(AngleSearch {
+                target: max_angle_deg.to_radians(),
+                tol: scene.tolerance(),
+                prev: None,
+                iterations: 0,
+                matched: false,
+            }),
+            _ => None,
+        }
+    }
+
     /// Next B, or None when the measured angle matches (or we gave up).
     fn next(&mut self, b: f64, measured: f64) -> Option<f64> {
         if (measured - self.target).abs() <= self.tol * self.target {
@@ -294,10 +313,12 @@ pub fn preflight(scene: &Scene) -> Result<(), SimError> {
 
 /// Runs a scene, calling `monitor` after every cycle; the run stops with
 /// `SimError::Cancelled` when the monitor returns false.
-pub fn run_with(
-    scene: &Scene,
-    monitor: &(dyn Fn(&Progress) -> bool + Sync),
-) -> Result<RunResult, SimError> {
+pub fn run_with(scene: &Scene, monitor: &Monitor) -> Result<RunResult, SimError> {
+    start(scene, monitor).map(|r| r.report)
+}
+
+/// Runs a scene from its `start`, keeping the end state.
+pub fn start(scene: &Scene, monitor: &Monitor) -> Result<Run, SimError> {
     let r0 = initial_shape(scene, initial_forcing(scene)?)?;
     run_from(scene, r0, monitor)
 }
@@ -318,71 +339,17 @@ pub fn rotated_start(scene: &Scene, angle: f64) -> Result<Vec<f64>, SimError> {
 }
 
 /// Runs a scene from the bead positions `r0` (2 n values, links of the
-/// scene's length), calling `monitor` after every cycle.
-pub fn run_from(
-    scene: &Scene,
-    r0: Vec<f64>,
-    monitor: &(dyn Fn(&Progress) -> bool + Sync),
-) -> Result<RunResult, SimError> {
+/// scene's length), calling `monitor` after every cycle. The cycles run
+/// until settled (`observe::settled`); a torque given by angle then lets
+/// the [`AngleSearch`] correct B and settles again, until it matches.
+pub fn run_from(scene: &Scene, r0: Vec<f64>, monitor: &Monitor) -> Result<Run, SimError> {
     let started = Instant::now();
-    let mut forcing = initial_forcing(scene)?;
-    let mut max_link = max_link_error(&r0, scene.link_length());
-    let mut integ = integrator(scene, forcing, r0)?;
-    let mut search = match scene.drive() {
-        Drive::TorqueAngle { max_angle_deg } => Some(AngleSearch {
-            target: max_angle_deg.to_radians(),
-            tol: scene.tolerance(),
-            prev: None,
-            iterations: 0,
-            matched: false,
-        }),
-        _ => None,
-    };
-    let nsteps = scene.steps_per_cycle();
-    let (period, dt) = (scene.period(), scene.dt());
-    let mut waveform = scene
-        .outputs()
-        .waveform
-        .as_ref()
-        .map(|w| WaveformRecorder::new(w.snapshots, nsteps));
-    let samples = scene
-        .outputs()
-        .time_series
-        .as_ref()
-        .map(|t| t.samples_per_cycle);
-    let mut series = samples.map(|_| TimeSeries::default());
-    let mut history: Vec<CycleAverage> = Vec::new();
+    let mut cycles = Cycles::new(scene, initial_forcing(scene)?, r0)?;
+    let mut search = AngleSearch::of(scene);
     let mut settling_from = 0;
     let mut converged = false;
-    let mut last_angles = CycleAngles {
-        axis: 0.0,
-        end_amplitude: 0.0,
-    };
     for cycle in 0..scene.cycles() {
-        let mut meter = CycleMeter::begin(integ.positions());
-        if let Some(w) = waveform.as_mut() {
-            w.record(0, nsteps, integ.time(), integ.positions());
-        }
-        for j in 1..=nsteps {
-            let work = integ.step()?;
-            let r = integ.positions();
-            meter.record(r, work);
-            if let Some(w) = waveform.as_mut() {
-                w.record(j, nsteps, integ.time(), r);
-            }
-            if let (Some(ts), Some(s)) = (series.as_mut(), samples) {
-                if is_sample_step(j, s, nsteps) {
-                    ts.push(integ.time(), r, integ.drive_force(), work / dt);
-                }
-            }
-        }
-        max_link = max_link.max(max_link_error(integ.positions(), scene.link_length()));
-        if let Some(w) = waveform.as_mut() {
-            w.end_cycle();
-        }
-        let (avg, angles) = meter.finish(integ.positions(), period, scene.drag_ratio());
-        history.push(avg);
-        last_angles = angles;
+        let avg = cycles.run_one()?;
         let progress = Progress {
             cycles_done: cycle + 1,
             max_cycles: scene.cycles(),
@@ -393,20 +360,19 @@ pub fn run_from(
             return Err(SimError::Cancelled { cycles: cycle + 1 });
         }
         let still = scene.still_velocity(avg.power);
-        if !settled(&history[settling_from..], scene.tolerance(), still) {
+        if !settled(&cycles.history[settling_from..], scene.tolerance(), still) {
             continue;
         }
-        let next_b = match (search.as_mut(), forcing) {
-            (Some(s), Forcing::Torque { b, omega }) => {
-                s.next(b, angles.end_amplitude).map(|nb| (nb, omega))
-            }
+        let next = match (search.as_mut(), cycles.forcing) {
+            (Some(s), Forcing::Torque { b, omega }) => s
+                .next(b, cycles.angles.end_amplitude)
+                .map(|b| Forcing::Torque { b, omega }),
             _ => None,
         };
-        match next_b {
-            Some((b, omega)) => {
-                forcing = Forcing::Torque { b, omega };
-                integ.set_forcing(forcing);
-                settling_from = history.len();
+        match next {
+            Some(forcing) => {
+                cycles.set_forcing(forcing);
+                settling_from = cycles.history.len();
             }
             None => {
                 converged = search.as_ref().is_none_or(|s| s.matched);
@@ -414,65 +380,161 @@ pub fn run_from(
             }
         }
     }
-    let last = *history.last().ok_or(SimError::Cancelled { cycles: 0 })?;
-    let (kind, amplitude) = match forcing {
-        Forcing::Heave { h0, .. } => (DriveKind::Heave, h0),
-        Forcing::Torque { b, .. } => (DriveKind::Torque, b),
-    };
-    let (bead_mass, stability_bound) = match scene.integrator() {
-        IntegratorKind::Paper => {
-            let p = params_for(scene);
-            let m = paper::bead_mass(&p, scene.mass(), scene.omega());
-            (Some(m), Some(paper::stability_bound(&p, m)))
+    cycles.finish(scene, search.as_ref(), converged, settling_from, started)
+}
+
+/// The cycle driver: an integrator stepped a period at a time, with every
+/// cycle's averages and the outputs the scene asks for.
+struct Cycles {
+    integ: Box<dyn Integrator>,
+    forcing: Forcing,
+    nsteps: usize,
+    period: f64,
+    dt: f64,
+    dl: f64,
+    drag_ratio: f64,
+    waveform: Option<WaveformRecorder>,
+    samples: Option<usize>,
+    series: Option<TimeSeries>,
+    history: Vec<CycleAverage>,
+    /// The last cycle's axis and end-angle amplitude.
+    angles: CycleAngles,
+    max_link: f64,
+}
+
+impl Cycles {
+    fn new(scene: &Scene, forcing: Forcing, r0: Vec<f64>) -> Result<Cycles, SimError> {
+        let nsteps = scene.steps_per_cycle();
+        let max_link = max_link_error(&r0, scene.link_length());
+        let outputs = scene.outputs();
+        let samples = outputs.time_series.as_ref().map(|t| t.samples_per_cycle);
+        Ok(Cycles {
+            integ: integrator(scene, forcing, r0)?,
+            forcing,
+            nsteps,
+            period: scene.period(),
+            dt: scene.dt(),
+            dl: scene.link_length(),
+            drag_ratio: scene.drag_ratio(),
+            waveform: (outputs.waveform.as_ref())
+                .map(|w| WaveformRecorder::new(w.snapshots, nsteps)),
+            samples,
+            series: samples.map(|_| TimeSeries::default()),
+            history: Vec::new(),
+            angles: CycleAngles {
+                axis: 0.0,
+                end_amplitude: 0.0,
+            },
+            max_link,
+        })
+    }
+
+    fn set_forcing(&mut self, forcing: Forcing) {
+        self.forcing = forcing;
+        self.integ.set_forcing(forcing);
+    }
+
+    /// Steps one period, recording the outputs, and returns its averages.
+    fn run_one(&mut self) -> Result<CycleAverage, SimError> {
+        let (integ, nsteps) = (&mut self.integ, self.nsteps);
+        let mut meter = CycleMeter::begin(integ.positions());
+        if let Some(w) = self.waveform.as_mut() {
+            w.record(0, nsteps, integ.time(), integ.positions());
         }
-        IntegratorKind::Implicit => (None, None),
-    };
-    let steps = (history.len() * nsteps) as u64;
-    let still_end = scene.still_velocity(last.power);
-    Ok(RunResult {
-        spec: scene.to_input(),
-        drive: DriveReport {
-            kind,
-            amplitude,
-            max_angle_deg: last_angles.end_amplitude.to_degrees(),
-            angle_iterations: search.as_ref().map(|s| s.iterations),
-            angle_matched: search.as_ref().map(|s| s.matched),
-        },
-        cycle_averages: CycleAverages {
-            velocity: last.velocity,
-            velocity_x: last.velocity_x,
-            velocity_y: last.velocity_y,
-            power: last.power,
-            efficiency: last.efficiency,
-            cycles_run: history.len(),
-            converged,
-            axis_angle: last_angles.axis,
-        },
-        numerics: Numerics {
-            integrator: scene.integrator(),
-            beads: scene.beads(),
-            dt,
-            steps_per_cycle: nsteps,
-            steps,
-            run_time_s: started.elapsed().as_secs_f64(),
-            max_link_error: max_link,
-            bead_mass,
-            stability_bound,
-            companion_runs: Vec::new(),
-        },
-        waveform: waveform.and_then(WaveformRecorder::into_last),
-        remaining: RunOnly(
-            remaining_change(
-                &history[settling_from.min(history.len().saturating_sub(1))..],
-                still_end,
-            )
+        for j in 1..=nsteps {
+            let work = integ.step()?;
+            let r = integ.positions();
+            meter.record(r, work);
+            if let Some(w) = self.waveform.as_mut() {
+                w.record(j, nsteps, integ.time(), r);
+            }
+            if let (Some(ts), Some(s)) = (self.series.as_mut(), self.samples) {
+                if is_sample_step(j, s, nsteps) {
+                    ts.push(integ.time(), r, integ.drive_force(), work / self.dt);
+                }
+            }
+        }
+        self.max_link = self
+            .max_link
+            .max(max_link_error(integ.positions(), self.dl));
+        if let Some(w) = self.waveform.as_mut() {
+            w.end_cycle();
+        }
+        let (avg, angles) = meter.finish(integ.positions(), self.period, self.drag_ratio);
+        self.history.push(avg);
+        self.angles = angles;
+        Ok(avg)
+    }
+
+    /// The run's result and end state.
+    fn finish(
+        self,
+        scene: &Scene,
+        search: Option<&AngleSearch>,
+        converged: bool,
+        settling_from: usize,
+        started: Instant,
+    ) -> Result<Run, SimError> {
+        let history = self.history;
+        let last = *history.last().ok_or(SimError::Cancelled { cycles: 0 })?;
+        let (kind, amplitude) = match self.forcing {
+            Forcing::Heave { h0, .. } => (DriveKind::Heave, h0),
+            Forcing::Torque { b, .. } => (DriveKind::Torque, b),
+        };
+        let (bead_mass, stability_bound) = match scene.integrator() {
+            IntegratorKind::Paper => {
+                let p = params_for(scene);
+                let m = paper::bead_mass(&p, scene.mass(), scene.omega());
+                (Some(m), Some(paper::stability_bound(&p, m)))
+            }
+            IntegratorKind::Implicit => (None, None),
+        };
+        let still_end = scene.still_velocity(last.power);
+        let settling = &history[settling_from.min(history.len().saturating_sub(1))..];
+        let (velocity, power) = remaining_change(settling, still_end)
             .or_else(|| remaining_change(&history, still_end))
-            .unwrap_or((f64::INFINITY, f64::INFINITY)),
-        ),
-        cycles: history,
-        time_series: series,
-        final_positions: RunOnly(integ.positions().to_vec()),
-    })
+            .unwrap_or((f64::INFINITY, f64::INFINITY));
+        let report = RunResult {
+            spec: scene.to_input(),
+            drive: DriveReport {
+                kind,
+                amplitude,
+                max_angle_deg: self.angles.end_amplitude.to_degrees(),
+                angle_iterations: search.map(|s| s.iterations),
+                angle_matched: search.map(|s| s.matched),
+            },
+            cycle_averages: CycleAverages {
+                velocity: last.velocity,
+                velocity_x: last.velocity_x,
+                velocity_y: last.velocity_y,
+                power: last.power,
+                efficiency: last.efficiency,
+                cycles_run: history.len(),
+                converged,
+                axis_angle: self.angles.axis,
+            },
+            numerics: Numerics {
+                integrator: scene.integrator(),
+                beads: scene.beads(),
+                dt: self.dt,
+                steps_per_cycle: self.nsteps,
+                steps: (history.len() * self.nsteps) as u64,
+                run_time_s: started.elapsed().as_secs_f64(),
+                max_link_error: self.max_link,
+                bead_mass,
+                stability_bound,
+                companion_runs: Vec::new(),
+            },
+            waveform: self.waveform.and_then(WaveformRecorder::into_last),
+            cycles: history,
+            time_series: self.series,
+        };
+        Ok(Run {
+            report,
+            end_shape: self.integ.positions().to_vec(),
+            tail: Tail { velocity, power },
+        })
+    }
 }
 
 #[cfg(test)]

@@ -30,7 +30,9 @@ fn three_starts(drive: Value, sp: f64) -> [RunResult; 3] {
     [
         run(&straight).expect("straight start"),
         run(&spec(drive, sp, "linear")).expect("linear start"),
-        run_from(&straight, rotated, &|_| true).expect("rotated start"),
+        run_from(&straight, rotated, &|_| true)
+            .expect("rotated start")
+            .report,
     ]
 }
 
