@@ -1233,6 +1233,8 @@ components:
         velocity_x_um_s: {type: number, description: "Lab-frame x-velocity of the centroid, um/s."}
         velocity_y_um_s: {type: number, description: "Lab-frame y-velocity of the centroid, um/s."}
         power_pw: {type: number, description: "Mean drive power, pW."}
+        velocity_error_um_s: {type: number, description: "Estimated error of the reported velocity, um/s (when the error estimate ran)."}
+        power_error_pw: {type: number, description: "Estimated error of the reported power, pW (when the error estimate ran)."}
     DriveSpec:
       description: How the filament is driven at s = 0 (docs/model.md, "The drives"); selected by `kind`.
       oneOf:
@@ -1535,12 +1537,14 @@ components:
       type: object
       description: |
         Numerical error of the reported cycle averages (absolute, in their
-        units): Richardson extrapolation from companion runs at twice and
-        half the steps (order 2) and twice and half the links (order 2 for
-        the trapezoid discretisation, 1 for the paper's), plus the change
-        still to come from the geometric decay of cycle differences (the
-        main run's, and the companions' as far as the corrections carry
-        them).
+        units; docs/model.md, "The error estimate"). The fine companions
+        (twice the steps, twice the links) give the Richardson corrections
+        (order 2 in dt; in n 2 for the trapezoid discretisation, 1 for the
+        paper's); the coarse ones (half the steps, half the links, half of
+        both) give what is left of the extrapolated values' error: the
+        next-order term in each direction and the term in both, plus the
+        change still to come and, for a torque by angle, what is left of
+        the angle's mismatch.
       required: [reported, velocity, power, efficiency, time, transient, extrapolated, extrapolated_error, raw, raw_error]
       additionalProperties: true
       properties:
@@ -1550,7 +1554,7 @@ components:
           description: Which values cycle_averages reports. `extrapolated` (the main run plus the Richardson corrections) unless the extrapolation cannot be trusted, when `reason` says why.
         reason:
           type: string
-          description: Why the raw values are reported (a run that did not settle, an observed order of convergence far from the discretisation's in beads (2 for trapezoid, 1 for paper) or from 2 in steps, differences that change sign). The raw error is then each correction plus what is left after it.
+          description: Why the raw values are reported (a run that did not settle, or no bead companion could run). The raw error is then each correction plus what is left after it.
         order_beads:
           type: number
           description: Observed order of convergence of the velocity in the number of links (expected 2 for the trapezoid discretisation, 1 for the paper's), when the differences are above the settling noise and the velocities above the still floor (equal drags give none).
@@ -1562,7 +1566,14 @@ components:
         efficiency: {type: number, description: "Total estimated error of the efficiency."}
         time: {$ref: '#/components/schemas/Observables'}
         space: {$ref: '#/components/schemas/Observables'}
+        cross:
+          $ref: '#/components/schemas/Observables'
+          description: The error term in both the link length and the step that the two corrections leave behind (from the companion at half of both).
         transient: {$ref: '#/components/schemas/Observables'}
+        drive:
+          $ref: '#/components/schemas/Observables'
+          description: A torque by angle - what is left of the end angle's mismatch, through the velocity and power's dependence on it.
+        max_angle_deg: {type: number, description: "A torque by angle: the estimated error, degrees, of the end angle the reported values belong to, against the angle asked for."}
         extrapolated: {$ref: '#/components/schemas/Observables'}
         extrapolated_error: {$ref: '#/components/schemas/Observables'}
         raw: {$ref: '#/components/schemas/Observables'}
@@ -1587,11 +1598,13 @@ components:
       required: [role, beads, steps_per_cycle, cycles_run, run_time_s]
       additionalProperties: true
       properties:
-        role: {type: string, enum: [time, time_coarse, space, space_coarse], description: "What the companion varies: twice (time) or half (time_coarse) the steps per cycle, twice (space) or half (space_coarse) the links."}
+        role: {type: string, enum: [time, time_coarse, space, space_coarse, coarse], description: "What the companion varies: twice (time) or half (time_coarse) the steps per cycle, twice (space) or half (space_coarse) the links, half of both (coarse)."}
         beads: {type: integer, description: "Its beads."}
         steps_per_cycle: {type: integer, description: "Its steps per cycle."}
         cycles_run: {type: integer, description: "Its cycles."}
         run_time_s: {type: number, description: "Its wall time, seconds."}
+        values: {$ref: '#/components/schemas/Observables'}
+        max_angle_deg: {type: number, description: "A torque by angle: the end angle it reached, degrees."}
     DriveReport:
       type: object
       description: The drive as run.
@@ -1614,7 +1627,7 @@ components:
           minimum: 0
         angle_matched:
           type: boolean
-          description: Torque given by angle only; whether the measured angle matched the target to `tolerance`.
+          description: Torque given by angle only; whether what is left of the angle's mismatch moves the velocity and power (as the angle squared) by less than `tolerance` (the search matches to a tenth of it).
     CycleAverage:
       type: object
       description: Averages over one drive period.

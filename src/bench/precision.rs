@@ -107,6 +107,9 @@ struct CsvRow {
     extrapolated_velocity: f64,
     extrapolated_true_error: f64,
     extrapolated_estimated_error: f64,
+    /// Estimated over true error (1 or more: the estimate bounds the error).
+    estimated_over_true: f64,
+    extrapolated_estimated_over_true: f64,
 }
 
 /// The bytes of precision.csv: a header, then the rows.
@@ -295,21 +298,26 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, B
             "\n### {} (reference velocity {reference:.7e} lengths/cycle)\n",
             sc.name
         );
-        let _ = writeln!(md, "| method | beads | steps/cycle | run time (s) | true error | estimated | with companions (s) | extrapolated: true error | estimated |");
-        let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+        let _ = writeln!(md, "| method | beads | steps/cycle | run time (s) | true error | estimated | estimated / true | with companions (s) | extrapolated: true error | estimated | estimated / true |");
+        let _ = writeln!(
+            md,
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        );
         for r in &rows {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.4} | {:.2e} | {:.2e} |",
+                "| {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.2} | {:.4} | {:.2e} | {:.2e} | {:.2} |",
                 r.method.label,
                 r.beads,
                 r.steps,
                 r.run_time,
                 r.true_error,
                 r.estimated,
+                r.estimated / r.true_error,
                 r.total_time,
                 r.extrapolated_true,
-                r.extrapolated_estimated
+                r.extrapolated_estimated,
+                r.extrapolated_estimated / r.extrapolated_true
             );
             csv.push(CsvRow {
                 scenario: sc.name,
@@ -326,6 +334,8 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, B
                 extrapolated_velocity: r.extrapolated,
                 extrapolated_true_error: r.extrapolated_true,
                 extrapolated_estimated_error: r.extrapolated_estimated,
+                estimated_over_true: r.estimated / r.true_error,
+                extrapolated_estimated_over_true: r.extrapolated_estimated / r.extrapolated_true,
             });
         }
         let svg = out.join(format!("{}.svg", sc.file));
@@ -369,15 +379,18 @@ mod tests {
             extrapolated_velocity: -6.391e-3,
             extrapolated_true_error: 6.3e-4,
             extrapolated_estimated_error: 4.1e-3,
+            estimated_over_true: 3.7,
+            extrapolated_estimated_over_true: 6.5,
         };
         let bytes = csv_file(&[row]).unwrap();
         let mut r = csv::Reader::from_reader(bytes.as_slice());
         let header = r.headers().unwrap().clone();
         let records: Vec<_> = r.records().map(|x| x.unwrap()).collect();
-        assert_eq!(header.len(), 14);
+        assert_eq!(header.len(), 16);
         assert_eq!(records.len(), 1);
         assert_eq!(records[0].len(), header.len());
         assert_eq!(&records[0][0], "Sp 4, heave h0 = 0.1");
         assert_eq!(&header[13], "extrapolated_estimated_error");
+        assert_eq!(&header[15], "extrapolated_estimated_over_true");
     }
 }

@@ -149,10 +149,9 @@ fn message(
     companion_cycles: usize,
 ) -> String {
     let mut m = String::new();
-    // The simulator's own estimate of what is still to come (last change
-    // or its geometric tail, whichever is larger).
-    if let Some((v, p)) = remaining_change(history, still) {
-        let change = v.max(p);
+    // The simulator's own estimate of what is still to come.
+    if let Some(left) = remaining_change(history, tolerance, still) {
+        let change = left.velocity.max(left.power);
         m.push_str(&format!(
             "settling change {change:.1e} (tolerance {tolerance:.0e})"
         ));

@@ -29,6 +29,52 @@ pub struct CycleAverage {
     pub efficiency: f64,
 }
 
+/// The three cycle averages an estimate covers: their values, or their
+/// errors, each in its own unit (or relative, where a name says so).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, Default)]
+pub struct Observables {
+    pub velocity: f64,
+    pub power: f64,
+    pub efficiency: f64,
+}
+
+impl Observables {
+    /// The three of one cycle's averages.
+    pub fn of(c: &CycleAverage) -> Observables {
+        Observables {
+            velocity: c.velocity,
+            power: c.power,
+            efficiency: c.efficiency,
+        }
+    }
+
+    /// `f` applied to each of the three.
+    #[must_use]
+    pub fn map(self, f: impl Fn(f64) -> f64) -> Observables {
+        Observables {
+            velocity: f(self.velocity),
+            power: f(self.power),
+            efficiency: f(self.efficiency),
+        }
+    }
+
+    /// `f` applied to each of the three and its counterpart in `other`.
+    #[must_use]
+    pub fn zip(self, other: Observables, f: impl Fn(f64, f64) -> f64) -> Observables {
+        Observables {
+            velocity: f(self.velocity, other.velocity),
+            power: f(self.power, other.power),
+            efficiency: f(self.efficiency, other.efficiency),
+        }
+    }
+
+    /// The sum of the magnitudes of `parts`.
+    pub fn sum_abs(parts: &[Observables]) -> Observables {
+        let zero = Observables::default();
+        (parts.iter()).fold(zero, |a, p| a.zip(*p, |x, y| x + y.abs()))
+    }
+}
+
 /// Below this fraction of [`unit_efficiency_velocity`] (an efficiency of
 /// 1e-12) a velocity's changes and errors are measured against that floor,
 /// not against the velocity itself: a filament that does not swim (equal
@@ -202,16 +248,41 @@ pub fn settled(history: &[CycleAverage], tol: f64, still: f64) -> bool {
     };
     tails
         .iter()
-        .all(|t| t.last <= 1e-3 * tol || (t.last <= tol && t.tail <= tol))
+        .all(|t| t.last <= NOISE_SHARE * tol || (t.last <= tol && t.tail <= tol))
 }
 
-/// Estimated relative change still to come in (velocity, power), or None
+/// Least share of the last cycle-to-cycle change that counts as still to
+/// come: one or two decay ratios measured over a few cycles may catch a
+/// fast mode and miss a slower one behind it.
+const LEAST_TAIL_SHARE: f64 = 0.25;
+
+/// Estimated relative change still to come in the cycle averages, or None
 /// with fewer than three cycles; infinite when the differences do not
-/// decay. `still` as in [`settled`].
-pub fn remaining_change(history: &[CycleAverage], still: f64) -> Option<(f64, f64)> {
+/// decay. The change of a geometric decay still to come, d_k r / (1 - r)
+/// ([`settled`]), but at least [`LEAST_TAIL_SHARE`] of the last change; a
+/// change below [`NOISE_SHARE`] of `tol`, which settles a run whatever its
+/// ratio, counts as itself. The efficiency's follows from eta ~ U^2 / P.
+/// `still` as in [`settled`].
+pub fn remaining_change(history: &[CycleAverage], tol: f64, still: f64) -> Option<Observables> {
     let t = tails(history, still)?;
-    Some((t[0].last.max(t[0].tail), t[1].last.max(t[1].tail)))
+    let left = |t: &Tail| {
+        if t.last <= NOISE_SHARE * tol {
+            t.last
+        } else {
+            t.tail.max(LEAST_TAIL_SHARE * t.last)
+        }
+    };
+    let (velocity, power) = (left(&t[0]), left(&t[1]));
+    Some(Observables {
+        velocity,
+        power,
+        efficiency: 2.0 * velocity + power,
+    })
 }
+
+/// A cycle-to-cycle change below this share of the tolerance settles a run
+/// whatever its decay ratio: round-off makes the ratio meaningless there.
+const NOISE_SHARE: f64 = 1e-3;
 
 /// Last relative change and estimated relative tail of one quantity.
 #[derive(Debug, Clone, Copy)]
@@ -407,7 +478,7 @@ mod tests {
     fn settled_needs_small_change_and_small_remaining_tail() {
         // Geometric approach with ratio 0.5: the tail equals the last change.
         let h: Vec<_> = (0..6).map(|k| avg(1.0 - 0.5f64.powi(k), 2.0)).collect();
-        let (v, _) = remaining_change(&h, 0.0).unwrap();
+        let v = remaining_change(&h, 1e-2, 0.0).unwrap().velocity;
         assert!((v - 0.03125 / 0.96875).abs() < 1e-12, "{v}");
         assert!(!settled(&h, 1e-2, 0.0));
         assert!(settled(&h, 0.05, 0.0));
@@ -418,9 +489,9 @@ mod tests {
         assert!(
             !settled(&slow, 1e-4, 0.0),
             "{:?}",
-            remaining_change(&slow, 0.0)
+            remaining_change(&slow, 1e-4, 0.0)
         );
-        assert!(remaining_change(&h[..2], 0.0).is_none());
+        assert!(remaining_change(&h[..2], 1e-2, 0.0).is_none());
     }
 
     #[test]

@@ -115,22 +115,30 @@ impl Physical {
     /// `velocity` is the swimming velocity, `lab` its lab-frame (x, y)
     /// components, all in lengths per cycle.
     pub fn report(&self, velocity: f64, lab: [f64; 2], power: f64) -> PhysicalReport {
-        let (l, f, k) = (
-            self.input.length_um,
-            self.input.frequency_hz,
-            self.input.bending_rigidity_pn_um2,
-        );
         PhysicalReport {
             sp: self.sp(),
             drag_ratio: self.drag_ratio(),
             xi_perp_pn_s_um2: self.xi_perp,
             xi_par_pn_s_um2: self.xi_par,
             omega_rad_s: self.omega(),
-            velocity_um_s: velocity * l * f,
-            velocity_x_um_s: lab[0] * l * f,
-            velocity_y_um_s: lab[1] * l * f,
-            power_pw: power * k * k / (self.xi_perp * l.powi(5)) * 1e-6,
+            velocity_um_s: self.um_per_s(velocity),
+            velocity_x_um_s: self.um_per_s(lab[0]),
+            velocity_y_um_s: self.um_per_s(lab[1]),
+            power_pw: self.pw(power),
+            velocity_error_um_s: None,
+            power_error_pw: None,
         }
+    }
+
+    /// A velocity (or its error) in lengths per cycle, in um/s.
+    pub fn um_per_s(&self, v: f64) -> f64 {
+        v * self.input.length_um * self.input.frequency_hz
+    }
+
+    /// A power (or its error) in k^2 / (xi_perp L^5), in pW.
+    pub fn pw(&self, p: f64) -> f64 {
+        let (l, k) = (self.input.length_um, self.input.bending_rigidity_pn_um2);
+        p * k * k / (self.xi_perp * l.powi(5)) * 1e-6
     }
 }
 
@@ -151,6 +159,12 @@ pub struct PhysicalReport {
     pub velocity_y_um_s: f64,
     /// Mean drive power, pW.
     pub power_pw: f64,
+    /// The estimated errors of the reported velocity (um/s) and power (pW),
+    /// when the error estimate ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_error_um_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub power_error_pw: Option<f64>,
 }
 
 #[cfg(test)]

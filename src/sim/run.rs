@@ -13,14 +13,14 @@
 //! pool's size, bit for bit.
 
 use crate::sim::error::SimError;
-use crate::sim::filament::{from_link_angles, max_link_error, straight};
+use crate::sim::filament::{from_link_angles, max_link_error, resample, straight};
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::{self, Paper};
 use crate::sim::integrate::{Forcing, Integrator, Params};
 use crate::sim::model::{Drive, IntegratorKind, Scene, SpecInput, Start};
 use crate::sim::observe::{
-    is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, TimeSeries,
-    Waveform, WaveformRecorder,
+    is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, Observables,
+    TimeSeries, Waveform, WaveformRecorder,
 };
 use crate::sim::theory::{torque_for_angle, DriveKind, LinearShape};
 use rayon::prelude::*;
@@ -29,6 +29,11 @@ use std::time::Instant;
 
 /// Most secant corrections of the torque amplitude.
 const MAX_ANGLE_ITERATIONS: usize = 12;
+/// The angle search matches the end angle to the scene's tolerance over
+/// this (relative): the velocity and the power go as the angle squared at
+/// small amplitude, so what is left of the mismatch moves them by a fifth
+/// of the tolerance at most.
+const ANGLE_SHARE: f64 = 10.0;
 
 /// The drive as run.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
@@ -38,7 +43,9 @@ pub struct DriveReport {
     pub amplitude: f64,
     /// Measured amplitude of the tangent angle at s = 0 over the last cycle, degrees.
     pub max_angle_deg: f64,
-    /// Torque given by angle: corrections of B made, and whether the angle matched.
+    /// Torque given by angle: corrections of B made, and whether the angle
+    /// matched: what is left of its mismatch moves the velocity and the
+    /// power (as the angle squared) by less than the tolerance.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub angle_iterations: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -87,7 +94,7 @@ pub struct Numerics {
 }
 
 /// Which companion of the error estimate a run is (`estimate`): twice or
-/// half the steps per cycle, twice or half the links.
+/// half the steps per cycle, twice or half the links, or half of both.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CompanionRole {
@@ -95,6 +102,7 @@ pub enum CompanionRole {
     TimeCoarse,
     Space,
     SpaceCoarse,
+    Coarse,
 }
 
 impl CompanionRole {
@@ -105,6 +113,7 @@ impl CompanionRole {
             CompanionRole::TimeCoarse => "time_coarse",
             CompanionRole::Space => "space",
             CompanionRole::SpaceCoarse => "space_coarse",
+            CompanionRole::Coarse => "coarse",
         }
     }
 }
@@ -117,6 +126,13 @@ pub struct CompanionRun {
     pub steps_per_cycle: usize,
     pub cycles_run: usize,
     pub run_time_s: f64,
+    /// Its velocity, power and efficiency: the rungs the estimate
+    /// extrapolates from (absent in results stored by earlier versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Observables>,
+    /// A torque given by angle: the end angle it reached, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_angle_deg: Option<f64>,
 }
 
 /// Everything a run returns. Optional outputs are absent unless asked for.
@@ -139,19 +155,22 @@ pub struct RunResult {
 #[derive(Debug, Clone)]
 pub struct Run {
     pub report: RunResult,
-    /// Bead positions at the end of the run: where a finer run of the
-    /// same scene may start (`estimate::solve`).
-    pub end_shape: Vec<f64>,
-    /// Estimated relative change of the cycle averages still to come.
-    pub tail: Tail,
+    /// Where the run ended: where a finer run of the same scene may start
+    /// (`estimate::solve`).
+    pub end: End,
+    /// Estimated relative change of the cycle averages still to come
+    /// (`observe::remaining_change`), infinite when it did not settle.
+    pub tail: Observables,
 }
 
-/// A run's estimated relative change still to come in velocity and power
-/// (`observe::remaining_change`), infinite when it did not settle.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tail {
-    pub velocity: f64,
-    pub power: f64,
+/// The state a run ended in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct End {
+    /// Bead positions.
+    pub shape: Vec<f64>,
+    /// The drive's amplitude (`DriveReport::amplitude`): for a torque
+    /// given by angle, the B found.
+    pub amplitude: f64,
 }
 
 /// What watches a run: called after every cycle, it cancels the run by
@@ -261,12 +280,12 @@ struct AngleSearch {
 
 impl AngleSearch {
     /// The search a scene needs: for a torque given by angle, to match it
-    /// to the scene's tolerance.
+    /// to a tenth of the scene's tolerance ([`ANGLE_SHARE`]).
     fn of(scene: &Scene) -> Option<AngleSearch> {
         match scene.drive() {
             Drive::TorqueAngle { max_angle_deg } => Some(AngleSearch {
                 target: max_angle_deg.to_radians(),
-                tol: scene.tolerance(),
+                tol: scene.tolerance() / ANGLE_SHARE,
                 prev: None,
                 iterations: 0,
                 matched: false,
@@ -275,9 +294,21 @@ impl AngleSearch {
         }
     }
 
+    /// Whether what is left of the mismatch of `measured` moves the
+    /// velocity and the power, as the angle squared, by less than the
+    /// scene's tolerance.
+    fn effect_within(&self, measured: f64, scene: &Scene) -> bool {
+        2.0 * self.mismatch(measured) <= scene.tolerance()
+    }
+
+    /// The relative mismatch of a measured angle.
+    fn mismatch(&self, measured: f64) -> f64 {
+        (measured - self.target).abs() / self.target
+    }
+
     /// Next B, or None when the measured angle matches (or we gave up).
     fn next(&mut self, b: f64, measured: f64) -> Option<f64> {
-        if (measured - self.target).abs() <= self.tol * self.target {
+        if self.mismatch(measured) <= self.tol {
             self.matched = true;
             return None;
         }
@@ -319,8 +350,24 @@ pub fn run_with(scene: &Scene, monitor: &Monitor) -> Result<RunResult, SimError>
 
 /// Runs a scene from its `start`, keeping the end state.
 pub fn start(scene: &Scene, monitor: &Monitor) -> Result<Run, SimError> {
-    let r0 = initial_shape(scene, initial_forcing(scene)?)?;
-    run_from(scene, r0, monitor)
+    let forcing = initial_forcing(scene)?;
+    let r0 = initial_shape(scene, forcing)?;
+    drive_from(scene, forcing, r0, monitor)
+}
+
+/// Goes on from where an earlier run of the same filament ended: its end
+/// shape, resampled to this scene's beads, and its drive amplitude,
+/// where a torque given by angle starts its search (the earlier run's B
+/// is nearer than the linear theory's).
+pub fn resume(scene: &Scene, end: &End, monitor: &Monitor) -> Result<Run, SimError> {
+    let forcing = match (scene.drive(), initial_forcing(scene)?) {
+        (Drive::TorqueAngle { .. }, Forcing::Torque { omega, .. }) => Forcing::Torque {
+            b: end.amplitude,
+            omega,
+        },
+        (_, forcing) => forcing,
+    };
+    drive_from(scene, forcing, resample(&end.shape, scene.beads()), monitor)
 }
 
 /// The scene's initial bead positions (`start`), rotated by `angle`
@@ -343,8 +390,18 @@ pub fn rotated_start(scene: &Scene, angle: f64) -> Result<Vec<f64>, SimError> {
 /// until settled (`observe::settled`); a torque given by angle then lets
 /// the [`AngleSearch`] correct B and settles again, until it matches.
 pub fn run_from(scene: &Scene, r0: Vec<f64>, monitor: &Monitor) -> Result<Run, SimError> {
+    drive_from(scene, initial_forcing(scene)?, r0, monitor)
+}
+
+/// [`run_from`] with the drive's first amplitude given.
+fn drive_from(
+    scene: &Scene,
+    forcing: Forcing,
+    r0: Vec<f64>,
+    monitor: &Monitor,
+) -> Result<Run, SimError> {
     let started = Instant::now();
-    let mut cycles = Cycles::new(scene, initial_forcing(scene)?, r0)?;
+    let mut cycles = Cycles::new(scene, forcing, r0)?;
     let mut search = AngleSearch::of(scene);
     let mut settling_from = 0;
     let mut converged = false;
@@ -360,7 +417,11 @@ pub fn run_from(scene: &Scene, r0: Vec<f64>, monitor: &Monitor) -> Result<Run, S
             return Err(SimError::Cancelled { cycles: cycle + 1 });
         }
         let still = scene.still_velocity(avg.power);
-        if !settled(&cycles.history[settling_from..], scene.tolerance(), still) {
+        if !settled(
+            settling(&cycles.history, settling_from),
+            scene.tolerance(),
+            still,
+        ) {
             continue;
         }
         let next = match (search.as_mut(), cycles.forcing) {
@@ -381,6 +442,14 @@ pub fn run_from(scene: &Scene, r0: Vec<f64>, monitor: &Monitor) -> Result<Run, S
         }
     }
     cycles.finish(scene, search.as_ref(), converged, settling_from, started)
+}
+
+/// The cycles whose changes say how far a run has settled: those since
+/// the drive last changed (its start, or a new torque), but the first of
+/// them, whose change from the cycle before is the start-up's jolt rather
+/// than the decay of the modes that remain.
+fn settling(history: &[CycleAverage], from: usize) -> &[CycleAverage] {
+    &history[(from + 1).min(history.len())..]
 }
 
 /// The cycle driver: an integrator stepped a period at a time, with every
@@ -490,10 +559,14 @@ impl Cycles {
             IntegratorKind::Implicit => (None, None),
         };
         let still_end = scene.still_velocity(last.power);
-        let settling = &history[settling_from.min(history.len().saturating_sub(1))..];
-        let (velocity, power) = remaining_change(settling, still_end)
-            .or_else(|| remaining_change(&history, still_end))
-            .unwrap_or((f64::INFINITY, f64::INFINITY));
+        let tol = scene.tolerance();
+        let tail = remaining_change(settling(&history, settling_from), tol, still_end)
+            .or_else(|| remaining_change(&history, tol, still_end))
+            .unwrap_or(Observables {
+                velocity: f64::INFINITY,
+                power: f64::INFINITY,
+                efficiency: f64::INFINITY,
+            });
         let report = RunResult {
             spec: scene.to_input(),
             drive: DriveReport {
@@ -501,7 +574,7 @@ impl Cycles {
                 amplitude,
                 max_angle_deg: self.angles.end_amplitude.to_degrees(),
                 angle_iterations: search.map(|s| s.iterations),
-                angle_matched: search.map(|s| s.matched),
+                angle_matched: search.map(|s| s.effect_within(self.angles.end_amplitude, scene)),
             },
             cycle_averages: CycleAverages {
                 velocity: last.velocity,
@@ -531,8 +604,11 @@ impl Cycles {
         };
         Ok(Run {
             report,
-            end_shape: self.integ.positions().to_vec(),
-            tail: Tail { velocity, power },
+            end: End {
+                shape: self.integ.positions().to_vec(),
+                amplitude,
+            },
+            tail,
         })
     }
 }

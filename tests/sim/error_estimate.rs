@@ -2,11 +2,9 @@
 //! Sp 1 to 30, amplitudes 0.01 to 0.6, torque by angle at 60 degrees), the
 //! estimated error of the reported velocity (the extrapolated value unless
 //! the estimate says why not) bounds its true error, measured against the
-//! extrapolated value of a run with 4x the links and 4x the steps. With the
-//! paper's model it overstates it no more than 10x. With the trapezoid
-//! model, whose extrapolated values are far better than what is left of
-//! the error can be told from three resolutions, no more than 100x on a
-//! smaller matrix. A tolerance-driven spec with no resolution fields meets
+//! extrapolated value of a run with 4x the links and 4x the steps, and
+//! overstates it no more than 10x, with the paper's model and with the
+//! trapezoid one. A tolerance-driven spec with no resolution fields meets
 //! its tolerance against a fine reference.
 
 use crate::common::scene;
@@ -38,7 +36,7 @@ const PAPER: Model = Model {
 };
 const TRAPEZOID: Model = Model {
     name: "trapezoid",
-    most_overstated: 100.0,
+    most_overstated: 10.0,
 };
 
 fn at(d: &Value, beads: usize, steps: usize, tolerance: f64) -> Value {

@@ -9,6 +9,7 @@ mod determinism;
 mod error_estimate;
 mod extreme_scenes;
 mod hard_corner;
+mod honest_error_bars;
 mod linear_theory_agreement;
 mod no_numerical_swimming;
 mod physical_units;

@@ -17,7 +17,7 @@ fn solved(spec: Value) -> Estimated {
 
 #[test]
 fn refinements_from_the_last_shape_agree_with_a_straight_start() {
-    let tol = 1e-3;
+    let tol = 1e-4;
     for drive in [
         json!({"kind": "heave", "amplitude": 0.1}),
         json!({"kind": "torque", "max_angle_deg": 60.0}),

@@ -77,8 +77,10 @@ use crate::sim::error::SimError;
 #[cfg(doc)]
 use crate::sim::model::Discretisation;
 use crate::sim::model::{Scene, MAX_BEADS};
+pub use crate::sim::observe::Observables;
 #[cfg(doc)]
 use crate::sim::observe::{erratic, STILL_VELOCITY};
+use crate::sim::physical::PhysicalReport;
 use crate::sim::run::{run_with, Monitor, RunResult};
 use companions::{companion_info, run_all, Runs};
 use richardson::assess;
@@ -93,37 +95,6 @@ pub enum Parallel {
     No,
 }
 
-/// The three cycle averages an estimate covers: their values, or their
-/// absolute errors, each in its own unit.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, Default)]
-pub struct Observables {
-    pub velocity: f64,
-    pub power: f64,
-    pub efficiency: f64,
-}
-
-impl Observables {
-    /// `f` applied to each of the three.
-    #[must_use]
-    pub fn map(self, f: impl Fn(f64) -> f64) -> Observables {
-        Observables {
-            velocity: f(self.velocity),
-            power: f(self.power),
-            efficiency: f(self.efficiency),
-        }
-    }
-
-    /// `f` applied to each of the three and its counterpart in `other`.
-    #[must_use]
-    pub fn zip(self, other: Observables, f: impl Fn(f64, f64) -> f64) -> Observables {
-        Observables {
-            velocity: f(self.velocity, other.velocity),
-            power: f(self.power, other.power),
-            efficiency: f(self.efficiency, other.efficiency),
-        }
-    }
-}
-
 /// Which values `cycle_averages` reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -134,7 +105,9 @@ pub enum Reported {
     Extrapolated,
 }
 
-/// The error estimate reported beside the cycle averages.
+/// The error estimate reported beside the cycle averages: the estimated
+/// absolute error of each reported value, the parts it is the sum of, and
+/// both candidate values (extrapolated and raw) with their own estimates.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ErrorEstimate {
     /// Which values `cycle_averages` reports.
@@ -142,18 +115,33 @@ pub struct ErrorEstimate {
     /// Why the raw values are reported although companions ran.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
-    /// Total estimated absolute error of the reported values (sum of the
-    /// parts' magnitudes).
+    /// Total estimated absolute error of the reported values (the sum of
+    /// the parts' magnitudes).
     pub velocity: f64,
     pub power: f64,
     pub efficiency: f64,
-    /// From the step size.
+    /// From the step size: for the extrapolated values what is left after
+    /// the correction in dt, for the raw ones the main run's error in dt.
     pub time: Observables,
-    /// From the number of beads; absent when no companion could be run.
+    /// From the number of beads, likewise; absent when no companion could
+    /// be run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub space: Option<Observables>,
+    /// The term in both the step and the link length that the two
+    /// corrections leave between them; absent without the companion at
+    /// half the links and half the steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cross: Option<Observables>,
     /// Change of the cycle averages still to come.
     pub transient: Observables,
+    /// A torque given by angle: what is left of the mismatch of the end
+    /// angle, through the velocity and power's dependence on it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive: Option<Observables>,
+    /// A torque given by angle: the estimated error of the end angle the
+    /// reported values belong to, against the angle asked for, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_angle_deg: Option<f64>,
     /// Main run plus the Richardson corrections in dt and n.
     pub extrapolated: Observables,
     /// Estimated absolute error of the extrapolated values.
@@ -161,9 +149,9 @@ pub struct ErrorEstimate {
     /// The main run's own values and their estimated error.
     pub raw: Observables,
     pub raw_error: Observables,
-    /// Observed orders of convergence in n (expected 1) and in dt
-    /// (expected 2) of the velocity, when the differences are above the
-    /// runs' settling noise.
+    /// Observed orders of convergence of the velocity in n (expected: the
+    /// discretisation's order) and in dt (expected 2), when the
+    /// differences are above the runs' settling noise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub order_beads: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -209,16 +197,19 @@ pub struct Estimated {
     pub resolution: Option<Resolution>,
     /// Dimensional values, for a spec in physical units.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub physical: Option<crate::sim::physical::PhysicalReport>,
+    pub physical: Option<PhysicalReport>,
 }
 
 impl Estimated {
     /// Adds the dimensional values of the reported cycle averages.
     fn with_physical(mut self, scene: &Scene) -> Self {
         let c = &self.run.cycle_averages;
-        self.physical = scene
-            .physical()
-            .map(|p| p.report(c.velocity, [c.velocity_x, c.velocity_y], c.power));
+        let errors = self.error_estimate.as_ref().map(|e| e.total());
+        self.physical = scene.physical().map(|p| PhysicalReport {
+            velocity_error_um_s: errors.map(|e| p.um_per_s(e.velocity)),
+            power_error_pw: errors.map(|e| p.pw(e.power)),
+            ..p.report(c.velocity, [c.velocity_x, c.velocity_y], c.power)
+        });
         self
     }
 }

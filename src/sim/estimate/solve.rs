@@ -7,14 +7,22 @@
 use super::companions::run_all;
 use super::richardson::assess;
 use super::watchdog::Watchdog;
-use super::{estimate_at, package, Estimated, Parallel, Resolution, MAX_ESTIMATED_BEADS};
+use super::{
+    estimate_at, package, Estimated, Observables, Parallel, Reported, Resolution,
+    MAX_ESTIMATED_BEADS,
+};
 use crate::sim::error::SimError;
 use crate::sim::model::{Discretisation, Scene};
-use crate::sim::run::{Monitor, Progress};
+use crate::sim::run::{End, Monitor, Progress};
 use std::time::Instant;
 
 /// Most steps per cycle the refinement will choose.
 pub const MAX_ADAPTIVE_STEPS: usize = 20_000;
+/// The runs of a solve settle to the tolerance over this: what a run has
+/// still to settle counts in the estimate at the weights the corrections
+/// give it (their sizes add up to over 4), so it must stay well below the
+/// tolerance.
+const SETTLE_SHARE: f64 = 20.0;
 /// Most refinements of the resolution.
 const MAX_REFINEMENTS: usize = 8;
 /// Wall-time budget of a tolerance-driven solve.
@@ -131,13 +139,14 @@ pub fn solve(scene: &Scene, monitor: &Monitor, parallel: Parallel) -> Result<Est
     let tol = scene.tolerance();
     let (mut beads, mut steps) = start_resolution(scene);
     let bead_cap = bead_cap(scene).max(beads);
-    // The cycle-to-cycle part gets a tenth of the budget.
-    let budget = scene.with_tolerance(tol / 10.0)?.with_error_estimate(true);
+    let budget = scene
+        .with_tolerance(tol / SETTLE_SHARE)?
+        .with_error_estimate(true);
     let mut iterations = 0;
     // Where the next iteration's runs start: the last one's final shape,
     // already near the periodic state, so their transient is short (a
     // time series keeps the spec's start: it shows the transient).
-    let mut shape: Option<Vec<f64>> = None;
+    let mut from: Option<End> = None;
     let warm = scene.outputs().time_series.is_none();
     loop {
         let s = budget.with_resolution(beads, steps)?;
@@ -153,7 +162,7 @@ pub fn solve(scene: &Scene, monitor: &Monitor, parallel: Parallel) -> Result<Est
                 };
             !stop && monitor(p)
         };
-        let runs = match run_all(&s, &watched, parallel, shape.as_deref()) {
+        let runs = match run_all(&s, &watched, parallel, from.as_ref()) {
             // A step too long for the nonlinear solve, or for the stroke
             // (the cycle averages jump about), is a resolution the solver
             // chose: refine the step and try again.
@@ -165,30 +174,39 @@ pub fn solve(scene: &Scene, monitor: &Monitor, parallel: Parallel) -> Result<Est
         };
         let est = assess(&s, &runs);
         if warm {
-            shape = Some(runs.main.end_shape.clone());
+            from = Some(runs.main.end.clone());
         }
         let x = est.extrapolated;
         let still = scene.still_velocity(x.power);
         let rel = |e: f64, v: f64| e / v.abs().max(1e-300);
         let rel_v = |e: f64| rel(e, x.velocity.abs().max(still));
         let (ev, ep) = (rel_v(est.velocity), rel(est.power, x.power));
-        let space = est.space.unwrap_or_default();
+        let worst = |o: Observables| rel_v(o.velocity).max(rel(o.power, x.power));
+        // The cross term shrinks as either resolution is refined: half of
+        // it counts against each.
+        let cross = est.cross.map_or(0.0, worst) / 2.0;
         let (tv, sv) = (
-            rel_v(est.time.velocity).max(rel(est.time.power, x.power)),
-            rel_v(space.velocity).max(rel(space.power, x.power)),
+            worst(est.time) + cross,
+            est.space.map_or(0.0, worst) + cross,
         );
         let met = ev <= tol && ep <= tol;
         let target = 0.4 * tol;
+        // What is left after extrapolation shrinks at the next order, the
+        // raw values' error at the scheme's own.
+        let next = match est.reported {
+            Reported::Extrapolated => 1.0,
+            Reported::Raw => 0.0,
+        };
         let (mut next_beads, mut next_steps) = (beads, steps);
         if scene.adaptive_beads() && sv > target {
-            // What is left after extrapolation shrinks at the next order.
-            let g = growth(sv, target, s.discretisation().order() + 1.0, 8.0);
+            let g = growth(sv, target, s.discretisation().order() + next, 8.0);
             next_beads = ((((beads - 1) as f64) * g).ceil() as usize + 1).min(bead_cap);
         }
         if scene.adaptive_steps() && tv > target {
             let most = most_step_growth(est.order_steps);
-            next_steps = even(((steps as f64) * growth(tv, target, 2.0, most)).ceil() as usize)
-                .min(MAX_ADAPTIVE_STEPS);
+            next_steps =
+                even(((steps as f64) * growth(tv, target, 2.0 + next, most)).ceil() as usize)
+                    .min(MAX_ADAPTIVE_STEPS);
         }
         let elapsed = started.elapsed().as_secs_f64();
         let stuck = (next_beads, next_steps) == (beads, steps);
