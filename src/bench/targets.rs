@@ -25,6 +25,9 @@ const HARD_CORNER: &str =
     r#"{"drive": {"kind": "heave", "amplitude": 0.5}, "sp": 30, "tolerance": 1e-2}"#;
 const SP20_TOL3: &str =
     r#"{"drive": {"kind": "heave", "amplitude": 0.25}, "sp": 20, "tolerance": 1e-3}"#;
+/// A torque given by the end angle, whose solve finds B in every run.
+const TORQUE_60_SP4: &str =
+    r#"{"drive": {"kind": "torque", "max_angle_deg": 60}, "sp": 4, "tolerance": 1e-2}"#;
 
 /// What a `filament run` process answered, and how long it took.
 struct Answer {
@@ -292,9 +295,16 @@ pub fn table(out: &mut String, quick: bool) -> Result<(), BenchError> {
             out,
             "hard corner: heave h0 0.5, Sp 30, tolerance 1e-2",
             c,
-            "<= 5 s",
+            "<= 1.5 s",
         );
     }
+    let torque = run_process(TORQUE_60_SP4, if quick { 1 } else { 5 })?;
+    answer_row(
+        out,
+        "torque 60 degrees, Sp 4, tolerance 1e-2",
+        &torque,
+        "<= 11 ms",
+    );
     let sp20 = run_process(SP20_TOL3, if quick { 1 } else { 3 })?;
     answer_row(
         out,
@@ -336,7 +346,7 @@ fn sweep_rows(out: &mut String, quick: bool) -> Result<(), BenchError> {
     let tolerances: &[(f64, &str)] = if quick {
         &[(1e-2, "<= 1 s")]
     } else {
-        &[(1e-2, "<= 1 s"), (1e-3, "<= 4 s")]
+        &[(1e-2, "<= 1 s"), (1e-3, "<= 2 s")]
     };
     for &(tol, target) in tolerances {
         let (wall, ok) = server.sweep(&sweep_body(tol))?;

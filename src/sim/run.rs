@@ -352,7 +352,7 @@ pub fn run_with(scene: &Scene, monitor: &Monitor) -> Result<RunResult, SimError>
 pub fn start(scene: &Scene, monitor: &Monitor) -> Result<Run, SimError> {
     let forcing = initial_forcing(scene)?;
     let r0 = initial_shape(scene, forcing)?;
-    drive_from(scene, forcing, r0, monitor)
+    drive_from(scene, forcing, r0, Origin::Cold, monitor)
 }
 
 /// Goes on from where an earlier run of the same filament ended: its end
@@ -367,7 +367,8 @@ pub fn resume(scene: &Scene, end: &End, monitor: &Monitor) -> Result<Run, SimErr
         },
         (_, forcing) => forcing,
     };
-    drive_from(scene, forcing, resample(&end.shape, scene.beads()), monitor)
+    let r0 = resample(&end.shape, scene.beads());
+    drive_from(scene, forcing, r0, Origin::Warm, monitor)
 }
 
 /// The scene's initial bead positions (`start`), rotated by `angle`
@@ -390,7 +391,19 @@ pub fn rotated_start(scene: &Scene, angle: f64) -> Result<Vec<f64>, SimError> {
 /// until settled (`observe::settled`); a torque given by angle then lets
 /// the [`AngleSearch`] correct B and settles again, until it matches.
 pub fn run_from(scene: &Scene, r0: Vec<f64>, monitor: &Monitor) -> Result<Run, SimError> {
-    drive_from(scene, initial_forcing(scene)?, r0, monitor)
+    drive_from(scene, initial_forcing(scene)?, r0, Origin::Cold, monitor)
+}
+
+/// Where a run's first shape comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Origin {
+    /// A shape that is no periodic state of the scene (at rest, the
+    /// linear theory's, one given): the first cycle's change from it is the
+    /// start-up's jolt rather than the decay of the modes that remain, and
+    /// the settling rule leaves it out.
+    Cold,
+    /// An earlier run's end, near its periodic state already.
+    Warm,
 }
 
 /// [`run_from`] with the drive's first amplitude given.
@@ -398,12 +411,18 @@ fn drive_from(
     scene: &Scene,
     forcing: Forcing,
     r0: Vec<f64>,
+    origin: Origin,
     monitor: &Monitor,
 ) -> Result<Run, SimError> {
     let started = Instant::now();
     let mut cycles = Cycles::new(scene, forcing, r0)?;
     let mut search = AngleSearch::of(scene);
-    let mut settling_from = 0;
+    // The first cycle whose change from the one before says how far the
+    // run has settled.
+    let mut settling_from = match origin {
+        Origin::Cold => 1,
+        Origin::Warm => 0,
+    };
     let mut converged = false;
     for cycle in 0..scene.cycles() {
         let avg = cycles.run_one()?;
@@ -444,12 +463,10 @@ fn drive_from(
     cycles.finish(scene, search.as_ref(), converged, settling_from, started)
 }
 
-/// The cycles whose changes say how far a run has settled: those since
-/// the drive last changed (its start, or a new torque), but the first of
-/// them, whose change from the cycle before is the start-up's jolt rather
-/// than the decay of the modes that remain.
+/// The cycles whose changes say how far a run has settled: those from
+/// `from` on (`Origin`; after a new torque, from the first at it).
 fn settling(history: &[CycleAverage], from: usize) -> &[CycleAverage] {
-    &history[(from + 1).min(history.len())..]
+    &history[from.min(history.len())..]
 }
 
 /// The cycle driver: an integrator stepped a period at a time, with every

@@ -12,7 +12,7 @@ use super::{
     MAX_ESTIMATED_BEADS,
 };
 use crate::sim::error::SimError;
-use crate::sim::model::{Discretisation, Scene};
+use crate::sim::model::{Discretisation, Drive, Scene};
 use crate::sim::run::{End, Monitor, Progress};
 use std::time::Instant;
 
@@ -46,7 +46,15 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
         scene.beads()
     };
     let steps = if scene.adaptive_steps() {
-        even(start_steps(scene.sp()).max(scene.output_limits().0))
+        let stroke = match scene.drive() {
+            Drive::Heave { amplitude } => stroke_steps(scene.sp(), amplitude),
+            Drive::Torque { .. } | Drive::TorqueAngle { .. } => 0,
+        };
+        even(
+            start_steps(scene.sp())
+                .max(stroke)
+                .max(scene.output_limits().0),
+        )
     } else {
         scene.steps_per_cycle()
     };
@@ -94,6 +102,15 @@ fn start_steps(sp: f64) -> usize {
     } else {
         START_STEPS
     }
+}
+
+/// Fewest steps per cycle a heave of amplitude `h0` at Sp `sp` settles at:
+/// 50 (Sp / 10)^2 (h0 / 0.5)^3. Below it the stroke is too large and fast
+/// for the step and the cycle averages jump about (docs/numerics.md, "The
+/// tolerance-driven solve", has the table the rule was read from); a start
+/// there would only be stopped as erratic after twelve cycles.
+fn stroke_steps(sp: f64, h0: f64) -> usize {
+    (START_STEPS as f64 * (sp / 10.0).powi(2) * (h0 / 0.5).powi(3)).ceil() as usize
 }
 
 /// A run failure that a shorter step can cure.
@@ -275,6 +292,9 @@ mod tests {
         )
         .expect("scene");
         assert_eq!(start_steps(2.0), 187);
+        // The hard corner (heave h0 0.5, Sp 30) settles from 400 steps.
+        assert_eq!(stroke_steps(30.0, 0.5), 450);
+        assert_eq!(stroke_steps(4.0, 0.1), 1);
         let (_, steps) = start_resolution(&s);
         assert_eq!(steps, 188);
         let e = solve(&s, &|_| true, Parallel::No).expect("solve");
