@@ -18,9 +18,7 @@ pub mod targets;
 pub use error::BenchError;
 
 use crate::provenance::provenance;
-use crate::sim::integrate::implicit::Implicit;
-use crate::sim::integrate::paper::Paper;
-use crate::sim::integrate::{Forcing, Integrator};
+use crate::sim::integrate::Forcing;
 use crate::sim::model::{Discretisation, DriveInput, IntegratorKind};
 use crate::sim::{run, Scene, SimError, SpecInput};
 use std::fmt::Write;
@@ -106,7 +104,6 @@ fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f
     };
     let named = heave_scene(beads, kind, None, 1e-4)?;
     let s = &named.scene;
-    let p = crate::sim::run::params_for(s);
     let forcing = Forcing::Heave {
         h0: 0.1,
         omega: s.omega(),
@@ -114,12 +111,7 @@ fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f
     let mut times = Vec::with_capacity(repeats);
     for _ in 0..repeats {
         let r0 = crate::sim::filament::straight(beads);
-        let mut integ: Box<dyn Integrator> = if paper {
-            let integ = Paper::new(p, forcing, r0, None, s.period());
-            Box::new(integ.map_err(|e| named.failed(e))?)
-        } else {
-            Box::new(Implicit::new(p, forcing, r0))
-        };
+        let mut integ = crate::sim::run::integrator(s, forcing, r0).map_err(|e| named.failed(e))?;
         let t0 = Instant::now();
         for _ in 0..steps {
             integ.step().map_err(|e| named.failed(e))?;

@@ -1,4 +1,5 @@
-//! Forces on the beads: bending, anisotropic drag and the torque couple.
+//! Forces on the beads: bending and the torque couple (the drag law is in
+//! `crate::sim::drag`).
 //!
 //! Bending (docs/model.md, "The discrete model"). The paper's energy is
 //! U = A sum_i (1 - cos theta_i) over the interior beads, A = (n - 1/2) k / L.
@@ -10,55 +11,8 @@
 //! same. The implicit integrator uses E_q (a constant pentadiagonal
 //! stiffness, K = (A / dl^2) D^T D with D the second difference); the
 //! paper's integrator uses the exact cosine form.
-//!
-//! Drag (paper, "Model and Simulation"): bead i feels
-//! -(xi_par,i t t + xi_perp,i n n) v with xi_x,i = xi_x L / n. The tangent
-//! at an interior bead is the chord direction (r_{i+1} - r_{i-1}) / |...|,
-//! the symmetric second-order estimate of the curve's tangent at the bead;
-//! at an end bead it is the direction of the one adjacent link.
 
 use crate::sim::filament::{bead_count, link};
-
-/// Symmetric 2x2 drag tensor [zxx, zxy, zyy] of one bead.
-pub type Drag = [f64; 3];
-
-/// The chord that gives bead i its tangent (see the module docs for the
-/// choice): r_{i+1} - r_{i-1}, the adjacent link at the ends.
-fn chord(r: &[f64], i: usize) -> [f64; 2] {
-    let n = bead_count(r);
-    if i == 0 {
-        link(r, 0)
-    } else if i == n - 1 {
-        link(r, n - 2)
-    } else {
-        let c = [r[2 * i + 2] - r[2 * i - 2], r[2 * i + 3] - r[2 * i - 1]];
-        // A filament folded back on itself at bead i has no chord: fall
-        // back to the link ahead, which always has length dl.
-        if c[0] * c[0] + c[1] * c[1] > 1e-18 {
-            c
-        } else {
-            link(r, i)
-        }
-    }
-}
-
-/// Drag tensor xi_perp I + (xi_par - xi_perp) t t of bead i, with t t
-/// taken as c c / |c|^2 of its chord c (no square root).
-pub fn drag_tensor(r: &[f64], i: usize, zeta_par: f64, zeta_perp: f64) -> Drag {
-    let c = chord(r, i);
-    let d = (zeta_par - zeta_perp) / (c[0] * c[0] + c[1] * c[1]);
-    [
-        zeta_perp + d * c[0] * c[0],
-        d * c[0] * c[1],
-        zeta_perp + d * c[1] * c[1],
-    ]
-}
-
-/// Applies a drag tensor to a velocity.
-#[inline]
-pub fn apply_drag(z: &Drag, v: [f64; 2]) -> [f64; 2] {
-    [z[0] * v[0] + z[1] * v[1], z[1] * v[0] + z[2] * v[1]]
-}
 
 /// Calls `f(i, j, value)` for every nonzero entry of the bead-level
 /// stiffness K = scale * D^T D (the same value applies to x and to y).
@@ -260,26 +214,5 @@ mod tests {
         let torque =
             (r[0] - mx) * f[1] - (r[1] - my) * f[0] + (r[2] - mx) * f[3] - (r[3] - my) * f[2];
         assert!((torque - 0.7).abs() < 1e-12, "torque {torque}");
-    }
-
-    /// Unit tangent at bead i: its chord, normalised.
-    fn tangent(r: &[f64], i: usize) -> [f64; 2] {
-        let c = chord(r, i);
-        let len = c[0].hypot(c[1]);
-        [c[0] / len, c[1] / len]
-    }
-
-    #[test]
-    fn drag_tensor_separates_tangent_and_normal() {
-        let r = wiggly(6);
-        let (zp, zn) = (0.2, 0.3);
-        for i in 0..6 {
-            let z = drag_tensor(&r, i, zp, zn);
-            let t = tangent(&r, i);
-            let ft = apply_drag(&z, t);
-            let fnn = apply_drag(&z, [-t[1], t[0]]);
-            assert!((ft[0] - zp * t[0]).abs() < 1e-14 && (ft[1] - zp * t[1]).abs() < 1e-14);
-            assert!((fnn[0] + zn * t[1]).abs() < 1e-14 && (fnn[1] - zn * t[0]).abs() < 1e-14);
-        }
     }
 }

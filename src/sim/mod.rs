@@ -4,6 +4,7 @@
 
 pub mod banded;
 pub mod constraint;
+pub mod drag;
 pub mod error;
 pub mod estimate;
 pub mod filament;

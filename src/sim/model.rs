@@ -10,6 +10,7 @@
 //! and nothing downstream re-checks it. A scene serialises back to the spec
 //! "as run", with every default written out.
 
+use crate::sim::drag::{DragLaw, LocalDrag, Rpy};
 use crate::sim::error::{check_positive, SpecError};
 use crate::sim::observe::{unit_efficiency_velocity, STILL_VELOCITY};
 use crate::sim::physical::{Physical, PhysicalInput};
@@ -269,6 +270,54 @@ pub struct OutputsRequest {
     pub time_series: Option<TimeSeriesRequest>,
 }
 
+/// The drag law a spec asks for (docs/model.md, "Hydrodynamics").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum HydrodynamicsModel {
+    /// Local drag, resistive force theory, with `drag_ratio` (the paper's).
+    #[default]
+    Local,
+    /// Rotne-Prager-Yamakawa hydrodynamic interactions between the beads,
+    /// spheres of `radius`.
+    Rpy,
+}
+
+impl HydrodynamicsModel {
+    /// The name a spec gives it (`"local"`, `"rpy"`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            HydrodynamicsModel::Local => "local",
+            HydrodynamicsModel::Rpy => "rpy",
+        }
+    }
+}
+
+/// `hydrodynamics` as a user writes it: `{"model": "local"}` (the default)
+/// or `{"model": "rpy", "radius": a / L}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydrodynamicsInput {
+    pub model: HydrodynamicsModel,
+    /// The beads' radius a / L, in (0, 0.1]: `rpy` only, and derived from
+    /// `physical` when that is given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+}
+
+/// The validated drag law of a scene: local drag (with the scene's
+/// `drag_ratio`) or RPY with the beads' radius a / L.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Hydrodynamics {
+    Local,
+    Rpy { radius: f64 },
+}
+
+/// Largest bead radius a / L of the RPY model: beyond it the filament is
+/// not slender, and its slender-body xi_perp, which sets the units, means
+/// little.
+pub const MAX_RPY_RADIUS: f64 = 0.1;
+
 /// A job spec as a user writes it: only `drive` and `sp` (or `physical`)
 /// are required.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -282,6 +331,9 @@ pub struct SpecInput {
     pub physical: Option<PhysicalInput>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag_ratio: Option<f64>,
+    /// The drag law: local (the default) or RPY.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydrodynamics: Option<HydrodynamicsInput>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beads: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -317,6 +369,7 @@ impl SpecInput {
             sp: Some(sp),
             physical: None,
             drag_ratio: None,
+            hydrodynamics: None,
             beads: None,
             integrator: None,
             discretisation: None,
@@ -357,8 +410,9 @@ pub struct Scene {
     drive: Drive,
     /// Sperm number, Sp = L (omega xi_perp / k)^(1/4).
     sp: f64,
-    /// xi_perp / xi_par.
+    /// xi_perp / xi_par (for RPY, gamma(a) of the same filament).
     drag_ratio: f64,
+    hydrodynamics: Hydrodynamics,
     /// Number of beads n (n - 1 links of length L / (n - 1)).
     beads: usize,
     integrator: IntegratorKind,
@@ -544,6 +598,49 @@ fn validate_outputs(o: &OutputsRequest, spc: usize, beads: usize) -> Result<(), 
     Ok(())
 }
 
+/// The drag law a spec asks for. RPY takes its radius from
+/// `hydrodynamics.radius`, or from `physical` (radius_nm over length_um)
+/// when that is given; `drag_ratio` is local drag's alone.
+fn validate_hydrodynamics(
+    input: &SpecInput,
+    physical: Option<&Physical>,
+) -> Result<Hydrodynamics, SpecError> {
+    let h = input.hydrodynamics.as_ref();
+    match h.map(|h| (h.model, h.radius)) {
+        None | Some((HydrodynamicsModel::Local, None)) => Ok(Hydrodynamics::Local),
+        Some((HydrodynamicsModel::Local, Some(_))) => Err(SpecError::new(
+            "hydrodynamics.radius",
+            "is for \"model\": \"rpy\" only; local drag takes drag_ratio",
+        )),
+        Some((HydrodynamicsModel::Rpy, _)) if input.drag_ratio.is_some() => Err(SpecError::new(
+            "drag_ratio",
+            "is local drag's; \"hydrodynamics\": {\"model\": \"rpy\"} derives it from hydrodynamics.radius (local_drag_ratio in the result): leave drag_ratio out",
+        )),
+        Some((HydrodynamicsModel::Rpy, Some(_))) if physical.is_some() => Err(SpecError::new(
+            "hydrodynamics.radius",
+            "is derived from physical.radius_nm and physical.length_um; leave it out",
+        )),
+        Some((HydrodynamicsModel::Rpy, Some(a))) => rpy_radius("hydrodynamics.radius", a),
+        Some((HydrodynamicsModel::Rpy, None)) => match physical.and_then(Physical::radius) {
+            Some(a) => rpy_radius("physical.radius_nm", a),
+            None if physical.is_some() => Err(SpecError::new(
+                "physical",
+                "\"hydrodynamics\": {\"model\": \"rpy\"} needs physical.radius_nm and physical.viscosity_mpa_s",
+            )),
+            None => Err(SpecError::new(
+                "hydrodynamics.radius",
+                "is required for \"model\": \"rpy\" (the beads' radius a / L, > 0 and <= 0.1)",
+            )),
+        },
+    }
+}
+
+/// An RPY radius a / L within (0, [`MAX_RPY_RADIUS`]].
+fn rpy_radius(field: &str, a: f64) -> Result<Hydrodynamics, SpecError> {
+    let radius = check_range(field, a, 0.0, MAX_RPY_RADIUS, " (filament lengths)")?;
+    Ok(Hydrodynamics::Rpy { radius })
+}
+
 impl Scene {
     /// Validates a user spec and fills in the defaults.
     pub fn from_input(input: &SpecInput) -> Result<Scene, SpecError> {
@@ -569,7 +666,11 @@ impl Scene {
         let field = |f: &'static str| if physical.is_some() { "physical" } else { f };
         let sp = check_range(field("sp"), sp, 0.0, 1000.0, "")?;
         let drive = validate_drive(&input.drive)?;
-        let drag_ratio = check_range(field("drag_ratio"), drag_ratio, 0.0, 100.0, "")?;
+        let hydrodynamics = validate_hydrodynamics(input, physical.as_ref())?;
+        let drag_ratio = match hydrodynamics {
+            Hydrodynamics::Local => check_range(field("drag_ratio"), drag_ratio, 0.0, 100.0, "")?,
+            Hydrodynamics::Rpy { radius } => crate::sim::drag::rpy::local_drag_ratio(radius),
+        };
         let beads = check_beads(input.beads.unwrap_or_else(|| default_beads(sp)))?;
         let integrator = input.integrator.unwrap_or_default();
         let discretisation = input
@@ -580,6 +681,20 @@ impl Scene {
                 "discretisation",
                 "the paper's integrator runs the paper's discretisation only; use \"integrator\": \"implicit\" for \"trapezoid\"",
             ));
+        }
+        if let Hydrodynamics::Rpy { .. } = hydrodynamics {
+            if integrator == IntegratorKind::Paper {
+                return Err(SpecError::new(
+                    "integrator",
+                    "the paper's integrator runs local drag only; \"hydrodynamics\": {\"model\": \"rpy\"} needs \"integrator\": \"implicit\"",
+                ));
+            }
+            if discretisation == Discretisation::Paper {
+                return Err(SpecError::new(
+                    "discretisation",
+                    "the paper's discretisation weights local drag; \"hydrodynamics\": {\"model\": \"rpy\"} runs \"trapezoid\"",
+                ));
+            }
         }
         let mass = input.mass.map(|m| check_positive("mass", m)).transpose()?;
         let steps_per_cycle = match (input.steps_per_cycle, integrator) {
@@ -614,6 +729,7 @@ impl Scene {
             drive,
             sp,
             drag_ratio,
+            hydrodynamics,
             beads,
             integrator,
             discretisation,
@@ -664,11 +780,23 @@ impl Scene {
         // A spec in lab units is echoed in them: sp and drag_ratio are
         // derived (the result's `physical` block gives them).
         let lab = self.physical.as_ref().map(|p| p.input.clone());
+        let local = self.hydrodynamics == Hydrodynamics::Local;
+        let hydrodynamics = HydrodynamicsInput {
+            model: match self.hydrodynamics {
+                Hydrodynamics::Local => HydrodynamicsModel::Local,
+                Hydrodynamics::Rpy { .. } => HydrodynamicsModel::Rpy,
+            },
+            radius: match self.hydrodynamics {
+                Hydrodynamics::Rpy { radius } if lab.is_none() => Some(radius),
+                _ => None,
+            },
+        };
         SpecInput {
             drive,
             sp: lab.is_none().then_some(self.sp),
             physical: lab.clone(),
-            drag_ratio: lab.is_none().then_some(self.drag_ratio),
+            drag_ratio: (lab.is_none() && local).then_some(self.drag_ratio),
+            hydrodynamics: Some(hydrodynamics),
             beads: Some(self.beads),
             integrator: Some(self.integrator),
             discretisation: Some(self.discretisation),
@@ -751,10 +879,33 @@ impl Scene {
         self.sp
     }
 
-    /// Drag ratio xi_perp / xi_par.
+    /// Drag ratio xi_perp / xi_par: given, or for RPY that of the local
+    /// law of the same filament, gamma(a) (the efficiency's xi_par).
     #[must_use]
     pub fn drag_ratio(&self) -> f64 {
         self.drag_ratio
+    }
+
+    /// The drag law as validated.
+    #[must_use]
+    pub fn hydrodynamics(&self) -> Hydrodynamics {
+        self.hydrodynamics
+    }
+
+    /// The drag law the integrators run.
+    #[must_use]
+    pub fn drag_law(&self) -> DragLaw {
+        match self.hydrodynamics {
+            Hydrodynamics::Local => {
+                let (zeta_par, zeta_perp) = self.bead_drag();
+                DragLaw::Local(LocalDrag {
+                    zeta_par,
+                    zeta_perp,
+                    end_drag: self.end_drag_factor(),
+                })
+            }
+            Hydrodynamics::Rpy { radius } => DragLaw::Rpy(Rpy::of_radius(radius)),
+        }
     }
 
     /// Number of beads n (n - 1 links of length L / (n - 1)), at least 3.

@@ -101,6 +101,13 @@ impl Physical {
         2.0 * PI * self.input.frequency_hz
     }
 
+    /// The filament's radius over its length, a / L, when the radius is
+    /// given (with the viscosity).
+    pub fn radius(&self) -> Option<f64> {
+        let (a, _) = (self.input.radius_nm?, self.input.viscosity_mpa_s?);
+        Some(a * 1e-3 / self.input.length_um)
+    }
+
     /// Sp = L (omega xi_perp / k)^(1/4).
     pub fn sp(&self) -> f64 {
         self.input.length_um

@@ -12,8 +12,12 @@
 //! thread with no shared state, so its result does not depend on the
 //! pool's size, bit for bit.
 
+use crate::sim::drag::DragLaw;
 use crate::sim::error::SimError;
+use crate::sim::error::SpecError;
 use crate::sim::filament::{from_link_angles, max_link_error, resample, straight};
+use crate::sim::integrate::implicit::local::LocalStep;
+use crate::sim::integrate::implicit::rpy::RpyStep;
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::{self, Paper};
 use crate::sim::integrate::{Forcing, Integrator, Params};
@@ -199,13 +203,9 @@ pub fn run_many(scenes: &[Scene]) -> Vec<Result<RunResult, SimError>> {
 
 /// The integrator parameters of a scene.
 pub fn params_for(scene: &Scene) -> Params {
-    let (zeta_par, zeta_perp) = scene.bead_drag();
     Params {
         beads: scene.beads(),
         dl: scene.link_length(),
-        zeta_par,
-        zeta_perp,
-        end_drag: scene.end_drag_factor(),
         bending: scene.bending_constant(),
         dt: scene.dt(),
     }
@@ -255,16 +255,28 @@ fn initial_shape(scene: &Scene, forcing: Forcing) -> Result<Vec<f64>, SimError> 
     }
 }
 
-fn integrator(
+/// The scene's integrator from the positions `r0`, driven by `forcing`.
+pub fn integrator(
     scene: &Scene,
     forcing: Forcing,
     r0: Vec<f64>,
 ) -> Result<Box<dyn Integrator>, SimError> {
     let p = params_for(scene);
-    Ok(match scene.integrator() {
-        IntegratorKind::Implicit => Box::new(Implicit::new(p, forcing, r0)),
-        IntegratorKind::Paper => {
-            Box::new(Paper::new(p, forcing, r0, scene.mass(), scene.period())?)
+    // The one place the drag law picks the integrator's linear algebra.
+    Ok(match (scene.integrator(), scene.drag_law()) {
+        (IntegratorKind::Implicit, DragLaw::Local(d)) => {
+            Box::new(Implicit::new(p, LocalStep::new(d, &p), forcing, r0))
+        }
+        (IntegratorKind::Implicit, DragLaw::Rpy(m)) => {
+            Box::new(Implicit::new(p, RpyStep::new(m, &p, &forcing), forcing, r0))
+        }
+        (IntegratorKind::Paper, DragLaw::Local(d)) => {
+            Box::new(Paper::new(p, d, forcing, r0, scene.mass(), scene.period())?)
+        }
+        (IntegratorKind::Paper, DragLaw::Rpy(_)) => {
+            return Err(
+                SpecError::new("integrator", "the paper's integrator runs local drag only").into(),
+            )
         }
     })
 }
@@ -567,13 +579,13 @@ impl Cycles {
             Forcing::Heave { h0, .. } => (DriveKind::Heave, h0),
             Forcing::Torque { b, .. } => (DriveKind::Torque, b),
         };
-        let (bead_mass, stability_bound) = match scene.integrator() {
-            IntegratorKind::Paper => {
+        let (bead_mass, stability_bound) = match (scene.integrator(), scene.drag_law()) {
+            (IntegratorKind::Paper, DragLaw::Local(d)) => {
                 let p = params_for(scene);
-                let m = paper::bead_mass(&p, scene.mass(), scene.omega());
+                let m = paper::bead_mass(&p, &d, scene.mass(), scene.omega());
                 (Some(m), Some(paper::stability_bound(&p, m)))
             }
-            IntegratorKind::Implicit => (None, None),
+            _ => (None, None),
         };
         let still_end = scene.still_velocity(last.power);
         let tol = scene.tolerance();

@@ -10,17 +10,12 @@ pub mod paper;
 use crate::sim::error::SimError;
 use crate::sim::filament::max_link_error;
 
-/// Physical parameters of the discrete filament that an integrator needs.
+/// Physical parameters of the discrete filament that an integrator needs
+/// (the drag law is apart: `crate::sim::drag`).
 #[derive(Debug, Clone, Copy)]
 pub struct Params {
     pub beads: usize,
     pub dl: f64,
-    /// Drag coefficients of an interior bead.
-    pub zeta_par: f64,
-    pub zeta_perp: f64,
-    /// Drag of the two end beads over that of an interior one (1 in the
-    /// paper's model, 1/2 in the trapezoid rule).
-    pub end_drag: f64,
     /// Bending constant A of the paper's energy.
     pub bending: f64,
     pub dt: f64,

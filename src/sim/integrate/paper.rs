@@ -26,8 +26,9 @@
 //! the bound is refused with an error that names it.
 
 use crate::sim::constraint::{link_gradient, link_residual, solve_tridiagonal};
+use crate::sim::drag::LocalDrag;
 use crate::sim::error::SimError;
-use crate::sim::forces::{add_cosine_bending_force, add_torque_couple, drag_tensor};
+use crate::sim::forces::{add_cosine_bending_force, add_torque_couple};
 use crate::sim::integrate::{check_state, Forcing, Integrator, Params};
 use std::f64::consts::PI;
 
@@ -47,11 +48,11 @@ fn kappa_max(bending: f64, dl: f64) -> f64 {
 const INERTIA_TIME: f64 = 1e-3;
 
 /// Bead mass: the given total mass split evenly, or the default (module docs).
-pub fn bead_mass(p: &Params, total_mass: Option<f64>, omega: f64) -> f64 {
+pub fn bead_mass(p: &Params, drag: &LocalDrag, total_mass: Option<f64>, omega: f64) -> f64 {
     match total_mass {
         Some(m) => m / p.beads as f64,
         None => {
-            let z = p.zeta_par.min(p.zeta_perp);
+            let z = drag.zeta_par.min(drag.zeta_perp);
             let critical = z * z / (4.0 * kappa_max(p.bending, p.dl));
             critical.max(z * INERTIA_TIME / omega)
         }
@@ -68,20 +69,24 @@ pub fn default_steps_per_cycle(sp: f64, drag_ratio: f64, beads: usize, mass: Opt
     let p = Params {
         beads,
         dl: 1.0 / (beads - 1) as f64,
-        zeta_par: 1.0 / drag_ratio / beads as f64,
-        zeta_perp: 1.0 / beads as f64,
-        end_drag: 1.0,
         bending: beads as f64 - 0.5,
         dt: 0.0,
     };
+    let drag = LocalDrag {
+        zeta_par: 1.0 / drag_ratio / beads as f64,
+        zeta_perp: 1.0 / beads as f64,
+        end_drag: 1.0,
+    };
     let omega = sp.powi(4);
-    let dt = DEFAULT_STEP_FRACTION * stability_bound(&p, bead_mass(&p, mass, omega));
+    let dt = DEFAULT_STEP_FRACTION * stability_bound(&p, bead_mass(&p, &drag, mass, omega));
     let period = 2.0 * PI / omega;
     (period / dt).ceil().min(1e12) as usize
 }
 
 pub struct Paper {
     p: Params,
+    /// The paper's local drag: equal on every bead.
+    drag: LocalDrag,
     forcing: Forcing,
     mass: f64,
     r: Vec<f64>,
@@ -103,12 +108,13 @@ impl Paper {
     /// A paper integrator, or the error naming the stability bound.
     pub fn new(
         p: Params,
+        drag: LocalDrag,
         forcing: Forcing,
         r0: Vec<f64>,
         total_mass: Option<f64>,
         period: f64,
     ) -> Result<Self, SimError> {
-        let mass = bead_mass(&p, total_mass, 2.0 * PI / period);
+        let mass = bead_mass(&p, &drag, total_mass, 2.0 * PI / period);
         let bound = stability_bound(&p, mass);
         if p.dt >= bound {
             return Err(SimError::StepAboveBound {
@@ -121,6 +127,7 @@ impl Paper {
         let m = n - 1 + usize::from(forcing.is_heave());
         Ok(Paper {
             p,
+            drag,
             forcing,
             mass,
             v: vec![0.0; 2 * n],
@@ -148,7 +155,7 @@ impl Paper {
         }
         let md = self.mass / dt;
         for i in 0..n {
-            let z = drag_tensor(&self.r, i, self.p.zeta_par, self.p.zeta_perp);
+            let z = self.drag.tensor(&self.r, i);
             let (vx, vy) = (self.v[2 * i], self.v[2 * i + 1]);
             let bx = md * vx - 0.5 * (z[0] * vx + z[1] * vy) + self.force[2 * i];
             let by = md * vy - 0.5 * (z[1] * vx + z[2] * vy) + self.force[2 * i + 1];
@@ -343,30 +350,46 @@ mod tests {
         .expect("valid")
     }
 
+    fn local(scene: &Scene) -> LocalDrag {
+        match scene.drag_law() {
+            crate::sim::drag::DragLaw::Local(d) => d,
+            crate::sim::drag::DragLaw::Rpy(_) => panic!("the paper's integrator is local"),
+        }
+    }
+
     fn paper(scene: &Scene, forcing: Forcing) -> Result<Paper, SimError> {
         let p = params_for(scene);
-        Paper::new(p, forcing, straight(p.beads), scene.mass(), scene.period())
+        Paper::new(
+            p,
+            local(scene),
+            forcing,
+            straight(p.beads),
+            scene.mass(),
+            scene.period(),
+        )
     }
 
     #[test]
     fn bead_mass_splits_the_total_or_takes_the_heavier_default() {
         let params = |sp: f64, beads: usize| {
-            params_for(&Scene::from_json(&format!(
-            r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": {sp}, "beads": {beads},
-                 "integrator": "paper", "steps_per_cycle": 100}}"#
-        )).expect("valid"))
+            let s = Scene::from_json(&format!(
+                r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": {sp}, "beads": {beads},
+                     "integrator": "paper", "steps_per_cycle": 100}}"#
+            ))
+            .expect("valid");
+            (params_for(&s), local(&s))
         };
-        let given = params(4.0, 20);
-        assert!((bead_mass(&given, Some(0.5), 256.0) - 0.5 / 20.0).abs() < 1e-15);
+        let (given, drag) = params(4.0, 20);
+        assert!((bead_mass(&given, &drag, Some(0.5), 256.0) - 0.5 / 20.0).abs() < 1e-15);
         // The critical mass zeta^2 / (4 kappa_max) against the inertia time
         // 1e-3 / omega: n < 2 Sp or so, the first is heavier.
         for (sp, beads, critical_wins) in [(4.0, 20, false), (20.0, 20, true)] {
-            let p = params(sp, beads);
+            let (p, drag) = params(sp, beads);
             let omega = f64::powi(sp, 4);
-            let z = p.zeta_par.min(p.zeta_perp);
+            let z = drag.zeta_par.min(drag.zeta_perp);
             let critical = z * z / (4.0 * kappa_max(p.bending, p.dl));
             let inertia = z * INERTIA_TIME / omega;
-            let m = bead_mass(&p, None, omega);
+            let m = bead_mass(&p, &drag, None, omega);
             assert_eq!(m, critical.max(inertia), "Sp {sp}, {beads} beads");
             assert_eq!(critical > inertia, critical_wins, "Sp {sp}, {beads} beads");
         }
@@ -383,7 +406,7 @@ mod tests {
             .expect("valid");
             assert_eq!(s.steps_per_cycle(), n);
             let p = params_for(&s);
-            let bound = stability_bound(&p, bead_mass(&p, None, s.omega()));
+            let bound = stability_bound(&p, bead_mass(&p, &local(&s), None, s.omega()));
             let dt = |steps: usize| s.period() / steps as f64;
             assert!(
                 dt(n) <= 0.5 * bound,
