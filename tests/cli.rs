@@ -603,6 +603,45 @@ fn paper_integrator_refuses_a_step_above_its_bound() {
     );
 }
 
+/// A spec is one JSON object, with nothing after it: trailing data is
+/// refused saying where, an array (read by serde by position) is refused
+/// as not an object, through a file and through stdin alike.
+#[test]
+fn a_spec_that_is_not_one_json_object_is_refused() {
+    let ok = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4}"#;
+    let cases = [
+        (
+            format!("{ok} xyz"),
+            "trailing characters at line 1 column 57",
+        ),
+        (
+            format!("{ok}{{\"sp\": 8}}"),
+            "trailing characters at line 1 column 56",
+        ),
+        (
+            r#"[{"kind": "heave", "amplitude": 0.1}, 4]"#.to_string(),
+            "must be a JSON object; got an array",
+        ),
+        ("[1, 2]".to_string(), "must be a JSON object; got an array"),
+        (
+            r#"{"drive": ["heave", 0.1], "sp": 4}"#.to_string(),
+            "drive: must be a JSON object; got an array",
+        ),
+    ];
+    for (spec, expected) in cases {
+        for (how, out) in [
+            ("file", run_file("shape", &spec)),
+            ("stdin", run_stdin(&spec)),
+        ] {
+            let line = failure_line(&format!("{spec} ({how})"), &out);
+            assert!(
+                line.contains(expected),
+                "{spec} ({how}): stderr line {line:?} should say {expected:?}"
+            );
+        }
+    }
+}
+
 /// `--help` of every subcommand answers on stdout, exit 0, with its flags
 /// and their units or defaults.
 #[test]

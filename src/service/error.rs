@@ -176,7 +176,7 @@ impl ApiError {
     /// A body that is not JSON (400) or JSON that does not fit the schema
     /// (422, naming the field's dotted path).
     pub fn from_json(e: &JsonError) -> Self {
-        let text = e.error.to_string();
+        let text = e.message();
         match e.cause {
             JsonCause::Syntax => ApiError::new(
                 ErrorCode::MalformedJson,

@@ -12,7 +12,7 @@ use crate::service::csv::SweepRow;
 use crate::service::error::{ApiError, ErrorCode};
 use crate::service::jobs::SweepView;
 use crate::service::model::{JobRecord, JobStatus};
-use crate::service::sweep::{RangeInput, Scale, VaryInput};
+use crate::service::sweep::{RangeInput, Scale, Span, VaryInput};
 use crate::sim::model::DriveInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::SpecInput;
@@ -332,10 +332,10 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let asked_log = matches!(
         varied.range(&view.record.vary),
-        Some(RangeInput::Span {
+        Some(RangeInput::Span(Span {
             scale: Scale::Log,
             ..
-        })
+        }))
     );
     let xs: Vec<f64> = points.iter().map(|p| p.0).collect();
     let log_x = lo > 0.0

@@ -1,8 +1,9 @@
 //! Sweeps: the cartesian product of varied spec fields, each point a job.
 
-use crate::sim::model::DriveInput;
+use crate::sim::model::{object, DriveInput};
 use crate::sim::{Scene, SpecError, SpecInput};
-use serde::{Deserialize, Serialize};
+use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
+use serde::{Deserialize, Deserializer, Serialize};
 use thiserror::Error;
 
 /// Why a sweep could not be expanded: too many points in all, or one
@@ -39,7 +40,9 @@ impl SweepError {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepInput {
+    #[serde(deserialize_with = "object")]
     pub base: SpecInput,
+    #[serde(deserialize_with = "object")]
     pub vary: VaryInput,
 }
 
@@ -58,17 +61,51 @@ pub struct VaryInput {
 }
 
 /// A list of values, or `steps` values from `from` to `to`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum RangeInput {
     List(Vec<f64>),
-    Span {
-        from: f64,
-        to: f64,
-        steps: usize,
-        #[serde(default)]
-        scale: Scale,
-    },
+    Span(Span),
+}
+
+/// `steps` values from `from` to `to`, evenly spaced on `scale`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Span {
+    pub from: f64,
+    pub to: f64,
+    pub steps: usize,
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+/// Read by the JSON type it is, not as serde's untagged enum, whose every
+/// failure reads "did not match any variant of untagged enum RangeInput":
+/// a list's or a span's own error names its field (`vary.sp.steps`).
+impl<'de> Deserialize<'de> for RangeInput {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(RangeVisitor)
+    }
+}
+
+struct RangeVisitor;
+
+impl<'de> serde::de::Visitor<'de> for RangeVisitor {
+    type Value = RangeInput;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(
+            "a range: a list of numbers, or an object {\"from\", \"to\", \"steps\", \"scale\"}",
+        )
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<RangeInput, A::Error> {
+        Vec::deserialize(SeqAccessDeserializer::new(seq)).map(RangeInput::List)
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RangeInput, A::Error> {
+        Span::deserialize(MapAccessDeserializer::new(map)).map(RangeInput::Span)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -83,12 +120,12 @@ impl RangeInput {
     fn values(&self, field: &str, max: usize) -> Result<Vec<f64>, SpecError> {
         let v = match self {
             RangeInput::List(v) => v.clone(),
-            RangeInput::Span {
+            RangeInput::Span(Span {
                 from,
                 to,
                 steps,
                 scale,
-            } => {
+            }) => {
                 if *steps == 0 || *steps > max {
                     return Err(SpecError::new(
                         &format!("{field}.steps"),
@@ -269,12 +306,12 @@ mod tests {
 
     #[test]
     fn log_span_hits_both_ends() {
-        let r = RangeInput::Span {
+        let r = RangeInput::Span(Span {
             from: 1.0,
             to: 16.0,
             steps: 5,
             scale: Scale::Log,
-        };
+        });
         let v = r.values("vary.sp", 10).expect("valid");
         assert!(
             (v[0] - 1.0).abs() < 1e-12 && (v[2] - 4.0).abs() < 1e-12 && (v[4] - 16.0).abs() < 1e-12,
@@ -316,6 +353,68 @@ mod tests {
             SweepError::TooManyPoints { total: 6, max: 5 }
         );
         assert_eq!(expand(&s, 6).map(|p| p.len()), Ok(6));
+    }
+
+    /// What a sweep is, said in its errors: no internal type name, the
+    /// range's own field named, and no object read from an array.
+    #[test]
+    fn a_malformed_sweep_is_said_in_its_own_terms() {
+        let base = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4}"#;
+        let cases = [
+            (
+                format!(
+                    r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 2, "steps": 2.5}}}}}}"#
+                ),
+                "vary.sp.steps",
+                "expected a whole number >= 0",
+            ),
+            (
+                format!(r#"{{"base": {base}, "vary": {{"sp": "1 to 2"}}}}"#),
+                "vary.sp",
+                "expected a range: a list of numbers, or an object",
+            ),
+            (
+                format!(r#"{{"base": {base}, "vary": {{"sp": [1, "two"]}}}}"#),
+                "vary.sp[1]",
+                "expected a number",
+            ),
+            (
+                format!(
+                    r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 2, "steps": 2, "scales": "log"}}}}}}"#
+                ),
+                "vary.sp.scales",
+                "unknown field",
+            ),
+            (
+                format!(r#"{{"base": [{base}], "vary": {{"sp": [1]}}}}"#),
+                "base",
+                "must be a JSON object; got an array",
+            ),
+            (
+                format!(r#"{{"base": {base}, "vary": [[1]]}}"#),
+                "vary",
+                "must be a JSON object; got an array",
+            ),
+            (
+                format!(r#"[{base}, {{"sp": [1]}}]"#),
+                "",
+                "must be a JSON object; got an array",
+            ),
+        ];
+        for (text, path, words) in cases {
+            let e = crate::sim::model::parse_json::<SweepInput>(text.as_bytes()).expect_err(&text);
+            assert_eq!(e.path, path, "{text}");
+            let message = e.message();
+            assert!(message.contains(words), "{text}: {message}");
+            for internal in ["RangeInput", "untagged", "usize", "f64", "struct"] {
+                assert!(!message.contains(internal), "{text}: {message}");
+            }
+        }
+        let ok = format!(
+            r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 2, "steps": 2, "scale": "log"}}, "drag_ratio": [1, 2]}}}}"#
+        );
+        let s = crate::sim::model::parse_json::<SweepInput>(ok.as_bytes()).expect("valid");
+        assert_eq!(expand(&s, 10).map(|p| p.len()), Ok(4));
     }
 
     #[test]

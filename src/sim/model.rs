@@ -77,37 +77,142 @@ impl<'a> DataError<'a> {
     }
 }
 
-/// Parses JSON, naming the path of a field that does not fit: a value of
-/// the wrong type, an unknown field or variant, a missing field.
+/// Parses one JSON object (a body, a spec file), naming the path of a
+/// field that does not fit: a value of the wrong type, an unknown field or
+/// variant, a missing field. A body that is not an object, or has anything
+/// but whitespace after its first value, is refused.
 pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, JsonError> {
-    let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let error = e.into_inner();
-        let text = error.to_string();
-        let data = DataError::read(&text);
-        let cause = match error.classify() {
-            serde_json::error::Category::Data if data.unknown_field => JsonCause::UnknownField,
-            serde_json::error::Category::Data => JsonCause::Invalid,
-            _ => JsonCause::Syntax,
-        };
-        let join = |a: &str, b: &str| {
-            if a.is_empty() || a == "." {
-                b.to_string()
-            } else {
-                format!("{a}.{b}")
-            }
-        };
-        // The path of an unknown or missing field stops at the object
-        // that holds it; that of an unknown drive kind at `drive`.
-        let path = match (data.named, data.unknown_variant) {
-            (Some(f), _) if !path.ends_with(f) => join(&path, f),
-            (_, true) if path.ends_with("drive") => join(&path, "kind"),
-            _ if path == "." => String::new(),
-            _ => path,
-        };
-        JsonError { path, cause, error }
-    })
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value: Object<T> = serde_path_to_error::deserialize(&mut de).map_err(json_error)?;
+    // serde_json stops after the first value: `{...}{...}` would be read
+    // as its first object.
+    de.end().map_err(|error| JsonError {
+        path: String::new(),
+        cause: JsonCause::Syntax,
+        error,
+    })?;
+    Ok(value.0)
+}
+
+fn json_error(e: serde_path_to_error::Error<serde_json::Error>) -> JsonError {
+    let path = e.path().to_string();
+    let error = e.into_inner();
+    let text = error.to_string();
+    let data = DataError::read(&text);
+    let cause = match error.classify() {
+        serde_json::error::Category::Data if data.unknown_field => JsonCause::UnknownField,
+        serde_json::error::Category::Data => JsonCause::Invalid,
+        _ => JsonCause::Syntax,
+    };
+    let join = |a: &str, b: &str| {
+        if a.is_empty() || a == "." {
+            b.to_string()
+        } else {
+            format!("{a}.{b}")
+        }
+    };
+    // The path of an unknown or missing field stops at the object
+    // that holds it; that of an unknown drive kind at `drive`.
+    let path = match (data.named, data.unknown_variant) {
+        (Some(f), _) if !path.ends_with(f) => join(&path, f),
+        (_, true) if path.ends_with("drive") => join(&path, "kind"),
+        _ if path == "." => String::new(),
+        _ => path,
+    };
+    JsonError { path, cause, error }
+}
+
+/// The words a message uses for the Rust types serde names in "expected
+/// ...": a user writes numbers, not `f64` or `usize`.
+const TYPE_WORDS: [(&str, &str); 3] = [
+    ("expected f64", "expected a number"),
+    ("expected usize", "expected a whole number >= 0"),
+    ("expected u64", "expected a whole number >= 0"),
+];
+
+impl JsonError {
+    /// The message for a user: serde_json's, with the place (line and
+    /// column) and no Rust type name.
+    pub fn message(&self) -> String {
+        let mut text = self.error.to_string();
+        for (rust, words) in TYPE_WORDS {
+            text = text.replace(rust, words);
+        }
+        text
+    }
+}
+
+/// A `T` read only from a JSON object. serde's derive reads a struct from
+/// an array too, by position (`[{"kind": "heave", "amplitude": 0.1}, 4]`
+/// as a spec), so every object of a body (the body itself, a sweep's
+/// `base` and `vary`, a drive, the outputs, the lab units) is read through
+/// this: [`parse_json`], [`object`] and [`optional_object`].
+struct Object<T>(T);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Object<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(ObjectVisitor(std::marker::PhantomData))
+    }
+}
+
+struct ObjectVisitor<T>(std::marker::PhantomData<T>);
+
+/// The error for a value that is not an object, naming what it is.
+fn not_object<E: serde::de::Error>(got: &str) -> E {
+    E::custom(format!("must be a JSON object; got {got}"))
+}
+
+impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for ObjectVisitor<T> {
+    type Value = Object<T>;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON object")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+        T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(Object)
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, _: A) -> Result<Self::Value, A::Error> {
+        Err(not_object("an array"))
+    }
+
+    fn visit_str<E: serde::de::Error>(self, _: &str) -> Result<Self::Value, E> {
+        Err(not_object("a string"))
+    }
+
+    fn visit_bool<E: serde::de::Error>(self, _: bool) -> Result<Self::Value, E> {
+        Err(not_object("a boolean"))
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, _: i64) -> Result<Self::Value, E> {
+        Err(not_object("a number"))
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, _: u64) -> Result<Self::Value, E> {
+        Err(not_object("a number"))
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, _: f64) -> Result<Self::Value, E> {
+        Err(not_object("a number"))
+    }
+
+    fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+        Err(not_object("null"))
+    }
+}
+
+/// `deserialize_with` for a field that must be a JSON object.
+pub fn object<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<T, D::Error> {
+    Object::deserialize(d).map(|o| o.0)
+}
+
+/// `deserialize_with` for an optional field that must be a JSON object
+/// when given (`null` is absent).
+pub fn optional_object<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<T>, D::Error> {
+    Option::<Object<T>>::deserialize(d).map(|o| o.map(|o| o.0))
 }
 
 /// How the filament is driven at s = 0 (docs/model.md, "The drives").
@@ -263,9 +368,17 @@ pub struct TimeSeriesRequest {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsRequest {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub waveform: Option<WaveformRequest>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub time_series: Option<TimeSeriesRequest>,
 }
 
@@ -274,11 +387,16 @@ pub struct OutputsRequest {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpecInput {
+    #[serde(deserialize_with = "object")]
     pub drive: DriveInput,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sp: Option<f64>,
     /// Lab units instead of `sp` and `drag_ratio` (`physical`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub physical: Option<PhysicalInput>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag_ratio: Option<f64>,
@@ -299,7 +417,11 @@ pub struct SpecInput {
     pub start: Option<Start>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub outputs: Option<OutputsRequest>,
     /// Whether to estimate the numerical error with companion runs (default true).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -643,7 +765,7 @@ impl Scene {
             } else {
                 e.path.as_str()
             };
-            SpecError::new(field, e.error.to_string())
+            SpecError::new(field, e.message())
         })?;
         Scene::from_input(&input)
     }
@@ -1059,6 +1181,116 @@ mod tests {
         for (text, field) in cases {
             let e = Scene::from_json(&text).expect_err(&text);
             assert_eq!(e.field, field, "{text}: {e}");
+        }
+    }
+
+    /// A spec is exactly one JSON object: nothing after it, and no object
+    /// of it read from an array by position.
+    #[test]
+    fn a_spec_is_one_json_object() {
+        let ok = heave().to_string();
+        let trailing = [
+            (format!("{ok} xyz"), "trailing characters at line 1 column"),
+            (
+                format!("{ok}{{\"sp\": 8}}"),
+                "trailing characters at line 1 column",
+            ),
+            (
+                format!("{ok}\n\n 4"),
+                "trailing characters at line 3 column 2",
+            ),
+        ];
+        for (text, message) in trailing {
+            let e = parse_json::<SpecInput>(text.as_bytes()).expect_err(&text);
+            assert_eq!(e.cause, JsonCause::Syntax, "{text}");
+            assert!(e.message().starts_with(message), "{text}: {}", e.message());
+        }
+        assert!(parse_json::<SpecInput>(format!("{ok} \n\t").as_bytes()).is_ok());
+        let not_objects = [
+            (
+                r#"[{"kind": "heave", "amplitude": 0.1}, 4]"#.to_string(),
+                "",
+                "an array",
+            ),
+            ("[1, 2]".into(), "", "an array"),
+            ("4".into(), "", "a number"),
+            ("null".into(), "", "null"),
+            (
+                with(heave(), json!({"drive": ["heave", 0.1]})).to_string(),
+                "drive",
+                "an array",
+            ),
+            (
+                with(heave(), json!({"outputs": [{"snapshots": 3}]})).to_string(),
+                "outputs",
+                "an array",
+            ),
+            (
+                with(heave(), json!({"outputs": {"waveform": [3]}})).to_string(),
+                "outputs.waveform",
+                "an array",
+            ),
+            (
+                with(heave(), json!({"physical": "lab"})).to_string(),
+                "physical",
+                "a string",
+            ),
+        ];
+        for (text, path, got) in not_objects {
+            let e = parse_json::<SpecInput>(text.as_bytes()).expect_err(&text);
+            assert_eq!(
+                (e.cause, e.path.as_str()),
+                (JsonCause::Invalid, path),
+                "{text}"
+            );
+            let expected = format!("must be a JSON object; got {got}");
+            assert!(
+                e.message().starts_with(&expected),
+                "{text}: {}",
+                e.message()
+            );
+        }
+        // An absent optional object may be written as null.
+        let null_outputs =
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "outputs": null}"#;
+        assert!(Scene::from_json(null_outputs).is_ok());
+    }
+
+    /// No Rust type name reaches a user: serde's `f64` and `usize` are
+    /// said in words, and a struct is never named.
+    #[test]
+    fn messages_name_no_rust_type() {
+        let cases = [
+            (json!({"sp": "x"}), "sp", "expected a number"),
+            (
+                json!({"beads": 2.5}),
+                "beads",
+                "expected a whole number >= 0",
+            ),
+            (
+                json!({"cycles": -3}),
+                "cycles",
+                "expected a whole number >= 0",
+            ),
+            (
+                json!({"outputs": 3}),
+                "outputs",
+                "must be a JSON object; got a number",
+            ),
+            (
+                json!({"physical": []}),
+                "physical",
+                "must be a JSON object; got an array",
+            ),
+        ];
+        for (extra, field, words) in cases {
+            let text = with(heave(), extra).to_string();
+            let e = Scene::from_json(&text).expect_err(&text);
+            assert_eq!(e.field, field, "{text}");
+            assert!(e.message.contains(words), "{text}: {}", e.message);
+            for rust in ["f64", "usize", "u64", "struct", "Input", "Request"] {
+                assert!(!e.message.contains(rust), "{text}: {}", e.message);
+            }
         }
     }
 

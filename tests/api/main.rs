@@ -12,6 +12,7 @@ mod helpers;
 mod pg;
 
 mod access;
+mod bodies;
 mod cancel;
 mod crash;
 mod errors;
