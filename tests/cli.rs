@@ -578,29 +578,32 @@ fn torque_by_angle_run_reaches_the_angle() {
 fn paper_integrator_refuses_a_step_above_its_bound() {
     let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "integrator": "paper", "steps_per_cycle": 100, "cycles": 2}"#;
     let line = failure_line("paper at 100 steps per cycle", &run_file("paper", spec));
+    // Refused as the spec is read, naming the field, not when the run starts.
     assert!(
-        line.contains("step_above_bound"),
-        "stderr line {line:?} should contain the code step_above_bound"
+        line.starts_with("steps_per_cycle: ") && line.contains("stability bound"),
+        "stderr line {line:?} should name steps_per_cycle and the stability bound"
     );
-    // The bound itself: the first number after the word "bound".
-    let after = line
-        .split_once("bound")
-        .map(|(_, rest)| rest)
-        .and_then(|rest| {
-            rest.split_once("bound")
-                .map_or(Some(rest), |(_, r)| Some(r))
-        })
-        .unwrap_or("");
-    let bound = after
-        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-' || c == '+'))
-        .filter_map(|tok| tok.trim_end_matches('.').parse::<f64>().ok())
-        .next()
-        .unwrap_or_else(|| panic!("no number for the bound in {line:?}"));
+    // The bound itself: the number after "stability bound".
+    let number_after = |word: &str| {
+        line.split_once(word)
+            .map(|(_, rest)| rest.trim_start())
+            .and_then(|rest| rest.split([' ', ';']).next())
+            .and_then(|tok| tok.parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("no number after {word:?} in {line:?}"))
+    };
+    let bound = number_after("stability bound");
     let dt = 2.0 * std::f64::consts::PI / 4f64.powi(4) / 100.0;
     assert!(
         bound > 0.0 && bound < 0.1 * dt,
         "stability bound: measured {bound:e}, expected a positive value far below dt = {dt:e}"
     );
+    // The step count it names runs (a cycle, without the companions).
+    let fewest = number_after("use at least") as usize;
+    let runs = spec.replace(
+        "\"steps_per_cycle\": 100, \"cycles\": 2",
+        &format!("\"steps_per_cycle\": {fewest}, \"cycles\": 1, \"error_estimate\": false"),
+    );
+    success_json("paper at the fewest steps named", &run_stdin(&runs));
 }
 
 /// A spec is one JSON object, with nothing after it: trailing data is

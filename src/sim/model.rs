@@ -633,6 +633,30 @@ fn validate_drive(d: &DriveInput) -> Result<Drive, SpecError> {
     }
 }
 
+/// The paper's integrator runs only below its stability bound
+/// (`integrate::paper`), which the spec fixes: a step above it is refused
+/// here, with the fewest steps per cycle that run, rather than by the run.
+fn check_paper_step(scene: &Scene) -> Result<(), SpecError> {
+    if scene.integrator != IntegratorKind::Paper {
+        return Ok(());
+    }
+    let p = crate::sim::run::params_for(scene);
+    let (bound, min_steps) =
+        crate::sim::integrate::paper::step_bound(&p, scene.mass, scene.period());
+    if p.dt < bound {
+        return Ok(());
+    }
+    Err(SpecError::new(
+        "steps_per_cycle",
+        format!(
+            "the time step T / steps_per_cycle = {:e} is above the paper integrator's \
+             stability bound {bound:e} (Sp {}, {} beads); use at least {min_steps} \
+             steps_per_cycle (or leave it out: the default is half the bound); got {}",
+            p.dt, scene.sp, scene.beads, scene.steps_per_cycle
+        ),
+    ))
+}
+
 fn validate_outputs(o: &OutputsRequest, spc: usize, beads: usize) -> Result<(), SpecError> {
     if let Some(w) = &o.waveform {
         check_count("outputs.waveform.snapshots", w.snapshots, 1, MAX_SNAPSHOTS)?;
@@ -732,7 +756,7 @@ impl Scene {
                 ));
             }
         }
-        Ok(Scene {
+        let scene = Scene {
             drive,
             sp,
             drag_ratio,
@@ -751,7 +775,9 @@ impl Scene {
             adaptive_steps: input.tolerance.is_some()
                 && input.steps_per_cycle.is_none()
                 && integrator == IntegratorKind::Implicit,
-        })
+        };
+        check_paper_step(&scene)?;
+        Ok(scene)
     }
 
     /// Parses and validates a spec from JSON text; unknown fields and
@@ -814,11 +840,13 @@ impl Scene {
     ) -> Result<Scene, SpecError> {
         let (beads, steps_per_cycle) = (check_beads(beads)?, check_steps(steps_per_cycle)?);
         validate_outputs(&self.outputs, steps_per_cycle, beads)?;
-        Ok(Scene {
+        let scene = Scene {
             beads,
             steps_per_cycle,
             ..self.clone()
-        })
+        };
+        check_paper_step(&scene)?;
+        Ok(scene)
     }
 
     /// The fewest steps per cycle and the most beads its outputs allow: a
@@ -1292,6 +1320,45 @@ mod tests {
                 assert!(!e.message.contains(rust), "{text}: {}", e.message);
             }
         }
+    }
+
+    /// The paper integrator's step above its stability bound is refused
+    /// by validation, naming steps_per_cycle and the bound; its default
+    /// and the fewest steps the message gives run.
+    #[test]
+    fn a_paper_step_above_its_bound_is_refused_with_the_steps_that_run() {
+        let paper = |steps: Option<usize>| {
+            let mut spec = with(
+                heave(),
+                json!({"integrator": "paper", "beads": 40, "sp": 4.0}),
+            );
+            if let Some(n) = steps {
+                spec["steps_per_cycle"] = json!(n);
+            }
+            scene(spec)
+        };
+        let e = paper(Some(100)).expect_err("100 steps at 40 beads");
+        assert_eq!(e.field, "steps_per_cycle");
+        assert!(e.message.contains("stability bound"), "{e}");
+        let fewest: usize = e
+            .message
+            .split("use at least ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no step count in {e}"));
+        let runs = paper(Some(fewest)).expect("the fewest steps the message gives");
+        let p = crate::sim::run::params_for(&runs);
+        let (bound, _) = crate::sim::integrate::paper::step_bound(&p, None, runs.period());
+        assert!(runs.dt() < bound);
+        assert!(paper(Some(fewest - 2)).is_err());
+        assert!(paper(None).is_ok(), "the default, half the bound");
+        let small =
+            scene(with(heave(), json!({"integrator": "paper", "beads": 40}))).expect("valid");
+        assert_eq!(
+            small.with_resolution(40, 100).map_err(|e| e.field),
+            Err("steps_per_cycle".to_string())
+        );
     }
 
     #[test]

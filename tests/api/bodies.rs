@@ -164,6 +164,56 @@ fn a_range_is_said_in_the_sweep_terms() {
     nothing_created(&server);
 }
 
+#[test]
+fn a_paper_step_above_its_bound_is_refused_at_submission() {
+    let dir = TempDir::new("paper-bound");
+    let server = spawn_server(dir.path(), &[]);
+    let paper = |sp: f64, steps: usize| {
+        json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": sp, "beads": 10,
+               "integrator": "paper", "steps_per_cycle": steps, "cycles": 2,
+               "error_estimate": false})
+    };
+    let e = check_error(
+        &server.post("/v1/jobs", &paper(4.0, 1000).to_string()),
+        422,
+        "invalid_field",
+        Some("steps_per_cycle"),
+    );
+    let message = e["message"].as_str().unwrap_or_default();
+    check(
+        message.contains("stability bound") && message.contains("use at least"),
+        "message of a step above the bound",
+        message,
+        "the bound and the steps per cycle that run",
+    );
+    // Sp 4 runs at 3000 steps per cycle with 10 beads; Sp 2 needs more.
+    let sweep = json!({"base": paper(4.0, 3000), "vary": {"sp": [4, 2]}}).to_string();
+    let e = check_error(
+        &server.post("/v1/sweeps", &sweep),
+        422,
+        "invalid_field",
+        Some("base.steps_per_cycle"),
+    );
+    check(
+        e["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("stability bound") && m.contains("Sp 2")),
+        "message of the sweep's point above the bound",
+        &e,
+        "the bound at Sp 2",
+    );
+    let dry = server.post("/v1/sweeps?dry_run=true", &sweep).json();
+    check_eq("dry run of the sweep", &dry["error"], &e);
+    nothing_created(&server);
+    let ok = json!({"base": paper(4.0, 3000), "vary": {"sp": [4, 8]}}).to_string();
+    let dry = server.post("/v1/sweeps?dry_run=true", &ok).json();
+    check_eq(
+        "dry run within the bound",
+        &dry,
+        &json!({"valid": true, "points": 2}),
+    );
+}
+
 fn nothing_created(server: &Server) {
     let jobs: Value = server.get("/v1/jobs").json();
     check_eq("jobs after the refused bodies", &jobs["jobs"], &json!([]));

@@ -16,8 +16,9 @@ use serde_json::{json, Value};
 
 const SMALL: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "steps_per_cycle": 100, "cycles": 10}"#;
 
-/// Fails when it starts: the step is above the paper integrator's bound.
-const FAILS: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.5}, "sp": 4.0, "beads": 40, "integrator": "paper", "steps_per_cycle": 4, "error_estimate": false}"#;
+/// Fails in its first steps: a torque of 1e4 k/L at 4 steps per cycle does
+/// not converge.
+const FAILS: &str = r#"{"drive": {"kind": "torque", "amplitude": 10000}, "sp": 4.0, "beads": 100, "steps_per_cycle": 4, "cycles": 3, "error_estimate": false}"#;
 
 fn sweep_of(base: &str) -> String {
     let base: Value = serde_json::from_str(base).expect("spec JSON");

@@ -2,11 +2,11 @@
 //! spec the model accepts but the numerics cannot run is 202 at submission
 //! and the job ends `failed` with `error.code` one of non_finite,
 //! constraint_drift, step_above_bound, no_convergence, and `error.t` (the
-//! simulated time) when the fault has one: the paper integrator at 4 steps
-//! per cycle is refused when the run starts (step_above_bound, no time,
-//! the message naming the bound), and a torque of 1e4 k/L at 4 steps per
-//! cycle fails to converge at a time t within the first cycle. The server
-//! keeps serving (healthz) and the failed job shows in the metrics.
+//! simulated time) when the fault has one: a torque of 1e4 k/L at 4 steps
+//! per cycle fails to converge at a time t within the first cycle. The
+//! server keeps serving (healthz) and the failed job shows in the metrics.
+//! (The paper integrator's step above its stability bound is known from
+//! the spec: it is refused at submission, `bodies.rs`.)
 
 use crate::helpers::*;
 use serde_json::Value;
@@ -50,25 +50,6 @@ fn numerical_faults_fail_the_job() {
     let dir = TempDir::new("numerical");
     let server = spawn_server(dir.path(), &[]);
 
-    // Without the error estimate: its companion runs take their own
-    // (stable) step counts and run to the end before the main run's error
-    // is reported, some 20 s here.
-    let paper = r#"{"drive": {"kind": "heave", "amplitude": 0.5}, "sp": 4.0, "beads": 40, "integrator": "paper", "steps_per_cycle": 4, "error_estimate": false}"#;
-    let e = fails(&server, paper, "step_above_bound");
-    check(
-        e.get("t").is_none(),
-        "error.t of step_above_bound (refused before any step)",
-        &e,
-        "absent",
-    );
-    let msg = e["message"].as_str().unwrap_or_default();
-    check(
-        msg.contains("stability bound") && msg.contains("steps_per_cycle"),
-        "message of step_above_bound",
-        msg,
-        "the bound and the steps_per_cycle needed",
-    );
-
     let torque = r#"{"drive": {"kind": "torque", "amplitude": 10000}, "sp": 1.0, "beads": 100, "steps_per_cycle": 4, "cycles": 3, "error_estimate": false}"#;
     let e = fails(&server, torque, "no_convergence");
     let t = e["t"].as_f64();
@@ -81,15 +62,15 @@ fn numerical_faults_fail_the_job() {
     );
 
     check_eq(
-        "healthz after the failures",
+        "healthz after the failure",
         server.get("/healthz").status,
         200,
     );
     let m = server.get("/metrics").text();
     check(
-        m.contains("filament_jobs{status=\"failed\"} 2"),
-        "metrics after two failed jobs",
+        m.contains("filament_jobs{status=\"failed\"} 1"),
+        "metrics after a failed job",
         &m,
-        "filament_jobs{status=\"failed\"} 2",
+        "filament_jobs{status=\"failed\"} 1",
     );
 }

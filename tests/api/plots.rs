@@ -30,11 +30,11 @@ fn sweep_plot_has_error_bars_scene_and_units() {
         r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.05}, "beads": 30, "steps_per_cycle": 100, "cycles": 30, "sp": 4.0},
             "vary": {"sp": [2.0, 3.0, 4.0]}}"#,
     );
-    // 300 beads at 100 steps per cycle is far above the paper integrator's
-    // stability bound: every point fails at once with step_above_bound.
+    // A torque of 1e4 k/L at 4 steps per cycle: every point fails in its
+    // first steps with no_convergence.
     let failed = submit_sweep(
         &server,
-        r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.1}, "beads": 300, "integrator": "paper", "steps_per_cycle": 100, "cycles": 2, "sp": 4.0},
+        r#"{"base": {"drive": {"kind": "torque", "amplitude": 10000}, "sp": 4.0, "beads": 100, "steps_per_cycle": 4, "cycles": 3, "error_estimate": false},
             "vary": {"sp": [3.0, 4.0]}}"#,
     );
     let job = submit_job(

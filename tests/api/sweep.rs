@@ -259,10 +259,10 @@ fn invalid_and_oversized_sweeps_are_rejected() {
 fn failed_points_say_why_in_the_csv() {
     let dir = TempDir::new("sweep-failed");
     let server = spawn_server(dir.path(), &[]);
-    // Refused when each run starts: the step is above the paper
-    // integrator's stability bound.
-    let base = json!({"drive": {"kind": "heave", "amplitude": 0.5}, "sp": 4.0, "beads": 40,
-                      "integrator": "paper", "steps_per_cycle": 4, "error_estimate": false});
+    // Fails in each run's first steps: a torque of 1e4 k/L at 4 steps per
+    // cycle does not converge.
+    let base = json!({"drive": {"kind": "torque", "amplitude": 10000}, "sp": 4.0, "beads": 100,
+                      "steps_per_cycle": 4, "cycles": 3, "error_estimate": false});
     let sweep = json!({"base": base, "vary": {"sp": [3, 4]}});
     let id = submit_sweep(&server, &sweep.to_string());
     let done = wait_for_sweep(&server, &id, DEADLINE);
@@ -281,7 +281,7 @@ fn failed_points_say_why_in_the_csv() {
         check_eq(
             &format!("row {i} error_code is the cause"),
             row[15].as_str(),
-            "step_above_bound",
+            "no_convergence",
         );
         check_eq(
             &format!("row {i} error_message"),
@@ -289,10 +289,10 @@ fn failed_points_say_why_in_the_csv() {
             job["error"]["message"].as_str(),
         );
         check(
-            row[16].contains("steps_per_cycle"),
-            &format!("row {i} error_message names the fix"),
+            row[16].contains("did not converge at t = "),
+            &format!("row {i} error_message says what failed and when"),
             &row[16],
-            "the steps_per_cycle needed",
+            "the solve that did not converge and its time",
         );
         check_eq(
             &format!("row {i} averages and estimates of a failed point"),

@@ -1,9 +1,8 @@
 //! Limits a spec meets before any work: a waveform bounded in size, and a
-//! run that cannot start (the paper's step above its stability bound)
-//! failing with that cause even when an error estimate was asked for.
+//! run that could not start (the paper's step above its stability bound)
+//! refused as the spec is read, naming steps_per_cycle and the bound.
 
-use filament::sim::estimate::Parallel;
-use filament::sim::{solve, Scene, SimError};
+use filament::sim::Scene;
 use serde_json::json;
 
 #[test]
@@ -18,19 +17,15 @@ fn waveform_size_is_bounded() {
 }
 
 #[test]
-fn a_run_that_cannot_start_fails_with_its_cause() {
+fn a_run_that_cannot_start_is_refused_by_its_spec() {
     let spec = json!({"drive": {"kind": "heave", "amplitude": 0.5}, "sp": 4.0, "beads": 40,
                       "integrator": "paper", "steps_per_cycle": 4});
-    let scene = Scene::from_json(&spec.to_string()).expect("valid spec");
-    for parallel in [Parallel::Yes, Parallel::No] {
-        match solve(&scene, &|_| true, parallel) {
-            Err(SimError::StepAboveBound { dt, bound, .. }) => assert!(dt > bound),
-            other => panic!(
-                "expected step_above_bound, got {:?}",
-                other.map(|_| "a result")
-            ),
-        }
-    }
+    let e = Scene::from_json(&spec.to_string()).expect_err("a step above the bound");
+    assert_eq!(e.field, "steps_per_cycle", "{e}");
+    assert!(
+        e.message.contains("stability bound") && e.message.contains("use at least"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -63,6 +63,13 @@ pub fn stability_bound(p: &Params, m: f64) -> f64 {
     2.0 * (m / kappa_max(p.bending, p.dl)).sqrt()
 }
 
+/// The stability bound on dt for the beads of `p` and a total mass (the
+/// default when none), and the fewest steps per cycle of `period` below it.
+pub fn step_bound(p: &Params, total_mass: Option<f64>, period: f64) -> (f64, usize) {
+    let bound = stability_bound(p, bead_mass(p, total_mass, 2.0 * PI / period));
+    (bound, (period / bound).ceil() as usize + 1)
+}
+
 /// Steps per cycle of the default step (a fraction of the bound).
 pub fn default_steps_per_cycle(sp: f64, drag_ratio: f64, beads: usize, mass: Option<f64>) -> usize {
     let p = Params {
@@ -109,12 +116,12 @@ impl Paper {
         period: f64,
     ) -> Result<Self, SimError> {
         let mass = bead_mass(&p, total_mass, 2.0 * PI / period);
-        let bound = stability_bound(&p, mass);
+        let (bound, min_steps_per_cycle) = step_bound(&p, total_mass, period);
         if p.dt >= bound {
             return Err(SimError::StepAboveBound {
                 dt: p.dt,
                 bound,
-                min_steps_per_cycle: (period / bound).ceil() as usize + 1,
+                min_steps_per_cycle,
             });
         }
         let n = p.beads;
@@ -353,7 +360,7 @@ mod tests {
         let params = |sp: f64, beads: usize| {
             params_for(&Scene::from_json(&format!(
             r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": {sp}, "beads": {beads},
-                 "integrator": "paper", "steps_per_cycle": 100}}"#
+                 "integrator": "paper"}}"#
         )).expect("valid"))
         };
         let given = params(4.0, 20);
@@ -394,14 +401,23 @@ mod tests {
         }
     }
 
+    /// The integrator's own check, behind the spec's (`Scene::from_input`
+    /// refuses such a step): a step above the bound never runs.
     #[test]
     fn a_step_above_the_bound_is_refused_naming_the_steps_needed() {
-        let s = scene(r#", "steps_per_cycle": 10"#);
+        let s = scene("");
         let heave = Forcing::Heave {
             h0: 0.1,
             omega: s.omega(),
         };
-        let min = match paper(&s, heave) {
+        let at = |steps: usize| {
+            let p = Params {
+                dt: s.period() / steps as f64,
+                ..params_for(&s)
+            };
+            Paper::new(p, heave, straight(p.beads), s.mass(), s.period())
+        };
+        let min = match at(10) {
             Err(SimError::StepAboveBound {
                 dt,
                 bound,
@@ -412,10 +428,9 @@ mod tests {
             }
             other => panic!("expected step_above_bound, got {:?}", other.err()),
         };
-        assert!(paper(&s.with_resolution(12, min).expect("valid"), heave).is_ok());
-        let below = s.with_resolution(12, min - 2).expect("valid");
+        assert!(at(min).is_ok());
         assert!(matches!(
-            paper(&below, heave).err(),
+            at(min - 2).err(),
             Some(SimError::StepAboveBound { .. })
         ));
     }
