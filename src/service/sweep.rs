@@ -177,6 +177,10 @@ pub struct Point {
     pub scene: Scene,
 }
 
+/// Sets a point's drive amplitude or end angle. A torque's range replaces
+/// the base's value of the same field only: varying `amplitude` over a base
+/// that sets `max_angle_deg` (or the reverse) is refused, naming both, as
+/// the points would otherwise silently drop the base's way of setting it.
 fn set_drive(
     spec: &mut SpecInput,
     amplitude: Option<f64>,
@@ -191,6 +195,27 @@ fn set_drive(
                 "only for a torque drive",
             ))
         }
+        (DriveInput::Torque { .. }, Some(_), Some(_)) => {
+            return Err(SpecError::new(
+                "vary",
+                "vary either amplitude or max_angle_deg of a torque, not both",
+            ))
+        }
+        (
+            DriveInput::Torque {
+                max_angle_deg: Some(_),
+                ..
+            },
+            Some(_),
+            None,
+        ) => return Err(mixed_torque("amplitude", "max_angle_deg")),
+        (
+            DriveInput::Torque {
+                amplitude: Some(_), ..
+            },
+            None,
+            Some(_),
+        ) => return Err(mixed_torque("max_angle_deg", "amplitude")),
         (
             DriveInput::Torque {
                 amplitude: a,
@@ -199,17 +224,24 @@ fn set_drive(
             amp,
             ang,
         ) => {
-            if amp.is_some() && ang.is_some() {
-                return Err(SpecError::new(
-                    "vary",
-                    "vary either amplitude or max_angle_deg of a torque, not both",
-                ));
-            }
             *a = amp;
             *m = ang;
         }
     }
     Ok(())
+}
+
+/// A torque sweep that varies one way of setting the torque (`varied`)
+/// over a base that gives the other (`given`).
+fn mixed_torque(varied: &str, given: &str) -> SpecError {
+    SpecError::new(
+        &format!("vary.{varied}"),
+        format!(
+            "cannot vary the torque's {varied} over a base that sets the torque by \
+             base.drive.{given}: give base.drive.{varied} instead of base.drive.{given}, \
+             or vary {given}"
+        ),
+    )
 }
 
 /// Renames a point's validation error so it names the sweep's field.
@@ -353,6 +385,46 @@ mod tests {
             SweepError::TooManyPoints { total: 6, max: 5 }
         );
         assert_eq!(expand(&s, 6).map(|p| p.len()), Ok(6));
+    }
+
+    /// A torque range replaces only the base's own way of giving the
+    /// torque: the other is refused, naming both fields.
+    #[test]
+    fn a_torque_varies_the_field_its_base_gives() {
+        let torque = |drive: serde_json::Value, vary: serde_json::Value| {
+            sweep(serde_json::json!({"base": {"drive": drive, "sp": 4.0}, "vary": vary}))
+        };
+        let cases = [
+            (
+                serde_json::json!({"kind": "torque", "max_angle_deg": 60.0}),
+                serde_json::json!({"amplitude": [1.0, 2.0]}),
+                "vary.amplitude",
+                "base.drive.max_angle_deg",
+            ),
+            (
+                serde_json::json!({"kind": "torque", "amplitude": 1.0}),
+                serde_json::json!({"max_angle_deg": [30.0]}),
+                "vary.max_angle_deg",
+                "base.drive.amplitude",
+            ),
+        ];
+        for (drive, vary, field, given) in cases {
+            let e = expand(&torque(drive, vary), 10).unwrap_err();
+            assert_eq!(e.field(), field);
+            assert!(e.message().contains(given), "{}", e.message());
+        }
+        let b = expand(
+            &torque(
+                serde_json::json!({"kind": "torque", "amplitude": 1.0}),
+                serde_json::json!({"amplitude": [2.0]}),
+            ),
+            10,
+        )
+        .expect("valid");
+        assert_eq!(
+            b[0].scene.drive(),
+            crate::sim::model::Drive::Torque { amplitude: 2.0 }
+        );
     }
 
     /// What a sweep is, said in its errors: no internal type name, the

@@ -165,6 +165,44 @@ fn a_range_is_said_in_the_sweep_terms() {
 }
 
 #[test]
+fn a_torque_sweep_varies_the_field_its_base_gives() {
+    let dir = TempDir::new("torque-vary");
+    let server = spawn_server(dir.path(), &[]);
+    let cases = [
+        (
+            json!({"kind": "torque", "max_angle_deg": 60}),
+            json!({"amplitude": [1, 2]}),
+            "vary.amplitude",
+            "base.drive.max_angle_deg",
+        ),
+        (
+            json!({"kind": "torque", "amplitude": 1}),
+            json!({"max_angle_deg": [30, 60]}),
+            "vary.max_angle_deg",
+            "base.drive.amplitude",
+        ),
+    ];
+    for (drive, vary, field, given) in cases {
+        let body = json!({"base": {"drive": drive, "sp": 4}, "vary": vary}).to_string();
+        let e = check_error(
+            &server.post("/v1/sweeps", &body),
+            422,
+            "invalid_field",
+            Some(field),
+        );
+        check(
+            e["message"].as_str().is_some_and(|m| m.contains(given)),
+            &format!("message for {body}"),
+            &e,
+            &format!("names {given} beside {field}"),
+        );
+        let dry = server.post("/v1/sweeps?dry_run=true", &body).json();
+        check_eq(&format!("dry run of {body}"), &dry["error"], &e);
+    }
+    nothing_created(&server);
+}
+
+#[test]
 fn a_paper_step_above_its_bound_is_refused_at_submission() {
     let dir = TempDir::new("paper-bound");
     let server = spawn_server(dir.path(), &[]);
