@@ -785,8 +785,14 @@ paths:
         chosen so that the end angle's amplitude is `max_angle_deg`).
         Missing, unparsable or incompatible parameters (neither or both of
         `amplitude` and `max_angle_deg`, `max_angle_deg` with a heave) are
-        400 `invalid_parameter`; a value out of range is 422
-        `invalid_field`. `field` names the parameter.
+        400 `invalid_parameter`. The values take the job spec's ranges,
+        checked by the same rules with the same messages (`sp` in (0, 1000],
+        `amplitude` in (0, 1] for heave and (0, 1e4] for torque,
+        `max_angle_deg` in (0, 120], `drag_ratio` in (0, 100]; and `sp` at
+        least 1e-12, where the theory's series ends): a value out of range
+        is 422 `invalid_field`, `field` naming the parameter and `message`
+        the rule and the value (for example `must be > 0 and <= 1 (lengths
+        of the filament); got 100`).
       parameters:
         - name: drive
           in: query
@@ -802,15 +808,16 @@ paths:
           schema:
             type: number
             minimum: 1.0e-12
-            maximum: 1.0e+6
+            maximum: 1000
         - name: amplitude
           in: query
           required: false
-          description: Drive amplitude, h0 / L (heave) or B L / k (torque); dimensionless.
+          description: Drive amplitude, h0 / L (heave, at most 1) or B L / k (torque, at most 1e4); dimensionless.
           schema:
             type: number
             minimum: 0
             exclusiveMinimum: true
+            maximum: 10000
         - name: max_angle_deg
           in: query
           required: false
@@ -819,8 +826,7 @@ paths:
             type: number
             minimum: 0
             exclusiveMinimum: true
-            maximum: 180
-            exclusiveMaximum: true
+            maximum: 120
         - name: drag_ratio
           in: query
           required: false
@@ -829,6 +835,7 @@ paths:
             type: number
             minimum: 0
             exclusiveMinimum: true
+            maximum: 100
             default: 1.5
       responses:
         '200':

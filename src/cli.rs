@@ -12,9 +12,10 @@ pub mod progress;
 use crate::bench::BenchError;
 use crate::reproduce::ReproduceError;
 use crate::service::ServiceError;
-use crate::sim::theory::{linear_theory, torque_for_angle, TheoryError};
+use crate::sim::model::spec_theory;
+use crate::sim::theory::TheoryError;
 use crate::sim::{solve, Scene, SimError, SpecError};
-use args::{BenchStudy, Cli, Command, FlagError, TheoryAmplitude, TheoryFlags};
+use args::{BenchStudy, Cli, Command, FlagError, TheoryFlags};
 use std::io::Read;
 
 /// Why a subcommand failed; its message is what the binary prints.
@@ -136,12 +137,11 @@ pub fn run_spec(path: &str) -> Result<String, CliError> {
 /// `filament theory ...`: the linear theory's JSON, with B for a torque
 /// given by its end angle.
 pub fn theory(a: &TheoryFlags) -> Result<String, CliError> {
-    let (kind, amplitude) = a.drive_and_amplitude()?;
-    let amplitude = match amplitude {
-        TheoryAmplitude::Given(amp) => amp,
-        TheoryAmplitude::ForAngle(deg) => torque_for_angle(a.sp, deg)?,
-    };
-    let result = linear_theory(kind, a.sp, amplitude, a.drag_ratio.unwrap_or(1.5))?;
+    let result = spec_theory(&a.drive_input()?, a.sp, a.drag_ratio).map_err(|e| match e {
+        SimError::Spec(e) => CliError::Spec(e),
+        SimError::Theory(e) => CliError::Theory(e),
+        other => CliError::Run(other),
+    })?;
     to_json(&result)
 }
 

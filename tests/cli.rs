@@ -645,6 +645,62 @@ fn a_spec_that_is_not_one_json_object_is_refused() {
     }
 }
 
+/// The theory takes the job spec's ranges, named once, with the spec's
+/// messages.
+#[test]
+fn theory_takes_the_job_spec_ranges() {
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--drive", "heave", "--sp", "4", "--amplitude", "100"],
+            "amplitude: must be > 0 and <= 1 (lengths of the filament); got 100",
+        ),
+        (
+            &["--drive", "torque", "--sp", "4", "--amplitude", "20000"],
+            "amplitude: must be > 0 and <= 10000 (units of k / L); got 20000",
+        ),
+        (
+            &["--drive", "torque", "--sp", "4", "--max-angle-deg", "150"],
+            "max_angle_deg: must be > 0 and <= 120 degrees; got 150",
+        ),
+        (
+            &["--drive", "heave", "--sp", "2000", "--amplitude", "0.1"],
+            "sp: must be > 0 and <= 1000; got 2000",
+        ),
+        (
+            &[
+                "--drive",
+                "heave",
+                "--sp",
+                "4",
+                "--amplitude",
+                "0.1",
+                "--drag-ratio",
+                "1000",
+            ],
+            "drag_ratio: must be > 0 and <= 100; got 1000",
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["theory"];
+        all.extend_from_slice(args);
+        let line = failure_line(&all.join(" "), &run_args(&all));
+        assert_eq!(line, expected, "{all:?}");
+    }
+    let below = failure_line(
+        "theory below its Sp",
+        &run_args(&[
+            "theory",
+            "--drive",
+            "heave",
+            "--sp",
+            "1e-13",
+            "--amplitude",
+            "0.1",
+        ]),
+    );
+    assert_eq!(below.matches("sp").count(), 1, "{below:?} names sp once");
+}
+
 /// `--help` of every subcommand answers on stdout, exit 0, with its flags
 /// and their units or defaults.
 #[test]

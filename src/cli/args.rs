@@ -22,6 +22,7 @@ use crate::service::jobs::Limits;
 use crate::service::store::StoreSpec;
 use crate::service::worker::{WorkerConfig, DEFAULT_LEASE};
 use crate::service::{Access, ServeConfig};
+use crate::sim::model::DriveInput;
 use crate::sim::theory::DriveKind;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::net::SocketAddr;
@@ -371,20 +372,11 @@ pub struct TheoryFlags {
     pub drag_ratio: Option<f64>,
 }
 
-/// How `filament theory` was given the drive's amplitude.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum TheoryAmplitude {
-    /// `--amplitude`.
-    Given(f64),
-    /// `--max-angle-deg` of a torque: the B that gives this end angle.
-    ForAngle(f64),
-}
-
 impl TheoryFlags {
-    /// The drive and how its amplitude was given; refuses a drive other
-    /// than heave or torque, and an amplitude given twice, not at all, or
-    /// as an angle for heave.
-    pub fn drive_and_amplitude(&self) -> Result<(DriveKind, TheoryAmplitude), FlagError> {
+    /// The drive as a job spec writes it (checked then by the spec's own
+    /// rules); refuses a drive other than heave or torque, and an
+    /// amplitude given twice, not at all, or as an angle for heave.
+    pub fn drive_input(&self) -> Result<DriveInput, FlagError> {
         let kind = match self.drive.as_str() {
             "heave" => DriveKind::Heave,
             "torque" => DriveKind::Torque,
@@ -394,14 +386,16 @@ impl TheoryFlags {
                 })
             }
         };
-        let amplitude = match (kind, self.amplitude, self.max_angle_deg) {
+        Ok(match (kind, self.amplitude, self.max_angle_deg) {
             (_, Some(_), Some(_)) => return Err(FlagError::AmplitudeAndAngle),
-            (DriveKind::Torque, None, Some(deg)) => TheoryAmplitude::ForAngle(deg),
             (DriveKind::Heave, None, Some(_)) => return Err(FlagError::AngleWithoutTorque),
-            (_, Some(amp), None) => TheoryAmplitude::Given(amp),
             (_, None, None) => return Err(FlagError::NoAmplitude),
-        };
-        Ok((kind, amplitude))
+            (DriveKind::Heave, Some(amplitude), None) => DriveInput::Heave { amplitude },
+            (DriveKind::Torque, amplitude, max_angle_deg) => DriveInput::Torque {
+                amplitude,
+                max_angle_deg,
+            },
+        })
     }
 }
 
@@ -483,12 +477,16 @@ mod tests {
             max_angle_deg,
             drag_ratio: None,
         };
-        let given = flags("heave", Some(0.1), None).drive_and_amplitude();
-        assert!(matches!(given, Ok((DriveKind::Heave, TheoryAmplitude::Given(a))) if a == 0.1));
-        let angle = flags("torque", None, Some(60.0)).drive_and_amplitude();
-        assert!(
-            matches!(angle, Ok((DriveKind::Torque, TheoryAmplitude::ForAngle(d))) if d == 60.0)
-        );
+        let given = flags("heave", Some(0.1), None).drive_input();
+        assert!(matches!(given, Ok(DriveInput::Heave { amplitude }) if amplitude == 0.1));
+        let angle = flags("torque", None, Some(60.0)).drive_input();
+        assert!(matches!(
+            angle,
+            Ok(DriveInput::Torque {
+                amplitude: None,
+                max_angle_deg: Some(d)
+            }) if d == 60.0
+        ));
         for (f, expected) in [
             (
                 flags("spin", Some(0.1), None),
@@ -504,7 +502,7 @@ mod tests {
             ),
             (flags("heave", None, None), "--amplitude: required"),
         ] {
-            let err = f.drive_and_amplitude().expect_err(expected);
+            let err = f.drive_input().expect_err(expected);
             assert_eq!(err.to_string(), expected);
         }
     }

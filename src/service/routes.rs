@@ -6,8 +6,9 @@ use crate::service::jobs::{Idempotency, Service, SweepView};
 use crate::service::model::{JobRecord, JobStatus, SweepTally};
 use crate::service::store::ListOrder;
 use crate::service::sweep::SweepInput;
-use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
-use crate::sim::SpecInput;
+use crate::sim::model::{spec_theory, DriveInput};
+use crate::sim::theory::DriveKind;
+use crate::sim::{SimError, SpecInput};
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::extract::{FromRequestParts, Path, Query, State};
@@ -574,34 +575,45 @@ pub async fn theory_get(Query(q): Query<HashMap<String, String>>) -> Result<Json
         }
     };
     let sp = number(&q, "sp")?.ok_or_else(|| ApiError::bad_parameter("sp", "is required"))?;
-    let drag_ratio = number(&q, "drag_ratio")?.unwrap_or(1.5);
-    let amplitude = match (kind, number(&q, "amplitude")?, number(&q, "max_angle_deg")?) {
+    let drive = match (kind, number(&q, "amplitude")?, number(&q, "max_angle_deg")?) {
         (_, Some(_), Some(_)) => {
             return Err(ApiError::bad_parameter(
                 "amplitude",
                 "give amplitude or max_angle_deg, not both",
             ))
         }
-        (DriveKind::Torque, None, Some(deg)) => torque_for_angle(sp, deg).map_err(theory_error)?,
         (DriveKind::Heave, None, Some(_)) => {
             return Err(ApiError::bad_parameter(
                 "max_angle_deg",
                 "only for drive=torque",
             ))
         }
-        (_, Some(a), None) => a,
         (_, None, None) => return Err(ApiError::bad_parameter("amplitude", "is required")),
+        (DriveKind::Heave, Some(amplitude), None) => DriveInput::Heave { amplitude },
+        (DriveKind::Torque, amplitude, max_angle_deg) => DriveInput::Torque {
+            amplitude,
+            max_angle_deg,
+        },
     };
-    let t = linear_theory(kind, sp, amplitude, drag_ratio).map_err(theory_error)?;
+    let t = spec_theory(&drive, sp, number(&q, "drag_ratio")?).map_err(theory_error)?;
     Ok(Json(to_json(&t)?))
 }
 
-fn theory_error(e: crate::sim::theory::TheoryError) -> ApiError {
-    let field = match &e {
-        crate::sim::theory::TheoryError::Invalid { field, .. } => *field,
-        crate::sim::theory::TheoryError::Singular { .. } => "sp",
-    };
-    ApiError::new(ErrorCode::InvalidField, e.to_string()).with_field(field)
+/// A theory input out of range (the job spec's rules) or one the theory
+/// cannot solve, as 422 naming the parameter once.
+fn theory_error(e: SimError) -> ApiError {
+    use crate::sim::theory::TheoryError;
+    match e {
+        SimError::Spec(s) => ApiError::from(s),
+        SimError::Theory(t) => {
+            let field = match &t {
+                TheoryError::Invalid { field, .. } => *field,
+                TheoryError::Singular { .. } => "sp",
+            };
+            ApiError::new(ErrorCode::InvalidField, t.message()).with_field(field)
+        }
+        other => ApiError::new(ErrorCode::InvalidField, other.to_string()),
+    }
 }
 
 pub async fn not_found() -> ApiError {

@@ -578,6 +578,44 @@ fn check_count(field: &str, v: usize, lo: usize, hi: usize) -> Result<usize, Spe
     }
 }
 
+/// Sp within (0, 1000].
+fn check_sp(field: &str, sp: f64) -> Result<f64, SpecError> {
+    check_range(field, sp, 0.0, 1000.0, "")
+}
+
+/// Drag ratio within (0, 100].
+fn check_drag_ratio(field: &str, ratio: f64) -> Result<f64, SpecError> {
+    check_range(field, ratio, 0.0, 100.0, "")
+}
+
+/// The linear theory of `drive` at `sp` and `drag_ratio` (default 1.5),
+/// its inputs checked by the job spec's own rules: what a job would
+/// accept, with the same ranges and messages. An error names the input as
+/// the theory's parameters do (`sp`, `amplitude`, `max_angle_deg`,
+/// `drag_ratio`).
+pub fn spec_theory(
+    drive: &DriveInput,
+    sp: f64,
+    drag_ratio: Option<f64>,
+) -> Result<crate::sim::theory::TheoryResult, crate::sim::SimError> {
+    use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
+    let named = |e: SpecError| {
+        let field = e.field.trim_start_matches("drive.").to_string();
+        SpecError { field, ..e }
+    };
+    let sp = check_sp("sp", sp).map_err(named)?;
+    let drag_ratio =
+        check_drag_ratio("drag_ratio", drag_ratio.unwrap_or(DEFAULT_DRAG_RATIO)).map_err(named)?;
+    let (kind, amplitude) = match validate_drive(drive).map_err(named)? {
+        Drive::Heave { amplitude } => (DriveKind::Heave, amplitude),
+        Drive::Torque { amplitude } => (DriveKind::Torque, amplitude),
+        Drive::TorqueAngle { max_angle_deg } => {
+            (DriveKind::Torque, torque_for_angle(sp, max_angle_deg)?)
+        }
+    };
+    Ok(linear_theory(kind, sp, amplitude, drag_ratio)?)
+}
+
 /// Beads within [3, [`MAX_BEADS`]].
 fn check_beads(beads: usize) -> Result<usize, SpecError> {
     check_count("beads", beads, 3, MAX_BEADS)
@@ -713,9 +751,9 @@ impl Scene {
             (None, Some(sp), ratio) => (sp, ratio.unwrap_or(DEFAULT_DRAG_RATIO)),
         };
         let field = |f: &'static str| if physical.is_some() { "physical" } else { f };
-        let sp = check_range(field("sp"), sp, 0.0, 1000.0, "")?;
+        let sp = check_sp(field("sp"), sp)?;
         let drive = validate_drive(&input.drive)?;
-        let drag_ratio = check_range(field("drag_ratio"), drag_ratio, 0.0, 100.0, "")?;
+        let drag_ratio = check_drag_ratio(field("drag_ratio"), drag_ratio)?;
         let beads = check_beads(input.beads.unwrap_or_else(|| default_beads(sp)))?;
         let integrator = input.integrator.unwrap_or_default();
         let discretisation = input

@@ -111,7 +111,7 @@ pub enum DriveKind {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TheoryError {
     /// An input is out of its domain.
-    #[error("{field}: {rule}; got {value}")]
+    #[error("{field}: {}", self.message())]
     Invalid {
         field: &'static str,
         rule: &'static str,
@@ -122,13 +122,24 @@ pub enum TheoryError {
     Singular { sp: f64 },
 }
 
+impl TheoryError {
+    /// The rule broken, without the field's name (an API error carries it
+    /// apart).
+    pub fn message(&self) -> String {
+        match self {
+            TheoryError::Invalid { rule, value, .. } => format!("{rule}; got {value}"),
+            TheoryError::Singular { .. } => self.to_string(),
+        }
+    }
+}
+
 fn validate_sp(sp: f64) -> Result<(), TheoryError> {
     if sp.is_finite() && (SP_MIN..=SP_MAX).contains(&sp) {
         Ok(())
     } else {
         Err(TheoryError::Invalid {
             field: "sp",
-            rule: "must be finite and > 0, within [1e-12, 1e6]",
+            rule: "must be within [1e-12, 1e6] for the linear theory",
             value: sp,
         })
     }
@@ -530,7 +541,7 @@ pub fn linear_theory(
     if !finite {
         return Err(TheoryError::Invalid {
             field: "amplitude",
-            rule: "must give finite results (too large or too small for f64)",
+            rule: "must give finite results (too large or too small to compute)",
             value: amplitude,
         });
     }

@@ -252,6 +252,70 @@ fn a_paper_step_above_its_bound_is_refused_at_submission() {
     );
 }
 
+#[test]
+fn the_theory_takes_the_job_spec_ranges() {
+    let dir = TempDir::new("theory-ranges");
+    let server = spawn_server(dir.path(), &[]);
+    let cases = [
+        (
+            "drive=heave&sp=4&amplitude=100",
+            "amplitude",
+            "must be > 0 and <= 1 (lengths of the filament); got 100",
+        ),
+        (
+            "drive=torque&sp=4&amplitude=20000",
+            "amplitude",
+            "must be > 0 and <= 10000 (units of k / L); got 20000",
+        ),
+        (
+            "drive=torque&sp=4&max_angle_deg=150",
+            "max_angle_deg",
+            "must be > 0 and <= 120 degrees; got 150",
+        ),
+        (
+            "drive=heave&sp=2000&amplitude=0.1",
+            "sp",
+            "must be > 0 and <= 1000; got 2000",
+        ),
+        (
+            "drive=heave&sp=4&amplitude=0.1&drag_ratio=1000",
+            "drag_ratio",
+            "must be > 0 and <= 100; got 1000",
+        ),
+    ];
+    for (query, field, message) in cases {
+        let e = check_error(
+            &server.get(&format!("/v1/theory?{query}")),
+            422,
+            "invalid_field",
+            Some(field),
+        );
+        check_eq(
+            &format!("message for {query}"),
+            e["message"].as_str(),
+            Some(message),
+        );
+    }
+    let e = check_error(
+        &server.get("/v1/theory?drive=heave&sp=1e-13&amplitude=0.1"),
+        422,
+        "invalid_field",
+        Some("sp"),
+    );
+    check(
+        e["message"].as_str().is_some_and(|m| !m.contains("sp")),
+        "message below the theory's Sp",
+        &e,
+        "the field named once, in `field`",
+    );
+    let ok = server.get("/v1/theory?drive=torque&sp=4&amplitude=100");
+    check_eq(
+        "a torque of 100 k/L, within the spec's range",
+        ok.status,
+        200,
+    );
+}
+
 fn nothing_created(server: &Server) {
     let jobs: Value = server.get("/v1/jobs").json();
     check_eq("jobs after the refused bodies", &jobs["jobs"], &json!([]));
