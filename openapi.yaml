@@ -991,7 +991,7 @@ components:
           example:
             error: {code: conflict, message: 'job has already succeeded'}
     DeleteConflict:
-      description: Nothing was deleted (code `conflict`) because the job or a sweep's point is queued or running (cancel it first), or the job is a sweep's point (delete the sweep).
+      description: Nothing was deleted (code `conflict`) because the job or a sweep's point is queued or running (cancel it first), or the job is a sweep's point (delete the sweep, once its points have all ended). The message says what to do first and never suggests a delete that would be refused in turn; for a sweep whose cancel is under way, to wait for its running points to stop.
       content:
         application/json:
           schema:
@@ -999,13 +999,13 @@ components:
           example:
             error: {code: conflict, message: 'job job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01 is running: only an ended job can be deleted; cancel it first (POST /v1/jobs/job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01/cancel) and delete it once it has ended'}
     PayloadTooLarge:
-      description: The body is above the service's size limit (code `payload_too_large`).
+      description: The body is above the service's size limit, `--max-body-bytes` (code `payload_too_large`); the message states the limit in bytes.
       content:
         application/json:
           schema:
             $ref: '#/components/schemas/Error'
           example:
-            error: {code: payload_too_large, message: 'request body is too large'}
+            error: {code: payload_too_large, message: "the request body is larger than the service's limit of 1048576 bytes (--max-body-bytes)"}
     InvalidSpec:
       description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`), or the job's estimated cost is above the service's cap (`too_costly`, field `beads`); `field` is its dotted path. Or the `Idempotency-Key` was sent before with another body (`idempotency_mismatch`, field `Idempotency-Key`).
       content:

@@ -472,10 +472,28 @@ impl Service {
                  (POST /v1/jobs/{id}/cancel) and delete it once it has ended",
                 s.as_str()
             ))),
-            Deleted::InSweep(sweep) => Err(ApiError::conflict(format!(
-                "job {id} is a point of sweep {sweep}: delete the sweep \
-                 (DELETE /v1/sweeps/{sweep}), which deletes its points"
-            ))),
+            Deleted::InSweep(sweep) => Err(self.in_sweep(id, &sweep)),
+        }
+    }
+
+    /// The 409 for deleting a sweep's point: the sweep is deleted whole,
+    /// and only once every point has ended, so an unfinished one is
+    /// cancelled first.
+    fn in_sweep(&self, id: &str, sweep: &str) -> ApiError {
+        let delete = format!("DELETE /v1/sweeps/{sweep}");
+        match self.sweep(sweep) {
+            Ok(view) if view.done() == view.jobs.len() => ApiError::conflict(format!(
+                "job {id} is a point of sweep {sweep}, which has ended: delete the sweep \
+                 ({delete}), which deletes its points"
+            )),
+            Ok(view) => ApiError::conflict(format!(
+                "job {id} is a point of sweep {sweep}, which is {}: a sweep's points are \
+                 deleted with it, once they have all ended; {}, then delete the sweep \
+                 ({delete})",
+                view.status().as_str(),
+                cancel_advice(sweep, view.record.cancel_requested)
+            )),
+            Err(e) => e,
         }
     }
 
@@ -488,11 +506,15 @@ impl Service {
                 Ok(())
             }
             Deleted::NotFound | Deleted::InSweep(_) => Err(ApiError::not_found("sweep", id)),
-            Deleted::NotEnded(s) => Err(ApiError::conflict(format!(
-                "sweep {id} is {}: only a sweep whose points have all ended can be deleted; \
-                 cancel it first (POST /v1/sweeps/{id}/cancel) and delete it once it has ended",
-                s.as_str()
-            ))),
+            Deleted::NotEnded(s) => {
+                let cancelled = self.sweep(id)?.record.cancel_requested;
+                Err(ApiError::conflict(format!(
+                    "sweep {id} is {}: only a sweep whose points have all ended can be \
+                     deleted; {}, then delete it",
+                    s.as_str(),
+                    cancel_advice(id, cancelled)
+                )))
+            }
         }
     }
 
@@ -521,6 +543,19 @@ impl Service {
             counts.sweeps
         ));
         Ok(out)
+    }
+}
+
+/// What to do about an unfinished sweep before deleting it: cancel it,
+/// or, when that was asked already, wait for its running points to stop.
+fn cancel_advice(sweep: &str, cancel_requested: bool) -> String {
+    if cancel_requested {
+        format!(
+            "its cancel is under way: wait until its running points have stopped \
+             (GET /v1/sweeps/{sweep} says cancelled)"
+        )
+    } else {
+        format!("cancel it first (POST /v1/sweeps/{sweep}/cancel) and wait until it has ended")
     }
 }
 

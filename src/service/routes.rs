@@ -71,11 +71,18 @@ impl Named {
     }
 }
 
-/// The body's bytes, with every failure (too large, unreadable) as ApiError.
-fn body_bytes(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
+/// The body's bytes, with every failure (larger than `limit` bytes,
+/// unreadable) as ApiError.
+fn body_bytes(body: Result<Bytes, BytesRejection>, limit: usize) -> Result<Bytes, ApiError> {
     body.map_err(|r| {
         if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
-            ApiError::new(ErrorCode::PayloadTooLarge, "the request body is too large")
+            ApiError::new(
+                ErrorCode::PayloadTooLarge,
+                format!(
+                    "the request body is larger than the service's limit of {limit} bytes \
+                     (--max-body-bytes)"
+                ),
+            )
         } else {
             ApiError::new(ErrorCode::MalformedJson, r.body_text())
         }
@@ -155,7 +162,7 @@ pub async fn jobs_create(
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
-    let bytes = body_bytes(body)?;
+    let bytes = body_bytes(body, svc.limits.max_body_bytes)?;
     let spec: SpecInput = parse_json(&bytes)?;
     let idem = idempotency(&headers, &bytes)?;
     let rec = blocking(&svc, move |s| s.submit(spec, idem.as_ref())).await?;
@@ -442,7 +449,7 @@ pub async fn sweeps_create(
             ))
         }
     };
-    let bytes = body_bytes(body)?;
+    let bytes = body_bytes(body, svc.limits.max_body_bytes)?;
     if dry_run {
         let checked = match parse_json::<SweepInput>(&bytes) {
             Ok(input) => blocking(&svc, move |s| s.check_sweep(&input)).await,

@@ -316,6 +316,27 @@ fn the_theory_takes_the_job_spec_ranges() {
     );
 }
 
+#[test]
+fn a_body_above_the_limit_states_it() {
+    let dir = TempDir::new("body-limit");
+    let server = spawn_server(dir.path(), &["--max-body-bytes", "2000"]);
+    let padded = format!(
+        r#"{{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4{}}}"#,
+        " ".repeat(3000)
+    );
+    for path in ["/v1/jobs", "/v1/sweeps"] {
+        let e = check_error(&server.post(path, &padded), 413, "payload_too_large", None);
+        check(
+            e["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("2000 bytes")),
+            &format!("413 message at {path}"),
+            &e,
+            "the limit, 2000 bytes",
+        );
+    }
+}
+
 fn nothing_created(server: &Server) {
     let jobs: Value = server.get("/v1/jobs").json();
     check_eq("jobs after the refused bodies", &jobs["jobs"], &json!([]));

@@ -6,7 +6,9 @@
 //! ended job or sweep is 204 and it is gone (404 after, gone from the
 //! lists, a sweep's points with it); 409 `conflict` while it is queued or
 //! running, saying to cancel first; 409 for a sweep's point, saying to
-//! delete the sweep; 404 for an unknown id. An `Idempotency-Key` sent
+//! delete the sweep, and, while the sweep runs, to cancel it first; once a
+//! sweep's cancel is under way, neither 409 asks for a cancel again; 404
+//! for an unknown id. An `Idempotency-Key` sent
 //! again with the same body (whitespace aside) answers 202 with the same
 //! job or sweep and creates nothing; with another body 422
 //! `idempotency_mismatch`; a key per route.
@@ -294,6 +296,69 @@ fn ended_jobs_and_sweeps_are_deleted_running_ones_refused() {
     wait_for_job(&server, &running, DEADLINE);
     let r = server.request("DELETE", &format!("/v1/jobs/{running}"), &[], None);
     check_eq("DELETE of the cancelled job", r.status, 204);
+}
+
+/// A point of about a second a cycle (1000 beads): still running a moment
+/// after its sweep's cancel.
+const SLOW: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 8.0, "beads": 1000, "steps_per_cycle": 2000, "cycles": 1000, "tolerance": 1e-9}"#;
+
+/// The message of the 409 a DELETE of `path` gets.
+#[track_caller]
+fn refused_delete(server: &Server, path: &str) -> String {
+    let r = server.request("DELETE", path, &[], None);
+    let e = check_error(&r, 409, "conflict", None);
+    e["message"].as_str().unwrap_or_default().to_string()
+}
+
+#[test]
+fn a_409_never_suggests_a_delete_that_would_be_refused() {
+    let _cpu = cpu_heavy();
+    let dir = TempDir::new("delete-advice");
+    let server = spawn_server(dir.path(), &["--workers", "1"]);
+    let sweep = submit_sweep(&server, &sweep_of(SLOW));
+    let view = poll_until(
+        &server,
+        &format!("/v1/sweeps/{sweep}"),
+        DEADLINE,
+        "the sweep's first point running",
+        |v| v["rows"][0]["status"] == "running",
+    );
+    let point = view["rows"][0]["job_id"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    let cancel = format!("cancel it first (POST /v1/sweeps/{sweep}/cancel)");
+    for path in [format!("/v1/jobs/{point}"), format!("/v1/sweeps/{sweep}")] {
+        let msg = refused_delete(&server, &path);
+        check(
+            msg.contains(&cancel) && !msg.contains("which has ended"),
+            &format!("409 of DELETE {path} while the sweep runs"),
+            &msg,
+            &format!("{cancel:?} before any delete"),
+        );
+    }
+    server.post(&format!("/v1/sweeps/{sweep}/cancel"), "");
+    for path in [format!("/v1/jobs/{point}"), format!("/v1/sweeps/{sweep}")] {
+        let msg = refused_delete(&server, &path);
+        check(
+            msg.contains("its cancel is under way") && !msg.contains("cancel it first"),
+            &format!("409 of DELETE {path} while the sweep's cancel is under way"),
+            &msg,
+            "to wait for the running point, not to cancel again",
+        );
+    }
+    wait_for_sweep(&server, &sweep, DEADLINE);
+    let msg = refused_delete(&server, &format!("/v1/jobs/{point}"));
+    check(
+        msg.contains(&format!(
+            "which has ended: delete the sweep (DELETE /v1/sweeps/{sweep})"
+        )),
+        "409 of DELETE of an ended sweep's point",
+        &msg,
+        "to delete the sweep",
+    );
+    let r = server.request("DELETE", &format!("/v1/sweeps/{sweep}"), &[], None);
+    check_eq("the DELETE the 409 suggested", r.status, 204);
 }
 
 fn keyed_post(server: &Server, path: &str, key: &str, body: &str) -> Response {
