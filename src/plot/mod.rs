@@ -84,6 +84,11 @@ pub struct Curve {
     /// Half-widths of vertical error bars, one per point (y +- e); empty
     /// for none. A non-finite or non-positive one draws no bar.
     pub errors: Vec<f64>,
+    /// Points drawn as larger hollow markers (set apart, e.g. a value
+    /// reported raw), one flag per point; empty for none.
+    pub hollow: Vec<bool>,
+    /// The legend's words for the hollow markers.
+    pub hollow_key: String,
 }
 
 impl Curve {
@@ -100,6 +105,8 @@ impl Curve {
             points,
             legend: true,
             errors: Vec::new(),
+            hollow: Vec::new(),
+            hollow_key: String::new(),
         }
     }
 
@@ -129,6 +136,27 @@ impl Curve {
     pub fn with_errors(mut self, errors: Vec<f64>) -> Self {
         self.errors = errors;
         self
+    }
+
+    /// The points flagged drawn as larger hollow markers, named `key` in
+    /// the legend (when one is).
+    pub fn with_hollow(mut self, hollow: Vec<bool>, key: &str) -> Self {
+        self.hollow = hollow;
+        self.hollow_key = key.to_string();
+        self
+    }
+
+    fn is_hollow(&self, i: usize) -> bool {
+        self.style == Style::OpenMarkers || self.hollow.get(i).copied().unwrap_or(false)
+    }
+
+    /// Pixel radius of point `i`'s marker.
+    fn radius(&self, i: usize) -> f64 {
+        if self.hollow.get(i).copied().unwrap_or(false) {
+            HOLLOW_R
+        } else {
+            MARKER_R
+        }
     }
 }
 
@@ -317,36 +345,13 @@ impl Mapping {
     /// and the power of ten the labels were divided by.
     fn ticks(&self) -> (Vec<(f64, String, bool)>, i32) {
         match self.scale {
-            Scale::Linear => {
-                let step = nice_step(self.hi - self.lo, 6.0);
-                let first = (self.lo / step).ceil() as i64;
-                let last = (self.hi / step).floor() as i64;
-                let values: Vec<f64> = (first..=last)
-                    .map(|k| {
-                        let v = k as f64 * step;
-                        if v.abs() < 1e-12 * step {
-                            0.0
-                        } else {
-                            v
-                        }
-                    })
-                    .collect();
-                let (labels, e) = linear_labels(&values, step);
-                (
-                    values
-                        .into_iter()
-                        .zip(labels)
-                        .map(|(v, l)| (v, l, true))
-                        .collect(),
-                    e,
-                )
-            }
+            Scale::Linear => self.linear_ticks(),
             Scale::Log => {
                 let (a, b) = (self.lo.log10(), self.hi.log10());
                 let span = b - a;
-                let mults: &[f64] = if span <= 1.3 {
-                    &[1.0, 2.0, 3.0, 5.0]
-                } else if span <= 3.2 {
+                // 1, 2 and 5 of each decade: equal steps of the log (0.3,
+                // 0.4, 0.3), between which a reader can interpolate.
+                let mults: &[f64] = if span <= 3.2 {
                     &[1.0, 2.0, 5.0]
                 } else {
                     &[1.0]
@@ -364,6 +369,11 @@ impl Mapping {
                     }
                 }
                 let majors: Vec<f64> = out.iter().filter(|t| t.1).map(|t| t.0).collect();
+                // Less than a decade may hold one of 1, 2 and 5 or none:
+                // the linear axis's 1-2-5 steps then, placed on the log.
+                if majors.len() < 3 {
+                    return self.linear_ticks();
+                }
                 let mut labels = log_labels(&majors).into_iter();
                 (
                     out.into_iter()
@@ -380,6 +390,33 @@ impl Mapping {
                 )
             }
         }
+    }
+
+    /// Ticks every 1, 2 or 5 times a power of ten (about six intervals),
+    /// all labelled in one format, and the power of ten of the labels.
+    fn linear_ticks(&self) -> (Vec<(f64, String, bool)>, i32) {
+        let step = nice_step(self.hi - self.lo, 6.0);
+        let first = (self.lo / step).ceil() as i64;
+        let last = (self.hi / step).floor() as i64;
+        let values: Vec<f64> = (first..=last)
+            .map(|k| {
+                let v = k as f64 * step;
+                if v.abs() < 1e-12 * step {
+                    0.0
+                } else {
+                    v
+                }
+            })
+            .collect();
+        let (labels, e) = linear_labels(&values, step);
+        (
+            values
+                .into_iter()
+                .zip(labels)
+                .map(|(v, l)| (v, l, true))
+                .collect(),
+            e,
+        )
     }
 }
 
@@ -423,12 +460,26 @@ fn fit(axis: &Axis, values: &[f64]) -> (f64, f64) {
     }
 }
 
-/// One marker.
-fn circle(s: &mut String, cx: f64, cy: f64, color: &str, open: bool) {
+/// Radius, px, of a marker.
+const MARKER_R: f64 = 3.5;
+/// Radius, px, of a point set apart ([`Curve::with_hollow`]): larger, with
+/// a thick ring, so that it reads as hollow over a line.
+const HOLLOW_R: f64 = 6.0;
+/// How far, px, an error bar's cap reaches beyond its marker on each side,
+/// so that a bar shorter than the marker still shows its caps.
+const CAP_BEYOND: f64 = 3.0;
+
+/// One marker; a set-apart one ([`HOLLOW_R`]) has the class `hollow`.
+fn circle(s: &mut String, cx: f64, cy: f64, color: &str, open: bool, r: f64) {
     let fill = if open { "white" } else { color };
+    let (class, width) = if r > MARKER_R {
+        (r#" class="hollow""#, 2.5)
+    } else {
+        ("", 1.5)
+    };
     let _ = writeln!(
         s,
-        r##"<circle cx="{cx:.1}" cy="{cy:.1}" r="3.5" fill="{fill}" stroke="{color}" stroke-width="1.5"/>"##
+        r##"<circle{class} cx="{cx:.1}" cy="{cy:.1}" r="{r}" fill="{fill}" stroke="{color}" stroke-width="{width}"/>"##
     );
 }
 
@@ -608,11 +659,12 @@ impl Figure {
         );
         let mut listed = 0;
         for c in &self.curves {
-            let pts: Vec<(f64, f64)> = c
-                .points
+            let shown: Vec<usize> = (0..c.points.len())
+                .filter(|&i| drawable(&c.points[i]))
+                .collect();
+            let pts: Vec<(f64, f64)> = shown
                 .iter()
-                .filter(|p| drawable(p))
-                .map(|&(x, y)| (px(x), py(y)))
+                .map(|&i| (px(c.points[i].0), py(c.points[i].1)))
                 .collect();
             let _ = writeln!(
                 s,
@@ -642,12 +694,16 @@ impl Figure {
                 c.style,
                 Style::Markers | Style::OpenMarkers | Style::LineMarkers
             ) {
-                for &(cx, cy) in &pts {
-                    circle(&mut s, cx, cy, &c.color, c.style == Style::OpenMarkers);
+                for (&i, &(cx, cy)) in shown.iter().zip(&pts) {
+                    circle(&mut s, cx, cy, &c.color, c.is_hollow(i), c.radius(i));
                 }
             }
             s.push_str("</g>\n");
-            for (p, e) in c.points.iter().zip(&c.errors) {
+            // Over the markers, caps wider than them: a bar shorter than
+            // its marker still shows.
+            let mut bars = 0;
+            let mut within = 0;
+            for (i, (p, e)) in c.points.iter().zip(&c.errors).enumerate() {
                 if !(drawable(p) && e.is_finite() && *e > 0.0) {
                     continue;
                 }
@@ -659,13 +715,17 @@ impl Figure {
                     py(p.1 - e).min(TOP + ph)
                 };
                 let hi = py(p.1 + e).max(TOP);
+                let r = c.radius(i);
+                bars += 1;
+                within += usize::from((lo - hi) / 2.0 <= r);
+                let cap = r + CAP_BEYOND;
                 let _ = writeln!(
                     s,
                     r##"<path class="error-bar" d="M{x:.1},{lo:.1}V{hi:.1}M{:.1},{lo:.1}H{:.1}M{:.1},{hi:.1}H{:.1}" stroke="{}" stroke-width="1.2" fill="none"/>"##,
-                    x - 3.5,
-                    x + 3.5,
-                    x - 3.5,
-                    x + 3.5,
+                    x - cap,
+                    x + cap,
+                    x - cap,
+                    x + cap,
                     c.color
                 );
             }
@@ -710,12 +770,38 @@ impl Figure {
                     escape(&c.name)
                 );
                 listed += 1;
-                if c.errors.iter().any(|e| e.is_finite() && *e > 0.0) {
+                let mut note = |s: &mut String, text: &str| {
                     let _ = writeln!(
                         s,
-                        r##"<text x="{}" y="{}" fill="#555555">bars: estimated error</text>"##,
+                        r##"<text class="key-note" x="{}" y="{}" fill="#555555">{}</text>"##,
                         lx + 28.0,
-                        ly + 20.0 + 4.0
+                        TOP + 14.0 + 20.0 * listed as f64 + 4.0,
+                        escape(text)
+                    );
+                    listed += 1;
+                };
+                if bars > 0 {
+                    note(&mut s, "bars: estimated error");
+                }
+                if within > 0 && within < bars {
+                    note(&mut s, &format!("{within} of {bars} points:"));
+                }
+                if within > 0 {
+                    note(&mut s, "error smaller than the marker");
+                }
+                let hollow = (0..c.points.len())
+                    .filter(|&i| c.radius(i) > MARKER_R)
+                    .count();
+                if hollow > 0 && !c.hollow_key.is_empty() {
+                    let ly = TOP + 14.0 + 20.0 * listed as f64;
+                    let _ = writeln!(
+                        s,
+                        r##"<g class="legend hollow-key"><circle cx="{:.1}" cy="{ly:.1}" r="{HOLLOW_R}" fill="white" stroke="{}" stroke-width="2.5"/><text x="{}" y="{}">{}</text></g>"##,
+                        lx + 11.0,
+                        c.color,
+                        lx + 28.0,
+                        ly + 4.0,
+                        escape(&c.hollow_key)
                     );
                     listed += 1;
                 }
@@ -862,6 +948,102 @@ mod tests {
         let svg = f.render();
         // The y range grows to match x's units per pixel: ticks reach +-0.2.
         assert!(svg.contains(">0.2</text>"), "{svg}");
+    }
+
+    /// The labels of the x ticks of a figure, in order.
+    fn x_labels(svg: &str) -> Vec<String> {
+        svg.split(r#"<text class="tick-x""#)
+            .skip(1)
+            .filter_map(|t| Some(t.split_once('>')?.1.split_once('<')?.0.to_string()))
+            .collect()
+    }
+
+    /// Log ticks at 1, 2 and 5 of each decade (never 3, which breaks the
+    /// steps); less than a decade gets the linear 1-2-5 steps; a linear
+    /// axis steps by 1, 2 or 5 times a power of ten.
+    #[test]
+    fn ticks_step_by_one_two_five() {
+        let fig = |axis: Axis, lo: f64, hi: f64| {
+            Figure::new("t", axis, Axis::linear("y"))
+                .curve(Curve::markers("m", "red", vec![(lo, 1.0), (hi, 2.0)]))
+                .render()
+        };
+        assert_eq!(
+            x_labels(&fig(Axis::log("x"), 1.0, 12.0)),
+            ["1", "2", "5", "10"]
+        );
+        assert_eq!(
+            x_labels(&fig(Axis::log("x"), 0.01, 3.0)),
+            ["0.01", "0.02", "0.05", "0.1", "0.2", "0.5", "1", "2"]
+        );
+        assert_eq!(
+            x_labels(&fig(Axis::log("x"), 20.0, 80.0)),
+            ["20", "30", "40", "50", "60", "70", "80"]
+        );
+        assert_eq!(
+            x_labels(&fig(Axis::linear("x"), 1.0, 12.0)),
+            ["2", "4", "6", "8", "10", "12"]
+        );
+        for labels in [
+            x_labels(&fig(Axis::linear("x"), 2.0, 5.0)),
+            x_labels(&fig(Axis::linear("x"), 0.0, 0.7)),
+        ] {
+            let v: Vec<f64> = labels.iter().filter_map(|l| l.parse().ok()).collect();
+            let step = v[1] - v[0];
+            let m = step / 10f64.powf(step.log10().floor());
+            assert!(
+                [1.0, 2.0, 5.0].iter().any(|k| (m - k).abs() < 1e-9),
+                "{labels:?}"
+            );
+            assert!(v.windows(2).all(|w| ((w[1] - w[0]) - step).abs() < 1e-9));
+        }
+    }
+
+    /// Error bars are drawn over the markers, caps wider than the marker;
+    /// the key says where the error is smaller than the marker; a point
+    /// set apart is a larger hollow circle, with its key.
+    #[test]
+    fn error_bars_show_over_their_markers() {
+        let points = vec![(1.0, 1.0), (2.0, 2.0), (3.0, 3.0)];
+        let render = |errors: Vec<f64>, hollow: Vec<bool>| {
+            Figure::new("t", Axis::linear("x"), Axis::linear("y"))
+                .curve(
+                    Curve::line_markers("sim", "red", points.clone())
+                        .with_errors(errors)
+                        .with_hollow(hollow, "raw"),
+                )
+                .render()
+        };
+        let tiny = render(vec![1e-4; 3], vec![false, true, false]);
+        let bars: Vec<&str> = tiny.split(r#"<path class="error-bar""#).skip(1).collect();
+        assert_eq!(bars.len(), 3);
+        let series = tiny.find(r#"<g class="series""#).unwrap_or(0);
+        let markers_end = tiny[series..].find("</g>").map(|e| series + e);
+        assert!(markers_end.is_some() && tiny.find(r#"class="error-bar""#) > markers_end);
+        for (bar, r) in bars.iter().zip([MARKER_R, HOLLOW_R, MARKER_R]) {
+            // d="Mx,loVhiMx0,loHx1...": the cap's half-width.
+            let d = bar.split('"').nth(1).unwrap_or_default();
+            let nums: Vec<f64> = d
+                .split(|c: char| c.is_ascii_alphabetic() || c == ',')
+                .filter_map(|t| t.parse().ok())
+                .collect();
+            assert!(
+                (nums[0] - nums[3]) > r,
+                "{d}: caps beyond the marker of radius {r}"
+            );
+        }
+        assert!(
+            tiny.contains(">error smaller than the marker</text>"),
+            "{tiny}"
+        );
+        assert!(!tiny.contains("of 3 points"));
+        assert_eq!(tiny.matches(r#"<circle class="hollow""#).count(), 1);
+        assert!(tiny.contains("hollow-key") && tiny.contains(">raw</text>"));
+        let some = render(vec![1e-4, 0.5, 1e-4], vec![]);
+        assert!(some.contains(">2 of 3 points:</text>"), "{some}");
+        let large = render(vec![0.5; 3], vec![]);
+        assert!(large.contains(">bars: estimated error</text>"));
+        assert!(!large.contains("smaller than the marker") && !large.contains("hollow"));
     }
 
     #[test]

@@ -6,13 +6,17 @@
 //! Every title names the scene (drive, amplitude or end angle, Sp, drag
 //! ratio, resolution), every axis its quantity and unit (docs/model.md);
 //! a sweep with no succeeded point says so instead of drawing empty axes.
+//! The x axis has the sweep's own scale ([`log_axis`]), and a point whose
+//! value is reported raw (not extrapolated) is a larger hollow marker,
+//! named in the key, as on the browser page.
 
 use crate::plot::{viridis, Axis, ColorBar, Curve, Figure};
 use crate::service::csv::SweepRow;
 use crate::service::error::{ApiError, ErrorCode};
 use crate::service::jobs::SweepView;
 use crate::service::model::{JobRecord, JobStatus};
-use crate::service::sweep::{RangeInput, Scale, Span, VaryInput};
+use crate::service::sweep::{RangeInput, Scale, VaryInput};
+use crate::sim::estimate::Reported;
 use crate::sim::model::DriveInput;
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::SpecInput;
@@ -201,20 +205,31 @@ fn span(values: &[f64]) -> Option<String> {
     })
 }
 
-/// Whether the distinct positive values, at least three, are spaced
-/// evenly on a log scale (a constant ratio, not 1): a list like
-/// `[1, 2, 4, 8]` as well as a log range.
-fn log_spaced(values: &[f64]) -> bool {
-    let mut v: Vec<f64> = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.dedup();
-    if v.len() < 3 || v[0] <= 0.0 {
-        return false;
+/// Whether the x axis of a sweep is logarithmic: a range's own scale; for
+/// a list of values, log when they are positive and either evenly spaced
+/// on a log scale (a constant ratio, like 1, 2, 4, 8) or, not evenly
+/// spaced on a linear one, span a factor of 10 or more (like 1, 2, 5, 10,
+/// 20); else linear.
+fn log_axis(range: Option<&RangeInput>, values: &[f64]) -> bool {
+    match range {
+        Some(RangeInput::Span(span)) => span.scale == Scale::Log,
+        _ => {
+            let mut v: Vec<f64> = values.to_vec();
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+            if v.len() < 2 || v[0] <= 0.0 {
+                return false;
+            }
+            let even = |gap: fn(&[f64]) -> f64| {
+                let first = gap(&v[..2]);
+                v.windows(2).all(|w| (gap(w) / first - 1.0).abs() < 1e-6)
+            };
+            let evenly_linear = even(|w| w[1] - w[0]);
+            let evenly_log = v.len() >= 3 && even(|w| (w[1] / w[0]).ln());
+            let wide = v[v.len() - 1] / v[0] >= 10.0;
+            evenly_log || (wide && !evenly_linear)
+        }
     }
-    let ratio = v[1] / v[0];
-    ratio > 1.0 + 1e-9
-        && v.windows(2)
-            .all(|w| ((w[1] / w[0]) / ratio - 1.0).abs() < 1e-6)
 }
 
 /// A varied field's name in a title.
@@ -290,13 +305,17 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
     let varied = Varied::first(&view.record.vary);
     let x = varied.key();
     let rows = crate::service::csv::sweep_rows(view);
-    let (points, errors): (Vec<(f64, f64)>, Vec<f64>) = rows
-        .iter()
-        .filter_map(|r| {
-            let (value, error) = plotted.of(r)?;
-            Some(((varied.of(r)?, value), error.unwrap_or(f64::NAN)))
-        })
-        .unzip();
+    let mut points = Vec::new();
+    let mut errors = Vec::new();
+    let mut raw = Vec::new();
+    for r in &rows {
+        let (Some((value, error)), Some(x)) = (plotted.of(r), varied.of(r)) else {
+            continue;
+        };
+        points.push((x, value));
+        errors.push(error.unwrap_or(f64::NAN));
+        raw.push(r.estimate.is_some_and(|e| e.reported == Reported::Raw));
+    }
     let succeeded: Vec<&SpecInput> = view
         .jobs
         .iter()
@@ -330,17 +349,8 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
     let (lo, hi) = points
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let asked_log = matches!(
-        varied.range(&view.record.vary),
-        Some(RangeInput::Span(Span {
-            scale: Scale::Log,
-            ..
-        }))
-    );
     let xs: Vec<f64> = points.iter().map(|p| p.0).collect();
-    let log_x = lo > 0.0
-        && hi > lo
-        && (asked_log || log_spaced(&xs) || (varied == Varied::Sp && hi / lo >= 10.0));
+    let log_x = lo > 0.0 && hi > lo && log_axis(varied.range(&view.record.vary), &xs);
     let xl = x_label(x, torque);
     let x_axis = if log_x {
         Axis::log(xl)
@@ -356,9 +366,43 @@ pub fn sweep_svg(view: &SweepView, y: &str) -> Result<String, ApiError> {
         x_axis,
         Axis::linear(unit),
     )
-    .curve(Curve::line_markers("simulation", COLORS[0], points).with_errors(errors));
+    .curve(
+        Curve::line_markers("simulation", COLORS[0], points)
+            .with_errors(errors)
+            .with_hollow(raw, "reported raw (not extrapolated)"),
+    );
     if let Some(t) = theory_curve(view, plotted, lo, hi) {
         fig = fig.curve(t);
     }
     Ok(fig.render())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::service::sweep::Span;
+
+    #[test]
+    fn the_x_axis_follows_the_range_and_a_list_by_its_spacing() {
+        let span = |scale| {
+            RangeInput::Span(Span {
+                from: 1.0,
+                to: 12.0,
+                steps: 12,
+                scale,
+            })
+        };
+        let some = |v: &[f64]| log_axis(None, v);
+        assert!(!log_axis(Some(&span(Scale::Linear)), &[1.0, 12.0]));
+        assert!(log_axis(Some(&span(Scale::Log)), &[1.0, 12.0]));
+        // A list: log when evenly spaced on a log scale, or spread over a
+        // decade unevenly; linear when evenly spaced, or narrow, or not positive.
+        assert!(some(&[1.0, 2.0, 4.0, 8.0]));
+        assert!(some(&[1.0, 2.0, 5.0, 10.0, 20.0]));
+        assert!(!some(&[
+            1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0
+        ]));
+        assert!(!some(&[1.0, 1.5, 2.5, 3.0]));
+        assert!(!some(&[0.0, 1.0, 10.0, 100.0]));
+    }
 }

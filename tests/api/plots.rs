@@ -4,7 +4,13 @@
 //! `Sp (Sperm number)` and `velocity (... L per cycle)`, with every y tick
 //! label in one format; a sweep whose points all failed draws the message
 //! "no successful point to plot" and no curve; a waveform colours each
-//! snapshot differently (by phase) and carries a colour bar.
+//! snapshot differently (by phase) and carries a colour bar. The x axis
+//! follows the sweep's own scale (a linear Sp range evenly spaced on a
+//! linear axis with 1-2-5 ticks, a log one evenly spaced on a log axis
+//! ticked at 1, 2 and 5 of each decade); each error bar is drawn over its
+//! marker with caps wider than it, and the key says "error smaller than
+//! the marker" exactly when a bar is; a point reported raw is a larger
+//! hollow circle, named in the key.
 
 use crate::helpers::*;
 
@@ -113,5 +119,139 @@ fn sweep_plot_has_error_bars_scene_and_units() {
         "waveform colour bar",
         &svg,
         "a colour bar labelled by phase",
+    );
+}
+
+/// The `(cx, r, hollow)` of each marker of the series `name`.
+fn markers(svg: &str, name: &str) -> Vec<(f64, f64, bool)> {
+    let start = format!(r#"<g class="series" data-name="{name}""#);
+    let Some(i) = svg.find(&start) else {
+        return Vec::new();
+    };
+    let body = &svg[i..];
+    let body = &body[..body.find("</g>").unwrap_or(body.len())];
+    body.split("<circle")
+        .skip(1)
+        .map(|c| {
+            let attr = |a: &str| {
+                c.split(&format!(" {a}=\""))
+                    .nth(1)
+                    .and_then(|v| v.split('"').next())
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(f64::NAN)
+            };
+            (attr("cx"), attr("r"), c.contains(r#"class="hollow""#))
+        })
+        .collect()
+}
+
+/// Each error bar's half-height and cap half-width, px, in point order.
+fn bars(svg: &str) -> Vec<(f64, f64)> {
+    svg.split(r#"<path class="error-bar" d=""#)
+        .skip(1)
+        .filter_map(|b| {
+            // M x,lo V hi M x0,lo H x1 ...
+            let d = b.split('"').next()?;
+            let n: Vec<f64> = d
+                .split(|c: char| c.is_ascii_alphabetic() || c == ',')
+                .filter_map(|t| t.parse().ok())
+                .collect();
+            Some(((n[1] - n[2]).abs() / 2.0, n[0] - n[3]))
+        })
+        .collect()
+}
+
+/// Whether consecutive values are equally apart (to 1.5 px).
+fn evenly(x: &[f64]) -> bool {
+    x.len() >= 3
+        && x.windows(3)
+            .all(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() < 1.5)
+}
+
+#[test]
+fn the_x_axis_follows_the_sweep_and_bars_show_over_their_markers() {
+    let dir = TempDir::new("plot-axes");
+    let server = spawn_server(dir.path(), &[]);
+    let base = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 1, "beads": 40, "steps_per_cycle": 100, "cycles": 20}"#;
+    let linear = submit_sweep(
+        &server,
+        &format!(r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 12, "steps": 12}}}}}}"#),
+    );
+    let log = submit_sweep(
+        &server,
+        &format!(
+            r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 16, "steps": 5, "scale": "log"}}}}}}"#
+        ),
+    );
+    let view = wait_for_sweep(&server, &linear, DEADLINE);
+    wait_for_sweep(&server, &log, DEADLINE);
+
+    let svg = server.get(&format!("/v1/sweeps/{linear}/plot.svg")).text();
+    let m = markers(&svg, "simulation");
+    let x: Vec<f64> = m.iter().map(|p| p.0).collect();
+    check(
+        m.len() == 12 && evenly(&x),
+        "markers of the linear Sp sweep 1 to 12",
+        &x,
+        "12, equally apart: a linear x axis",
+    );
+    check_eq(
+        "x ticks of the linear sweep",
+        texts_of(&svg, "tick-x"),
+        ["2", "4", "6", "8", "10", "12"].map(String::from).to_vec(),
+    );
+    let raw: Vec<bool> = view["rows"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|r| r["reported"] == "raw")
+        .collect();
+    let hollow: Vec<bool> = m.iter().map(|p| p.2).collect();
+    check_eq("hollow markers: the points reported raw", &hollow, &raw);
+    check(
+        raw.contains(&true) && svg.contains(">reported raw (not extrapolated)</text>"),
+        "the key of the raw points",
+        raw.iter().filter(|r| **r).count(),
+        "at least one raw point (Sp 3 here), named in the key",
+    );
+    let b = bars(&svg);
+    check(
+        b.len() == m.len() && b.iter().zip(&m).all(|(bar, marker)| bar.1 > marker.1),
+        "error bars' caps",
+        (&b, &m),
+        "one per point, each wider than its marker",
+    );
+    let last_marker_group = svg
+        .find(r#"<g class="series""#)
+        .and_then(|i| svg[i..].find("</g>").map(|e| i + e));
+    check(
+        svg.find(r#"class="error-bar""#) > last_marker_group,
+        "error bars drawn after the markers",
+        last_marker_group,
+        "over them",
+    );
+    let within = b
+        .iter()
+        .zip(&m)
+        .filter(|(bar, marker)| bar.0 <= marker.1)
+        .count();
+    check_eq(
+        "the key says the error is smaller than the marker where it is",
+        svg.contains(">error smaller than the marker</text>"),
+        within > 0,
+    );
+
+    let svg = server.get(&format!("/v1/sweeps/{log}/plot.svg")).text();
+    let x: Vec<f64> = markers(&svg, "simulation").iter().map(|p| p.0).collect();
+    check(
+        x.len() == 5 && evenly(&x),
+        "markers of the log Sp sweep 1 to 16",
+        &x,
+        "5, equally apart: a log x axis",
+    );
+    check_eq(
+        "x ticks of the log sweep",
+        texts_of(&svg, "tick-x"),
+        ["1", "2", "5", "10"].map(String::from).to_vec(),
     );
 }
