@@ -2,9 +2,13 @@
 //! `chromium-driver`) against a real `filament serve` child process: a
 //! sweep submitted through the form, its progress followed to the end
 //! without a reload, its plots with one marker per point (hollow where the
-//! value is raw) and readable text, its CSV downloaded from a link, a
-//! point's job page with integers as integers and units, timestamps with
-//! their zone, validation errors beside the field the API names (inside
+//! value is raw, with its key), a linear x axis for its linear range with
+//! 1-2-5 ticks, error bars over their markers with caps wider than them
+//! (and "error smaller than the marker" in the key where so), and readable
+//! text, its CSV downloaded from a link, a drag-ratio sweep's points told
+//! apart on the jobs list by their drag ratio, a point's job page with
+//! integers as integers and units and its Result rows in one pair of
+//! columns, timestamps with their zone, validation errors beside the field the API names (inside
 //! the closed details too, the range's fields, a form-level box for a
 //! field with no input), the drive's defaults, a phone-sized window
 //! without horizontal scrolling (tables as stacked rows) and a 1280 px one
@@ -63,6 +67,10 @@ const SLOW_SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.
 const ANGLE_SWEEP: &str = r#"{"base": {"drive": {"kind": "torque", "max_angle_deg": 20}, "sp": 3, "beads": 10,
   "steps_per_cycle": 40, "cycles": 20, "error_estimate": false},
   "vary": {"max_angle_deg": {"from": 20, "to": 80, "steps": 3, "scale": "log"}}}"#;
+
+/// A sweep of the drag ratio (three tiny points).
+const DRAG_SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 2, "beads": 5,
+  "steps_per_cycle": 20, "cycles": 2, "error_estimate": false}, "vary": {"drag_ratio": [1, 2, 3]}}"#;
 
 /// A job of a few milliseconds.
 const TINY_JOB: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 2, "beads": 5,
@@ -449,6 +457,7 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
     );
     readable_plots(&b, "a laptop").await;
     raw_points_marked(&b, &server, &id).await;
+    linear_axis_and_visible_bars(&b).await;
     every_column_has_a_heading(&b, "the sweep page").await;
     // The varied value of a point, an integer here, as an integer.
     let sp = b
@@ -479,6 +488,7 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
         .await;
     check_eq("jobs listed", jobs.as_u64(), Some(POINTS as u64));
     every_column_has_a_heading(&b, "the list page").await;
+    varied_drag_ratio_listed(&b, &server).await;
     screenshot(&b, "list.png").await;
     // A 1280 px laptop: the list's tables fit without scrolling sideways.
     resize(&b, 1280, 1000).await;
@@ -546,6 +556,7 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
     );
     timestamp_has_a_zone(&b, "#job-created time").await;
     // The drive as run, with its units.
+    result_rows_aligned(&b).await;
     let drive = wait_text(&b, "#job-drive", "the drive as run", |t| {
         t.contains("heave")
     })
@@ -874,17 +885,137 @@ async fn raw_points_marked(b: &Browser, server: &helpers::Server, id: &str) {
     );
     let hollow = b
         .eval(
-            r#"return ['velocity', 'efficiency'].map((y) => document.querySelectorAll(
-                 `#plot-${y} svg g.series[data-name="simulation"] circle.raw`).length);"#,
+            r#"return ['velocity', 'efficiency'].map((y) => [document.querySelectorAll(
+                 `#plot-${y} svg g.series[data-name="simulation"] circle.hollow`).length,
+                 document.querySelector(`#plot-${y} svg g.legend-below`).textContent.includes('reported raw')]);"#,
         )
         .await;
     check_eq(
-        "hollow markers in the plots",
+        "hollow markers in the plots, and their key under each",
         hollow,
-        serde_json::json!([raw.len(), raw.len()]),
+        serde_json::json!([[raw.len(), !raw.is_empty()], [raw.len(), !raw.is_empty()]]),
     );
 }
 
+/// A linear Sp range on the page: its markers equally apart, its x ticks
+/// 1, 2 or 5 times a power of ten apart; each error bar over its marker,
+/// caps wider than it, and the key under the plot saying "error smaller
+/// than the marker" exactly when a bar is.
+async fn linear_axis_and_visible_bars(b: &Browser) {
+    let v = b
+        .eval(
+            r#"return ['velocity', 'efficiency'].map((y) => {
+                 const svg = document.querySelector(`#plot-${y} svg`);
+                 const circles = [...svg.querySelectorAll('g.series[data-name="simulation"] circle')];
+                 const bars = [...svg.querySelectorAll('path.error-bar')];
+                 const after = bars.length > 0 && bars.every((p) => circles.every((c) =>
+                   c.compareDocumentPosition(p) & Node.DOCUMENT_POSITION_FOLLOWING));
+                 const nums = (p) => p.getAttribute('d').split(/[A-Za-z,]/).filter((t) => t).map(Number);
+                 const within = bars.filter((p, i) => { const n = nums(p);
+                   return Math.abs(n[1] - n[2]) / 2 <= Number(circles[i].getAttribute('r')); }).length;
+                 return {
+                   x: circles.map((c) => Number(c.getAttribute('cx'))),
+                   ticks: [...svg.querySelectorAll('text.tick-x')].map((t) => Number(t.textContent)),
+                   caps: bars.map((p, i) => { const n = nums(p); return n[0] - n[3] > Number(circles[i].getAttribute('r')); }),
+                   after, within,
+                   key: svg.querySelector('g.legend-below').textContent,
+                 };
+               });"#,
+        )
+        .await;
+    for (plot, y) in v
+        .as_array()
+        .into_iter()
+        .flatten()
+        .zip(["velocity", "efficiency"])
+    {
+        let nums = |k: &str| -> Vec<f64> {
+            plot[k]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(Value::as_f64)
+                .collect()
+        };
+        let (x, ticks) = (nums("x"), nums("ticks"));
+        let even = |v: &[f64], tol: f64| {
+            v.len() >= 3
+                && v.windows(3)
+                    .all(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() < tol)
+        };
+        check(
+            x.len() == POINTS && even(&x, 1.5),
+            &format!("the {y} plot's markers of Sp 2 to 5, linear"),
+            &x,
+            "equally apart: a linear x axis",
+        );
+        let step = ticks.get(1).zip(ticks.first()).map_or(0.0, |(b, a)| b - a);
+        let mantissa = step / 10f64.powf(step.log10().floor());
+        check(
+            even(&ticks, 1e-9) && [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-9),
+            &format!("the {y} plot's x ticks"),
+            &ticks,
+            "equally apart by 1, 2 or 5 times a power of ten",
+        );
+        let caps = plot["caps"].as_array().cloned().unwrap_or_default();
+        check(
+            caps.len() == POINTS
+                && caps.iter().all(|c| c == &Value::Bool(true))
+                && plot["after"] == Value::Bool(true),
+            &format!("the {y} plot's error bars"),
+            plot,
+            "one per point, drawn after the markers, caps wider than the marker",
+        );
+        let key = plot["key"].as_str().unwrap_or_default();
+        check_eq(
+            &format!("the {y} plot's key says where the error is smaller than the marker ({key})"),
+            key.contains("error smaller than the marker"),
+            plot["within"].as_u64().unwrap_or(0) > 0,
+        );
+    }
+}
+
+/// A sweep of the drag ratio on the list page: each point's row shows its
+/// own drag ratio, not only the drive and Sp they share.
+async fn varied_drag_ratio_listed(b: &Browser, server: &helpers::Server) {
+    let id = helpers::submit_sweep(server, DRAG_SWEEP);
+    helpers::wait_for_sweep(server, &id, SWEEP_DEADLINE);
+    let script = format!(
+        r#"const heads = [...document.querySelectorAll('#jobs thead th')].map((h) => h.textContent);
+           const col = heads.indexOf('drag ratio');
+           const rows = [...document.querySelectorAll('#jobs tbody tr')]
+             .filter((r) => r.querySelector('a[href="/sweeps/{id}"]'));
+           return col < 0 ? null : rows.map((r) => r.children[col].textContent).sort();"#
+    );
+    let (ok, shown) = b
+        .poll(&script, PAGE_DEADLINE, |v| {
+            v.as_array().is_some_and(|a| a.len() == 3)
+        })
+        .await;
+    check(
+        ok && shown == serde_json::json!(["1", "2", "3"]),
+        "the drag-ratio sweep's points on the jobs list",
+        &shown,
+        "their drag ratios 1, 2 and 3 in the drag ratio column",
+    );
+}
+
+/// The job page's Result block: the drive's rows and the averages' rows
+/// share their columns (labels and values start at the same x).
+async fn result_rows_aligned(b: &Browser) {
+    let script = r#"const left = (css) => [...document.querySelectorAll(css)]
+                        .map((e) => Math.round(e.getBoundingClientRect().left));
+                      const dd = [...left('#job-drive dd'), ...left('#job-drive + dl dd')];
+                      const dt = [...left('#job-drive dt'), ...left('#job-drive + dl dt')];
+                      return dd.length > 3 ? [new Set(dd).size, new Set(dt).size, dd.length] : null;"#;
+    let (ok, v) = b.poll(script, PAGE_DEADLINE, |v| !v.is_null()).await;
+    check(
+        ok && v[0] == 1 && v[1] == 1,
+        "the Result block's rows (distinct left edges of values, of labels; rows)",
+        &v,
+        "one left edge for every value and one for every label",
+    );
+}
 /// A shown time says its zone: "2026-12-17 09:11:05 UTC" (local time and
 /// zone name) or "...Z".
 async fn timestamp_has_a_zone(b: &Browser, css: &str) {

@@ -21,6 +21,8 @@ const LIST_PAGE = 50;
 // The API's largest page.
 const MAX_PAGE = 1000;
 const SVG_NS = "http://www.w3.org/2000/svg";
+// The drag ratio a spec without one runs (src/sim/model.rs).
+const DEFAULT_DRAG_RATIO = 1.5;
 
 // ---------------------------------------------------------------------------
 // The API.
@@ -614,7 +616,7 @@ async function submitSweep(form) {
 }
 
 const SWEEP_HEADS = ["sweep", "status", "progress", "varied", "drive", "created"];
-const JOB_HEADS = ["job", "status", "progress", "drive", "Sp", "sweep", "created"];
+const JOB_HEADS = ["job", "status", "progress", "drive", "Sp", "drag ratio", "sweep", "created"];
 
 function sweepRow(s) {
   return row({ "data-id": s.id }, SWEEP_HEADS, [
@@ -652,6 +654,13 @@ function setJobProgress(wrap, status, progress) {
   else text.textContent = cycles ? `${cycles} cycles` : "—";
 }
 
+// A job's drag ratio as it runs: the spec's, or the default (a spec in
+// lab units derives it: the job's page shows it).
+function dragRatio(spec) {
+  if (!spec || spec.physical) return "";
+  return fmt(spec.drag_ratio === undefined ? DEFAULT_DRAG_RATIO : spec.drag_ratio);
+}
+
 function jobRow(j) {
   return row({ "data-id": j.id }, JOB_HEADS, [
     [el("a", { href: `/jobs/${encodeURIComponent(j.id)}`, title: j.id }, j.id), "id"],
@@ -659,6 +668,7 @@ function jobRow(j) {
     jobProgress(j),
     describeDrive(j.spec && j.spec.drive),
     [j.spec && j.spec.sp !== undefined ? fmt(j.spec.sp) : "", "num"],
+    [dragRatio(j.spec), "num"],
     j.sweep_id ? el("a", { href: `/sweeps/${encodeURIComponent(j.sweep_id)}`, title: j.sweep_id }, "its sweep") : "—",
     [when(j.created_at), "muted"],
   ]);
@@ -798,8 +808,7 @@ function plotFigure(y, overSp) {
     el("div", { class: "plot-body", role: "img", "aria-label": `${y} against the varied parameter` },
       el("p", { class: "muted" }, "Plot appears as points finish.")),
     el("figcaption", {},
-      `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency (dimensionless)"}, with error bars${overSp ? "; the linear theory dashed" : ""}.`,
-      el("span", { class: "raw-note legend-key" })));
+      `${y === "velocity" ? "Velocity (filament lengths per cycle)" : "Efficiency (dimensionless)"}, with error bars${overSp ? "; the linear theory dashed" : ""}.`));
 }
 
 // The service's sweep plots are drawn 800 wide, the legend in a right
@@ -874,49 +883,9 @@ function fitPlot(svg, figure) {
   new ResizeObserver(layout).observe(figure.querySelector(".plot-body"));
 }
 
-// Hollow markers for the points whose value is the main run's own (the
-// error estimate's extrapolation was not trusted): the markers of the
-// "simulation" series are the sweep's succeeded points in row order.
-function markRaw(svg, rows, figure) {
-  const plotted = rows.filter((r) => r.status === "succeeded" && r.velocity !== undefined);
-  const circles = [...svg.querySelectorAll('g.series[data-name="simulation"] circle')];
-  const raw = plotted.filter((r) => r.reported === "raw").length;
-  if (circles.length !== plotted.length) return;
-  // The markers on top of the error bars (drawn after the series): no
-  // line through a hollow one.
-  if (raw && circles[0]) svg.append(circles[0].parentNode);
-  plotted.forEach((r, i) => {
-    if (r.reported === "raw") {
-      // Larger than the others, with a thick ring: visible over the line.
-      circles[i].setAttribute("fill", "#ffffff");
-      circles[i].setAttribute("r", "6");
-      circles[i].setAttribute("stroke-width", "2.5");
-      circles[i].classList.add("raw");
-    }
-  });
-  const note = figure.querySelector(".raw-note");
-  note.replaceChildren();
-  if (raw) {
-    note.append(rawKey(circles[0] ? circles[0].getAttribute("stroke") : "#1f77b4"),
-      ` ${raw === 1 ? "a point" : `${raw} points`} reported raw (not extrapolated)`);
-  }
-}
-
-// The key of a raw marker: the hollow ring as drawn in the plot.
-function rawKey(color) {
-  const svg = document.createElementNS(SVG_NS, "svg");
-  svg.setAttribute("viewBox", "0 0 16 16");
-  svg.setAttribute("width", "16");
-  svg.setAttribute("height", "16");
-  svg.setAttribute("class", "raw-key");
-  svg.setAttribute("aria-hidden", "true");
-  const c = document.createElementNS(SVG_NS, "circle");
-  for (const [k, v] of [["cx", 8], ["cy", 8], ["r", 5.5], ["fill", "#ffffff"], ["stroke", color], ["stroke-width", 2.5]]) c.setAttribute(k, v);
-  svg.append(c);
-  return svg;
-}
-
-async function drawPlot(id, y, rows) {
+// The plot as the service draws it (points reported raw hollow, with
+// their key; error bars over the markers), fitted to the page.
+async function drawPlot(id, y) {
   const r = await request(`/v1/sweeps/${encodeURIComponent(id)}/plot.svg?y=${y}`);
   // Two plots share the page: keep their clip-path ids apart.
   const text = (await r.text()).replaceAll("plot-area", `plot-area-${y}`);
@@ -928,7 +897,6 @@ async function drawPlot(id, y, rows) {
   const shown = document.importNode(svg, true);
   figure.querySelector(".plot-body").replaceChildren(shown);
   fitPlot(shown, figure);
-  markRaw(shown, rows, figure);
 }
 
 // The points table's headings: the varied parameter and the observables
@@ -1065,7 +1033,7 @@ async function sweepPage(id) {
     legend.textContent = pointsLegend(fresh);
     setProgress(document.getElementById("sweep-progress"), fresh);
     if (fresh.rows.some((r) => r.status === "succeeded")) {
-      await Promise.all([drawPlot(id, "velocity", fresh.rows), drawPlot(id, "efficiency", fresh.rows)]);
+      await Promise.all([drawPlot(id, "velocity"), drawPlot(id, "efficiency")]);
     } else if (TERMINAL.includes(fresh.status)) {
       for (const body of document.querySelectorAll(".plots .plot-body")) {
         body.replaceChildren(el("p", { class: "muted" }, "No point succeeded: nothing to plot."));
@@ -1111,8 +1079,11 @@ function resultSection(job) {
   const u = (k) => [k, UNITS[k] || ""];
   return el("section", { class: "card", id: "job-result" },
     el("h2", {}, "Result"),
-    driveFacts(r.drive),
-    factsOf(r.cycle_averages, ["velocity", "velocity_x", "velocity_y", "axis_angle", "power", "efficiency", "cycles_run", "converged"].map(u)),
+    // One grid for both lists, so that the drive's rows and the averages'
+    // share their columns.
+    el("div", { class: "facts-group" },
+      driveFacts(r.drive),
+      factsOf(r.cycle_averages, ["velocity", "velocity_x", "velocity_y", "axis_angle", "power", "efficiency", "cycles_run", "converged"].map(u), "job-averages")),
     el("h2", { class: "sub" }, "Error estimate"),
     est ? el("div", { id: "job-estimate" },
       est.reported === "raw"
