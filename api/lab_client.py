@@ -17,10 +17,18 @@ answers at the URL it says so, naming the URL, and asks whether
 `filament serve` is running there (exit status 1).
 
 As a module (standard library only):
-    from lab_client import submit_sweep, wait, csv
+    from lab_client import submit_sweep, wait, csv, parse_csv
     sid = submit_sweep("http://127.0.0.1:8080", spec_dict)
-    sweep = wait("http://127.0.0.1:8080", sid)
-    text = csv("http://127.0.0.1:8080", sid)
+    sweep = wait("http://127.0.0.1:8080", sid)   # quiet unless stderr is a terminal
+    rows = parse_csv(csv("http://127.0.0.1:8080", sid))
+    rows[0]["velocity"]                           # a float; None for an empty cell
+
+wait() prints its progress on stderr when asked (show=True), or, by default
+(show=None), only when stderr is a terminal; the command line asks.
+parse_csv() gives each row as a dict with typed values: int for index and
+cycles_run, float for the numeric columns (sp ... efficiency and the
+_error columns), bool for converged, str for the rest (job_id, status,
+error_code, error_message, reported), and None for an empty cell.
 """
 
 from __future__ import annotations
@@ -34,13 +42,19 @@ import sys
 import time
 import urllib.error
 import urllib.request
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Union
 
 DEFAULT_URL = "http://127.0.0.1:8080"
 FINAL = ("succeeded", "failed", "cancelled")
 CSV_HEADER = ("index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,"
               "velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,"
               "error_code,error_message,velocity_error,power_error,efficiency_error,reported")
+# The type of each numeric or boolean column of the CSV; the others are text.
+INT_COLUMNS = ("index", "cycles_run")
+FLOAT_COLUMNS = ("sp", "amplitude", "max_angle_deg", "drag_ratio", "velocity", "velocity_x",
+                 "velocity_y", "axis_angle", "power", "efficiency", "velocity_error",
+                 "power_error", "efficiency_error")
+BOOL_COLUMNS = ("converged",)
 
 
 class Unreachable(Exception):
@@ -100,14 +114,35 @@ def progress_line(sweep: Dict[str, Any], elapsed: Optional[float] = None) -> str
     return line
 
 
-def parse_csv(text: str) -> List[Dict[str, Optional[str]]]:
-    """Rows of the sweep CSV as dicts; empty cells become None. Raises
-    ValueError when the header is not the service's."""
+Cell = Union[int, float, bool, str, None]
+
+
+def cell(column: str, text: str) -> Cell:
+    """One CSV cell as its column's type: int, float or bool for the
+    numeric and boolean columns, str for the others, None when empty.
+    Raises ValueError for a cell that is not of its column's type."""
+    if text == "":
+        return None
+    if column in INT_COLUMNS:
+        return int(text)
+    if column in FLOAT_COLUMNS:
+        return float(text)
+    if column in BOOL_COLUMNS:
+        if text not in ("true", "false"):
+            raise ValueError(f"{column}: expected true or false, got {text!r}")
+        return text == "true"
+    return text
+
+
+def parse_csv(text: str) -> List[Dict[str, Cell]]:
+    """Rows of the sweep CSV as dicts of typed values (see `cell`); empty
+    cells become None. Raises ValueError when the header is not the
+    service's or a cell is not of its column's type."""
     lines = text.splitlines()
     if not lines or lines[0].strip() != CSV_HEADER:
         raise ValueError(f"unexpected CSV header: {lines[0] if lines else '(empty)'}")
     reader = csvlib.DictReader(io.StringIO(text))
-    return [{k: (v if v != "" else None) for k, v in row.items()} for row in reader]
+    return [{k: cell(k, v) for k, v in row.items()} for row in reader]
 
 
 def _token(token: Optional[str]) -> Optional[str]:
@@ -159,10 +194,13 @@ def get_sweep(url: str, sweep_id: str, token: Optional[str] = None) -> Dict[str,
 
 
 def wait(url: str, sweep_id: str, poll: float = 0.5, token: Optional[str] = None,
-         show: bool = True) -> Dict[str, Any]:
+         show: Optional[bool] = None) -> Dict[str, Any]:
     """Polls the sweep every `poll` seconds until it has ended (succeeded,
-    failed or cancelled); prints progress to stderr when `show`. Returns the
+    failed or cancelled); prints progress to stderr when `show`, or, when
+    `show` is None (the default), when stderr is a terminal. Returns the
     final Sweep."""
+    if show is None:
+        show = sys.stderr.isatty()
     start = time.monotonic()
     while True:
         sweep = get_sweep(url, sweep_id, token)
@@ -198,14 +236,22 @@ def selftest() -> None:
             "0,j0,succeeded,2,,60,1.5,-0.0408,-0.0406,0.004,0.1,9.56,0.000753,9,true,,,"
             "2e-05,0.004,3e-07,extrapolated\n"
             "1,j1,running,3,,60,1.5,,,,,,,,,,,,,,\n"
-            "2,j2,failed,4,,60,1.5,,,,,,,,,step_above_bound,\"above the bound, use 9\",,,,\n")
+            "2,j2,failed,4,,60,1.5,,,,,,,,,no_convergence,\"did not converge, at t = 1\",,,,\n")
     rows = parse_csv(text)
-    assert len(rows) == 3 and rows[0]["job_id"] == "j0" and rows[0]["converged"] == "true"
-    assert rows[0]["amplitude"] is None and float(rows[0]["velocity"] or "nan") == -0.0408
-    assert float(rows[0]["velocity_error"] or "nan") == 2e-05 and rows[0]["reported"] == "extrapolated"
+    assert len(rows) == 3 and rows[0]["job_id"] == "j0" and rows[0]["converged"] is True
+    assert rows[0]["index"] == 0 and rows[0]["cycles_run"] == 9 and rows[0]["sp"] == 2.0
+    assert rows[0]["amplitude"] is None and rows[0]["velocity"] == -0.0408
+    assert rows[0]["velocity_error"] == 2e-05 and rows[0]["reported"] == "extrapolated"
     assert rows[1]["velocity"] is None and rows[1]["status"] == "running"
-    assert rows[2]["error_code"] == "step_above_bound"
-    assert rows[2]["error_message"] == "above the bound, use 9" and rows[2]["velocity_error"] is None
+    assert rows[2]["error_code"] == "no_convergence" and rows[2]["converged"] is None
+    assert rows[2]["error_message"] == "did not converge, at t = 1" and rows[2]["velocity_error"] is None
+    for bad in ("x", "1.5"):
+        try:
+            cell("cycles_run", bad)
+            raise AssertionError(f"cycles_run {bad!r} accepted")
+        except ValueError:
+            pass
+    assert cell("converged", "false") is False and cell("error_message", "1") == "1"
     try:
         parse_csv("a,b\n1,2\n")
         raise AssertionError("bad header accepted")
@@ -241,7 +287,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         with open(args.sweep, encoding="utf-8") as f:
             spec = json.load(f)
         sid = submit_sweep(args.url, spec, args.token)
-        sweep = wait(args.url, sid, args.poll, args.token)
+        sweep = wait(args.url, sid, args.poll, args.token, show=True)
         out = args.out or f"sweep-{sid}.csv"
         with open(out, "w", encoding="utf-8", newline="") as f:
             f.write(csv(args.url, sid, args.token))
