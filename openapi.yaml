@@ -32,7 +32,7 @@ info:
 
     | status | code | when |
     |---|---|---|
-    | 400 | `malformed_json` | the body is not syntactically valid JSON |
+    | 400 | `malformed_json` | the body is not syntactically valid JSON, or has anything but whitespace after its first value (the message says where: line and column) |
     | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value, or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters |
     | 401 | `unauthorized` | the service requires a bearer token and none or a wrong one was sent |
     | 404 | `not_found` | no such route, job or sweep |
@@ -185,10 +185,16 @@ paths:
         `--max-samples`), checks the estimated cost beads x steps_per_cycle
         x cycles (defaults filled in) against the service's cap
         (`--max-cost`; 422 `too_costly` naming `beads`) and queues it. The
-        answer is the new job, status `queued`. A spec the numerics cannot
-        run (e.g. the paper integrator with a step above its stability
-        bound) is accepted: the job then fails with an `error.code` such as
-        `step_above_bound`.
+        answer is the new job, status `queued`. The body is exactly one
+        JSON object: anything after it is 400 `malformed_json`, and a body
+        (or an object inside it: `drive`, `outputs`, `physical`) that is not
+        an object, such as an array that would be read by position, is 422
+        `invalid_field` "must be a JSON object". The paper integrator's
+        stability bound follows from the spec: a `steps_per_cycle` above it
+        is 422 `invalid_field` on `steps_per_cycle`, the message giving the
+        bound and the fewest steps per cycle that run. A spec the numerics
+        still cannot run is accepted: the job then fails with an
+        `error.code` such as `no_convergence`.
       parameters:
         - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
@@ -465,7 +471,15 @@ paths:
         service's cap too: 422 `too_costly` naming `base.beads`) and queues
         one job per point. The answer is the new sweep, status `queued`, one
         row per point. An error names the sweep's field (`vary.sp`,
-        `base.beads`, ...).
+        `base.beads`, ...). The body, `base` and `vary` are JSON objects (a
+        range may be a list of values), as for a job. A torque's range
+        replaces only the base's own way of giving the torque: varying
+        `amplitude` over a base that gives `max_angle_deg`, or
+        `max_angle_deg` over one that gives `amplitude`, is 422
+        `invalid_field` on the varied field (`vary.amplitude`), the message
+        naming the base's (`base.drive.max_angle_deg`). A point whose
+        paper-integrator step is above its stability bound is 422 on
+        `base.steps_per_cycle`, the message naming its Sp.
 
         With `dry_run=true` nothing is queued: the answer is a 200 saying
         whether the sweep would be accepted and, if not, the error a
@@ -628,7 +642,7 @@ paths:
               example: |
                 index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported
                 0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true,,,2.1e-5,0.004,3e-7,extrapolated
-                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,step_above_bound,"the step 0.25 of the paper integrator is above its stability bound, use at least 182619 steps_per_cycle",,,,
+                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,no_convergence,nonlinear solve did not converge at t = 7.575213767336499e-5 after 16 iterations (last correction 7.935643530977259e-2),,,,
                 2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
@@ -739,11 +753,20 @@ paths:
       operationId: sweepPlotSvg
       summary: A sweep's velocity or efficiency as an SVG plot.
       description: |
-        The succeeded points against the first varied field (log axis for
-        an Sp range over a decade or more), each with an error bar from its
-        error estimate (an element of class `error-bar`; the error of the
-        values the point reports, extrapolated or raw), with the exact
-        linear theory drawn as a dashed line when only sp varies. The title
+        The succeeded points against the first varied field. The x axis has
+        the sweep's own scale: a range's (`linear` or `log`); for a list of
+        values, log when they are positive and evenly spaced on a log scale
+        (a constant ratio, like 1, 2, 4, 8) or spread unevenly over a
+        factor of 10 or more, else linear. Linear ticks step by 1, 2 or 5
+        times a power of ten; log ticks are 1, 2 and 5 of each decade (the
+        linear steps within less than a decade). Each point has an error bar
+        from its error estimate (an element of class `error-bar`; the error
+        of the values the point reports, extrapolated or raw), drawn over
+        its marker with caps wider than it; where a bar is within its marker
+        the key says "error smaller than the marker". A point reported raw
+        (not extrapolated) is a larger hollow marker (class `hollow`),
+        named in the key. The exact linear theory is drawn as a dashed
+        line when only sp varies. The title
         names the scene (drive, amplitude or end angle, drag ratio,
         resolution); the axes their quantity and unit (`Sp (Sperm number)`,
         `velocity (L per cycle)`, a power of ten moved into the unit when
@@ -943,7 +966,7 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
           example:
-            error: {code: malformed_json, message: 'expected value at line 1 column 9'}
+            error: {code: malformed_json, message: 'the body is not valid JSON: trailing characters at line 1 column 51'}
     InvalidParameter:
       description: A query parameter is missing, unparsable or not an allowed value (code `invalid_parameter`).
       content:

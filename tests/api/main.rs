@@ -15,6 +15,7 @@ mod access;
 mod bodies;
 mod cancel;
 mod crash;
+mod documented;
 mod errors;
 mod events;
 mod forget;
