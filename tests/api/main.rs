@@ -23,6 +23,7 @@ mod job_lifecycle;
 mod lab_client;
 mod limits;
 mod numerical;
+mod pg_access;
 mod plots;
 mod restart;
 mod scale;

@@ -319,6 +319,57 @@ pub fn own_tls_cluster(test: &str) -> Option<(Cluster, PathBuf)> {
     Some((c, ca))
 }
 
+/// A cluster of its own whose TCP connections need a password
+/// (scram-sha-256); its Unix socket (in its directory) trusts the
+/// `postgres` user, the database's administrator ([`Cluster::admin`]).
+pub fn own_password_cluster(test: &str) -> Option<Cluster> {
+    cluster(test)?;
+    let c = Cluster::init();
+    let hba = c.dir.join("data").join("pg_hba.conf");
+    std::fs::write(
+        &hba,
+        "local all all trust\nhost all all 127.0.0.1/32 scram-sha-256\n",
+    )
+    .unwrap_or_else(|e| panic!("write {}: {e}", hba.display()));
+    if c.as_postgres {
+        let st = Command::new("chown")
+            .args(["postgres:postgres"])
+            .arg(&hba)
+            .status()
+            .unwrap_or_else(|e| panic!("chown: {e}"));
+        assert!(st.success(), "chown postgres {}", hba.display());
+    }
+    c.start();
+    c.watchdog();
+    Some(c)
+}
+
+impl Cluster {
+    /// Runs a client tool (`createuser`, `createdb`, `psql`) as the
+    /// database's administrator over the Unix socket, with `input` on its
+    /// stdin, as an administrator would on the database host.
+    pub fn admin(&self, tool: &str, args: &[&str], input: &str) -> std::process::Output {
+        use std::io::Write;
+        let mut child = self
+            .command(tool)
+            .env("PGHOST", &self.dir)
+            .env("PGPORT", self.port.to_string())
+            .env("PGUSER", "postgres")
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("run {tool}: {e}"));
+        if let Some(mut stdin) = child.stdin.take() {
+            let _ = stdin.write_all(input.as_bytes());
+        }
+        child
+            .wait_with_output()
+            .unwrap_or_else(|e| panic!("wait for {tool}: {e}"))
+    }
+}
+
 /// The data directory as a database name, for tests that restart a
 /// server on "the same data" (its database).
 pub fn database_for(dir: &Path) -> String {

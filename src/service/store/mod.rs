@@ -26,6 +26,7 @@
 //! PostgreSQL. Signals only wake; the store's rows stay the truth, and
 //! every waiter also polls, so a lost notification costs latency only.
 
+mod pgpass;
 mod postgres;
 mod redb;
 

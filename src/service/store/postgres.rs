@@ -18,6 +18,8 @@
 //!   gone, callers get [`StoreError::Backend`] (503 on the API; a worker
 //!   pauses and retries) instead of hanging; the pool reconnects by itself
 //!   when the database is back.
+//! - A password the URL leaves out comes from `PGPASSWORD` or the
+//!   password file, as libpq's would ([`super::pgpass`]).
 //! - `sslmode=require` in the URL turns on TLS with rustls (server
 //!   certificates checked against the Mozilla roots and, when the
 //!   `PGSSLROOTCERT` environment variable names a PEM file, its
@@ -132,8 +134,27 @@ pub struct PgStore {
     name: String,
 }
 
-fn pg(e: impl std::fmt::Display) -> StoreError {
-    StoreError::Backend(format!("postgres: {e}"))
+/// A backend error with its causes: tokio-postgres says only "db error",
+/// the server's reason ("password authentication failed for user ...")
+/// is its source.
+fn pg(e: impl std::error::Error) -> StoreError {
+    pg_said(with_causes(&e))
+}
+
+/// `e: its source: the source's source: ...`.
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(&format!(": {c}"));
+        cause = c.source();
+    }
+    text
+}
+
+/// A backend failure this module describes itself.
+fn pg_said(text: String) -> StoreError {
+    StoreError::Backend(format!("postgres: {text}"))
 }
 
 fn encode<T: serde::Serialize>(v: &T) -> Result<Vec<u8>, StoreError> {
@@ -159,12 +180,12 @@ fn rustls_config() -> Result<tokio_postgres_rustls::MakeRustlsConnect, StoreErro
     if let Ok(path) = std::env::var("PGSSLROOTCERT") {
         use rustls::pki_types::pem::PemObject;
         let certs = rustls::pki_types::CertificateDer::pem_file_iter(&path)
-            .map_err(|e| pg(format!("PGSSLROOTCERT {path}: {e}")))?;
+            .map_err(|e| pg_said(format!("PGSSLROOTCERT {path}: {e}")))?;
         for c in certs {
-            let c = c.map_err(|e| pg(format!("PGSSLROOTCERT {path}: {e}")))?;
+            let c = c.map_err(|e| pg_said(format!("PGSSLROOTCERT {path}: {e}")))?;
             roots
                 .add(c)
-                .map_err(|e| pg(format!("PGSSLROOTCERT {path}: {e}")))?;
+                .map_err(|e| pg_said(format!("PGSSLROOTCERT {path}: {e}")))?;
         }
     }
     #[allow(deprecated)] // its replacement needs aws-lc-rs, a C build
@@ -182,6 +203,7 @@ impl PgStore {
     /// listening for notifications.
     pub fn connect(url: &str) -> Result<Self, StoreError> {
         let mut config = tokio_postgres::Config::from_str(url).map_err(pg)?;
+        super::pgpass::fill(&mut config);
         config.connect_timeout(OP_TIMEOUT);
         config.application_name("filament");
         let tls = if config.get_ssl_mode() == SslMode::Require {
@@ -250,7 +272,10 @@ impl PgStore {
         self.handle().block_on(async {
             match tokio::time::timeout(OP_TIMEOUT, f).await {
                 Ok(r) => r,
-                Err(_) => Err(pg(format!("no answer within {} s", OP_TIMEOUT.as_secs()))),
+                Err(_) => Err(pg_said(format!(
+                    "no answer within {} s",
+                    OP_TIMEOUT.as_secs()
+                ))),
             }
         })
     }
@@ -341,7 +366,7 @@ async fn migrate(pool: Pool) -> Result<(), StoreError> {
             let tx = client.transaction().await.map_err(pg)?;
             tx.batch_execute(sql)
                 .await
-                .map_err(|e| pg(format!("migration {version}: {e}")))?;
+                .map_err(|e| pg_said(format!("migration {version}: {}", with_causes(&e))))?;
             tx.execute(
                 "INSERT INTO filament_migrations (version) VALUES ($1)",
                 &[version],
