@@ -63,6 +63,18 @@ fn bindir() -> Option<PathBuf> {
         .find(|d| d.join("initdb").exists())
 }
 
+/// Makes `path` (and, `recursive`, all below it) the `postgres` user's,
+/// for a server run as that user.
+fn give_to_postgres(path: &Path, recursive: bool) {
+    let st = Command::new("chown")
+        .args(recursive.then_some("-R"))
+        .arg("postgres:postgres")
+        .arg(path)
+        .status()
+        .unwrap_or_else(|e| panic!("chown: {e}"));
+    assert!(st.success(), "chown postgres {}", path.display());
+}
+
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
@@ -118,12 +130,7 @@ impl Cluster {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("mkdir {}: {e}", dir.display()));
         if as_postgres {
-            let st = Command::new("chown")
-                .args(["postgres:postgres"])
-                .arg(&dir)
-                .status()
-                .unwrap_or_else(|e| panic!("chown: {e}"));
-            assert!(st.success(), "chown postgres {}", dir.display());
+            give_to_postgres(&dir, false);
         }
         let c = Cluster {
             bindir,
@@ -306,12 +313,7 @@ pub fn own_tls_cluster(test: &str) -> Option<(Cluster, PathBuf)> {
         String::from_utf8_lossy(&out.stderr)
     );
     if c.as_postgres {
-        let st = Command::new("chown")
-            .args(["-R", "postgres:postgres"])
-            .arg(&c.dir)
-            .status()
-            .unwrap_or_else(|e| panic!("chown: {e}"));
-        assert!(st.success(), "chown -R postgres {}", c.dir.display());
+        give_to_postgres(&c.dir, true);
     }
     c.start();
     c.watchdog();
@@ -332,12 +334,7 @@ pub fn own_password_cluster(test: &str) -> Option<Cluster> {
     )
     .unwrap_or_else(|e| panic!("write {}: {e}", hba.display()));
     if c.as_postgres {
-        let st = Command::new("chown")
-            .args(["postgres:postgres"])
-            .arg(&hba)
-            .status()
-            .unwrap_or_else(|e| panic!("chown: {e}"));
-        assert!(st.success(), "chown postgres {}", hba.display());
+        give_to_postgres(&hba, false);
     }
     c.start();
     c.watchdog();
