@@ -32,7 +32,7 @@ info:
 
     | status | code | when |
     |---|---|---|
-    | 400 | `malformed_json` | the body is not syntactically valid JSON |
+    | 400 | `malformed_json` | the body is not syntactically valid JSON, or has anything but whitespace after its first value (the message says where: line and column) |
     | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value, or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters |
     | 401 | `unauthorized` | the service requires a bearer token and none or a wrong one was sent |
     | 404 | `not_found` | no such route, job or sweep |
@@ -185,10 +185,16 @@ paths:
         `--max-samples`), checks the estimated cost beads x steps_per_cycle
         x cycles (defaults filled in) against the service's cap
         (`--max-cost`; 422 `too_costly` naming `beads`) and queues it. The
-        answer is the new job, status `queued`. A spec the numerics cannot
-        run (e.g. the paper integrator with a step above its stability
-        bound) is accepted: the job then fails with an `error.code` such as
-        `step_above_bound`.
+        answer is the new job, status `queued`. The body is exactly one
+        JSON object: anything after it is 400 `malformed_json`, and a body
+        (or an object inside it: `drive`, `outputs`, `physical`) that is not
+        an object, such as an array that would be read by position, is 422
+        `invalid_field` "must be a JSON object". The paper integrator's
+        stability bound follows from the spec: a `steps_per_cycle` above it
+        is 422 `invalid_field` on `steps_per_cycle`, the message giving the
+        bound and the fewest steps per cycle that run. A spec the numerics
+        still cannot run is accepted: the job then fails with an
+        `error.code` such as `no_convergence`.
       parameters:
         - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
@@ -465,7 +471,15 @@ paths:
         service's cap too: 422 `too_costly` naming `base.beads`) and queues
         one job per point. The answer is the new sweep, status `queued`, one
         row per point. An error names the sweep's field (`vary.sp`,
-        `base.beads`, ...).
+        `base.beads`, ...). The body, `base` and `vary` are JSON objects (a
+        range may be a list of values), as for a job. A torque's range
+        replaces only the base's own way of giving the torque: varying
+        `amplitude` over a base that gives `max_angle_deg`, or
+        `max_angle_deg` over one that gives `amplitude`, is 422
+        `invalid_field` on the varied field (`vary.amplitude`), the message
+        naming the base's (`base.drive.max_angle_deg`). A point whose
+        paper-integrator step is above its stability bound is 422 on
+        `base.steps_per_cycle`, the message naming its Sp.
 
         With `dry_run=true` nothing is queued: the answer is a 200 saying
         whether the sweep would be accepted and, if not, the error a
@@ -628,7 +642,7 @@ paths:
               example: |
                 index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported
                 0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true,,,2.1e-5,0.004,3e-7,extrapolated
-                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,step_above_bound,"the step 0.25 of the paper integrator is above its stability bound, use at least 182619 steps_per_cycle",,,,
+                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,no_convergence,nonlinear solve did not converge at t = 7.575213767336499e-5 after 16 iterations (last correction 7.935643530977259e-2),,,,
                 2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,,,,,,,
         '400':
           $ref: '#/components/responses/InvalidParameter'
@@ -739,11 +753,20 @@ paths:
       operationId: sweepPlotSvg
       summary: A sweep's velocity or efficiency as an SVG plot.
       description: |
-        The succeeded points against the first varied field (log axis for
-        an Sp range over a decade or more), each with an error bar from its
-        error estimate (an element of class `error-bar`; the error of the
-        values the point reports, extrapolated or raw), with the exact
-        linear theory drawn as a dashed line when only sp varies. The title
+        The succeeded points against the first varied field. The x axis has
+        the sweep's own scale: a range's (`linear` or `log`); for a list of
+        values, log when they are positive and evenly spaced on a log scale
+        (a constant ratio, like 1, 2, 4, 8) or spread unevenly over a
+        factor of 10 or more, else linear. Linear ticks step by 1, 2 or 5
+        times a power of ten; log ticks are 1, 2 and 5 of each decade (the
+        linear steps within less than a decade). Each point has an error bar
+        from its error estimate (an element of class `error-bar`; the error
+        of the values the point reports, extrapolated or raw), drawn over
+        its marker with caps wider than it; where a bar is within its marker
+        the key says "error smaller than the marker". A point reported raw
+        (not extrapolated) is a larger hollow marker (class `hollow`),
+        named in the key. The exact linear theory is drawn as a dashed
+        line when only sp varies. The title
         names the scene (drive, amplitude or end angle, drag ratio,
         resolution); the axes their quantity and unit (`Sp (Sperm number)`,
         `velocity (L per cycle)`, a power of ten moved into the unit when
@@ -785,8 +808,14 @@ paths:
         chosen so that the end angle's amplitude is `max_angle_deg`).
         Missing, unparsable or incompatible parameters (neither or both of
         `amplitude` and `max_angle_deg`, `max_angle_deg` with a heave) are
-        400 `invalid_parameter`; a value out of range is 422
-        `invalid_field`. `field` names the parameter.
+        400 `invalid_parameter`. The values take the job spec's ranges,
+        checked by the same rules with the same messages (`sp` in (0, 1000],
+        `amplitude` in (0, 1] for heave and (0, 1e4] for torque,
+        `max_angle_deg` in (0, 120], `drag_ratio` in (0, 100]; and `sp` at
+        least 1e-12, where the theory's series ends): a value out of range
+        is 422 `invalid_field`, `field` naming the parameter and `message`
+        the rule and the value (for example `must be > 0 and <= 1 (lengths
+        of the filament); got 100`).
       parameters:
         - name: drive
           in: query
@@ -802,15 +831,16 @@ paths:
           schema:
             type: number
             minimum: 1.0e-12
-            maximum: 1.0e+6
+            maximum: 1000
         - name: amplitude
           in: query
           required: false
-          description: Drive amplitude, h0 / L (heave) or B L / k (torque); dimensionless.
+          description: Drive amplitude, h0 / L (heave, at most 1) or B L / k (torque, at most 1e4); dimensionless.
           schema:
             type: number
             minimum: 0
             exclusiveMinimum: true
+            maximum: 10000
         - name: max_angle_deg
           in: query
           required: false
@@ -819,8 +849,7 @@ paths:
             type: number
             minimum: 0
             exclusiveMinimum: true
-            maximum: 180
-            exclusiveMaximum: true
+            maximum: 120
         - name: drag_ratio
           in: query
           required: false
@@ -829,6 +858,7 @@ paths:
             type: number
             minimum: 0
             exclusiveMinimum: true
+            maximum: 100
             default: 1.5
       responses:
         '200':
@@ -936,7 +966,7 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
           example:
-            error: {code: malformed_json, message: 'expected value at line 1 column 9'}
+            error: {code: malformed_json, message: 'the body is not valid JSON: trailing characters at line 1 column 51'}
     InvalidParameter:
       description: A query parameter is missing, unparsable or not an allowed value (code `invalid_parameter`).
       content:
@@ -984,7 +1014,7 @@ components:
           example:
             error: {code: conflict, message: 'job has already succeeded'}
     DeleteConflict:
-      description: Nothing was deleted (code `conflict`) because the job or a sweep's point is queued or running (cancel it first), or the job is a sweep's point (delete the sweep).
+      description: Nothing was deleted (code `conflict`) because the job or a sweep's point is queued or running (cancel it first), or the job is a sweep's point (delete the sweep, once its points have all ended). The message says what to do first and never suggests a delete that would be refused in turn; for a sweep whose cancel is under way, to wait for its running points to stop.
       content:
         application/json:
           schema:
@@ -992,13 +1022,13 @@ components:
           example:
             error: {code: conflict, message: 'job job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01 is running: only an ended job can be deleted; cancel it first (POST /v1/jobs/job-0193c1b2e4f07a3c9d2e5f6a7b8c9d01/cancel) and delete it once it has ended'}
     PayloadTooLarge:
-      description: The body is above the service's size limit (code `payload_too_large`).
+      description: The body is above the service's size limit, `--max-body-bytes` (code `payload_too_large`); the message states the limit in bytes.
       content:
         application/json:
           schema:
             $ref: '#/components/schemas/Error'
           example:
-            error: {code: payload_too_large, message: 'request body is too large'}
+            error: {code: payload_too_large, message: "the request body is larger than the service's limit of 1048576 bytes (--max-body-bytes)"}
     InvalidSpec:
       description: A spec field is missing, has the wrong type or broke a rule (`invalid_field`), or is not known (`unknown_field`), or the job's estimated cost is above the service's cap (`too_costly`, field `beads`); `field` is its dotted path. Or the `Idempotency-Key` was sent before with another body (`idempotency_mismatch`, field `Idempotency-Key`).
       content:

@@ -578,29 +578,127 @@ fn torque_by_angle_run_reaches_the_angle() {
 fn paper_integrator_refuses_a_step_above_its_bound() {
     let spec = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 30, "integrator": "paper", "steps_per_cycle": 100, "cycles": 2}"#;
     let line = failure_line("paper at 100 steps per cycle", &run_file("paper", spec));
+    // Refused as the spec is read, naming the field, not when the run starts.
     assert!(
-        line.contains("step_above_bound"),
-        "stderr line {line:?} should contain the code step_above_bound"
+        line.starts_with("steps_per_cycle: ") && line.contains("stability bound"),
+        "stderr line {line:?} should name steps_per_cycle and the stability bound"
     );
-    // The bound itself: the first number after the word "bound".
-    let after = line
-        .split_once("bound")
-        .map(|(_, rest)| rest)
-        .and_then(|rest| {
-            rest.split_once("bound")
-                .map_or(Some(rest), |(_, r)| Some(r))
-        })
-        .unwrap_or("");
-    let bound = after
-        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-' || c == '+'))
-        .filter_map(|tok| tok.trim_end_matches('.').parse::<f64>().ok())
-        .next()
-        .unwrap_or_else(|| panic!("no number for the bound in {line:?}"));
+    // The bound itself: the number after "stability bound".
+    let number_after = |word: &str| {
+        line.split_once(word)
+            .map(|(_, rest)| rest.trim_start())
+            .and_then(|rest| rest.split([' ', ';']).next())
+            .and_then(|tok| tok.parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("no number after {word:?} in {line:?}"))
+    };
+    let bound = number_after("stability bound");
     let dt = 2.0 * std::f64::consts::PI / 4f64.powi(4) / 100.0;
     assert!(
         bound > 0.0 && bound < 0.1 * dt,
         "stability bound: measured {bound:e}, expected a positive value far below dt = {dt:e}"
     );
+    // The step count it names runs (a cycle, without the companions).
+    let fewest = number_after("use at least") as usize;
+    let runs = spec.replace(
+        "\"steps_per_cycle\": 100, \"cycles\": 2",
+        &format!("\"steps_per_cycle\": {fewest}, \"cycles\": 1, \"error_estimate\": false"),
+    );
+    success_json("paper at the fewest steps named", &run_stdin(&runs));
+}
+
+/// A spec is one JSON object, with nothing after it: trailing data is
+/// refused saying where, an array (read by serde by position) is refused
+/// as not an object, through a file and through stdin alike.
+#[test]
+fn a_spec_that_is_not_one_json_object_is_refused() {
+    let ok = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4}"#;
+    let cases = [
+        (
+            format!("{ok} xyz"),
+            "trailing characters at line 1 column 57",
+        ),
+        (
+            format!("{ok}{{\"sp\": 8}}"),
+            "trailing characters at line 1 column 56",
+        ),
+        (
+            r#"[{"kind": "heave", "amplitude": 0.1}, 4]"#.to_string(),
+            "must be a JSON object; got an array",
+        ),
+        ("[1, 2]".to_string(), "must be a JSON object; got an array"),
+        (
+            r#"{"drive": ["heave", 0.1], "sp": 4}"#.to_string(),
+            "drive: must be a JSON object; got an array",
+        ),
+    ];
+    for (spec, expected) in cases {
+        for (how, out) in [
+            ("file", run_file("shape", &spec)),
+            ("stdin", run_stdin(&spec)),
+        ] {
+            let line = failure_line(&format!("{spec} ({how})"), &out);
+            assert!(
+                line.contains(expected),
+                "{spec} ({how}): stderr line {line:?} should say {expected:?}"
+            );
+        }
+    }
+}
+
+/// The theory takes the job spec's ranges, named once, with the spec's
+/// messages.
+#[test]
+fn theory_takes_the_job_spec_ranges() {
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--drive", "heave", "--sp", "4", "--amplitude", "100"],
+            "amplitude: must be > 0 and <= 1 (lengths of the filament); got 100",
+        ),
+        (
+            &["--drive", "torque", "--sp", "4", "--amplitude", "20000"],
+            "amplitude: must be > 0 and <= 10000 (units of k / L); got 20000",
+        ),
+        (
+            &["--drive", "torque", "--sp", "4", "--max-angle-deg", "150"],
+            "max_angle_deg: must be > 0 and <= 120 degrees; got 150",
+        ),
+        (
+            &["--drive", "heave", "--sp", "2000", "--amplitude", "0.1"],
+            "sp: must be > 0 and <= 1000; got 2000",
+        ),
+        (
+            &[
+                "--drive",
+                "heave",
+                "--sp",
+                "4",
+                "--amplitude",
+                "0.1",
+                "--drag-ratio",
+                "1000",
+            ],
+            "drag_ratio: must be > 0 and <= 100; got 1000",
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["theory"];
+        all.extend_from_slice(args);
+        let line = failure_line(&all.join(" "), &run_args(&all));
+        assert_eq!(line, expected, "{all:?}");
+    }
+    let below = failure_line(
+        "theory below its Sp",
+        &run_args(&[
+            "theory",
+            "--drive",
+            "heave",
+            "--sp",
+            "1e-13",
+            "--amplitude",
+            "0.1",
+        ]),
+    );
+    assert_eq!(below.matches("sp").count(), 1, "{below:?} names sp once");
 }
 
 /// `--help` of every subcommand answers on stdout, exit 0, with its flags

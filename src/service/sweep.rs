@@ -1,8 +1,9 @@
 //! Sweeps: the cartesian product of varied spec fields, each point a job.
 
-use crate::sim::model::DriveInput;
+use crate::sim::model::{object, DriveInput};
 use crate::sim::{Scene, SpecError, SpecInput};
-use serde::{Deserialize, Serialize};
+use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
+use serde::{Deserialize, Deserializer, Serialize};
 use thiserror::Error;
 
 /// Why a sweep could not be expanded: too many points in all, or one
@@ -39,7 +40,9 @@ impl SweepError {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepInput {
+    #[serde(deserialize_with = "object")]
     pub base: SpecInput,
+    #[serde(deserialize_with = "object")]
     pub vary: VaryInput,
 }
 
@@ -58,17 +61,51 @@ pub struct VaryInput {
 }
 
 /// A list of values, or `steps` values from `from` to `to`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum RangeInput {
     List(Vec<f64>),
-    Span {
-        from: f64,
-        to: f64,
-        steps: usize,
-        #[serde(default)]
-        scale: Scale,
-    },
+    Span(Span),
+}
+
+/// `steps` values from `from` to `to`, evenly spaced on `scale`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Span {
+    pub from: f64,
+    pub to: f64,
+    pub steps: usize,
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+/// Read by the JSON type it is, not as serde's untagged enum, whose every
+/// failure reads "did not match any variant of untagged enum RangeInput":
+/// a list's or a span's own error names its field (`vary.sp.steps`).
+impl<'de> Deserialize<'de> for RangeInput {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(RangeVisitor)
+    }
+}
+
+struct RangeVisitor;
+
+impl<'de> serde::de::Visitor<'de> for RangeVisitor {
+    type Value = RangeInput;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(
+            "a range: a list of numbers, or an object {\"from\", \"to\", \"steps\", \"scale\"}",
+        )
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<RangeInput, A::Error> {
+        Vec::deserialize(SeqAccessDeserializer::new(seq)).map(RangeInput::List)
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RangeInput, A::Error> {
+        Span::deserialize(MapAccessDeserializer::new(map)).map(RangeInput::Span)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -83,12 +120,12 @@ impl RangeInput {
     fn values(&self, field: &str, max: usize) -> Result<Vec<f64>, SpecError> {
         let v = match self {
             RangeInput::List(v) => v.clone(),
-            RangeInput::Span {
+            RangeInput::Span(Span {
                 from,
                 to,
                 steps,
                 scale,
-            } => {
+            }) => {
                 if *steps == 0 || *steps > max {
                     return Err(SpecError::new(
                         &format!("{field}.steps"),
@@ -140,6 +177,10 @@ pub struct Point {
     pub scene: Scene,
 }
 
+/// Sets a point's drive amplitude or end angle. A torque's range replaces
+/// the base's value of the same field only: varying `amplitude` over a base
+/// that sets `max_angle_deg` (or the reverse) is refused, naming both, as
+/// the points would otherwise silently drop the base's way of setting it.
 fn set_drive(
     spec: &mut SpecInput,
     amplitude: Option<f64>,
@@ -154,6 +195,27 @@ fn set_drive(
                 "only for a torque drive",
             ))
         }
+        (DriveInput::Torque { .. }, Some(_), Some(_)) => {
+            return Err(SpecError::new(
+                "vary",
+                "vary either amplitude or max_angle_deg of a torque, not both",
+            ))
+        }
+        (
+            DriveInput::Torque {
+                max_angle_deg: Some(_),
+                ..
+            },
+            Some(_),
+            None,
+        ) => return Err(mixed_torque("amplitude", "max_angle_deg")),
+        (
+            DriveInput::Torque {
+                amplitude: Some(_), ..
+            },
+            None,
+            Some(_),
+        ) => return Err(mixed_torque("max_angle_deg", "amplitude")),
         (
             DriveInput::Torque {
                 amplitude: a,
@@ -162,17 +224,24 @@ fn set_drive(
             amp,
             ang,
         ) => {
-            if amp.is_some() && ang.is_some() {
-                return Err(SpecError::new(
-                    "vary",
-                    "vary either amplitude or max_angle_deg of a torque, not both",
-                ));
-            }
             *a = amp;
             *m = ang;
         }
     }
     Ok(())
+}
+
+/// A torque sweep that varies one way of setting the torque (`varied`)
+/// over a base that gives the other (`given`).
+fn mixed_torque(varied: &str, given: &str) -> SpecError {
+    SpecError::new(
+        &format!("vary.{varied}"),
+        format!(
+            "cannot vary the torque's {varied} over a base that sets the torque by \
+             base.drive.{given}: give base.drive.{varied} instead of base.drive.{given}, \
+             or vary {given}"
+        ),
+    )
 }
 
 /// Renames a point's validation error so it names the sweep's field.
@@ -269,12 +338,12 @@ mod tests {
 
     #[test]
     fn log_span_hits_both_ends() {
-        let r = RangeInput::Span {
+        let r = RangeInput::Span(Span {
             from: 1.0,
             to: 16.0,
             steps: 5,
             scale: Scale::Log,
-        };
+        });
         let v = r.values("vary.sp", 10).expect("valid");
         assert!(
             (v[0] - 1.0).abs() < 1e-12 && (v[2] - 4.0).abs() < 1e-12 && (v[4] - 16.0).abs() < 1e-12,
@@ -316,6 +385,108 @@ mod tests {
             SweepError::TooManyPoints { total: 6, max: 5 }
         );
         assert_eq!(expand(&s, 6).map(|p| p.len()), Ok(6));
+    }
+
+    /// A torque range replaces only the base's own way of giving the
+    /// torque: the other is refused, naming both fields.
+    #[test]
+    fn a_torque_varies_the_field_its_base_gives() {
+        let torque = |drive: serde_json::Value, vary: serde_json::Value| {
+            sweep(serde_json::json!({"base": {"drive": drive, "sp": 4.0}, "vary": vary}))
+        };
+        let cases = [
+            (
+                serde_json::json!({"kind": "torque", "max_angle_deg": 60.0}),
+                serde_json::json!({"amplitude": [1.0, 2.0]}),
+                "vary.amplitude",
+                "base.drive.max_angle_deg",
+            ),
+            (
+                serde_json::json!({"kind": "torque", "amplitude": 1.0}),
+                serde_json::json!({"max_angle_deg": [30.0]}),
+                "vary.max_angle_deg",
+                "base.drive.amplitude",
+            ),
+        ];
+        for (drive, vary, field, given) in cases {
+            let e = expand(&torque(drive, vary), 10).unwrap_err();
+            assert_eq!(e.field(), field);
+            assert!(e.message().contains(given), "{}", e.message());
+        }
+        let b = expand(
+            &torque(
+                serde_json::json!({"kind": "torque", "amplitude": 1.0}),
+                serde_json::json!({"amplitude": [2.0]}),
+            ),
+            10,
+        )
+        .expect("valid");
+        assert_eq!(
+            b[0].scene.drive(),
+            crate::sim::model::Drive::Torque { amplitude: 2.0 }
+        );
+    }
+
+    /// What a sweep is, said in its errors: no internal type name, the
+    /// range's own field named, and no object read from an array.
+    #[test]
+    fn a_malformed_sweep_is_said_in_its_own_terms() {
+        let base = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4}"#;
+        let cases = [
+            (
+                format!(
+                    r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 2, "steps": 2.5}}}}}}"#
+                ),
+                "vary.sp.steps",
+                "expected a whole number >= 0",
+            ),
+            (
+                format!(r#"{{"base": {base}, "vary": {{"sp": "1 to 2"}}}}"#),
+                "vary.sp",
+                "expected a range: a list of numbers, or an object",
+            ),
+            (
+                format!(r#"{{"base": {base}, "vary": {{"sp": [1, "two"]}}}}"#),
+                "vary.sp[1]",
+                "expected a number",
+            ),
+            (
+                format!(
+                    r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 2, "steps": 2, "scales": "log"}}}}}}"#
+                ),
+                "vary.sp.scales",
+                "unknown field",
+            ),
+            (
+                format!(r#"{{"base": [{base}], "vary": {{"sp": [1]}}}}"#),
+                "base",
+                "must be a JSON object; got an array",
+            ),
+            (
+                format!(r#"{{"base": {base}, "vary": [[1]]}}"#),
+                "vary",
+                "must be a JSON object; got an array",
+            ),
+            (
+                format!(r#"[{base}, {{"sp": [1]}}]"#),
+                "",
+                "must be a JSON object; got an array",
+            ),
+        ];
+        for (text, path, words) in cases {
+            let e = crate::sim::model::parse_json::<SweepInput>(text.as_bytes()).expect_err(&text);
+            assert_eq!(e.path, path, "{text}");
+            let message = e.message();
+            assert!(message.contains(words), "{text}: {message}");
+            for internal in ["RangeInput", "untagged", "usize", "f64", "struct"] {
+                assert!(!message.contains(internal), "{text}: {message}");
+            }
+        }
+        let ok = format!(
+            r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 2, "steps": 2, "scale": "log"}}, "drag_ratio": [1, 2]}}}}"#
+        );
+        let s = crate::sim::model::parse_json::<SweepInput>(ok.as_bytes()).expect("valid");
+        assert_eq!(expand(&s, 10).map(|p| p.len()), Ok(4));
     }
 
     #[test]

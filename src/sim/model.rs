@@ -78,37 +78,142 @@ impl<'a> DataError<'a> {
     }
 }
 
-/// Parses JSON, naming the path of a field that does not fit: a value of
-/// the wrong type, an unknown field or variant, a missing field.
+/// Parses one JSON object (a body, a spec file), naming the path of a
+/// field that does not fit: a value of the wrong type, an unknown field or
+/// variant, a missing field. A body that is not an object, or has anything
+/// but whitespace after its first value, is refused.
 pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, JsonError> {
-    let de = &mut serde_json::Deserializer::from_slice(bytes);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let error = e.into_inner();
-        let text = error.to_string();
-        let data = DataError::read(&text);
-        let cause = match error.classify() {
-            serde_json::error::Category::Data if data.unknown_field => JsonCause::UnknownField,
-            serde_json::error::Category::Data => JsonCause::Invalid,
-            _ => JsonCause::Syntax,
-        };
-        let join = |a: &str, b: &str| {
-            if a.is_empty() || a == "." {
-                b.to_string()
-            } else {
-                format!("{a}.{b}")
-            }
-        };
-        // The path of an unknown or missing field stops at the object
-        // that holds it; that of an unknown drive kind at `drive`.
-        let path = match (data.named, data.unknown_variant) {
-            (Some(f), _) if !path.ends_with(f) => join(&path, f),
-            (_, true) if path.ends_with("drive") => join(&path, "kind"),
-            _ if path == "." => String::new(),
-            _ => path,
-        };
-        JsonError { path, cause, error }
-    })
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value: Object<T> = serde_path_to_error::deserialize(&mut de).map_err(json_error)?;
+    // serde_json stops after the first value: `{...}{...}` would be read
+    // as its first object.
+    de.end().map_err(|error| JsonError {
+        path: String::new(),
+        cause: JsonCause::Syntax,
+        error,
+    })?;
+    Ok(value.0)
+}
+
+fn json_error(e: serde_path_to_error::Error<serde_json::Error>) -> JsonError {
+    let path = e.path().to_string();
+    let error = e.into_inner();
+    let text = error.to_string();
+    let data = DataError::read(&text);
+    let cause = match error.classify() {
+        serde_json::error::Category::Data if data.unknown_field => JsonCause::UnknownField,
+        serde_json::error::Category::Data => JsonCause::Invalid,
+        _ => JsonCause::Syntax,
+    };
+    let join = |a: &str, b: &str| {
+        if a.is_empty() || a == "." {
+            b.to_string()
+        } else {
+            format!("{a}.{b}")
+        }
+    };
+    // The path of an unknown or missing field stops at the object
+    // that holds it; that of an unknown drive kind at `drive`.
+    let path = match (data.named, data.unknown_variant) {
+        (Some(f), _) if !path.ends_with(f) => join(&path, f),
+        (_, true) if path.ends_with("drive") => join(&path, "kind"),
+        _ if path == "." => String::new(),
+        _ => path,
+    };
+    JsonError { path, cause, error }
+}
+
+/// The words a message uses for the Rust types serde names in "expected
+/// ...": a user writes numbers, not `f64` or `usize`.
+const TYPE_WORDS: [(&str, &str); 3] = [
+    ("expected f64", "expected a number"),
+    ("expected usize", "expected a whole number >= 0"),
+    ("expected u64", "expected a whole number >= 0"),
+];
+
+impl JsonError {
+    /// The message for a user: serde_json's, with the place (line and
+    /// column) and no Rust type name.
+    pub fn message(&self) -> String {
+        let mut text = self.error.to_string();
+        for (rust, words) in TYPE_WORDS {
+            text = text.replace(rust, words);
+        }
+        text
+    }
+}
+
+/// A `T` read only from a JSON object. serde's derive reads a struct from
+/// an array too, by position (`[{"kind": "heave", "amplitude": 0.1}, 4]`
+/// as a spec), so every object of a body (the body itself, a sweep's
+/// `base` and `vary`, a drive, the outputs, the lab units) is read through
+/// this: [`parse_json`], [`object`] and [`optional_object`].
+struct Object<T>(T);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Object<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(ObjectVisitor(std::marker::PhantomData))
+    }
+}
+
+struct ObjectVisitor<T>(std::marker::PhantomData<T>);
+
+/// The error for a value that is not an object, naming what it is.
+fn not_object<E: serde::de::Error>(got: &str) -> E {
+    E::custom(format!("must be a JSON object; got {got}"))
+}
+
+impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for ObjectVisitor<T> {
+    type Value = Object<T>;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON object")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+        T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(Object)
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, _: A) -> Result<Self::Value, A::Error> {
+        Err(not_object("an array"))
+    }
+
+    fn visit_str<E: serde::de::Error>(self, _: &str) -> Result<Self::Value, E> {
+        Err(not_object("a string"))
+    }
+
+    fn visit_bool<E: serde::de::Error>(self, _: bool) -> Result<Self::Value, E> {
+        Err(not_object("a boolean"))
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, _: i64) -> Result<Self::Value, E> {
+        Err(not_object("a number"))
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, _: u64) -> Result<Self::Value, E> {
+        Err(not_object("a number"))
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, _: f64) -> Result<Self::Value, E> {
+        Err(not_object("a number"))
+    }
+
+    fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+        Err(not_object("null"))
+    }
+}
+
+/// `deserialize_with` for a field that must be a JSON object.
+pub fn object<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<T, D::Error> {
+    Object::deserialize(d).map(|o| o.0)
+}
+
+/// `deserialize_with` for an optional field that must be a JSON object
+/// when given (`null` is absent).
+pub fn optional_object<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<T>, D::Error> {
+    Option::<Object<T>>::deserialize(d).map(|o| o.map(|o| o.0))
 }
 
 /// How the filament is driven at s = 0 (docs/model.md, "The drives").
@@ -264,9 +369,17 @@ pub struct TimeSeriesRequest {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsRequest {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub waveform: Option<WaveformRequest>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub time_series: Option<TimeSeriesRequest>,
 }
 
@@ -323,11 +436,16 @@ pub const MAX_RPY_RADIUS: f64 = 0.1;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpecInput {
+    #[serde(deserialize_with = "object")]
     pub drive: DriveInput,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sp: Option<f64>,
     /// Lab units instead of `sp` and `drag_ratio` (`physical`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub physical: Option<PhysicalInput>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag_ratio: Option<f64>,
@@ -351,7 +469,11 @@ pub struct SpecInput {
     pub start: Option<Start>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub outputs: Option<OutputsRequest>,
     /// Whether to estimate the numerical error with companion runs (default true).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -510,6 +632,44 @@ fn check_count(field: &str, v: usize, lo: usize, hi: usize) -> Result<usize, Spe
     }
 }
 
+/// Sp within (0, 1000].
+fn check_sp(field: &str, sp: f64) -> Result<f64, SpecError> {
+    check_range(field, sp, 0.0, 1000.0, "")
+}
+
+/// Drag ratio within (0, 100].
+fn check_drag_ratio(field: &str, ratio: f64) -> Result<f64, SpecError> {
+    check_range(field, ratio, 0.0, 100.0, "")
+}
+
+/// The linear theory of `drive` at `sp` and `drag_ratio` (default 1.5),
+/// its inputs checked by the job spec's own rules: what a job would
+/// accept, with the same ranges and messages. An error names the input as
+/// the theory's parameters do (`sp`, `amplitude`, `max_angle_deg`,
+/// `drag_ratio`).
+pub fn spec_theory(
+    drive: &DriveInput,
+    sp: f64,
+    drag_ratio: Option<f64>,
+) -> Result<crate::sim::theory::TheoryResult, crate::sim::SimError> {
+    use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
+    let named = |e: SpecError| {
+        let field = e.field.trim_start_matches("drive.").to_string();
+        SpecError { field, ..e }
+    };
+    let sp = check_sp("sp", sp).map_err(named)?;
+    let drag_ratio =
+        check_drag_ratio("drag_ratio", drag_ratio.unwrap_or(DEFAULT_DRAG_RATIO)).map_err(named)?;
+    let (kind, amplitude) = match validate_drive(drive).map_err(named)? {
+        Drive::Heave { amplitude } => (DriveKind::Heave, amplitude),
+        Drive::Torque { amplitude } => (DriveKind::Torque, amplitude),
+        Drive::TorqueAngle { max_angle_deg } => {
+            (DriveKind::Torque, torque_for_angle(sp, max_angle_deg)?)
+        }
+    };
+    Ok(linear_theory(kind, sp, amplitude, drag_ratio)?)
+}
+
 /// Beads within [3, [`MAX_BEADS`]].
 fn check_beads(beads: usize) -> Result<usize, SpecError> {
     check_count("beads", beads, 3, MAX_BEADS)
@@ -563,6 +723,33 @@ fn validate_drive(d: &DriveInput) -> Result<Drive, SpecError> {
             "a torque drive needs amplitude or max_angle_deg",
         )),
     }
+}
+
+/// The paper's integrator runs only below its stability bound
+/// (`integrate::paper`), which the spec fixes: a step above it is refused
+/// here, with the fewest steps per cycle that run, rather than by the run.
+fn check_paper_step(scene: &Scene) -> Result<(), SpecError> {
+    if scene.integrator != IntegratorKind::Paper {
+        return Ok(());
+    }
+    let DragLaw::Local(drag) = scene.drag_law() else {
+        return Ok(());
+    };
+    let p = crate::sim::run::params_for(scene);
+    let (bound, min_steps) =
+        crate::sim::integrate::paper::step_bound(&p, &drag, scene.mass, scene.period());
+    if p.dt < bound {
+        return Ok(());
+    }
+    Err(SpecError::new(
+        "steps_per_cycle",
+        format!(
+            "the time step T / steps_per_cycle = {:e} is above the paper integrator's \
+             stability bound {bound:e} (Sp {}, {} beads); use at least {min_steps} \
+             steps_per_cycle (or leave it out: the default is half the bound); got {}",
+            p.dt, scene.sp, scene.beads, scene.steps_per_cycle
+        ),
+    ))
 }
 
 fn validate_outputs(o: &OutputsRequest, spc: usize, beads: usize) -> Result<(), SpecError> {
@@ -664,11 +851,11 @@ impl Scene {
             (None, Some(sp), ratio) => (sp, ratio.unwrap_or(DEFAULT_DRAG_RATIO)),
         };
         let field = |f: &'static str| if physical.is_some() { "physical" } else { f };
-        let sp = check_range(field("sp"), sp, 0.0, 1000.0, "")?;
+        let sp = check_sp(field("sp"), sp)?;
         let drive = validate_drive(&input.drive)?;
         let hydrodynamics = validate_hydrodynamics(input, physical.as_ref())?;
         let drag_ratio = match hydrodynamics {
-            Hydrodynamics::Local => check_range(field("drag_ratio"), drag_ratio, 0.0, 100.0, "")?,
+            Hydrodynamics::Local => check_drag_ratio(field("drag_ratio"), drag_ratio)?,
             Hydrodynamics::Rpy { radius } => crate::sim::drag::rpy::local_drag_ratio(radius),
         };
         let beads = check_beads(input.beads.unwrap_or_else(|| default_beads(sp)))?;
@@ -725,7 +912,7 @@ impl Scene {
                 ));
             }
         }
-        Ok(Scene {
+        let scene = Scene {
             drive,
             sp,
             drag_ratio,
@@ -745,7 +932,9 @@ impl Scene {
             adaptive_steps: input.tolerance.is_some()
                 && input.steps_per_cycle.is_none()
                 && integrator == IntegratorKind::Implicit,
-        })
+        };
+        check_paper_step(&scene)?;
+        Ok(scene)
     }
 
     /// Parses and validates a spec from JSON text; unknown fields and
@@ -759,7 +948,7 @@ impl Scene {
             } else {
                 e.path.as_str()
             };
-            SpecError::new(field, e.error.to_string())
+            SpecError::new(field, e.message())
         })?;
         Scene::from_input(&input)
     }
@@ -820,11 +1009,13 @@ impl Scene {
     ) -> Result<Scene, SpecError> {
         let (beads, steps_per_cycle) = (check_beads(beads)?, check_steps(steps_per_cycle)?);
         validate_outputs(&self.outputs, steps_per_cycle, beads)?;
-        Ok(Scene {
+        let scene = Scene {
             beads,
             steps_per_cycle,
             ..self.clone()
-        })
+        };
+        check_paper_step(&scene)?;
+        Ok(scene)
     }
 
     /// The fewest steps per cycle and the most beads its outputs allow: a
@@ -1211,6 +1402,158 @@ mod tests {
             let e = Scene::from_json(&text).expect_err(&text);
             assert_eq!(e.field, field, "{text}: {e}");
         }
+    }
+
+    /// A spec is exactly one JSON object: nothing after it, and no object
+    /// of it read from an array by position.
+    #[test]
+    fn a_spec_is_one_json_object() {
+        let ok = heave().to_string();
+        let trailing = [
+            (format!("{ok} xyz"), "trailing characters at line 1 column"),
+            (
+                format!("{ok}{{\"sp\": 8}}"),
+                "trailing characters at line 1 column",
+            ),
+            (
+                format!("{ok}\n\n 4"),
+                "trailing characters at line 3 column 2",
+            ),
+        ];
+        for (text, message) in trailing {
+            let e = parse_json::<SpecInput>(text.as_bytes()).expect_err(&text);
+            assert_eq!(e.cause, JsonCause::Syntax, "{text}");
+            assert!(e.message().starts_with(message), "{text}: {}", e.message());
+        }
+        assert!(parse_json::<SpecInput>(format!("{ok} \n\t").as_bytes()).is_ok());
+        let not_objects = [
+            (
+                r#"[{"kind": "heave", "amplitude": 0.1}, 4]"#.to_string(),
+                "",
+                "an array",
+            ),
+            ("[1, 2]".into(), "", "an array"),
+            ("4".into(), "", "a number"),
+            ("null".into(), "", "null"),
+            (
+                with(heave(), json!({"drive": ["heave", 0.1]})).to_string(),
+                "drive",
+                "an array",
+            ),
+            (
+                with(heave(), json!({"outputs": [{"snapshots": 3}]})).to_string(),
+                "outputs",
+                "an array",
+            ),
+            (
+                with(heave(), json!({"outputs": {"waveform": [3]}})).to_string(),
+                "outputs.waveform",
+                "an array",
+            ),
+            (
+                with(heave(), json!({"physical": "lab"})).to_string(),
+                "physical",
+                "a string",
+            ),
+        ];
+        for (text, path, got) in not_objects {
+            let e = parse_json::<SpecInput>(text.as_bytes()).expect_err(&text);
+            assert_eq!(
+                (e.cause, e.path.as_str()),
+                (JsonCause::Invalid, path),
+                "{text}"
+            );
+            let expected = format!("must be a JSON object; got {got}");
+            assert!(
+                e.message().starts_with(&expected),
+                "{text}: {}",
+                e.message()
+            );
+        }
+        // An absent optional object may be written as null.
+        let null_outputs =
+            r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "outputs": null}"#;
+        assert!(Scene::from_json(null_outputs).is_ok());
+    }
+
+    /// No Rust type name reaches a user: serde's `f64` and `usize` are
+    /// said in words, and a struct is never named.
+    #[test]
+    fn messages_name_no_rust_type() {
+        let cases = [
+            (json!({"sp": "x"}), "sp", "expected a number"),
+            (
+                json!({"beads": 2.5}),
+                "beads",
+                "expected a whole number >= 0",
+            ),
+            (
+                json!({"cycles": -3}),
+                "cycles",
+                "expected a whole number >= 0",
+            ),
+            (
+                json!({"outputs": 3}),
+                "outputs",
+                "must be a JSON object; got a number",
+            ),
+            (
+                json!({"physical": []}),
+                "physical",
+                "must be a JSON object; got an array",
+            ),
+        ];
+        for (extra, field, words) in cases {
+            let text = with(heave(), extra).to_string();
+            let e = Scene::from_json(&text).expect_err(&text);
+            assert_eq!(e.field, field, "{text}");
+            assert!(e.message.contains(words), "{text}: {}", e.message);
+            for rust in ["f64", "usize", "u64", "struct", "Input", "Request"] {
+                assert!(!e.message.contains(rust), "{text}: {}", e.message);
+            }
+        }
+    }
+
+    /// The paper integrator's step above its stability bound is refused
+    /// by validation, naming steps_per_cycle and the bound; its default
+    /// and the fewest steps the message gives run.
+    #[test]
+    fn a_paper_step_above_its_bound_is_refused_with_the_steps_that_run() {
+        let paper = |steps: Option<usize>| {
+            let mut spec = with(
+                heave(),
+                json!({"integrator": "paper", "beads": 40, "sp": 4.0}),
+            );
+            if let Some(n) = steps {
+                spec["steps_per_cycle"] = json!(n);
+            }
+            scene(spec)
+        };
+        let e = paper(Some(100)).expect_err("100 steps at 40 beads");
+        assert_eq!(e.field, "steps_per_cycle");
+        assert!(e.message.contains("stability bound"), "{e}");
+        let fewest: usize = e
+            .message
+            .split("use at least ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no step count in {e}"));
+        let runs = paper(Some(fewest)).expect("the fewest steps the message gives");
+        let p = crate::sim::run::params_for(&runs);
+        let DragLaw::Local(drag) = runs.drag_law() else {
+            panic!("a local scene")
+        };
+        let (bound, _) = crate::sim::integrate::paper::step_bound(&p, &drag, None, runs.period());
+        assert!(runs.dt() < bound);
+        assert!(paper(Some(fewest - 2)).is_err());
+        assert!(paper(None).is_ok(), "the default, half the bound");
+        let small =
+            scene(with(heave(), json!({"integrator": "paper", "beads": 40}))).expect("valid");
+        assert_eq!(
+            small.with_resolution(40, 100).map_err(|e| e.field),
+            Err("steps_per_cycle".to_string())
+        );
     }
 
     #[test]

@@ -12,8 +12,10 @@ mod helpers;
 mod pg;
 
 mod access;
+mod bodies;
 mod cancel;
 mod crash;
+mod documented;
 mod errors;
 mod events;
 mod forget;
@@ -21,6 +23,7 @@ mod job_lifecycle;
 mod lab_client;
 mod limits;
 mod numerical;
+mod pg_access;
 mod plots;
 mod restart;
 mod scale;
