@@ -19,6 +19,9 @@ use std::f64::consts::PI;
 
 /// Largest number of beads a scene may ask for.
 pub const MAX_BEADS: usize = 2000;
+/// Largest number of beads of an RPY scene: its step factorises a dense
+/// matrix of order 3n.
+pub const MAX_RPY_BEADS: usize = 1000;
 /// Largest number of cycles a scene may ask for.
 pub const MAX_CYCLES: usize = 100_000;
 /// Largest number of waveform snapshots.
@@ -407,7 +410,7 @@ impl HydrodynamicsModel {
 }
 
 /// `hydrodynamics` as a user writes it: `{"model": "local"}` (the default)
-/// or `{"model": "rpy", "radius": a / L}`.
+/// or `{"model": "rpy", "radius": a / L}`, read as a JSON object only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HydrodynamicsInput {
@@ -450,7 +453,11 @@ pub struct SpecInput {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag_ratio: Option<f64>,
     /// The drag law: local (the default) or RPY.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "optional_object",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub hydrodynamics: Option<HydrodynamicsInput>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beads: Option<usize>,
@@ -670,9 +677,18 @@ pub fn spec_theory(
     Ok(linear_theory(kind, sp, amplitude, drag_ratio)?)
 }
 
-/// Beads within [3, [`MAX_BEADS`]].
-fn check_beads(beads: usize) -> Result<usize, SpecError> {
-    check_count("beads", beads, 3, MAX_BEADS)
+/// Beads within [3, the law's most]: [`MAX_BEADS`], or [`MAX_RPY_BEADS`]
+/// for RPY, whose step is dense.
+fn check_beads(beads: usize, hydrodynamics: Hydrodynamics) -> Result<usize, SpecError> {
+    check_count("beads", beads, 3, most_beads(hydrodynamics))
+}
+
+/// The most beads a scene of this drag law may have.
+fn most_beads(hydrodynamics: Hydrodynamics) -> usize {
+    match hydrodynamics {
+        Hydrodynamics::Local => MAX_BEADS,
+        Hydrodynamics::Rpy { .. } => MAX_RPY_BEADS,
+    }
 }
 
 /// Steps per cycle within [4, 10^9].
@@ -822,6 +838,16 @@ fn validate_hydrodynamics(
     }
 }
 
+/// The fewest beads that put the RPY beads no more than a radius apart
+/// (dl <= a), where its results converge in n (docs/model.md,
+/// "Hydrodynamics"); none for local drag.
+pub fn least_rpy_beads(hydrodynamics: Hydrodynamics) -> usize {
+    match hydrodynamics {
+        Hydrodynamics::Local => 0,
+        Hydrodynamics::Rpy { radius } => ((1.0 / radius).ceil() as usize + 1).min(MAX_RPY_BEADS),
+    }
+}
+
 /// An RPY radius a / L within (0, [`MAX_RPY_RADIUS`]].
 fn rpy_radius(field: &str, a: f64) -> Result<Hydrodynamics, SpecError> {
     let radius = check_range(field, a, 0.0, MAX_RPY_RADIUS, " (filament lengths)")?;
@@ -858,7 +884,10 @@ impl Scene {
             Hydrodynamics::Local => check_drag_ratio(field("drag_ratio"), drag_ratio)?,
             Hydrodynamics::Rpy { radius } => crate::sim::drag::rpy::local_drag_ratio(radius),
         };
-        let beads = check_beads(input.beads.unwrap_or_else(|| default_beads(sp)))?;
+        let beads = input
+            .beads
+            .unwrap_or_else(|| default_beads(sp).max(least_rpy_beads(hydrodynamics)));
+        let beads = check_beads(beads, hydrodynamics)?;
         let integrator = input.integrator.unwrap_or_default();
         let discretisation = input
             .discretisation
@@ -1007,7 +1036,8 @@ impl Scene {
         beads: usize,
         steps_per_cycle: usize,
     ) -> Result<Scene, SpecError> {
-        let (beads, steps_per_cycle) = (check_beads(beads)?, check_steps(steps_per_cycle)?);
+        let beads = check_beads(beads, self.hydrodynamics)?;
+        let steps_per_cycle = check_steps(steps_per_cycle)?;
         validate_outputs(&self.outputs, steps_per_cycle, beads)?;
         let scene = Scene {
             beads,
@@ -1026,7 +1056,8 @@ impl Scene {
         let samples = (self.outputs.time_series.as_ref()).map_or(0, |t| t.samples_per_cycle);
         let max_beads = MAX_WAVEFORM_POINTS
             .checked_div(snapshots)
-            .unwrap_or(MAX_BEADS);
+            .unwrap_or(MAX_BEADS)
+            .min(self.max_beads());
         (snapshots.max(samples).max(1), max_beads)
     }
 
@@ -1081,6 +1112,12 @@ impl Scene {
     #[must_use]
     pub fn hydrodynamics(&self) -> Hydrodynamics {
         self.hydrodynamics
+    }
+
+    /// The most beads this scene may have (its law's).
+    #[must_use]
+    pub fn max_beads(&self) -> usize {
+        most_beads(self.hydrodynamics)
     }
 
     /// The drag law the integrators run.

@@ -21,7 +21,7 @@ use crate::sim::integrate::implicit::rpy::RpyStep;
 use crate::sim::integrate::implicit::Implicit;
 use crate::sim::integrate::paper::{self, Paper};
 use crate::sim::integrate::{Forcing, Integrator, Params};
-use crate::sim::model::{Drive, IntegratorKind, Scene, SpecInput, Start};
+use crate::sim::model::{Drive, HydrodynamicsModel, IntegratorKind, Scene, SpecInput, Start};
 use crate::sim::observe::{
     is_sample_step, remaining_change, settled, CycleAngles, CycleAverage, CycleMeter, Observables,
     TimeSeries, Waveform, WaveformRecorder,
@@ -139,10 +139,54 @@ pub struct CompanionRun {
     pub max_angle_deg: Option<f64>,
 }
 
+/// The drag law as run (docs/model.md, "Hydrodynamics").
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct HydrodynamicsReport {
+    pub model: HydrodynamicsModel,
+    /// Local drag: xi_perp / xi_par.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_ratio: Option<f64>,
+    /// RPY: the beads' radius a / L.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// RPY: the fluid's viscosity, (ln(L / a) + 1/2) / (4 pi) in the units
+    /// where xi_perp = 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity: Option<f64>,
+    /// RPY: gamma(a), the drag ratio of the local law of the same filament
+    /// (the efficiency's xi_par is xi_perp / gamma(a)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local_drag_ratio: Option<f64>,
+}
+
+impl HydrodynamicsReport {
+    fn of(scene: &Scene) -> HydrodynamicsReport {
+        match scene.drag_law() {
+            DragLaw::Local(_) => HydrodynamicsReport {
+                model: HydrodynamicsModel::Local,
+                drag_ratio: Some(scene.drag_ratio()),
+                radius: None,
+                viscosity: None,
+                local_drag_ratio: None,
+            },
+            DragLaw::Rpy(m) => HydrodynamicsReport {
+                model: HydrodynamicsModel::Rpy,
+                drag_ratio: None,
+                radius: Some(m.radius),
+                viscosity: Some(m.viscosity),
+                local_drag_ratio: Some(scene.drag_ratio()),
+            },
+        }
+    }
+}
+
 /// Everything a run returns. Optional outputs are absent unless asked for.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct RunResult {
     pub spec: SpecInput,
+    /// The drag law as run (absent in results stored by earlier versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydrodynamics: Option<HydrodynamicsReport>,
     pub drive: DriveReport,
     pub cycle_averages: CycleAverages,
     /// Every cycle's averages, in order.
@@ -598,6 +642,7 @@ impl Cycles {
             });
         let report = RunResult {
             spec: scene.to_input(),
+            hydrodynamics: Some(HydrodynamicsReport::of(scene)),
             drive: DriveReport {
                 kind,
                 amplitude,

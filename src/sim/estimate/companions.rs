@@ -12,7 +12,7 @@
 use super::watchdog::Watchdog;
 use super::{Observables, Parallel};
 use crate::sim::error::{SimError, SpecError};
-use crate::sim::model::{IntegratorKind, Scene, MAX_BEADS};
+use crate::sim::model::{IntegratorKind, Scene};
 use crate::sim::run::{
     preflight, resume, start, CompanionRole, CompanionRun, End, Monitor, Progress, Run,
 };
@@ -120,7 +120,7 @@ pub(super) fn run_all(
     let implicit = scene.integrator() == IntegratorKind::Implicit;
     let halves = implicit && steps / 2 >= MIN_COARSE_STEPS && steps.is_multiple_of(2);
     let time_coarse = halves.then(|| companion(scene, n, steps / 2)).transpose()?;
-    let fine = (2 * (n - 1) < MAX_BEADS)
+    let fine = (2 * (n - 1) < scene.max_beads())
         .then(|| companion(scene, 2 * (n - 1) + 1, steps))
         .transpose()?;
     let coarse_beads = (n - 1) / 2 + 1;

@@ -12,7 +12,7 @@ use super::{
     MAX_ESTIMATED_BEADS,
 };
 use crate::sim::error::SimError;
-use crate::sim::model::{Discretisation, Drive, Scene};
+use crate::sim::model::{least_rpy_beads, Discretisation, Drive, Scene};
 use crate::sim::run::{End, Monitor, Progress};
 use std::time::Instant;
 
@@ -41,6 +41,7 @@ fn start_resolution(scene: &Scene) -> (usize, usize) {
     let beads = if scene.adaptive_beads() {
         ((links_per_damping_length * scene.sp()).ceil() as usize + 1)
             .max(fewest_start_links(scene.tolerance(), scene.discretisation().order()) + 1)
+            .max(least_rpy_beads(scene.hydrodynamics()))
             .min(bead_cap(scene))
     } else {
         scene.beads()
@@ -76,7 +77,10 @@ fn fewest_start_links(tol: f64, order: f64) -> usize {
 /// Most beads the solver chooses: those of the space companion's limit,
 /// and of the waveform's bound on snapshots x beads.
 fn bead_cap(scene: &Scene) -> usize {
-    MAX_ESTIMATED_BEADS.min(scene.output_limits().1)
+    let fine_fits = (scene.max_beads() - 1) / 2 + 1;
+    MAX_ESTIMATED_BEADS
+        .min(fine_fits)
+        .min(scene.output_limits().1)
 }
 
 /// Fewest steps per cycle a tolerance-driven solve starts at.
