@@ -152,9 +152,23 @@ impl RpyStep {
         }
     }
 
-    /// The Jacobian in block order.
+    /// Scale of the constraint rows and of the tension and drive-force
+    /// columns: the positions' diagonal, c + M_ii 6 A / dl^2. A tension's
+    /// pivot is about the Schur complement G (M dF/dr)^-1 M G^T ~ dl^3
+    /// unscaled, against the positions' ~ M A / dl^2; scaled on both sides
+    /// it is about the positions' pivot, and the factorisation loses no
+    /// digits to the disparity (a plain check of the pivots' spread would
+    /// find the system singular from 321 beads on).
+    fn scale(&self, s: &Step) -> f64 {
+        let p = s.p;
+        s.coef.0 / s.h + self.law.self_mobility() * 6.0 * p.bending / (p.dl * p.dl)
+    }
+
+    /// The Jacobian in block order, the constraint rows and the tension and
+    /// drive-force columns scaled by [`RpyStep::scale`].
     fn jacobian(&self, s: &Step, z: &[f64], r: &[f64]) -> Mat<f64> {
         let (n, dl, size) = (self.n, s.p.dl, 2 * self.n);
+        let sigma = self.scale(s);
         let m = &self.mobility;
         let mut jac = Mat::<f64>::zeros(self.size(), self.size());
         let c = s.coef.0 / s.h;
@@ -174,7 +188,7 @@ impl RpyStep {
             // dF/d lambda_l: -d / dl on bead l, +d / dl on bead l + 1; the
             // constraint's gradient has the same entries.
             for a in 0..2 {
-                let g = d[a] / dl;
+                let g = sigma * d[a] / dl;
                 for (bead, sign) in [(l, -1.0), (l + 1, 1.0)] {
                     let col = &m[(2 * bead + a) * size..(2 * bead + a + 1) * size];
                     for (q, mq) in col.iter().enumerate() {
@@ -187,9 +201,9 @@ impl RpyStep {
         if self.heave {
             let mu = 3 * n - 1;
             for (q, mq) in m[size..2 * size].iter().enumerate() {
-                jac[(q, mu)] = -mq;
+                jac[(q, mu)] = -sigma * mq;
             }
-            jac[(mu, 1)] = 1.0;
+            jac[(mu, 1)] = sigma;
         }
         jac
     }
@@ -217,7 +231,8 @@ impl StepLaw for RpyStep {
         let u = lu.U();
         let pivots = (0..u.nrows()).map(|k| u[(k, k)].abs());
         let largest = pivots.clone().fold(0.0, f64::max);
-        if !largest.is_finite() || pivots.fold(f64::INFINITY, f64::min) <= 1e-14 * largest {
+        let smallest = pivots.fold(f64::INFINITY, f64::min);
+        if !largest.is_finite() || smallest <= 1e-14 * largest {
             self.lu = None;
             return Err(SimError::Singular { t: s.t });
         }
@@ -230,13 +245,17 @@ impl StepLaw for RpyStep {
         let Some(lu) = self.lu.as_ref() else {
             return f64::NAN;
         };
-        let mut delta = Mat::<f64>::from_fn(self.size(), 1, |i, _| -self.resid[i]);
+        // Rows and columns past the positions are scaled (`jacobian`).
+        let (size, sigma) = (2 * self.n, self.scale(s));
+        let scaled = |i: usize| if i < size { 1.0 } else { sigma };
+        let mut delta = Mat::<f64>::from_fn(self.size(), 1, |i, _| -scaled(i) * self.resid[i]);
         lu.solve_in_place(delta.as_mut());
         let mut step = 0.0f64;
         for (k, zk) in z.iter_mut().enumerate() {
-            let d = delta[(self.block_index(k), 0)];
+            let i = self.block_index(k);
+            let d = scaled(i) * delta[(i, 0)];
             *zk += d;
-            if k % 3 < 2 {
+            if i < size {
                 step = step.max(d.abs());
             }
         }
