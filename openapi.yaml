@@ -466,7 +466,7 @@ paths:
       description: |
         Expands `vary` over `base` into points (the Cartesian product of
         the ranges when several keys are given, in the order sp, amplitude,
-        max_angle_deg, drag_ratio with the last varying fastest), validates
+        max_angle_deg, drag_ratio, radius with the last varying fastest), validates
         every point as a `JobSpec` (each point's estimated cost against the
         service's cap too: 422 `too_costly` naming `base.beads`) and queues
         one job per point. The answer is the new sweep, status `queued`, one
@@ -607,12 +607,12 @@ paths:
       description: |
         JSON by default. `?format=csv`, or `Accept: text/csv` without a
         `format` parameter, gives the rows as CSV: the header line
-        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported`
+        `index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported,model,radius`
         then one line per point in `index` order, with an empty cell where a
         value is absent (a point not yet succeeded has no averages and no
         error estimate; a torque given by angle has no amplitude; a heave
         has no max_angle_deg; a point run with `error_estimate: false` has
-        no `*_error` nor `reported`). `converged` is `true` or `false`.
+        no `*_error` nor `reported`; a local-drag point has no `radius`). `converged` is `true` or `false`.
         `error_code` and `error_message` say why a failed point failed.
         `velocity_error`, `power_error` and `efficiency_error` are the
         estimated absolute errors of the reported values (the result's
@@ -640,10 +640,10 @@ paths:
                 type: string
                 description: One header line, then one line per point (see above).
               example: |
-                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported
-                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true,,,2.1e-5,0.004,3e-7,extrapolated
-                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,no_convergence,nonlinear solve did not converge at t = 7.575213767336499e-5 after 16 iterations (last correction 7.935643530977259e-2),,,,
-                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,,,,,,,
+                index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported,model,radius
+                0,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e13,succeeded,2,,60,1.5,-0.06369,-0.03845,-0.05094,0.9345,9.564,0.000753,9,true,,,2.1e-5,0.004,3e-7,extrapolated,local,
+                1,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e14,failed,3,,60,1.5,,,,,,,,,no_convergence,nonlinear solve did not converge at t = 7.575213767336499e-5 after 16 iterations (last correction 7.935643530977259e-2),,,,,local,
+                2,job-0193c1b2e4f17b4d8e3f6a7b8c9d0e15,queued,4,,60,1.5,,,,,,,,,,,,,,,local,
         '400':
           $ref: '#/components/responses/InvalidParameter'
         '401':
@@ -860,6 +860,20 @@ paths:
             exclusiveMinimum: true
             maximum: 100
             default: 1.5
+        - name: model
+          in: query
+          required: false
+          description: The drag law. The linear theory is local drag's only; `rpy` (or any `radius`) is 422 `invalid_field` with `field` model, naming the local counterpart's drag ratio when `radius` is given.
+          schema:
+            type: string
+            enum: [local, rpy]
+            default: local
+        - name: radius
+          in: query
+          required: false
+          description: RPY only, and so refused (see `model`); the beads' radius a / L.
+          schema:
+            type: number
       responses:
         '200':
           description: The theory's cycle averages.
@@ -1185,6 +1199,8 @@ components:
           exclusiveMinimum: true
           maximum: 100
           default: 1.5
+        hydrodynamics:
+          $ref: '#/components/schemas/HydrodynamicsSpec'
         beads:
           type: integer
           description: Number of beads n (n - 1 rigid links of length L / (n - 1)); default ceil(120 x (1 + 0.3 Sp)) clamped to [100, 1000].
@@ -1232,6 +1248,51 @@ components:
         error_estimate:
           type: boolean
           description: Estimate the numerical error with companion runs at twice the steps, twice and half the links (default true; false runs the main run only).
+    HydrodynamicsSpec:
+      type: object
+      description: |
+        The drag law (docs/model.md, "Hydrodynamics"). `local` (the
+        default): resistive force theory with `drag_ratio`. `rpy`:
+        Rotne-Prager-Yamakawa hydrodynamic interactions between the beads,
+        spheres of radius a = `radius` L, in a fluid of viscosity
+        (ln(L / a) + 1/2) / (4 pi) (xi_perp = 1). With `rpy`, `drag_ratio`,
+        `integrator: paper` and `discretisation: paper` are each 422
+        `invalid_field` naming both fields; with `physical`, the radius
+        comes from `physical.radius_nm` over `physical.length_um`.
+      required: [model]
+      additionalProperties: false
+      properties:
+        model:
+          type: string
+          enum: [local, rpy]
+          default: local
+        radius:
+          type: number
+          description: RPY only; the beads' radius a / L, dimensionless. Default bead count at least 1 / a + 1 (beads at most 1000).
+          minimum: 0
+          exclusiveMinimum: true
+          maximum: 0.1
+    HydrodynamicsReport:
+      type: object
+      description: The drag law as run.
+      required: [model]
+      additionalProperties: false
+      properties:
+        model:
+          type: string
+          enum: [local, rpy]
+        drag_ratio:
+          type: number
+          description: Local drag only; xi_perp / xi_par.
+        radius:
+          type: number
+          description: RPY only; the beads' radius a / L.
+        viscosity:
+          type: number
+          description: RPY only; the fluid's viscosity (ln(L / a) + 1/2) / (4 pi), units of xi_perp.
+        local_drag_ratio:
+          type: number
+          description: RPY only; gamma(a) = 2 (ln(L / a) - 1/2) / (ln(L / a) + 1/2), the drag ratio of the same filament under local drag (run `model` local with this `drag_ratio` for the local counterpart).
     PhysicalSpec:
       type: object
       description: |
@@ -1381,6 +1442,10 @@ components:
           allOf:
             - $ref: '#/components/schemas/Range'
           description: Values of `drive.max_angle_deg` (torque drive only; degrees).
+        radius:
+          allOf:
+            - $ref: '#/components/schemas/Range'
+          description: Values of `hydrodynamics.radius` (a / L, dimensionless; a base with `hydrodynamics.model` rpy only).
     Range:
       description: The values one field takes, as a list or as an evenly spaced range.
       oneOf:
@@ -1533,6 +1598,8 @@ components:
           allOf:
             - $ref: '#/components/schemas/JobSpec'
           description: The spec as run, every default written out.
+        hydrodynamics:
+          $ref: '#/components/schemas/HydrodynamicsReport'
         drive:
           $ref: '#/components/schemas/DriveReport'
         cycle_averages:
@@ -1986,7 +2053,7 @@ components:
           description: Target end-angle amplitude of a torque given by angle, degrees; absent otherwise.
         drag_ratio:
           type: number
-          description: xi_perp / xi_par of the point, dimensionless.
+          description: xi_perp / xi_par of the point, dimensionless (for RPY its local counterpart's gamma(a)).
         velocity:
           type: number
           description: Swimming velocity along the filament's mean axis, filament lengths per cycle (negative towards the driven end).
@@ -2033,6 +2100,13 @@ components:
           type: string
           enum: [raw, extrapolated]
           description: Which values the averages are (`error_estimate.reported` of the result); present when succeeded with an error estimate.
+        model:
+          type: string
+          enum: [local, rpy]
+          description: The point's drag law.
+        radius:
+          type: number
+          description: RPY only; the point's bead radius a / L.
     Theory:
       type: object
       description: Cycle averages of the exact linear theory.

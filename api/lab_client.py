@@ -27,8 +27,8 @@ wait() prints its progress on stderr when asked (show=True), or, by default
 (show=None), only when stderr is a terminal; the command line asks.
 parse_csv() gives each row as a dict with typed values: int for index and
 cycles_run, float for the numeric columns (sp ... efficiency and the
-_error columns), bool for converged, str for the rest (job_id, status,
-error_code, error_message, reported), and None for an empty cell.
+_error columns, radius), bool for converged, str for the rest (job_id, status,
+error_code, error_message, reported, model), and None for an empty cell.
 """
 
 from __future__ import annotations
@@ -48,12 +48,13 @@ DEFAULT_URL = "http://127.0.0.1:8080"
 FINAL = ("succeeded", "failed", "cancelled")
 CSV_HEADER = ("index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,"
               "velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,"
-              "error_code,error_message,velocity_error,power_error,efficiency_error,reported")
+              "error_code,error_message,velocity_error,power_error,efficiency_error,reported,"
+              "model,radius")
 # The type of each numeric or boolean column of the CSV; the others are text.
 INT_COLUMNS = ("index", "cycles_run")
 FLOAT_COLUMNS = ("sp", "amplitude", "max_angle_deg", "drag_ratio", "velocity", "velocity_x",
                  "velocity_y", "axis_angle", "power", "efficiency", "velocity_error",
-                 "power_error", "efficiency_error")
+                 "power_error", "efficiency_error", "radius")
 BOOL_COLUMNS = ("converged",)
 
 

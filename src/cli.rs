@@ -137,6 +137,7 @@ pub fn run_spec(path: &str) -> Result<String, CliError> {
 /// `filament theory ...`: the linear theory's JSON, with B for a torque
 /// given by its end angle.
 pub fn theory(a: &TheoryFlags) -> Result<String, CliError> {
+    a.check_local()?;
     let result = spec_theory(&a.drive_input()?, a.sp, a.drag_ratio).map_err(|e| match e {
         SimError::Spec(e) => CliError::Spec(e),
         SimError::Theory(e) => CliError::Theory(e),

@@ -79,6 +79,8 @@ fn sweep_of(id: &str, jobs: &[JobRecord]) -> SweepRecord {
                 amplitude: Some(0.1),
                 max_angle_deg: None,
                 drag_ratio: 1.5,
+                model: filament::sim::model::HydrodynamicsModel::Local,
+                radius: None,
             })
             .collect(),
         cancel_requested: false,

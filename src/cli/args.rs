@@ -301,6 +301,10 @@ pub enum FlagError {
     AngleWithoutTorque,
     #[error("--amplitude: required")]
     NoAmplitude,
+    #[error("--model: must be local or rpy; got {model}")]
+    Model { model: String },
+    #[error("--model rpy: {}", theory_not_rpy(*radius))]
+    TheoryNotRpy { radius: Option<f64> },
     /// `RUST_LOG` (or `--log`, though clap checks that first).
     #[error("--log (or RUST_LOG): {0}")]
     Log(FilterError),
@@ -370,9 +374,28 @@ pub struct TheoryFlags {
     /// Drag ratio xi_perp / xi_par [default: 1.5].
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub drag_ratio: Option<f64>,
+    /// The drag law: the linear theory is local drag's only; `rpy` is
+    /// refused, naming its local counterpart.
+    #[arg(long, value_name = "local|rpy", default_value = "local")]
+    pub model: String,
+    /// RPY only: the beads' radius a / L (refused, as --model rpy is).
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    pub radius: Option<f64>,
 }
 
 impl TheoryFlags {
+    /// Refuses a drag law other than local drag, the only one the linear
+    /// theory has.
+    pub fn check_local(&self) -> Result<(), FlagError> {
+        match (self.model.as_str(), self.radius) {
+            ("local", None) => Ok(()),
+            ("local" | "rpy", radius) => Err(FlagError::TheoryNotRpy { radius }),
+            (other, _) => Err(FlagError::Model {
+                model: other.to_string(),
+            }),
+        }
+    }
+
     /// The drive as a job spec writes it (checked then by the spec's own
     /// rules); refuses a drive other than heave or torque, and an
     /// amplitude given twice, not at all, or as an angle for heave.
@@ -397,6 +420,22 @@ impl TheoryFlags {
             },
         })
     }
+}
+
+/// Why `filament theory` has no RPY answer, and what to run instead.
+fn theory_not_rpy(radius: Option<f64>) -> String {
+    let counterpart = match radius.filter(|a| *a > 0.0 && *a < 1.0) {
+        Some(a) => format!(
+            "; the local counterpart of radius {a} has --drag-ratio {:.4}",
+            crate::sim::drag::rpy::local_drag_ratio(a)
+        ),
+        None => String::new(),
+    };
+    format!(
+        "the linear theory is local drag's only (resistive force theory); run the RPY model \
+         with `filament run` and a spec with \"hydrodynamics\": {{\"model\": \"rpy\", \
+         \"radius\": A}}{counterpart}"
+    )
 }
 
 /// `filament bench`.
@@ -476,6 +515,8 @@ mod tests {
             amplitude,
             max_angle_deg,
             drag_ratio: None,
+            model: "local".into(),
+            radius: None,
         };
         let given = flags("heave", Some(0.1), None).drive_input();
         assert!(matches!(given, Ok(DriveInput::Heave { amplitude }) if amplitude == 0.1));
@@ -505,6 +546,28 @@ mod tests {
             let err = f.drive_input().expect_err(expected);
             assert_eq!(err.to_string(), expected);
         }
+    }
+
+    /// The theory is local drag's: RPY is refused, naming the local
+    /// counterpart when the radius is known.
+    #[test]
+    fn theory_refuses_rpy() {
+        let flags = |model: &str, radius| TheoryFlags {
+            drive: "heave".into(),
+            sp: 4.0,
+            amplitude: Some(0.1),
+            max_angle_deg: None,
+            drag_ratio: None,
+            model: model.into(),
+            radius,
+        };
+        assert!(flags("local", None).check_local().is_ok());
+        let e = flags("rpy", Some(0.03)).check_local().expect_err("rpy");
+        assert!(e.to_string().contains("local drag's only"), "{e}");
+        assert!(e.to_string().contains("--drag-ratio 1.5008"), "{e}");
+        assert!(flags("local", Some(0.03)).check_local().is_err());
+        let e = flags("stokes", None).check_local().expect_err("unknown");
+        assert_eq!(e.to_string(), "--model: must be local or rpy; got stokes");
     }
 
     #[test]

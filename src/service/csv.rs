@@ -17,7 +17,7 @@ use serde_json::Value;
 
 /// Columns of the CSV, in order; every row object uses the same names.
 /// New columns go at the end, so that readers by position keep working.
-pub const COLUMNS: [&str; 21] = [
+pub const COLUMNS: [&str; 23] = [
     "index",
     "job_id",
     "status",
@@ -39,6 +39,8 @@ pub const COLUMNS: [&str; 21] = [
     "power_error",
     "efficiency_error",
     "reported",
+    "model",
+    "radius",
 ];
 
 /// One point of a sweep: what varied, how it ended, and (when it
@@ -176,6 +178,8 @@ mod tests {
                 amplitude: Some(0.1),
                 max_angle_deg: Some(30.0),
                 drag_ratio: 1.5,
+                model: crate::sim::model::HydrodynamicsModel::Rpy,
+                radius: Some(0.03),
             },
             averages: Some(CycleAverages {
                 velocity: 1.0,

@@ -326,6 +326,8 @@ impl Service {
                     amplitude: drive_amplitude(&p.spec.drive),
                     max_angle_deg: drive_angle(&p.spec.drive),
                     drag_ratio: p.scene.drag_ratio(),
+                    model: p.scene.hydrodynamics().model(),
+                    radius: p.scene.hydrodynamics().radius(),
                 })
                 .collect(),
             cancel_requested: false,

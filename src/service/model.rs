@@ -2,6 +2,7 @@
 
 use crate::provenance::now_rfc3339;
 use crate::service::sweep::VaryInput;
+use crate::sim::model::HydrodynamicsModel;
 use crate::sim::{Estimated, SpecInput};
 use serde::{Deserialize, Serialize};
 
@@ -186,7 +187,15 @@ pub struct SweepPoint {
     pub amplitude: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_angle_deg: Option<f64>,
+    /// The local drag ratio, or for RPY the local counterpart's gamma(a).
     pub drag_ratio: f64,
+    /// The drag law the point ran: `local` or `rpy` (sweeps stored before
+    /// RPY existed read as `local`).
+    #[serde(default)]
+    pub model: HydrodynamicsModel,
+    /// The RPY beads' radius a / L; absent for local drag.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
 }
 
 /// A sweep as stored.

@@ -17,7 +17,7 @@ use crate::service::jobs::SweepView;
 use crate::service::model::{JobRecord, JobStatus};
 use crate::service::sweep::{RangeInput, Scale, VaryInput};
 use crate::sim::estimate::Reported;
-use crate::sim::model::DriveInput;
+use crate::sim::model::{DriveInput, HydrodynamicsModel};
 use crate::sim::theory::{linear_theory, torque_for_angle, DriveKind};
 use crate::sim::SpecInput;
 
@@ -69,6 +69,7 @@ enum Varied {
     Amplitude,
     MaxAngleDeg,
     DragRatio,
+    Radius,
 }
 
 impl Varied {
@@ -82,6 +83,8 @@ impl Varied {
             Varied::MaxAngleDeg
         } else if vary.drag_ratio.is_some() {
             Varied::DragRatio
+        } else if vary.radius.is_some() {
+            Varied::Radius
         } else {
             Varied::Sp
         }
@@ -94,6 +97,7 @@ impl Varied {
             Varied::Amplitude => "amplitude",
             Varied::MaxAngleDeg => "max_angle_deg",
             Varied::DragRatio => "drag_ratio",
+            Varied::Radius => "radius",
         }
     }
 
@@ -104,6 +108,7 @@ impl Varied {
             Varied::Amplitude => vary.amplitude.as_ref(),
             Varied::MaxAngleDeg => vary.max_angle_deg.as_ref(),
             Varied::DragRatio => vary.drag_ratio.as_ref(),
+            Varied::Radius => vary.radius.as_ref(),
         }
     }
 
@@ -113,6 +118,7 @@ impl Varied {
             Varied::Amplitude => row.point.amplitude,
             Varied::MaxAngleDeg => row.point.max_angle_deg,
             Varied::DragRatio => Some(row.point.drag_ratio),
+            Varied::Radius => row.point.radius,
         }
     }
 }
@@ -185,6 +191,16 @@ fn scene(spec: &SpecInput, omit: &str, resolution: Option<String>) -> String {
     let mut parts = vec![drive];
     parts.extend(kept(spec.sp, "sp").map(|v| format!("Sp {v}")));
     parts.extend(kept(spec.drag_ratio, "drag_ratio").map(|v| format!("drag ratio {v}")));
+    if let Some(h) = spec
+        .hydrodynamics
+        .as_ref()
+        .filter(|h| h.model == HydrodynamicsModel::Rpy)
+    {
+        parts.push(match kept(h.radius, "radius") {
+            Some(a) => format!("RPY a = {a} L"),
+            None => "RPY".to_string(),
+        });
+    }
     parts.extend(resolution.or_else(|| {
         Some(format!(
             "{} beads, {} steps/cycle",
@@ -238,6 +254,7 @@ fn x_name(field: &str) -> &str {
         "sp" => "Sp",
         "max_angle_deg" => "end angle",
         "drag_ratio" => "drag ratio",
+        "radius" => "RPY radius",
         other => other,
     }
 }
@@ -250,18 +267,23 @@ fn x_label(field: &str, torque: bool) -> &'static str {
         "amplitude" => "amplitude h0 / L (dimensionless)",
         "max_angle_deg" => "end angle amplitude (degrees)",
         "drag_ratio" => "drag ratio xi_perp / xi_par (dimensionless)",
+        "radius" => "RPY bead radius a / L (dimensionless)",
         _ => "value",
     }
 }
 
 /// Linear theory over the sweep's Sp range, when only Sp varies and the
-/// drive's amplitude (or end angle) is fixed.
+/// drive's amplitude (or end angle) is fixed. The theory is local drag's:
+/// an RPY sweep has none.
 fn theory_curve(view: &SweepView, y: Plotted, lo: f64, hi: f64) -> Option<Curve> {
     let only_sp = VaryInput {
         sp: view.record.vary.sp.clone(),
         ..VaryInput::default()
     };
-    if view.record.vary.sp.is_none() || view.record.vary != only_sp || lo <= 0.0 || hi <= lo {
+    let rpy =
+        view.record.base.hydrodynamics.as_ref().map(|h| h.model) == Some(HydrodynamicsModel::Rpy);
+    if view.record.vary.sp.is_none() || view.record.vary != only_sp || rpy || lo <= 0.0 || hi <= lo
+    {
         return None;
     }
     let base = &view.record.base;

@@ -558,13 +558,23 @@ fn number(q: &HashMap<String, String>, name: &str) -> Result<Option<f64>, ApiErr
 
 pub async fn theory_get(Query(q): Query<HashMap<String, String>>) -> Result<Json<Value>, ApiError> {
     for k in q.keys() {
-        if !["drive", "sp", "amplitude", "max_angle_deg", "drag_ratio"].contains(&k.as_str()) {
+        let known = [
+            "drive",
+            "sp",
+            "amplitude",
+            "max_angle_deg",
+            "drag_ratio",
+            "model",
+            "radius",
+        ];
+        if !known.contains(&k.as_str()) {
             return Err(ApiError::bad_parameter(
                 k,
                 format!("unknown query parameter {k}"),
             ));
         }
     }
+    theory_is_local(&q)?;
     let kind = match q.get("drive").map(String::as_str) {
         Some("heave") => DriveKind::Heave,
         Some("torque") => DriveKind::Torque,
@@ -604,6 +614,37 @@ pub async fn theory_get(Query(q): Query<HashMap<String, String>>) -> Result<Json
     };
     let t = spec_theory(&drive, sp, number(&q, "drag_ratio")?).map_err(theory_error)?;
     Ok(Json(to_json(&t)?))
+}
+
+/// The linear theory is local drag's only: `model=rpy` (or a `radius`)
+/// is refused, naming the local counterpart when the radius is given.
+fn theory_is_local(q: &HashMap<String, String>) -> Result<(), ApiError> {
+    let radius = number(q, "radius")?;
+    match q.get("model").map(String::as_str) {
+        None | Some("local") if radius.is_none() => Ok(()),
+        None | Some("local" | "rpy") => {
+            let counterpart = match radius.filter(|a| *a > 0.0 && *a < 1.0) {
+                Some(a) => format!(
+                    "; the local counterpart of radius {a} has drag_ratio {:.4}",
+                    crate::sim::drag::rpy::local_drag_ratio(a)
+                ),
+                None => String::new(),
+            };
+            Err(ApiError::new(
+                ErrorCode::InvalidField,
+                format!(
+                    "the linear theory is local drag's only (resistive force theory); submit \
+                     the RPY model as a job with \"hydrodynamics\": {{\"model\": \"rpy\", \
+                     \"radius\": A}}{counterpart}"
+                ),
+            )
+            .with_field("model"))
+        }
+        Some(other) => Err(ApiError::bad_parameter(
+            "model",
+            format!("must be local or rpy; got {other}"),
+        )),
+    }
 }
 
 /// A theory input out of range (the job spec's rules) or one the theory

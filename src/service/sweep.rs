@@ -1,6 +1,6 @@
 //! Sweeps: the cartesian product of varied spec fields, each point a job.
 
-use crate::sim::model::{object, DriveInput};
+use crate::sim::model::{object, DriveInput, HydrodynamicsInput, HydrodynamicsModel};
 use crate::sim::{Scene, SpecError, SpecInput};
 use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
 use serde::{Deserialize, Deserializer, Serialize};
@@ -58,6 +58,10 @@ pub struct VaryInput {
     pub max_angle_deg: Option<RangeInput>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag_ratio: Option<RangeInput>,
+    /// The RPY beads' radius a / L, over a base with
+    /// `"hydrodynamics": {"model": "rpy"}`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<RangeInput>,
 }
 
 /// A list of values, or `steps` values from `from` to `to`.
@@ -244,6 +248,34 @@ fn mixed_torque(varied: &str, given: &str) -> SpecError {
     )
 }
 
+/// Sets an RPY point's radius. The base must ask for RPY by itself: a
+/// radius says nothing of local drag, whose thickness is its drag ratio.
+fn set_radius(spec: &mut SpecInput, radius: Option<f64>) -> Result<(), SpecError> {
+    let Some(a) = radius else {
+        return Ok(());
+    };
+    match &mut spec.hydrodynamics {
+        Some(HydrodynamicsInput {
+            model: HydrodynamicsModel::Rpy,
+            radius,
+        }) if spec.physical.is_none() => {
+            *radius = Some(a);
+            Ok(())
+        }
+        Some(HydrodynamicsInput {
+            model: HydrodynamicsModel::Rpy,
+            ..
+        }) => Err(SpecError::new(
+            "vary.radius",
+            "the base is in physical units (physical.radius_nm sets the radius); vary those instead",
+        )),
+        _ => Err(SpecError::new(
+            "vary.radius",
+            "only for the RPY model: give base.hydrodynamics {\"model\": \"rpy\"}",
+        )),
+    }
+}
+
 /// Renames a point's validation error so it names the sweep's field.
 fn locate(e: SpecError, vary: &VaryInput) -> SpecError {
     let varied = match e.field.as_str() {
@@ -251,10 +283,12 @@ fn locate(e: SpecError, vary: &VaryInput) -> SpecError {
         "drag_ratio" => vary.drag_ratio.is_some(),
         "drive.amplitude" => vary.amplitude.is_some(),
         "drive.max_angle_deg" => vary.max_angle_deg.is_some(),
+        "hydrodynamics.radius" => vary.radius.is_some(),
         _ => false,
     };
     let field = if varied {
-        format!("vary.{}", e.field.trim_start_matches("drive."))
+        let name = e.field.rsplit('.').next().unwrap_or(&e.field);
+        format!("vary.{name}")
     } else {
         format!("base.{}", e.field)
     };
@@ -262,7 +296,8 @@ fn locate(e: SpecError, vary: &VaryInput) -> SpecError {
 }
 
 /// Expands a sweep into validated points (at most `max_points`), in the
-/// order sp, amplitude, max_angle_deg, drag_ratio (the last varies fastest).
+/// order sp, amplitude, max_angle_deg, drag_ratio, radius (the last varies
+/// fastest).
 pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, SweepError> {
     let v = &input.vary;
     let list = |r: &Option<RangeInput>, f: &str| -> Result<Vec<Option<f64>>, SpecError> {
@@ -275,10 +310,11 @@ pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, Sweep
     let amps = list(&v.amplitude, "vary.amplitude")?;
     let angles = list(&v.max_angle_deg, "vary.max_angle_deg")?;
     let ratios = list(&v.drag_ratio, "vary.drag_ratio")?;
+    let radii = list(&v.radius, "vary.radius")?;
     if v == &VaryInput::default() {
         return Err(SpecError::new("vary", "must vary at least one field").into());
     }
-    let total = sps.len() * amps.len() * angles.len() * ratios.len();
+    let total = sps.len() * amps.len() * angles.len() * ratios.len() * radii.len();
     if total > max_points {
         return Err(SweepError::TooManyPoints {
             total,
@@ -290,28 +326,38 @@ pub fn expand(input: &SweepInput, max_points: usize) -> Result<Vec<Point>, Sweep
         for amp in &amps {
             for angle in &angles {
                 for ratio in &ratios {
-                    let mut spec = input.base.clone();
-                    if let Some(s) = sp {
-                        if spec.physical.is_some() {
-                            return Err(SpecError::new(
-                                "vary.sp",
-                                "the base is in physical units; vary those instead",
-                            )
-                            .into());
-                        }
-                        spec.sp = Some(*s);
+                    for radius in &radii {
+                        points.push(point(input, [*sp, *amp, *angle, *ratio, *radius])?);
                     }
-                    if let Some(r) = ratio {
-                        spec.drag_ratio = Some(*r);
-                    }
-                    set_drive(&mut spec, *amp, *angle)?;
-                    let scene = Scene::from_input(&spec).map_err(|e| locate(e, v))?;
-                    points.push(Point { spec, scene });
                 }
             }
         }
     }
     Ok(points)
+}
+
+/// One point of a sweep: the base with the values of `sp`, `amplitude`,
+/// `max_angle_deg`, `drag_ratio` and `radius` that it varies, validated.
+fn point(input: &SweepInput, values: [Option<f64>; 5]) -> Result<Point, SweepError> {
+    let [sp, amp, angle, ratio, radius] = values;
+    let mut spec = input.base.clone();
+    if let Some(s) = sp {
+        if spec.physical.is_some() {
+            return Err(SpecError::new(
+                "vary.sp",
+                "the base is in physical units; vary those instead",
+            )
+            .into());
+        }
+        spec.sp = Some(s);
+    }
+    if let Some(r) = ratio {
+        spec.drag_ratio = Some(r);
+    }
+    set_drive(&mut spec, amp, angle)?;
+    set_radius(&mut spec, radius)?;
+    let scene = Scene::from_input(&spec).map_err(|e| locate(e, &input.vary))?;
+    Ok(Point { spec, scene })
 }
 
 #[cfg(test)]
@@ -487,6 +533,31 @@ mod tests {
         );
         let s = crate::sim::model::parse_json::<SweepInput>(ok.as_bytes()).expect("valid");
         assert_eq!(expand(&s, 10).map(|p| p.len()), Ok(4));
+    }
+
+    /// `vary.radius` sets an RPY base's radius, point by point; over a
+    /// local base, or against `drag_ratio`, it is refused naming the field.
+    #[test]
+    fn a_radius_sweep_is_rpy_only() {
+        let rpy = serde_json::json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0,
+            "hydrodynamics": {"model": "rpy", "radius": 0.03}});
+        let s = sweep(serde_json::json!({"base": rpy, "vary": {"radius": [0.01, 0.05]}}));
+        let p = expand(&s, 10).expect("valid");
+        assert_eq!(
+            p[1].scene.hydrodynamics(),
+            crate::sim::model::Hydrodynamics::Rpy { radius: 0.05 }
+        );
+        let s = sweep(serde_json::json!({"base": rpy, "vary": {"radius": [0.01, 0.5]}}));
+        assert_eq!(expand(&s, 10).unwrap_err().field(), "vary.radius");
+        let s = sweep(serde_json::json!({"base": rpy, "vary": {"drag_ratio": [1.5]}}));
+        assert_eq!(expand(&s, 10).unwrap_err().field(), "vary.drag_ratio");
+        let s = sweep(serde_json::json!({
+            "base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0},
+            "vary": {"radius": [0.01]}
+        }));
+        let e = expand(&s, 10).unwrap_err();
+        assert_eq!(e.field(), "vary.radius");
+        assert!(e.message().contains("rpy"), "{}", e.message());
     }
 
     #[test]

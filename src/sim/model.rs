@@ -429,6 +429,26 @@ pub enum Hydrodynamics {
     Rpy { radius: f64 },
 }
 
+impl Hydrodynamics {
+    /// The model's name as a spec gives it.
+    #[must_use]
+    pub fn model(self) -> HydrodynamicsModel {
+        match self {
+            Hydrodynamics::Local => HydrodynamicsModel::Local,
+            Hydrodynamics::Rpy { .. } => HydrodynamicsModel::Rpy,
+        }
+    }
+
+    /// The RPY beads' radius a / L; none for local drag.
+    #[must_use]
+    pub fn radius(self) -> Option<f64> {
+        match self {
+            Hydrodynamics::Local => None,
+            Hydrodynamics::Rpy { radius } => Some(radius),
+        }
+    }
+}
+
 /// Largest bead radius a / L of the RPY model: beyond it the filament is
 /// not slender, and its slender-body xi_perp, which sets the units, means
 /// little.

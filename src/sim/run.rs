@@ -161,21 +161,17 @@ pub struct HydrodynamicsReport {
 
 impl HydrodynamicsReport {
     fn of(scene: &Scene) -> HydrodynamicsReport {
-        match scene.drag_law() {
-            DragLaw::Local(_) => HydrodynamicsReport {
-                model: HydrodynamicsModel::Local,
-                drag_ratio: Some(scene.drag_ratio()),
-                radius: None,
-                viscosity: None,
-                local_drag_ratio: None,
-            },
-            DragLaw::Rpy(m) => HydrodynamicsReport {
-                model: HydrodynamicsModel::Rpy,
-                drag_ratio: None,
-                radius: Some(m.radius),
-                viscosity: Some(m.viscosity),
-                local_drag_ratio: Some(scene.drag_ratio()),
-            },
+        let h = scene.hydrodynamics();
+        let (drag_ratio, viscosity, local_drag_ratio) = match scene.drag_law() {
+            DragLaw::Local(_) => (Some(scene.drag_ratio()), None, None),
+            DragLaw::Rpy(m) => (None, Some(m.viscosity), Some(scene.drag_ratio())),
+        };
+        HydrodynamicsReport {
+            model: h.model(),
+            drag_ratio,
+            radius: h.radius(),
+            viscosity,
+            local_drag_ratio,
         }
     }
 }

@@ -316,6 +316,29 @@ fn the_theory_takes_the_job_spec_ranges() {
     );
 }
 
+/// The linear theory is local drag's: `model=rpy` (or a radius) is 422 on
+/// `model`, naming the local counterpart's drag ratio for a radius.
+#[test]
+fn the_theory_refuses_rpy() {
+    let dir = TempDir::new("theory-rpy");
+    let server = spawn_server(dir.path(), &[]);
+    let e = check_error(
+        &server.get("/v1/theory?drive=heave&sp=4&amplitude=0.1&model=rpy&radius=0.03"),
+        422,
+        "invalid_field",
+        Some("model"),
+    );
+    let message = e["message"].as_str().unwrap_or_default();
+    check(
+        message.contains("local drag's only") && message.contains("drag_ratio 1.5008"),
+        "the refusal of model=rpy",
+        message,
+        "says the theory is local drag's and names gamma(0.03) = 1.5008",
+    );
+    let local = server.get("/v1/theory?drive=heave&sp=4&amplitude=0.1&model=local");
+    check_eq("model=local", local.status, 200);
+}
+
 #[test]
 fn a_body_above_the_limit_states_it() {
     let dir = TempDir::new("body-limit");

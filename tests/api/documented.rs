@@ -368,6 +368,36 @@ fn the_readme_examples_print_what_they_show() {
     }
 }
 
+/// The README's RPY example: `filament run api/job_rpy.json` prints what
+/// its block shows (the model echoed, gamma(a), the velocity, the
+/// resolution the solver chose).
+#[test]
+fn the_readme_rpy_example_prints_what_it_shows() {
+    let markdown = std::fs::read_to_string(Path::new(REPO).join("README.md")).expect("README.md");
+    let section = markdown
+        .split_once("### Hydrodynamic interactions")
+        .map(|(_, rest)| rest)
+        .unwrap_or_default();
+    let example = examples("README.md (Hydrodynamic interactions)", section)
+        .into_iter()
+        .next();
+    let Some(example) = example.filter(|e| e.command.starts_with("filament run api/job_rpy.json"))
+    else {
+        panic!("the README's RPY section has no `filament run api/job_rpy.json` block");
+    };
+    let spec = std::fs::read_to_string(Path::new(REPO).join("api/job_rpy.json"))
+        .expect("api/job_rpy.json");
+    let out = cli_run(&spec);
+    if let Err(line) = check_shown(&example.shown, &out) {
+        check(
+            false,
+            "the README's RPY example",
+            line,
+            "as filament run prints it",
+        );
+    }
+}
+
 #[test]
 fn shown_outputs_match_by_their_rules() {
     let ok = |shown: &[&str], actual: &str| {

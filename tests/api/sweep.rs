@@ -1,7 +1,7 @@
 //! Behaviour checked: a sweep over sp x drag_ratio (8 points) answers 202,
 //! ends "succeeded" with progress {done: 8, total: 8}, and its CSV (by
 //! `?format=csv` and by `Accept: text/csv`) has the documented header and
-//! one 21-cell row per point in expansion order (drag_ratio fastest); each
+//! one 23-cell row per point in expansion order (drag_ratio fastest); each
 //! row's averages are exactly (as f64 parsed from the text) those of its job
 //! at `GET /v1/jobs/{job_id}`, and agree to 1e-12 relative with a separate
 //! single job of the same point's spec. A sweep with an invalid point is 422
@@ -14,7 +14,7 @@
 use crate::helpers::*;
 use serde_json::{json, Value};
 
-const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported";
+const HEADER: &str = "index,job_id,status,sp,amplitude,max_angle_deg,drag_ratio,velocity,velocity_x,velocity_y,axis_angle,power,efficiency,cycles_run,converged,error_code,error_message,velocity_error,power_error,efficiency_error,reported,model,radius";
 
 /// The cells of one CSV line, RFC 4180 quotes removed (an error message
 /// may hold commas and quotes).
@@ -49,7 +49,7 @@ fn csv_rows(text: &str, how: &str, count: usize) -> Vec<Vec<String>> {
     let rows: Vec<Vec<String>> = lines.filter(|l| !l.is_empty()).map(cells).collect();
     check_eq(&format!("CSV data rows ({how})"), rows.len(), count);
     for (i, r) in rows.iter().enumerate() {
-        check_eq(&format!("cells in CSV row {i} ({how}): {r:?}"), r.len(), 21);
+        check_eq(&format!("cells in CSV row {i} ({how}): {r:?}"), r.len(), 23);
     }
     rows
 }
@@ -296,8 +296,56 @@ fn failed_points_say_why_in_the_csv() {
         );
         check_eq(
             &format!("row {i} averages and estimates of a failed point"),
-            row[7..15].iter().chain(&row[17..]).all(String::is_empty),
+            row[7..15].iter().chain(&row[17..21]).all(String::is_empty),
             true,
         );
+        check_eq(&format!("row {i} model"), row[21].as_str(), "local");
     }
+}
+
+/// A sweep over the RPY radius: the CSV's `model` and `radius` columns
+/// say what each point ran, its `drag_ratio` is the local counterpart's
+/// gamma(a) that the job's `hydrodynamics` block gives, and the radius
+/// changes the swimming (a thicker filament, a different velocity).
+#[test]
+fn an_rpy_sweep_over_the_radius_says_so_in_its_rows() {
+    let dir = TempDir::new("sweep-rpy");
+    let server = spawn_server(dir.path(), &[]);
+    let base = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 21,
+        "steps_per_cycle": 40, "cycles": 3, "error_estimate": false,
+        "hydrodynamics": {"model": "rpy", "radius": 0.03}});
+    let sweep = json!({"base": base, "vary": {"radius": [0.02, 0.05]}});
+    let id = submit_sweep(&server, &sweep.to_string());
+    let done = wait_for_sweep(&server, &id, DEADLINE);
+    check_eq(
+        "RPY sweep status",
+        done["status"].as_str(),
+        Some("succeeded"),
+    );
+    let rows = csv_rows(
+        &server.get(&format!("/v1/sweeps/{id}?format=csv")).text(),
+        "RPY sweep",
+        2,
+    );
+    let mut velocities = Vec::new();
+    for (row, radius) in rows.iter().zip([0.02, 0.05]) {
+        check_eq("the model column", row[21].as_str(), "rpy");
+        check_eq("the radius column", num(&row[22], "radius"), radius);
+        let job = server.get(&format!("/v1/jobs/{}", row[1])).json();
+        let h = job.at(&["result", "hydrodynamics"]);
+        check_eq("the job's model", h["model"].as_str(), Some("rpy"));
+        check_eq("the job's radius", h["radius"].as_f64(), Some(radius));
+        check_eq(
+            "drag_ratio is the job's local_drag_ratio",
+            Some(num(&row[6], "drag_ratio")),
+            h["local_drag_ratio"].as_f64(),
+        );
+        velocities.push(num(&row[7], "velocity"));
+    }
+    check(
+        velocities.iter().all(|v| *v < 0.0) && (velocities[0] - velocities[1]).abs() > 1e-5,
+        "velocities at a = 0.02 and 0.05",
+        &velocities,
+        "both negative (towards the driven end) and different",
+    );
 }

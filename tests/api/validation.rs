@@ -296,3 +296,47 @@ fn sweep_rules_name_the_sweep_field() {
         reject("/v1/sweeps", &body.to_string(), 422, code, Some(field));
     }
 }
+
+/// `base()` made an RPY spec of radius 0.03, then `path` set to `v`.
+fn rpy_with(path: &str, v: Value) -> String {
+    let mut s: Value = serde_json::from_str(&with(
+        "hydrodynamics",
+        json!({"model": "rpy", "radius": 0.03}),
+    ))
+    .expect("json");
+    if let Some(o) = s.as_object_mut() {
+        o.insert(path.to_string(), v);
+    }
+    s.to_string()
+}
+
+rule!(
+    rpy_with_a_drag_ratio,
+    rpy_with("drag_ratio", json!(1.5)),
+    "invalid_field",
+    "drag_ratio"
+);
+rule!(
+    rpy_with_the_paper_integrator,
+    rpy_with("integrator", json!("paper")),
+    "invalid_field",
+    "integrator"
+);
+rule!(
+    rpy_radius_above_0_1,
+    with("hydrodynamics", json!({"model": "rpy", "radius": 0.2})),
+    "invalid_field",
+    "hydrodynamics.radius"
+);
+rule!(
+    rpy_without_a_radius,
+    with("hydrodynamics", json!({"model": "rpy"})),
+    "invalid_field",
+    "hydrodynamics.radius"
+);
+rule!(
+    unknown_hydrodynamics_model,
+    with("hydrodynamics", json!({"model": "sbt"})),
+    "invalid_field",
+    "hydrodynamics.model"
+);

@@ -722,6 +722,7 @@ async fn a_sweep_submitted_in_the_browser_is_followed_to_its_plot_and_job_page()
 
     form_defaults_follow_the_drive(&b, &base).await;
     refusals_go_beside_their_fields(&b, &base).await;
+    the_hydrodynamics_choice(&b, &base).await;
     no_console_errors(&b, "console errors over the form's refusals").await;
 }
 
@@ -824,6 +825,53 @@ async fn refusals_go_beside_their_fields(b: &Browser, base: &str) {
         "a field without an input",
         v,
         serde_json::json!(["must be > 0 (base.physical.length_um)", true, "err-form"]),
+    );
+}
+
+/// "Hydrodynamics: local (drag ratio) / RPY (radius)": RPY turns the drag
+/// ratio off and the radius on, varies the radius in its place, posts an
+/// RPY spec without a drag ratio, and a refused radius is shown beside its
+/// input.
+async fn the_hydrodynamics_choice(b: &Browser, base: &str) {
+    goto(b, &format!("{base}/")).await;
+    wait_text(b, "#form-title", "form", |t| !t.is_empty()).await;
+    let state =
+        "return ['drag_ratio', 'radius'].map((id) => document.getElementById(id).disabled) \
+                 .concat([document.querySelector('#vary option[value=radius]').disabled]);";
+    check_eq(
+        "local: drag ratio on, radius off, radius not variable",
+        b.eval(state).await,
+        serde_json::json!([false, true, true]),
+    );
+    select(b, "hydrodynamics", "rpy").await;
+    check_eq(
+        "RPY: drag ratio off, radius on and variable",
+        b.eval(state).await,
+        serde_json::json!([true, false, false]),
+    );
+    select(b, "vary", "radius").await;
+    let body = b
+        .eval("return sweepBody(document.getElementById('sweep-form'));")
+        .await;
+    check_eq(
+        "the RPY sweep's base hydrodynamics",
+        body["base"]["hydrodynamics"].clone(),
+        serde_json::json!({"model": "rpy", "radius": 0.01}),
+    );
+    check(
+        body["base"].get("drag_ratio").is_none() && body["vary"]["radius"]["to"] == 0.05,
+        "the RPY sweep's body",
+        &body,
+        "no drag_ratio, vary.radius from 0.01 to 0.05",
+    );
+    select(b, "vary", "sp").await;
+    fill(b, "radius", "0.5").await;
+    refused_beside(b, "radius", "base.hydrodynamics.radius", "radius").await;
+    select(b, "hydrodynamics", "local").await;
+    check_eq(
+        "back to local",
+        b.eval(state).await,
+        serde_json::json!([false, true, true]),
     );
 }
 

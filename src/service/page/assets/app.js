@@ -273,6 +273,7 @@ const VARIED = {
   amplitude: ["amplitude", ""],
   max_angle_deg: ["end angle", "°"],
   drag_ratio: ["drag ratio", ""],
+  radius: ["RPY radius", ""],
 };
 
 function varied(vary) {
@@ -363,7 +364,9 @@ const FIELDS = [
   ["drive", "Drive", "select", "heave", ""],
   ["amplitude", "Amplitude h0/L", "number", "0.1", ""],
   ["sp", "Sperm number Sp", "number", "4", ""],
+  ["hydrodynamics", "Hydrodynamics", "select", "local", ""],
   ["drag_ratio", "Drag ratio ξ⊥/ξ∥", "number", "1.5", ""],
+  ["radius", "RPY radius a/L", "number", "0.03", ""],
   ["vary", "Vary", "select", "sp", ""],
   ["from", "From", "number", "2", ""],
   ["to", "To", "number", "8", ""],
@@ -381,7 +384,8 @@ const ADVANCED = [
 ];
 const OPTIONS = {
   drive: [["heave", "heave"], ["torque", "torque"], ["torque_angle", "torque by end angle"]],
-  vary: [["sp", "Sp"], ["amplitude", "amplitude or angle"], ["drag_ratio", "drag ratio"]],
+  hydrodynamics: [["local", "local (drag ratio)"], ["rpy", "RPY (radius)"]],
+  vary: [["sp", "Sp"], ["amplitude", "amplitude or angle"], ["drag_ratio", "drag ratio"], ["radius", "RPY radius"]],
   scale: [["linear", "linear"], ["log", "log"]],
   start: [["straight", "straight"], ["linear", "linear theory shape"]],
 };
@@ -397,7 +401,7 @@ const DRIVES = {
   torque_angle: { label: "End angle (degrees)", vary: "end angle (degrees)", value: "60", range: ["15", "90"] },
 };
 // The default ranges of the parameters that do not depend on the drive.
-const RANGES = { sp: ["2", "8"], drag_ratio: ["1", "3"] };
+const RANGES = { sp: ["2", "8"], drag_ratio: ["1", "3"], radius: ["0.01", "0.05"] };
 
 function field([id, label, type, value, hint]) {
   const input = type === "select"
@@ -435,7 +439,7 @@ function sweepForm() {
     el("div", { class: "actions" }, el("button", { type: "submit", id: "submit-sweep" }, "Submit sweep")));
   form.addEventListener("submit", (ev) => { ev.preventDefault(); submitSweep(form); });
   form.addEventListener("change", (ev) => {
-    if (ev.target.id === "drive" || ev.target.id === "vary") syncForm(form, ev.target.id);
+    if (["drive", "vary", "hydrodynamics"].includes(ev.target.id)) syncForm(form, ev.target.id);
   });
   form.addEventListener("input", (ev) => {
     if (["from", "to", "steps", "scale"].includes(ev.target.id)) showValues(form);
@@ -451,7 +455,18 @@ function sweepForm() {
 // defaults: the drive's amplitude, the varied parameter's range.
 function syncForm(form, changed) {
   const drive = form.querySelector("#drive").value;
-  const vary = form.querySelector("#vary").value;
+  const rpy = form.querySelector("#hydrodynamics").value === "rpy";
+  const varySelect = form.querySelector("#vary");
+  // Each law varies its own thickness: local drag the drag ratio, RPY
+  // the radius (the API refuses the other).
+  const foreign = rpy ? "drag_ratio" : "radius";
+  varySelect.querySelector(`option[value="${foreign}"]`).disabled = true;
+  varySelect.querySelector(`option[value="${rpy ? "radius" : "drag_ratio"}"]`).disabled = false;
+  if (varySelect.value === foreign) {
+    varySelect.value = rpy ? "radius" : "drag_ratio";
+    changed = "vary";
+  }
+  const vary = varySelect.value;
   const d = DRIVES[drive];
   form.querySelector("#label-amplitude").textContent = d.label;
   form.querySelector('#vary option[value="amplitude"]').textContent = d.vary;
@@ -461,8 +476,8 @@ function syncForm(form, changed) {
     form.querySelector("#from").value = from;
     form.querySelector("#to").value = to;
   }
-  for (const id of ["amplitude", "sp", "drag_ratio"]) {
-    form.querySelector(`#${id}`).disabled = id === vary;
+  for (const id of ["amplitude", "sp", "drag_ratio", "radius"]) {
+    form.querySelector(`#${id}`).disabled = id === vary || id === foreign;
   }
   showValues(form);
 }
@@ -512,6 +527,7 @@ function inputFor(path, code) {
   }
   if (p[0] === "drive") return p[1] === "amplitude" || p[1] === "max_angle_deg" ? "amplitude" : "drive";
   if (p[0] === "outputs") return p[1] === "waveform" ? "snapshots" : "form";
+  if (p[0] === "hydrodynamics") return p[1] === "radius" ? "radius" : "hydrodynamics";
   return SPEC_INPUTS.includes(p[0]) ? p[0] : "form";
 }
 
@@ -571,8 +587,12 @@ function sweepBody(form) {
   const base = { drive: { kind: angle ? "torque" : drive } };
   base.drive[ampKey] = vary === "amplitude" ? range.from : number(form, "amplitude", true);
   base.sp = vary === "sp" ? range.from : number(form, "sp", true);
-  const gamma = vary === "drag_ratio" ? undefined : number(form, "drag_ratio", false);
-  if (gamma !== undefined) base.drag_ratio = gamma;
+  if (form.querySelector("#hydrodynamics").value === "rpy") {
+    base.hydrodynamics = { model: "rpy", radius: vary === "radius" ? range.from : number(form, "radius", true) };
+  } else {
+    const gamma = vary === "drag_ratio" ? undefined : number(form, "drag_ratio", false);
+    if (gamma !== undefined) base.drag_ratio = gamma;
+  }
   const tolerance = number(form, "tolerance", false);
   if (tolerance !== undefined) base.tolerance = tolerance;
   for (const id of ["beads", "steps_per_cycle", "cycles"]) {
@@ -658,6 +678,8 @@ function setJobProgress(wrap, status, progress) {
 // lab units derives it: the job's page shows it).
 function dragRatio(spec) {
   if (!spec || spec.physical) return "";
+  const h = spec.hydrodynamics;
+  if (h && h.model === "rpy") return `RPY a = ${fmt(h.radius)}`;
   return fmt(spec.drag_ratio === undefined ? DEFAULT_DRAG_RATIO : spec.drag_ratio);
 }
 
