@@ -13,6 +13,7 @@ mod honest_error_bars;
 mod linear_theory_agreement;
 mod no_numerical_swimming;
 mod physical_units;
+mod rpy;
 mod spec_limits;
 mod start_invariance;
 mod torque_drive;
