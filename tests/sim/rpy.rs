@@ -6,7 +6,8 @@
 //! 1); a small heave's motion is the linearised problem's, solved in the
 //! frequency domain apart from the integrator; the velocity scales as the
 //! amplitude squared; results converge in the bead count at second order;
-//! a torque given by its end angle reaches it.
+//! a torque given by its end angle reaches it; over a cycle the drive's
+//! work is the dissipation F . M F; the mobility turns with the shape.
 
 use crate::common::{rel, run_ok, scene};
 use filament::sim::drag::Rpy;
@@ -79,44 +80,164 @@ fn beads_far_apart_feel_only_their_own_drag() {
     }
 }
 
-/// The force per length that moves a straight rod of `n` beads at unit
-/// velocity `u` (every bead alike): F = M^-1 U, summed.
-fn rod_drag(law: &Rpy, n: usize, u: [f64; 2]) -> f64 {
-    let r: Vec<f64> = (0..n)
-        .flat_map(|i| [i as f64 / (n - 1) as f64, 0.0])
-        .collect();
-    let m = mobility(law, &r);
-    let v = DVector::from_fn(2 * n, |k, _| u[k % 2]);
-    let f = m.cholesky().expect("SPD").solve(&v);
-    let along_u: f64 = (0..n).map(|i| f[2 * i] * u[0] + f[2 * i + 1] * u[1]).sum();
-    along_u
+/// The mobility of one component (0: x, 1: y) of beads on the x axis at
+/// `x`: on a straight rod x and y decouple, so a rod's drags are n x n
+/// solves.
+fn rod_mobility(law: &Rpy, x: &[f64], c: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(x.len(), x.len(), |i, j| {
+        if i == j {
+            law.self_mobility()
+        } else {
+            law.pair([x[j] - x[i], 0.0])[2 * c]
+        }
+    })
+}
+
+/// A straight rod of `n` beads: its drag per length along (x), across
+/// (y), and its rotational drag about its centre per unit angular
+/// velocity: F = M^-1 U summed, U uniform or (x - 1/2) across.
+fn rod_drags(a: f64, n: usize) -> [f64; 3] {
+    let law = Rpy::of_radius(a);
+    let x: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+    let solve = |c: usize, u: &dyn Fn(f64) -> f64| {
+        let v = DVector::from_fn(n, |i, _| u(x[i]));
+        let f = rod_mobility(&law, &x, c).cholesky().expect("SPD").solve(&v);
+        (0..n).map(|i| f[i] * u(x[i])).sum::<f64>()
+    };
+    [
+        solve(0, &|_| 1.0),
+        solve(1, &|_| 1.0),
+        solve(1, &|x| x - 0.5),
+    ]
 }
 
 /// Slender-body theory is RPY's thin limit: the rod's drag per length
 /// across tends to xi_perp = 1 and along to xi_perp / gamma(a), the
-/// relative difference shrinking as a does (as 1 / ln(L / a) and the
-/// ends' share, a).
+/// relative difference shrinking as a does, and across / along rises
+/// towards 2.
 #[test]
 fn a_thinning_straight_rod_tends_to_slender_body_drag() {
     let mut last = [f64::INFINITY; 2];
-    for a in [0.1f64, 0.03, 0.01] {
-        let law = Rpy::of_radius(a);
+    let mut last_ratio = 0.0;
+    for a in [0.03f64, 0.01, 0.001] {
         let n = (1.0 / a).ceil() as usize + 1;
-        let across = rod_drag(&law, n, [0.0, 1.0]);
-        let along = rod_drag(&law, n, [1.0, 0.0]);
+        let [along, across, _] = rod_drags(a, n);
         let gamma = filament::sim::drag::rpy::local_drag_ratio(a);
         let off = [rel(across, 1.0).abs(), rel(along * gamma, 1.0).abs()];
+        let ratio = across / along;
         eprintln!(
-            "a = {a}: across {across:.4}, along {along:.4} (slender body 1, {:.4}), off {off:.3?}",
+            "a = {a}: across {across:.4}, along {along:.4} (slender body 1, {:.4}), ratio {ratio:.4}, off {off:.3?}",
             1.0 / gamma
         );
         assert!(
-            off[0] < last[0] && off[1] < last[1] && off[0] < 0.25 && off[1] < 0.25,
+            off[0] < last[0] && off[1] < last[1] && off[0] < 0.15 && off[1] < 0.15,
             "a = {a}: relative differences {off:?}, previous {last:?}"
         );
-        assert!(across > along, "a = {a}: across {across}, along {along}");
-        last = off;
+        assert!(
+            ratio > last_ratio && ratio < 2.0,
+            "a = {a}: across / along {ratio}, previous {last_ratio}"
+        );
+        (last, last_ratio) = (off, ratio);
     }
+}
+
+/// At a = 0.03 the rod's drags converge in n at second order (once dl is
+/// below a), and their Richardson limit from 161 and 321 beads agrees
+/// with an independent evaluation (1.1076 across, 0.7514 along, 0.1573
+/// rotational, at 641 beads, within 6e-5 of 321) to the error the
+/// extrapolation estimates, its distance from 641 beads.
+#[test]
+fn a_straight_rods_drags_converge_to_the_reference() {
+    let a = 0.03;
+    let d: Vec<[f64; 3]> = [81, 161, 321, 641]
+        .iter()
+        .map(|&n| rod_drags(a, n))
+        .collect();
+    let reference = [0.7514, 1.1076, 0.1573];
+    for (k, name) in ["along", "across", "rotational"].iter().enumerate() {
+        let (c, m, f, ff) = (d[0][k], d[1][k], d[2][k], d[3][k]);
+        let order = ((m - c) / (f - m)).abs().log2();
+        let limit = f + (f - m) / 3.0;
+        let error = (limit - ff).abs() + (ff - f).abs() / 3.0;
+        eprintln!(
+            "{name}: {c:.6} {m:.6} {f:.6} {ff:.6}, order {order:.2}, limit {limit:.6} +- {error:.1e}"
+        );
+        assert!(
+            (1.5..=3.0).contains(&order),
+            "{name}: observed order {order}"
+        );
+        assert!(
+            (limit - reference[k]).abs() <= error + 5e-5,
+            "{name}: limit {limit} +- {error:e}, reference {}",
+            reference[k]
+        );
+    }
+}
+
+/// The mobility is a property of the shape alone: the same under a
+/// translation, and rotated (or mirrored) with it, M(Q r) = Q M(r) Q^T
+/// block by block.
+#[test]
+fn the_mobility_turns_with_the_shape() {
+    let law = Rpy::of_radius(0.03);
+    let r: Vec<f64> = (0..15)
+        .flat_map(|i| {
+            let s = i as f64 / 14.0;
+            [s, 0.2 * (4.0 * s).sin()]
+        })
+        .collect();
+    let m = mobility(&law, &r);
+    let (c, s) = (0.6f64, 0.8f64);
+    for (name, q) in [
+        ("rotation", [[c, -s], [s, c]]),
+        ("mirror y -> -y", [[1.0, 0.0], [0.0, -1.0]]),
+    ] {
+        let moved: Vec<f64> = r
+            .chunks(2)
+            .flat_map(|p| {
+                [
+                    q[0][0] * p[0] + q[0][1] * p[1] + 3.0,
+                    q[1][0] * p[0] + q[1][1] * p[1] - 7.0,
+                ]
+            })
+            .collect();
+        let big_q = DMatrix::from_fn(
+            30,
+            30,
+            |i, j| {
+                if i / 2 == j / 2 {
+                    q[i % 2][j % 2]
+                } else {
+                    0.0
+                }
+            },
+        );
+        let expected = &big_q * &m * big_q.transpose();
+        let off = (mobility(&law, &moved) - expected).abs().max();
+        assert!(
+            off < 1e-12 * law.self_mobility(),
+            "{name} and a translation: M off by {off:e}"
+        );
+    }
+}
+
+/// Beads far apart for their size drag almost isotropically, and an
+/// isotropic drag cannot swim (the local model's equal drags): the
+/// velocity falls faster than a / dl itself.
+#[test]
+fn beads_far_apart_for_their_size_hardly_swim() {
+    let v = |a: f64| {
+        let spec = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 11,
+            "steps_per_cycle": 200, "cycles": 40, "tolerance": 1e-8,
+            "hydrodynamics": {"model": "rpy", "radius": a}, "error_estimate": false});
+        run_ok(spec).cycle_averages.velocity
+    };
+    let (thick, thin, thinner) = (v(0.03), v(1e-3), v(1e-4));
+    eprintln!("a = 0.03: {thick:e}, 1e-3: {thin:e}, 1e-4: {thinner:e}");
+    assert!(
+        thin.abs() < 0.2 * thick.abs() && thinner.abs() < 0.2 * thin.abs(),
+        "velocities {thick:e}, {thin:e}, {thinner:e}"
+    );
 }
 
 /// The RPY heave scene: Sp 4, radius 0.03, `beads`, `steps` per cycle.
@@ -194,11 +315,11 @@ fn a_small_heave_moves_as_the_linearised_frequency_domain_problem() {
 #[test]
 fn the_velocity_scales_as_the_amplitude_squared() {
     let v = |h0: f64| run_ok(heave(h0, 31, 200)).cycle_averages.velocity;
-    let (small, double) = (v(0.01), v(0.02));
+    let (small, double) = (v(0.005), v(0.01));
     let ratio = double / small;
-    eprintln!("v(0.01) = {small:e}, v(0.02) = {double:e}, ratio {ratio:.5}");
+    eprintln!("v(0.005) = {small:e}, v(0.01) = {double:e}, ratio {ratio:.5}");
     assert!(small < 0.0, "a heave swims towards the driven end: {small}");
-    assert!((ratio - 4.0).abs() < 0.02, "v(0.02) / v(0.01) = {ratio}");
+    assert!((ratio - 4.0).abs() < 0.01, "v(0.01) / v(0.005) = {ratio}");
 }
 
 /// Once the beads are a radius apart or closer, halving the link length
@@ -233,4 +354,62 @@ fn a_torque_by_angle_reaches_its_angle() {
     assert!((angle - 60.0).abs() < 0.6, "end angle {angle}");
     let res = e.resolution.expect("a solver's resolution");
     assert!(res.met, "tolerance met: {res:?}");
+}
+
+/// The mean dissipation V . M^-1 V over the last cycle of `steps` steps,
+/// the velocities by second-order differences of the snapshots (every
+/// step), beside the reported mean drive power.
+fn dissipation_and_power(steps: usize) -> (f64, f64) {
+    let mut spec = heave(0.1, 31, steps);
+    spec["outputs"] = json!({"waveform": {"snapshots": steps}});
+    let result = run_ok(spec);
+    let w = result.waveform.expect("the waveform asked for");
+    let law = Rpy::of_radius(0.03);
+    let (s, dt) = (w.t.len(), w.t[1] - w.t[0]);
+    let at = |k: usize| -> Vec<f64> {
+        w.x[k]
+            .iter()
+            .zip(&w.y[k])
+            .flat_map(|(x, y)| [*x, *y])
+            .collect()
+    };
+    let shapes: Vec<Vec<f64>> = (0..s).map(at).collect();
+    let velocity = |k: usize| -> DVector<f64> {
+        let (a, b, c, sign) = match k {
+            0 => (0, 1, 2, -1.0),
+            k if k == s - 1 => (s - 1, s - 2, s - 3, 1.0),
+            k => (k - 1, k, k + 1, 0.0),
+        };
+        DVector::from_fn(shapes[0].len(), |i, _| {
+            if sign == 0.0 {
+                (shapes[c][i] - shapes[a][i]) / (2.0 * dt)
+            } else {
+                sign * (3.0 * shapes[a][i] - 4.0 * shapes[b][i] + shapes[c][i]) / (2.0 * dt)
+            }
+        })
+    };
+    let mean: f64 = (0..s)
+        .map(|k| {
+            let v = velocity(k);
+            let f = mobility(&law, &shapes[k])
+                .cholesky()
+                .expect("SPD")
+                .solve(&v);
+            v.dot(&f)
+        })
+        .sum::<f64>()
+        / s as f64;
+    (mean, result.cycle_averages.power)
+}
+
+/// Over a periodic cycle the bending energy returns to its start, so the
+/// drive's work is the fluid's dissipation F . M F = V . M^-1 V: equal to
+/// the time step's error, which shrinks about fourfold as the step halves.
+#[test]
+fn the_drive_work_is_the_dissipation() {
+    let (d1, p1) = dissipation_and_power(200);
+    let (d2, p2) = dissipation_and_power(400);
+    let (m1, m2) = (rel(d1, p1).abs(), rel(d2, p2).abs());
+    eprintln!("200 steps: dissipation {d1:.6}, power {p1:.6}, off {m1:.2e}; 400: {d2:.6}, {p2:.6}, off {m2:.2e}");
+    assert!(m1 < 1e-2 && m2 < m1 / 2.5, "mismatch {m1:e} then {m2:e}");
 }
