@@ -2,7 +2,8 @@
 //! directory: its CSVs hold the physics (small-amplitude velocities on the
 //! exact theory, no swimming with equal drags, reversal with swapped drags),
 //! every SVG is a whole document with its data points, and `index.md` has a
-//! row for each of the ten experiments. No speed is asserted.
+//! row for each of the eleven experiments (ten of the paper, one past it).
+//! No speed is asserted.
 
 use filament::plot::points_of;
 use filament::reproduce::{run, Options, Summary};
@@ -224,7 +225,7 @@ fn index_has_a_row_per_experiment() {
         .filter(|l| l.starts_with("| "))
         .filter_map(|l| l[2..].split(" |").next()?.trim().parse().ok())
         .collect();
-    assert_eq!(exps, (1..=10).collect::<BTreeSet<u32>>(), "{index}");
+    assert_eq!(exps, (1..=11).collect::<BTreeSet<u32>>(), "{index}");
     for l in index
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| #"))

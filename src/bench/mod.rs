@@ -19,7 +19,9 @@ pub use error::BenchError;
 
 use crate::provenance::provenance;
 use crate::sim::integrate::Forcing;
-use crate::sim::model::{Discretisation, DriveInput, IntegratorKind};
+use crate::sim::model::{
+    Discretisation, DriveInput, HydrodynamicsInput, HydrodynamicsModel, IntegratorKind,
+};
 use crate::sim::{run, Scene, SimError, SpecInput};
 use std::fmt::Write;
 use std::time::Instant;
@@ -102,8 +104,14 @@ fn per_step(beads: usize, paper: bool, steps: usize, repeats: usize) -> Result<f
     } else {
         IntegratorKind::Implicit
     };
-    let named = heave_scene(beads, kind, None, 1e-4)?;
+    time_steps(&heave_scene(beads, kind, None, 1e-4)?, steps, repeats)
+}
+
+/// Median seconds per step of `steps` steps of `named`'s integrator from
+/// the straight start, over `repeats` runs.
+fn time_steps(named: &Named, steps: usize, repeats: usize) -> Result<f64, BenchError> {
     let s = &named.scene;
+    let beads = s.beads();
     let forcing = Forcing::Heave {
         h0: 0.1,
         omega: s.omega(),
@@ -257,6 +265,67 @@ fn converged_table(out: &mut String, beads: usize, paper_repeats: usize) -> Resu
     Ok(())
 }
 
+/// The RPY scene of the cost table: heave h0 0.1 at Sp 4, radius 0.03,
+/// `beads` beads.
+fn rpy_scene(beads: usize) -> Result<Named, BenchError> {
+    let name = format!("RPY heave h0 0.1 at Sp 4, radius 0.03, {beads} beads");
+    let spec = SpecInput {
+        beads: Some(beads),
+        hydrodynamics: Some(HydrodynamicsInput {
+            model: HydrodynamicsModel::Rpy,
+            radius: Some(0.03),
+        }),
+        ..SpecInput::new(DriveInput::Heave { amplitude: 0.1 }, 4.0)
+    };
+    Scene::from_input(&spec)
+        .map(|scene| Named {
+            name: name.clone(),
+            scene,
+        })
+        .map_err(|source| BenchError::Spec {
+            scene: name,
+            source,
+        })
+}
+
+/// What the dense RPY step costs beside the banded local one, at the
+/// same beads and default steps (docs/numerics.md, "Hydrodynamics").
+fn rpy_cost_table(out: &mut String, quick: bool) -> Result<(), BenchError> {
+    use Align::Right;
+    let ns: &[usize] = if quick {
+        &[20, 40, 80]
+    } else {
+        &[20, 40, 80, 160]
+    };
+    writeln!(
+        out,
+        "\n## Cost per step with hydrodynamic interactions (RPY, radius 0.03; median of 5 runs of 400 steps)\n"
+    )
+    .ok();
+    table_head(
+        out,
+        &[
+            ("beads", Right),
+            ("RPY (us/step)", Right),
+            ("local implicit (us/step)", Right),
+            ("ratio", Right),
+        ],
+    );
+    for &n in ns {
+        let rpy = time_steps(&rpy_scene(n)?, 400, 5)?;
+        let local = per_step(n, false, 400, 5)?;
+        writeln!(
+            out,
+            "| {n} | {:.1} | {:.2} | {:.0} |",
+            rpy * 1e6,
+            local * 1e6,
+            rpy / local
+        )
+        .ok();
+    }
+    Ok(())
+}
+
 /// The whole table, as Markdown.
 pub fn table(quick: bool) -> Result<String, BenchError> {
     let mut out = String::new();
@@ -268,6 +337,7 @@ pub fn table(quick: bool) -> Result<String, BenchError> {
     .ok();
     writeln!(out, "{}\n", provenance()).ok();
     cost_table(&mut out, quick)?;
+    rpy_cost_table(&mut out, quick)?;
     converged_table(&mut out, 40, if quick { 1 } else { 3 })?;
     if !quick {
         converged_table(&mut out, 100, 1)?;

@@ -29,6 +29,14 @@ const SP20_TOL3: &str =
 const TORQUE_60_SP4: &str =
     r#"{"drive": {"kind": "torque", "max_angle_deg": 60}, "sp": 4, "tolerance": 1e-2}"#;
 
+/// The RPY scene of the targets: heave h0 0.1 at Sp 4, radius 0.03.
+const RPY_SP4: &str = r#""drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "hydrodynamics": {"model": "rpy", "radius": 0.03}"#;
+
+/// The RPY scene at `tolerance`, as a spec.
+fn rpy_spec(tolerance: f64) -> String {
+    format!(r#"{{{RPY_SP4}, "tolerance": {tolerance:e}}}"#)
+}
+
 /// What a `filament run` process answered, and how long it took.
 struct Answer {
     seconds: f64,
@@ -222,10 +230,11 @@ fn read_json<T: serde::de::DeserializeOwned>(
     })
 }
 
-/// The 100-point sweep of the targets: Sp 1 to 16 (log), heave h0 0.1.
-fn sweep_body(tolerance: f64) -> String {
+/// The 100-point sweep of the targets: Sp 1 to 16 (log), heave h0 0.1,
+/// `hydrodynamics` (empty, or the member with its leading comma) added.
+fn sweep_body(tolerance: f64, hydrodynamics: &str) -> String {
     format!(
-        r#"{{"base": {{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4, "tolerance": {tolerance:e}}},
+        r#"{{"base": {{"drive": {{"kind": "heave", "amplitude": 0.1}}, "sp": 4, "tolerance": {tolerance:e}{hydrodynamics}}},
             "vary": {{"sp": {{"from": 1, "to": 16, "steps": 100, "scale": "log"}}}}}}"#
     )
 }
@@ -312,6 +321,22 @@ pub fn table(out: &mut String, quick: bool) -> Result<(), BenchError> {
         &sp20,
         "<= 0.2 s",
     );
+    let rpy = run_process(&rpy_spec(1e-2), if quick { 1 } else { 5 })?;
+    answer_row(
+        out,
+        "RPY radius 0.03, heave h0 0.1, Sp 4, tolerance 1e-2",
+        &rpy,
+        "<= 0.3 s",
+    );
+    if !quick {
+        let rpy3 = run_process(&rpy_spec(1e-3), 3)?;
+        answer_row(
+            out,
+            "RPY radius 0.03, heave h0 0.1, Sp 4, tolerance 1e-3",
+            &rpy3,
+            "<= 3 s",
+        );
+    }
     writeln!(
         out,
         "\nPaper's integrator / ours: {:.0}x.",
@@ -336,6 +361,7 @@ fn sweep_rows(out: &mut String, quick: bool) -> Result<(), BenchError> {
     table_head(
         out,
         &[
+            ("drag law", Left),
             ("tolerance", Right),
             ("wall time", Right),
             ("points succeeded", Right),
@@ -343,14 +369,25 @@ fn sweep_rows(out: &mut String, quick: bool) -> Result<(), BenchError> {
         ],
     );
     let server = Server::start(2)?;
-    let tolerances: &[(f64, &str)] = if quick {
-        &[(1e-2, "<= 1 s")]
-    } else {
-        &[(1e-2, "<= 1 s"), (1e-3, "<= 2 s")]
-    };
-    for &(tol, target) in tolerances {
-        let (wall, ok) = server.sweep(&sweep_body(tol))?;
-        writeln!(out, "| {tol:e} | {wall:.2} s | {ok} / 100 | {target} |").ok();
+    let mut rows: Vec<(&str, f64, &str)> = vec![("local", 1e-2, "<= 1 s")];
+    if !quick {
+        rows.extend([
+            ("local", 1e-3, "<= 2 s"),
+            ("RPY radius 0.03", 1e-2, "<= 15 s"),
+        ]);
+    }
+    for (model, tol, target) in rows {
+        let hydrodynamics = if model == "local" {
+            ""
+        } else {
+            r#", "hydrodynamics": {"model": "rpy", "radius": 0.03}"#
+        };
+        let (wall, ok) = server.sweep(&sweep_body(tol, hydrodynamics))?;
+        writeln!(
+            out,
+            "| {model} | {tol:e} | {wall:.2} s | {ok} / 100 | {target} |"
+        )
+        .ok();
     }
     Ok(())
 }

@@ -103,7 +103,7 @@ impl Verdict {
 /// One row of the summary table.
 #[derive(Debug, Clone)]
 pub struct Row {
-    /// Experiment number, 1 to 10.
+    /// Experiment number, 1 to 11 (11 past the paper).
     pub exp: u32,
     /// What the paper says.
     pub claim: String,

@@ -1,5 +1,5 @@
-//! The ten experiments of the paper, one file each, in the order of the
-//! index: what each runs ([`Experiment::plan`]) and what it reports
+//! The ten experiments of the paper and one past it (hydrodynamic
+//! interactions), one file each, in the order of the index: what each runs ([`Experiment::plan`]) and what it reports
 //! ([`Report::report`]: CSV, SVG, table rows). Numbers follow the
 //! paper's sections "Results for small deviations" and "Large Angular
 //! Deviations".
@@ -48,6 +48,7 @@ mod amplitude;
 mod analysis;
 mod beyond;
 mod drag;
+mod hydro;
 mod large;
 mod largewave;
 mod plots;
@@ -109,5 +110,6 @@ pub fn all() -> Vec<Box<dyn Experiment>> {
         Box::new(torque::Torque),
         Box::new(beyond::Beyond),
         Box::new(actin::ActinExample),
+        Box::new(hydro::Hydro),
     ]
 }
