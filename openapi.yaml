@@ -32,7 +32,7 @@ info:
 
     | status | code | when |
     |---|---|---|
-    | 400 | `malformed_json` | the body is not syntactically valid JSON, or has anything but whitespace after its first value (the message says where: line and column) |
+    | 400 | `invalid_json` | the body is not syntactically valid JSON, or has anything but whitespace after its first value (the message says where: line and column) |
     | 400 | `invalid_parameter` | a query parameter is missing, unparsable or not an allowed value, or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters |
     | 401 | `unauthorized` | the service requires a bearer token and none or a wrong one was sent |
     | 404 | `not_found` | no such route, job or sweep |
@@ -186,7 +186,7 @@ paths:
         x cycles (defaults filled in) against the service's cap
         (`--max-cost`; 422 `too_costly` naming `beads`) and queues it. The
         answer is the new job, status `queued`. The body is exactly one
-        JSON object: anything after it is 400 `malformed_json`, and a body
+        JSON object: anything after it is 400 `invalid_json`, and a body
         (or an object inside it: `drive`, `outputs`, `physical`) that is not
         an object, such as an array that would be read by position, is 422
         `invalid_field` "must be a JSON object". The paper integrator's
@@ -241,7 +241,7 @@ paths:
                   steps_per_cycle: 100
                   cycles: 20
         '400':
-          $ref: '#/components/responses/MalformedJson'
+          $ref: '#/components/responses/InvalidJson'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '413':
@@ -541,7 +541,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Sweep'
         '400':
-          $ref: '#/components/responses/MalformedJson'
+          $ref: '#/components/responses/InvalidJson'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '413':
@@ -973,14 +973,14 @@ components:
         type: integer
         minimum: 0
   responses:
-    MalformedJson:
-      description: The body is not syntactically valid JSON (code `malformed_json`), or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters (code `invalid_parameter`).
+    InvalidJson:
+      description: The body is not syntactically valid JSON (code `invalid_json`), or the `Idempotency-Key` header is not 1 to 255 visible ASCII characters (code `invalid_parameter`).
       content:
         application/json:
           schema:
             $ref: '#/components/schemas/Error'
           example:
-            error: {code: malformed_json, message: 'the body is not valid JSON: trailing characters at line 1 column 51'}
+            error: {code: invalid_json, message: 'the body is not valid JSON: trailing characters at line 1 column 51'}
     InvalidParameter:
       description: A query parameter is missing, unparsable or not an allowed value (code `invalid_parameter`).
       content:
@@ -1132,7 +1132,7 @@ components:
           type: string
           description: Machine-readable cause.
           enum:
-            - malformed_json
+            - invalid_json
             - invalid_parameter
             - unauthorized
             - not_found

@@ -235,17 +235,21 @@ def selftest() -> None:
     assert "http://127.0.0.1:9/v1/sweeps" in u.describe() and "filament serve" in u.describe()
     text = (CSV_HEADER + "\n"
             "0,j0,succeeded,2,,60,1.5,-0.0408,-0.0406,0.004,0.1,9.56,0.000753,9,true,,,"
-            "2e-05,0.004,3e-07,extrapolated\n"
-            "1,j1,running,3,,60,1.5,,,,,,,,,,,,,,\n"
-            "2,j2,failed,4,,60,1.5,,,,,,,,,no_convergence,\"did not converge, at t = 1\",,,,\n")
+            "2e-05,0.004,3e-07,extrapolated,local,\n"
+            "1,j1,running,3,,60,1.5,,,,,,,,,,,,,,,local,\n"
+            "2,j2,failed,4,,60,1.5,,,,,,,,,no_convergence,\"did not converge, at t = 1\",,,,,local,\n"
+            "3,j3,succeeded,4,0.1,,1.5008,-0.0046,-0.0046,0.0,0.0,95.9,0.00025,4,true,,,"
+            "3e-06,0.02,3e-07,extrapolated,rpy,0.03\n")
     rows = parse_csv(text)
-    assert len(rows) == 3 and rows[0]["job_id"] == "j0" and rows[0]["converged"] is True
+    assert len(rows) == 4 and rows[0]["job_id"] == "j0" and rows[0]["converged"] is True
     assert rows[0]["index"] == 0 and rows[0]["cycles_run"] == 9 and rows[0]["sp"] == 2.0
     assert rows[0]["amplitude"] is None and rows[0]["velocity"] == -0.0408
     assert rows[0]["velocity_error"] == 2e-05 and rows[0]["reported"] == "extrapolated"
     assert rows[1]["velocity"] is None and rows[1]["status"] == "running"
     assert rows[2]["error_code"] == "no_convergence" and rows[2]["converged"] is None
     assert rows[2]["error_message"] == "did not converge, at t = 1" and rows[2]["velocity_error"] is None
+    assert rows[0]["model"] == "local" and rows[0]["radius"] is None
+    assert rows[3]["model"] == "rpy" and rows[3]["radius"] == 0.03
     for bad in ("x", "1.5"):
         try:
             cell("cycles_run", bad)

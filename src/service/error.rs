@@ -19,7 +19,7 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorCode {
-    MalformedJson,
+    InvalidJson,
     InvalidParameter,
     Unauthorized,
     NotFound,
@@ -38,7 +38,7 @@ pub enum ErrorCode {
 impl ErrorCode {
     /// Every code, for tests and documentation checks.
     pub const ALL: [ErrorCode; 14] = [
-        ErrorCode::MalformedJson,
+        ErrorCode::InvalidJson,
         ErrorCode::InvalidParameter,
         ErrorCode::Unauthorized,
         ErrorCode::NotFound,
@@ -57,7 +57,7 @@ impl ErrorCode {
     /// The code as the body spells it.
     pub fn as_str(self) -> &'static str {
         match self {
-            ErrorCode::MalformedJson => "malformed_json",
+            ErrorCode::InvalidJson => "invalid_json",
             ErrorCode::InvalidParameter => "invalid_parameter",
             ErrorCode::Unauthorized => "unauthorized",
             ErrorCode::NotFound => "not_found",
@@ -77,7 +77,7 @@ impl ErrorCode {
     /// The HTTP status that goes with the code.
     pub fn status(self) -> StatusCode {
         match self {
-            ErrorCode::MalformedJson | ErrorCode::InvalidParameter => StatusCode::BAD_REQUEST,
+            ErrorCode::InvalidJson | ErrorCode::InvalidParameter => StatusCode::BAD_REQUEST,
             ErrorCode::Unauthorized => StatusCode::UNAUTHORIZED,
             ErrorCode::NotFound => StatusCode::NOT_FOUND,
             ErrorCode::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
@@ -179,7 +179,7 @@ impl ApiError {
         let text = e.message();
         match e.cause {
             JsonCause::Syntax => ApiError::new(
-                ErrorCode::MalformedJson,
+                ErrorCode::InvalidJson,
                 format!("the body is not valid JSON: {text}"),
             ),
             cause => {
@@ -271,7 +271,7 @@ mod tests {
                 Some("color")
             )
         );
-        assert_eq!(parse("{nope").code, ErrorCode::MalformedJson);
+        assert_eq!(parse("{nope").code, ErrorCode::InvalidJson);
         assert_eq!(parse(r#"{"sp": 1}"#).code, ErrorCode::InvalidField);
         assert_eq!(parse(r#"{"sp": 1}"#).field.as_deref(), Some("drive"));
         assert_eq!(

@@ -84,7 +84,7 @@ fn body_bytes(body: Result<Bytes, BytesRejection>, limit: usize) -> Result<Bytes
                 ),
             )
         } else {
-            ApiError::new(ErrorCode::MalformedJson, r.body_text())
+            ApiError::new(ErrorCode::InvalidJson, r.body_text())
         }
     })
 }

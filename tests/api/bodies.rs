@@ -1,7 +1,7 @@
 //! Behaviour checked: what a body may be, and what the API says when it is
 //! not. Every body the API takes (`POST /v1/jobs`, `POST /v1/sweeps` and
 //! its dry run, with or without an `Idempotency-Key`) is exactly one JSON
-//! object: anything after the first value is 400 `malformed_json` saying
+//! object: anything after the first value is 400 `invalid_json` saying
 //! where (line and column), and a spec, a sweep or a sweep's `base` that
 //! is not an object is 422 "must be a JSON object" (a range may still be a
 //! list). A range's own error names its field, never an internal type. A
@@ -70,7 +70,7 @@ fn a_body_is_exactly_one_json_object() {
                 path,
                 &trailing,
                 400,
-                "malformed_json",
+                "invalid_json",
                 &format!("trailing characters at line 1 column {column}"),
             );
         }
@@ -79,7 +79,7 @@ fn a_body_is_exactly_one_json_object() {
             path,
             &format!("{ok}\n\n  ]"),
             400,
-            "malformed_json",
+            "invalid_json",
             "trailing characters at line 3 column 3",
         );
         for not_object in [

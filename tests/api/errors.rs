@@ -1,5 +1,5 @@
 //! Behaviour checked: every error is JSON `{"error": {"code", "message"}}`
-//! with a fitting status: malformed JSON 400 `malformed_json`; an unknown
+//! with a fitting status: malformed JSON 400 `invalid_json`; an unknown
 //! field 422 `unknown_field` naming it; an out-of-range field 422
 //! `invalid_field` naming it; an unknown route 404; a wrong method 405; a
 //! body over `--max-body-bytes` 413 `payload_too_large` (and one under it
@@ -22,13 +22,13 @@ fn bad_requests_get_json_errors() {
     check_error(
         &server.post("/v1/jobs", r#"{"sp":"#),
         400,
-        "malformed_json",
+        "invalid_json",
         None,
     );
     check_error(
         &server.post("/v1/jobs", "not json"),
         400,
-        "malformed_json",
+        "invalid_json",
         None,
     );
     check_error(

@@ -173,9 +173,12 @@ fn the_x_axis_follows_the_sweep_and_bars_show_over_their_markers() {
     let dir = TempDir::new("plot-axes");
     let server = spawn_server(dir.path(), &[]);
     let base = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 1, "beads": 40, "steps_per_cycle": 100, "cycles": 20}"#;
+    // Coarse enough that the extrapolation is not trusted at the higher Sp
+    // (8, 10 and 12), whose points are reported raw.
+    let coarse = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 1, "beads": 8, "steps_per_cycle": 24, "cycles": 20}"#;
     let linear = submit_sweep(
         &server,
-        &format!(r#"{{"base": {base}, "vary": {{"sp": {{"from": 1, "to": 12, "steps": 12}}}}}}"#),
+        &format!(r#"{{"base": {coarse}, "vary": {{"sp": {{"from": 1, "to": 12, "steps": 12}}}}}}"#),
     );
     let log = submit_sweep(
         &server,
@@ -212,7 +215,7 @@ fn the_x_axis_follows_the_sweep_and_bars_show_over_their_markers() {
         raw.contains(&true) && svg.contains(">reported raw (not extrapolated)</text>"),
         "the key of the raw points",
         raw.iter().filter(|r| **r).count(),
-        "at least one raw point (Sp 3 here), named in the key",
+        "at least one raw point (Sp 8, 10 and 12 here), named in the key",
     );
     let b = bars(&svg);
     check(

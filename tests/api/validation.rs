@@ -2,7 +2,7 @@
 //! test posts a spec (or sweep) that breaks exactly one rule of
 //! `src/sim/model.rs` (or of the JSON shape) to a fresh server and expects
 //! 422 with code `invalid_field` (`unknown_field` for a field the spec does
-//! not have) and the exact dotted `field`, or 400 `malformed_json` for a
+//! not have) and the exact dotted `field`, or 400 `invalid_json` for a
 //! number JSON cannot hold (1e400); no rejected request creates a job.
 
 use crate::helpers::*;
@@ -80,7 +80,7 @@ fn sp_too_large_for_json_is_malformed() {
         &body,
         "contains 1e400",
     );
-    reject("/v1/jobs", &body, 400, "malformed_json", None);
+    reject("/v1/jobs", &body, 400, "invalid_json", None);
 }
 
 rule!(
