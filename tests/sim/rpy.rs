@@ -413,3 +413,37 @@ fn the_drive_work_is_the_dissipation() {
     eprintln!("200 steps: dissipation {d1:.6}, power {p1:.6}, off {m1:.2e}; 400: {d2:.6}, {p2:.6}, off {m2:.2e}");
     assert!(m1 < 1e-2 && m2 < m1 / 2.5, "mismatch {m1:e} then {m2:e}");
 }
+
+/// In lab units, `radius_nm` over `length_um` is the radius and the
+/// viscosity is `viscosity_mpa_s`: the run is the dimensionless RPY run
+/// at the derived Sp and radius, its velocity in um/s that one's in
+/// lengths per cycle times L f.
+#[test]
+fn lab_units_set_the_radius_and_the_viscosity() {
+    let lab = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "beads": 41,
+        "steps_per_cycle": 100, "cycles": 40, "error_estimate": false,
+        "physical": {"length_um": 50.0, "bending_rigidity_pn_um2": 0.065, "frequency_hz": 1.0,
+                     "viscosity_mpa_s": 1.0, "radius_nm": 1000.0},
+        "hydrodynamics": {"model": "rpy"}});
+    let e = solve(&scene(lab), &|_| true, Parallel::Yes).expect("solved");
+    let h = e.run.hydrodynamics.clone().expect("the drag law as run");
+    assert_eq!(h.radius, Some(0.02), "{h:?}");
+    let p = e.physical.clone().expect("the physical block");
+    let gamma = filament::sim::drag::rpy::local_drag_ratio(0.02);
+    assert!(
+        rel(p.drag_ratio, gamma).abs() < 1e-12,
+        "{} against {gamma}",
+        p.drag_ratio
+    );
+    let same = run_ok(
+        json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": p.sp, "beads": 41,
+        "steps_per_cycle": 100, "cycles": 40, "error_estimate": false,
+        "hydrodynamics": {"model": "rpy", "radius": 0.02}}),
+    );
+    let v = same.cycle_averages.velocity * 50.0 * 1.0;
+    assert!(
+        rel(p.velocity_um_s, v).abs() < 1e-9,
+        "{} um/s against {v}",
+        p.velocity_um_s
+    );
+}
