@@ -16,7 +16,9 @@
 use super::BenchError;
 use crate::plot::{loglog, Series};
 use crate::sim::estimate::{estimate_at, ErrorEstimate, Estimated, Parallel};
-use crate::sim::model::{Discretisation, DriveInput, IntegratorKind, Start};
+use crate::sim::model::{
+    Discretisation, DriveInput, HydrodynamicsInput, HydrodynamicsModel, IntegratorKind, Start,
+};
 use crate::sim::{Scene, SpecInput};
 use serde::Serialize;
 use std::fmt::Write;
@@ -50,28 +52,41 @@ const SCENARIOS: [Scenario; 3] = [
     },
 ];
 
-/// An integrator on a discretisation, as the study names it.
+/// An integrator on a discretisation and a drag law (local, or RPY of
+/// `radius`), as the study names it.
 #[derive(Clone, Copy, PartialEq)]
 struct Method {
     label: &'static str,
     integrator: IntegratorKind,
     discretisation: Discretisation,
+    radius: Option<f64>,
 }
 
 const TRAPEZOID: Method = Method {
     label: "implicit, trapezoid",
     integrator: IntegratorKind::Implicit,
     discretisation: Discretisation::Trapezoid,
+    radius: None,
 };
 const IMPLICIT_PAPER: Method = Method {
     label: "implicit, paper's model",
     integrator: IntegratorKind::Implicit,
     discretisation: Discretisation::Paper,
+    radius: None,
 };
 const PAPER: Method = Method {
     label: "paper's integrator",
     integrator: IntegratorKind::Paper,
     discretisation: Discretisation::Paper,
+    radius: None,
+};
+/// Hydrodynamic interactions (RPY, radius 0.03) with the implicit
+/// integrator, against its own converged value: the first scene only.
+const RPY: Method = Method {
+    label: "implicit, RPY a = 0.03",
+    integrator: IntegratorKind::Implicit,
+    discretisation: Discretisation::Trapezoid,
+    radius: Some(0.03),
 };
 
 /// One measured point of the study.
@@ -96,6 +111,8 @@ struct CsvRow {
     scenario: &'static str,
     integrator: &'static str,
     discretisation: &'static str,
+    /// The drag law: `local` or `rpy` (radius 0.03).
+    model: &'static str,
     beads: usize,
     steps_per_cycle: usize,
     run_time_s: f64,
@@ -144,6 +161,10 @@ fn measure(
         cycles: Some(3000),
         start: Some(Start::Linear),
         steps_per_cycle: steps,
+        hydrodynamics: m.radius.map(|a| HydrodynamicsInput {
+            model: HydrodynamicsModel::Rpy,
+            radius: Some(a),
+        }),
         ..SpecInput::new(DriveInput::Heave { amplitude: sc.h0 }, sc.sp)
     };
     let scene = Scene::from_input(&spec).map_err(|source| BenchError::Spec {
@@ -219,6 +240,36 @@ fn ladders(sc: &Scenario, quick: bool) -> Ladders {
     }
 }
 
+/// The RPY rows of the first scene, each against the RPY model's own
+/// reference (a finer RPY run's extrapolated velocity), and that
+/// reference. Its ladder starts where the beads are a radius apart.
+fn rpy_study(
+    sc: &Scenario,
+    quick: bool,
+    progress: &dyn Fn(&str),
+) -> Result<(f64, Vec<Row>), BenchError> {
+    let (ladder, (rb, rs)): (&[(usize, usize)], _) = if quick {
+        (&[(21, 50), (41, 100)], (81, 400))
+    } else {
+        (&[(21, 50), (41, 100), (81, 200), (161, 400)], (161, 800))
+    };
+    progress(&format!(
+        "{}: RPY reference, {rb} beads, {rs} steps/cycle",
+        sc.name
+    ));
+    let (_, r) = measure(sc, RPY, rb, Some(rs))?;
+    let reference = r.extrapolated.velocity;
+    let mut rows = Vec::new();
+    for &(b, s) in ladder {
+        progress(&format!(
+            "{}: {} {b} beads, {s} steps/cycle",
+            sc.name, RPY.label
+        ));
+        rows.push(row(RPY, &measure(sc, RPY, b, Some(s))?, reference));
+    }
+    Ok((reference, rows))
+}
+
 fn study(
     sc: &Scenario,
     quick: bool,
@@ -279,6 +330,8 @@ fn plot(sc: &Scenario, rows: &[Row]) -> String {
             raw(IMPLICIT_PAPER, "#9467bd"),
             extrapolated(IMPLICIT_PAPER, "#8c564b"),
             raw(PAPER, "#d62728"),
+            raw(RPY, "#ff7f0e"),
+            extrapolated(RPY, "#e377c2"),
         ],
     )
 }
@@ -291,11 +344,21 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, B
     })?;
     let mut csv = Vec::new();
     let mut md = String::new();
-    for sc in &SCENARIOS {
-        let (reference, rows) = study(sc, quick, progress)?;
+    for (k, sc) in SCENARIOS.iter().enumerate() {
+        let (reference, mut rows) = study(sc, quick, progress)?;
+        let rpy_reference = if k == 0 {
+            let (r, more) = rpy_study(sc, quick, progress)?;
+            rows.extend(more);
+            Some(r)
+        } else {
+            None
+        };
+        let rpy_note = rpy_reference.map_or(String::new(), |r| {
+            format!("; RPY a = 0.03, its own reference {r:.7e}")
+        });
         let _ = writeln!(
             md,
-            "\n### {} (reference velocity {reference:.7e} lengths/cycle)\n",
+            "\n### {} (reference velocity {reference:.7e} lengths/cycle{rpy_note})\n",
             sc.name
         );
         let _ = writeln!(md, "| method | beads | steps/cycle | run time (s) | true error | estimated | estimated / true | with companions (s) | extrapolated: true error | estimated | estimated / true |");
@@ -323,12 +386,20 @@ pub fn run(out: &Path, quick: bool, progress: &dyn Fn(&str)) -> Result<String, B
                 scenario: sc.name,
                 integrator: r.method.integrator.name(),
                 discretisation: r.method.discretisation.name(),
+                model: if r.method.radius.is_some() {
+                    "rpy"
+                } else {
+                    "local"
+                },
                 beads: r.beads,
                 steps_per_cycle: r.steps,
                 run_time_s: r.run_time,
                 total_time_s: r.total_time,
                 velocity: r.velocity,
-                reference_velocity: reference,
+                reference_velocity: match (r.method.radius, rpy_reference) {
+                    (Some(_), Some(own)) => own,
+                    _ => reference,
+                },
                 true_error: r.true_error,
                 estimated_error: r.estimated,
                 extrapolated_velocity: r.extrapolated,
@@ -368,6 +439,7 @@ mod tests {
             scenario: "Sp 4, heave h0 = 0.1",
             integrator: "implicit",
             discretisation: "trapezoid",
+            model: "local",
             beads: 20,
             steps_per_cycle: 50,
             run_time_s: 1e-3,
@@ -386,11 +458,11 @@ mod tests {
         let mut r = csv::Reader::from_reader(bytes.as_slice());
         let header = r.headers().unwrap().clone();
         let records: Vec<_> = r.records().map(|x| x.unwrap()).collect();
-        assert_eq!(header.len(), 16);
+        assert_eq!(header.len(), 17);
         assert_eq!(records.len(), 1);
         assert_eq!(records[0].len(), header.len());
         assert_eq!(&records[0][0], "Sp 4, heave h0 = 0.1");
-        assert_eq!(&header[13], "extrapolated_estimated_error");
-        assert_eq!(&header[15], "extrapolated_estimated_over_true");
+        assert_eq!(&header[14], "extrapolated_estimated_error");
+        assert_eq!(&header[16], "extrapolated_estimated_over_true");
     }
 }
