@@ -55,7 +55,7 @@ info:
     `outputs.time_series.samples_per_cycle`).
 
     **Access.** The service binds loopback by default. Started with a token
-    (`--token` or `FILAMENT_TOKEN`), every route but /healthz needs
+    (`--token` or `FILAMENT_TOKEN`), every route but /healthz and /readyz needs
     `Authorization: Bearer TOKEN` (401 `unauthorized` with
     `WWW-Authenticate: Bearer` otherwise). CORS is off unless origins are
     given (`--cors-origin`).
@@ -101,6 +101,37 @@ paths:
                 status: ok
                 version: 0.1.0
                 commit: 1a2b3c4
+  /readyz:
+    get:
+      tags: [service]
+      operationId: readyz
+      summary: Readiness check (for a load balancer or a container HEALTHCHECK).
+      description: |
+        200 while the job store answers a cheap round-trip (a `SELECT 1` on
+        PostgreSQL, a read transaction on redb) within 2 s; 503 with
+        `Retry-After` while it cannot (PostgreSQL down or unreachable) or
+        while the process drains on SIGTERM. `/healthz` stays liveness: it
+        answers 200 while the process runs, whatever the store. Needs no
+        token, like /healthz.
+      security:
+        - {}
+      responses:
+        '200':
+          description: The store answers; the service takes work.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                additionalProperties: false
+                properties:
+                  status:
+                    type: string
+                    enum: [ready]
+              example:
+                status: ready
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /metrics:
     get:
       tags: [service]

@@ -629,6 +629,8 @@ async fn responses_of_every_operation_match_the_contract() {
     assert_eq!(s, 400);
     let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
     assert_eq!(s, 200);
+    let (s, v, _) = h.call("GET", "/readyz", "/readyz", None).await;
+    assert_eq!((s, v["status"].as_str()), (200, Some("ready")), "{v}");
     let (s, v, _) = h
         .call("GET", "/v1/sweeps?page_size=1", "/v1/sweeps", None)
         .await;
@@ -834,6 +836,8 @@ async fn access_and_limit_answers_match_the_contract() {
     }
     let (s, _, _) = h.call("GET", "/healthz", "/healthz", None).await;
     assert_eq!(s, 200);
+    let (s, _, _) = h.call("GET", "/readyz", "/readyz", None).await;
+    assert_eq!(s, 200, "/readyz needs no token");
     let costly = json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 100,
                         "steps_per_cycle": 100, "cycles": 101});
     let (s, v, _) = h

@@ -1,5 +1,5 @@
 //! Who may call the service: an optional bearer token (every route but
-//! `/healthz` and the browser page's, which hold no data: `page`) and optional CORS for named browser origins. Both are off
+//! `/healthz`, `/readyz` and the browser page's, which hold no data: `page`) and optional CORS for named browser origins. Both are off
 //! unless `filament serve` is given `--token` (or `FILAMENT_TOKEN`) and
 //! `--cors-origin`; the default bind address is loopback either way.
 
@@ -16,7 +16,7 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 /// The access rules of one server.
 #[derive(Clone, PartialEq, Default)]
 pub struct Access {
-    /// The bearer token every request but `/healthz` must carry.
+    /// The bearer token every request but `/healthz` and `/readyz` must carry.
     pub token: Option<String>,
     /// Origins a browser may call from (`*` for any); empty: no CORS.
     pub cors_origins: Vec<String>,
@@ -135,7 +135,7 @@ fn bearer(headers: &HeaderMap) -> Option<&[u8]> {
 async fn require_token(State(token): State<Arc<[u8]>>, req: Request, next: Next) -> Response {
     let ok = bearer(req.headers()).is_some_and(|given| tokens_match(given, &token));
     let path = req.uri().path();
-    if ok || path == "/healthz" || crate::service::page::is_page_path(path) {
+    if ok || path == "/healthz" || path == "/readyz" || crate::service::page::is_page_path(path) {
         return next.run(req).await;
     }
     let mut resp = ApiError::new(

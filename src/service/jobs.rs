@@ -202,6 +202,21 @@ impl Service {
         self.workers.begin_drain();
     }
 
+    /// Readiness (`/readyz`): Ok while this process takes work, that is
+    /// while it is not draining and its store answers a round-trip; a 503
+    /// with `Retry-After` otherwise.
+    pub fn ready(&self) -> Result<(), ApiError> {
+        self.check_intake()?;
+        self.store.ping().map_err(|e| {
+            tracing::warn!(error = %e, "not ready: the job store does not answer");
+            ApiError::new(
+                ErrorCode::Unavailable,
+                "not ready: the job store does not answer; retry later",
+            )
+            .with_retry_after(5)
+        })
+    }
+
     /// Jobs a worker of this process is running now.
     pub fn running_count(&self) -> usize {
         self.workers.running()

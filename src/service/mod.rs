@@ -74,6 +74,7 @@ pub fn app_with(svc: AppState, access: &Access) -> Router {
     let http = Arc::new(telemetry::HttpMetrics::default());
     let routes = Router::new()
         .route("/healthz", get(routes::health))
+        .route("/readyz", get(routes::ready))
         .route("/metrics", get(routes::metrics))
         .route("/openapi.yaml", get(routes::openapi))
         .route("/v1/jobs", post(routes::jobs_create).get(routes::jobs_list))

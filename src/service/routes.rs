@@ -136,6 +136,14 @@ pub async fn health() -> Json<Value> {
     Json(crate::service::telemetry::health())
 }
 
+/// Readiness: 200 while the store answers a round-trip, 503 (with
+/// `Retry-After`) while it cannot or the process drains. `/healthz` stays
+/// liveness: it answers while the process runs, whatever the store.
+pub async fn ready(State(svc): State<AppState>) -> Result<Json<Value>, ApiError> {
+    blocking(&svc, |s| s.ready()).await?;
+    Ok(Json(json!({"status": "ready"})))
+}
+
 /// The HTTP contract this binary was built with, so that a client (or
 /// schemathesis) can read it from the server it talks to.
 pub async fn openapi() -> Response {

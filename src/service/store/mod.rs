@@ -266,6 +266,9 @@ pub trait Store: Send + Sync {
     /// Deletes a sweep whose points have all ended, and its points, in one
     /// transaction.
     fn delete_sweep(&self, id: &str) -> Result<Deleted, StoreError>;
+    /// A cheap round-trip to the backend (readiness): Ok when it answers
+    /// within a couple of seconds, the cause otherwise.
+    fn ping(&self) -> Result<(), StoreError>;
     /// What this process hears from the store.
     fn signals(&self) -> &Arc<Signals>;
     /// A short name for logs ("redb /path", "postgres host:port/db").

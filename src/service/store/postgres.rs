@@ -47,6 +47,10 @@ use tokio_postgres::{AsyncMessage, NoTls};
 /// Deadline of one store operation, connection included.
 pub const OP_TIMEOUT: Duration = Duration::from_secs(5);
 
+/// Deadline of a readiness round-trip (`/readyz`): shorter than a
+/// container healthcheck's usual 3 s timeout.
+const PING_TIMEOUT: Duration = Duration::from_secs(2);
+
 /// The database's clock in milliseconds since the epoch.
 const NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
 
@@ -970,6 +974,22 @@ impl Store for PgStore {
                 tx.notify("changed");
                 Ok(Deleted::Yes)
             })
+        })
+    }
+
+    fn ping(&self) -> Result<(), StoreError> {
+        self.handle().block_on(async {
+            let round_trip = async {
+                let c = self.pool.get().await.map_err(pg)?;
+                c.simple_query("SELECT 1").await.map_err(pg).map(|_| ())
+            };
+            match tokio::time::timeout(PING_TIMEOUT, round_trip).await {
+                Ok(r) => r,
+                Err(_) => Err(pg_said(format!(
+                    "no answer within {} s",
+                    PING_TIMEOUT.as_secs()
+                ))),
+            }
         })
     }
 

@@ -846,6 +846,10 @@ impl Store for RedbStore {
         &self.signals
     }
 
+    fn ping(&self) -> Result<(), StoreError> {
+        self.read(|tx| tx.open_table(COUNTS).map(|_| ()).map_err(backend))
+    }
+
     fn describe(&self) -> String {
         format!("redb {}", self.path.display())
     }
