@@ -243,6 +243,9 @@ fn run(ctx: &Ctx, claim: Claim) {
     } = claim;
     let started = Instant::now();
     tracing::info!(job = %rec.id, attempt, "job started");
+    if attempt > 1 {
+        tracing::info!(job = %rec.id, attempt, "job reclaimed: an earlier claim's lease expired or it was given back");
+    }
     let signals = ctx.store.signals();
     let local = signals.start_local(&rec.id, attempt, rec.progress);
     match Scene::from_input(&rec.spec) {

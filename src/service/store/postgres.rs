@@ -17,7 +17,11 @@
 //! - Every operation has a deadline ([`OP_TIMEOUT`]): with the database
 //!   gone, callers get [`StoreError::Backend`] (503 on the API; a worker
 //!   pauses and retries) instead of hanging; the pool reconnects by itself
-//!   when the database is back.
+//!   when the database is back. A connection whose peer vanished without
+//!   closing it (a host or network cut off) is dropped by the kernel within
+//!   [`DEAD_PEER`] (TCP user timeout and keepalives), not after TCP's
+//!   quarter of an hour of retransmissions, so the pool does not hand it
+//!   out again once the network is back.
 //! - A password the URL leaves out comes from `PGPASSWORD` or the
 //!   password file, as libpq's would ([`super::pgpass`]).
 //! - `sslmode=require` in the URL turns on TLS with rustls (server
@@ -46,6 +50,10 @@ use tokio_postgres::{AsyncMessage, NoTls};
 
 /// Deadline of one store operation, connection included.
 pub const OP_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// How long a connection may go with data unacknowledged (or, idle,
+/// without an answer to keepalive probes) before the kernel closes it.
+pub const DEAD_PEER: Duration = Duration::from_secs(10);
 
 /// Deadline of a readiness round-trip (`/readyz`): shorter than a
 /// container healthcheck's usual 3 s timeout.
@@ -209,6 +217,12 @@ impl PgStore {
         let mut config = tokio_postgres::Config::from_str(url).map_err(pg)?;
         super::pgpass::fill(&mut config);
         config.connect_timeout(OP_TIMEOUT);
+        config
+            .tcp_user_timeout(DEAD_PEER)
+            .keepalives(true)
+            .keepalives_idle(DEAD_PEER / 2)
+            .keepalives_interval(Duration::from_secs(1))
+            .keepalives_retries(5);
         config.application_name("filament");
         let tls = if config.get_ssl_mode() == SslMode::Require {
             Tls::Rustls(rustls_config()?)
