@@ -133,7 +133,7 @@ make_rust() {
 
 make_postgres() {
   have_image filament-postgres:15 && return
-  docker build -q -t filament-postgres:15 deploy/postgres >"$WORK/postgres-build.log" 2>&1 \
+  docker build --force-rm -q -t filament-postgres:15 deploy/postgres >"$WORK/postgres-build.log" 2>&1 \
     || { tail -20 "$WORK/postgres-build.log" >&2; exit 1; }
   say "made filament-postgres:15 (deploy/postgres)"
 }
@@ -147,9 +147,16 @@ containers_reach_crates_io() {
 }
 
 vendor() {
+  local lock
+  lock=$(sha256sum Cargo.lock | cut -d' ' -f1)
+  if [ -f deploy/offline/config.toml ] && [ "$(cat deploy/offline/vendor/.cargo-lock-sha256 2>/dev/null)" = "$lock" ]; then
+    say "a container cannot reach crates.io: deploy/offline/vendor is up to date with Cargo.lock"
+    return
+  fi
   say "a container cannot reach crates.io: vendoring into deploy/offline/vendor"
   rm -rf deploy/offline/vendor
   cargo vendor --locked --versioned-dirs deploy/offline/vendor >"$WORK/vendor.toml"
+  echo "$lock" >deploy/offline/vendor/.cargo-lock-sha256
   cat >deploy/offline/config.toml <<'EOF'
 # Written by deploy/build-image.sh: the build reads crates from /offline/vendor.
 [source.crates-io]
@@ -176,7 +183,7 @@ if [ "$offline" = 1 ]; then vendor; fi
 commit=$(git rev-parse --short HEAD 2>/dev/null || true)
 t0=$(seconds)
 say "docker build -t filament:latest (commit ${commit:-unknown}, offline $offline)"
-docker build -t filament:latest \
+docker build --force-rm -t filament:latest \
   --build-arg FILAMENT_GIT_COMMIT="$commit" \
   --build-arg FILAMENT_OFFLINE="$offline" .
 say "filament:latest built in $(($(seconds) - t0)) s: $(docker image inspect -f '{{.Size}}' filament:latest) bytes"

@@ -274,13 +274,13 @@ fn running_on(stack: &Stack, service: &str) -> Option<(String, f64)> {
 }
 
 /// Waits until `service` runs a job it started at most 0.3 s ago (so that
-/// most of it is still to run); the job's id.
+/// most of it is still to run), other than `not`; the job's id.
 #[track_caller]
-fn catch_mid_job(stack: &Stack, service: &str) -> String {
+fn catch_mid_job(stack: &Stack, service: &str, not: &[&str]) -> String {
     let start = Instant::now();
     while start.elapsed() < Duration::from_secs(60) {
         if let Some((id, at)) = running_on(stack, service) {
-            if now() - at < 0.3 {
+            if now() - at < 0.3 && !not.contains(&id.as_str()) {
                 return id;
             }
         }
@@ -429,7 +429,7 @@ fn compose_scale_out_heals_every_fault_and_scales() {
     };
 
     // 1. docker kill a worker mid-job.
-    let killed_job = catch_mid_job(&stack, "worker-1");
+    let killed_job = catch_mid_job(&stack, "worker-1", &[]);
     let t_kill = now();
     docker(&["kill", &stack.container("worker-1")]);
     let (by, reclaim) = wait_line(&stack, t_kill, "reclaim of the killed worker's job", |l| {
@@ -442,7 +442,7 @@ fn compose_scale_out_heals_every_fault_and_scales() {
     let kill_heal = reclaim.at - (t_kill + LEASE);
 
     // 2. Disconnect a second worker mid-job for longer than its lease.
-    let cut_job = catch_mid_job(&stack, "worker-2");
+    let cut_job = catch_mid_job(&stack, "worker-2", &[&killed_job]);
     let t_cut = now();
     docker(&[
         "network",
@@ -596,8 +596,11 @@ fn compose_scale_out_heals_every_fault_and_scales() {
     );
 
     println!(
-        "--- compose scale-out: {:.0} s in all",
-        began.elapsed().as_secs_f64()
+        "--- compose scale-out: {:.0} s in all; load average at the end {}",
+        began.elapsed().as_secs_f64(),
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
     );
     for r in &rates {
         println!("throughput: {r}");
