@@ -28,8 +28,9 @@ const TOKEN: &str = "container-test-token";
 /// About 0.1 s in the image on one core.
 const SHORT_JOB: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 20, "steps_per_cycle": 100, "cycles": 6}"#;
 
-/// A few seconds, long enough to be running when the container is stopped.
-const LONG_JOB: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 60, "steps_per_cycle": 1000, "cycles": 120}"#;
+/// About 6 s on one core (a tolerance no run meets: every one of its 60
+/// cycles runs), so still running when the 2 s drain ends.
+const LONG_JOB: &str = r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 60, "steps_per_cycle": 1000, "cycles": 60, "tolerance": 1e-14}"#;
 
 const SWEEP: &str = r#"{"base": {"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 20, "steps_per_cycle": 100, "cycles": 6}, "vary": {"sp": [2, 3, 4, 5]}}"#;
 
