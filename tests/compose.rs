@@ -342,24 +342,10 @@ fn compose_scale_out_heals_every_fault_and_scales() {
 
     // The reference: one process on redb, one core.
     let env = format!("FILAMENT_TOKEN={TOKEN}");
-    let one = Container::run(
+    let one = Container::serve(
         "one-process",
-        &[
-            "--cpus",
-            "1",
-            "-e",
-            &env,
-            "-p",
-            "127.0.0.1::8080",
-            IMAGE,
-            "serve",
-            "--addr",
-            "0.0.0.0:8080",
-            "--data",
-            "/data",
-            "--workers",
-            "1",
-        ],
+        &["--cpus", "1", "-e", &env],
+        &["--workers", "1"],
     );
     let one_addr = one.published(8080);
     wait_ready(&one_addr, Duration::from_secs(30));

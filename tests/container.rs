@@ -144,22 +144,20 @@ fn healthy_serves_a_job_and_a_sweep_and_keeps_them_over_a_restart() {
     assert_eq!(status(&sweep_end), "succeeded", "{sweep_end}");
     let rows = sweep_end["rows"].as_array().cloned().unwrap_or_default();
     assert_eq!(rows.len(), 4, "rows of the 4-point sweep: {sweep_end}");
-    let before: Vec<String> = rows
-        .iter()
-        .map(|r| r["job_id"].as_str().unwrap_or_default().to_string())
-        .chain([job.clone()])
-        .map(|id| call(&addr, "GET", &format!("/v1/jobs/{id}"), Some(TOKEN), None).body)
-        .collect();
+    // The records of the sweep's points and of the job, as text.
+    let records = |addr: &str| -> Vec<String> {
+        rows.iter()
+            .map(|r| r["job_id"].as_str().unwrap_or_default().to_string())
+            .chain([job.clone()])
+            .map(|id| call(addr, "GET", &format!("/v1/jobs/{id}"), Some(TOKEN), None).body)
+            .collect()
+    };
+    let before = records(&addr);
 
     docker(&["restart", &c.name]);
     c.wait_healthy(Duration::from_secs(60));
     let addr = c.published(8080);
-    let after: Vec<String> = rows
-        .iter()
-        .map(|r| r["job_id"].as_str().unwrap_or_default().to_string())
-        .chain([job.clone()])
-        .map(|id| call(&addr, "GET", &format!("/v1/jobs/{id}"), Some(TOKEN), None).body)
-        .collect();
+    let after = records(&addr);
     assert_eq!(
         after, before,
         "the job records after docker restart (identical text)"
@@ -183,26 +181,10 @@ fn docker_stop_drains_and_the_job_runs_again() {
     let mount = format!("{}:/data", data.name);
     let env = format!("FILAMENT_TOKEN={TOKEN}");
     let drain = 2;
-    let c = Container::run(
+    let c = Container::serve(
         "drain",
-        &[
-            "-e",
-            &env,
-            "-v",
-            &mount,
-            "-p",
-            "127.0.0.1::8080",
-            IMAGE,
-            "serve",
-            "--addr",
-            "0.0.0.0:8080",
-            "--data",
-            "/data",
-            "--workers",
-            "1",
-            "--drain-seconds",
-            &drain.to_string(),
-        ],
+        &["-e", &env, "-v", &mount],
+        &["--workers", "1", "--drain-seconds", &drain.to_string()],
     );
     let addr = c.published(8080);
     wait_ready(&addr, Duration::from_secs(30));

@@ -37,18 +37,7 @@ fn readyz_follows_postgresql_down_and_back() {
         return;
     };
     let url = cluster.new_database("ready");
-    let server = spawn_process(
-        "serve",
-        &[
-            "--addr".into(),
-            "127.0.0.1:0".into(),
-            "--store".into(),
-            url,
-            "--workers".into(),
-            "0".into(),
-        ],
-        &[],
-    );
+    let server = crate::scale::serve_api_only(&url);
     let r = server.get("/readyz");
     check_eq("GET /readyz with PostgreSQL up", r.status, 200);
     check_eq("readyz body", r.json()["status"].as_str(), Some("ready"));

@@ -36,7 +36,7 @@ fn reference() -> &'static Vec<(Value, Value)> {
     })
 }
 
-fn serve_api_only(url: &str) -> Server {
+pub(crate) fn serve_api_only(url: &str) -> Server {
     spawn_process(
         "serve",
         &[

@@ -118,6 +118,26 @@ impl Container {
         Container { name }
     }
 
+    /// `filament serve` in the image on 0.0.0.0:8080, published on a
+    /// loopback port, data in /data: `docker run -d DOCKER_ARGS... -p
+    /// 127.0.0.1::8080 IMAGE serve --addr 0.0.0.0:8080 --data /data
+    /// SERVE_ARGS...`.
+    #[track_caller]
+    pub fn serve(tag: &str, docker_args: &[&str], serve_args: &[&str]) -> Container {
+        let mut all = docker_args.to_vec();
+        all.extend_from_slice(&[
+            "-p",
+            "127.0.0.1::8080",
+            IMAGE,
+            "serve",
+            "--addr",
+            "0.0.0.0:8080",
+        ]);
+        all.extend_from_slice(&["--data", "/data"]);
+        all.extend_from_slice(serve_args);
+        Container::run(tag, &all)
+    }
+
     /// The loopback address ("127.0.0.1:PORT") a container port is
     /// published on (`-p 127.0.0.1::PORT`).
     pub fn published(&self, port: u16) -> String {
