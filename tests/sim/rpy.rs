@@ -447,3 +447,45 @@ fn lab_units_set_the_radius_and_the_viscosity() {
         p.velocity_um_s
     );
 }
+
+/// The swimming does not depend on where the filament starts: a torque (a
+/// couple, no net force) from the straight start, rotated 30 degrees about
+/// the driven end, and translated by (3, -7) swims at the same velocity
+/// along its axis and with the same efficiency. (A mirrored shape's
+/// mobility is the mirror image: `the_mobility_turns_with_the_shape`.)
+#[test]
+fn a_moved_start_swims_the_same() {
+    use filament::sim::run::{rotated_start, run_from};
+    let torque = scene(
+        json!({"drive": {"kind": "torque", "amplitude": 2.0}, "sp": 3.0,
+        "beads": 31, "steps_per_cycle": 200, "cycles": 400, "tolerance": 1e-7,
+        "hydrodynamics": {"model": "rpy", "radius": 0.03}, "error_estimate": false}),
+    );
+    let straight = filament::sim::run(&torque).expect("straight start");
+    let rotated = rotated_start(&torque, 30f64.to_radians()).expect("rotated start");
+    let mut moved = rotated.clone();
+    for p in moved.chunks_exact_mut(2) {
+        p[0] += 3.0;
+        p[1] -= 7.0;
+    }
+    let c0 = &straight.cycle_averages;
+    for (name, r0) in [("rotated", rotated), ("rotated and translated", moved)] {
+        let r = run_from(&torque, r0, &|_| true).expect(name).report;
+        let c = &r.cycle_averages;
+        eprintln!(
+            "{name}: velocity {:e} against {:e}",
+            c.velocity, c0.velocity
+        );
+        assert!(c.converged, "{name}: did not settle");
+        assert!(
+            rel(c.velocity, c0.velocity).abs() < 1e-4,
+            "{name}: {} against {}",
+            c.velocity,
+            c0.velocity
+        );
+        assert!(
+            rel(c.efficiency, c0.efficiency).abs() < 1e-4,
+            "{name}: efficiency"
+        );
+    }
+}
