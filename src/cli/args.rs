@@ -303,7 +303,7 @@ pub enum FlagError {
     NoAmplitude,
     #[error("--model: must be local or rpy; got {model}")]
     Model { model: String },
-    #[error("--model rpy: {}", theory_not_rpy(*radius))]
+    #[error("--model rpy, --radius: {}", theory_not_rpy(*radius))]
     TheoryNotRpy { radius: Option<f64> },
     /// `RUST_LOG` (or `--log`, though clap checks that first).
     #[error("--log (or RUST_LOG): {0}")]
@@ -424,7 +424,7 @@ impl TheoryFlags {
 
 /// Why `filament theory` has no RPY answer, and what to run instead.
 fn theory_not_rpy(radius: Option<f64>) -> String {
-    let counterpart = match radius.filter(|a| *a > 0.0 && *a < 1.0) {
+    let counterpart = match radius.filter(|a| *a > 0.0 && *a <= crate::sim::model::MAX_RPY_RADIUS) {
         Some(a) => format!(
             "; the local counterpart of radius {a} has --drag-ratio {:.4}",
             crate::sim::drag::rpy::local_drag_ratio(a)

@@ -36,7 +36,9 @@ pub struct Limits {
     /// Largest request body, bytes.
     pub max_body_bytes: usize,
     /// Largest estimated cost beads x steps_per_cycle x cycles of one job
-    /// (or of each sweep point), in bead-steps; above it 422 `too_costly`.
+    /// (or of each sweep point), in local drag's bead-steps (an RPY
+    /// bead-step counts `Scene::step_cost_factor`); above it 422
+    /// `too_costly`.
     pub max_cost: f64,
     /// Largest time-series samples_per_cycle x cycles of one job (the
     /// simulator's own limit, 1e6, applies too).
@@ -59,17 +61,29 @@ impl Limits {
     /// Checks a validated scene against the cost and sample caps; `prefix`
     /// is put before the field's name (`base.` for a sweep point).
     pub fn check(&self, scene: &Scene, prefix: &str) -> Result<(), ApiError> {
-        let cost = scene.beads() as f64 * scene.steps_per_cycle() as f64 * scene.cycles() as f64;
+        let factor = scene.step_cost_factor();
+        let cost =
+            scene.beads() as f64 * scene.steps_per_cycle() as f64 * scene.cycles() as f64 * factor;
         if cost > self.max_cost {
+            // RPY's dense step costs more per bead-step than local drag's.
+            let dense = if factor > 1.0 {
+                format!(
+                    " x {factor:.0} (the RPY step's cost per bead-step, 8 + n / 5 + (n / 40)^2)"
+                )
+            } else {
+                String::new()
+            };
             return Err(ApiError::spec(
                 ErrorCode::TooCostly,
                 crate::sim::SpecError::new(
                     &format!("{prefix}beads"),
                     format!(
-                    "the estimated cost beads x steps_per_cycle x cycles = {} x {} x {} = {cost:e} \
-                     bead-steps is above the service's cap of {:e} (--max-cost); lower beads, \
-                     steps_per_cycle or cycles",
-                    scene.beads(), scene.steps_per_cycle(), scene.cycles(), self.max_cost
+                    "the estimated cost beads x steps_per_cycle x cycles{dense} = {} x {} x {}{} = \
+                     {cost:e} bead-steps is above the service's cap of {:e} (--max-cost); lower \
+                     beads, steps_per_cycle or cycles",
+                    scene.beads(), scene.steps_per_cycle(), scene.cycles(),
+                    if factor > 1.0 { format!(" x {factor:.0}") } else { String::new() },
+                    self.max_cost
                 ),
                 ),
             ));

@@ -631,13 +631,14 @@ fn theory_is_local(q: &HashMap<String, String>) -> Result<(), ApiError> {
     match q.get("model").map(String::as_str) {
         None | Some("local") if radius.is_none() => Ok(()),
         None | Some("local" | "rpy") => {
-            let counterpart = match radius.filter(|a| *a > 0.0 && *a < 1.0) {
-                Some(a) => format!(
-                    "; the local counterpart of radius {a} has drag_ratio {:.4}",
-                    crate::sim::drag::rpy::local_drag_ratio(a)
-                ),
-                None => String::new(),
-            };
+            let counterpart =
+                match radius.filter(|a| *a > 0.0 && *a <= crate::sim::model::MAX_RPY_RADIUS) {
+                    Some(a) => format!(
+                        "; the local counterpart of radius {a} has drag_ratio {:.4}",
+                        crate::sim::drag::rpy::local_drag_ratio(a)
+                    ),
+                    None => String::new(),
+                };
             Err(ApiError::new(
                 ErrorCode::InvalidField,
                 format!(

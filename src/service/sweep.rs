@@ -267,7 +267,7 @@ fn set_radius(spec: &mut SpecInput, radius: Option<f64>) -> Result<(), SpecError
             ..
         }) => Err(SpecError::new(
             "vary.radius",
-            "the base is in physical units (physical.radius_nm sets the radius); vary those instead",
+            "a sweep cannot vary a base in physical units (physical.radius_nm sets the radius): give sp and hydrodynamics.radius in place of physical",
         )),
         _ => Err(SpecError::new(
             "vary.radius",
@@ -345,7 +345,7 @@ fn point(input: &SweepInput, values: [Option<f64>; 5]) -> Result<Point, SweepErr
         if spec.physical.is_some() {
             return Err(SpecError::new(
                 "vary.sp",
-                "the base is in physical units; vary those instead",
+                "a sweep cannot vary a base in physical units (physical sets Sp): give sp (and drag_ratio) in place of physical",
             )
             .into());
         }

@@ -1134,6 +1134,22 @@ impl Scene {
         self.hydrodynamics
     }
 
+    /// What one bead-step of this scene costs in local drag's bead-steps:
+    /// 1 for local drag; for RPY 8 + n / 5 + (n / 40)^2, the dense step's
+    /// O(n^2) build and O(n^3) factorisation against the banded step's
+    /// O(n), an upper bound of the ratios `filament bench` measures
+    /// (docs/numerics.md, "Hydrodynamics").
+    #[must_use]
+    pub fn step_cost_factor(&self) -> f64 {
+        match self.hydrodynamics {
+            Hydrodynamics::Local => 1.0,
+            Hydrodynamics::Rpy { .. } => {
+                let n = self.beads() as f64;
+                8.0 + n / 5.0 + (n / 40.0).powi(2)
+            }
+        }
+    }
+
     /// The most beads this scene may have (its law's).
     #[must_use]
     pub fn max_beads(&self) -> usize {

@@ -188,3 +188,43 @@ fn help_lists_every_serve_flag_with_its_default() {
         );
     }
 }
+
+/// An RPY bead-step costs more than a local one (a dense step, 833 local
+/// bead-steps at 1000 beads): under a cap of 1e10 the thinnest filament's
+/// default spec (radius 0.001, 1000 beads, about 40 s a cycle here) is
+/// refused naming the RPY factor, and the same resolution with local drag
+/// passes (sweep dry runs).
+#[test]
+fn an_rpy_job_counts_its_dense_step_against_the_cap() {
+    let dir = TempDir::new("max-cost-rpy");
+    let server = spawn_server(dir.path(), &["--max-cost", "1e10"]);
+    let dry = |base: serde_json::Value| {
+        let body = json!({"base": base, "vary": {"sp": [4]}});
+        let r = server.post("/v1/sweeps?dry_run=true", &body.to_string());
+        check_eq("status of the dry run", r.status, 200);
+        r.json()
+    };
+    let rpy = dry(
+        json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4,
+                         "hydrodynamics": {"model": "rpy", "radius": 0.001}}),
+    );
+    check_eq(
+        "the RPY dry run's code",
+        rpy["error"]["code"].as_str(),
+        Some("too_costly"),
+    );
+    let msg = rpy["error"]["message"].as_str().unwrap_or_default();
+    check(
+        msg.contains("RPY") && msg.contains("1000 x 200 x 400"),
+        "message of the too costly RPY job",
+        msg,
+        "the RPY factor and 1000 beads x 200 steps x 400 cycles",
+    );
+    let local = dry(json!({"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4, "beads": 1000}));
+    check_eq(
+        "the same beads with local drag",
+        local["valid"].as_bool(),
+        Some(true),
+    );
+    no_jobs(&server, "dry runs");
+}
