@@ -113,7 +113,11 @@ paths:
             `filament_queue_length` (jobs waiting to run, a gauge),
             `filament_simulated_cycles_total` (drive cycles simulated since
             the process started, a counter), `filament_sweeps_total` (sweeps
-            in the store), `filament_build_info{version, commit}` (always 1;
+            in the store), the histograms `filament_store_commit_seconds`
+            (one commit of the store, its fsync included; redb: one group
+            commit) and `filament_store_write_seconds` (what a caller waits
+            for one write, its wait for the commit included; a submission's
+            answer waits for one), `filament_build_info{version, commit}` (always 1;
             commit `unknown` when the build had none),
             `filament_http_requests_total{method, route, status}` (requests
             answered since the process started, by the matched route template
@@ -139,6 +143,11 @@ paths:
                 filament_simulated_cycles_total 1234
                 # TYPE filament_sweeps_total gauge
                 filament_sweeps_total 2
+                # TYPE filament_store_commit_seconds histogram
+                filament_store_commit_seconds_bucket{le="0.001"} 30
+                filament_store_commit_seconds_bucket{le="+Inf"} 41
+                filament_store_commit_seconds_sum 0.052
+                filament_store_commit_seconds_count 41
                 # TYPE filament_build_info gauge
                 filament_build_info{version="0.1.0",commit="1a2b3c4"} 1
                 # TYPE filament_http_requests_total counter

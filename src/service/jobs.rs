@@ -544,6 +544,7 @@ impl Service {
             "# HELP filament_sweeps_total Sweeps stored.\n# TYPE filament_sweeps_total gauge\nfilament_sweeps_total {}\n",
             counts.sweeps
         ));
+        out.push_str(&self.store.timings().render());
         Ok(out)
     }
 }

@@ -26,19 +26,63 @@ use tracing::Span;
 /// Upper bounds of the latency histogram's buckets, seconds (+Inf implied).
 const BUCKETS: [f64; 10] = [0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 1.0, 5.0];
 
-/// Counts and latency histogram of one (method, route, status).
+/// A latency histogram over [`BUCKETS`]: the count, sum and buckets of
+/// one series.
 #[derive(Debug, Default, Clone)]
-struct Series {
+pub struct Histogram {
     count: u64,
     sum_seconds: f64,
     /// Per bucket of [`BUCKETS`], not cumulative (rendering sums them).
     buckets: [u64; BUCKETS.len()],
 }
 
+impl Histogram {
+    pub fn observe(&mut self, latency: Duration) {
+        let secs = latency.as_secs_f64();
+        self.count += 1;
+        self.sum_seconds += secs;
+        if let Some(i) = BUCKETS.iter().position(|b| secs <= *b) {
+            self.buckets[i] += 1;
+        }
+    }
+
+    /// The `_bucket` (cumulative), `_sum` and `_count` lines of `name`,
+    /// with `labels` (`k="v",...`, or empty) on each.
+    fn render(&self, out: &mut String, name: &str, labels: &str) {
+        let l = if labels.is_empty() {
+            String::new()
+        } else {
+            format!("{labels},")
+        };
+        let mut cumulative = 0;
+        for (b, n) in BUCKETS.iter().zip(self.buckets) {
+            cumulative += n;
+            let _ = writeln!(out, "{name}_bucket{{{l}le=\"{b}\"}} {cumulative}");
+        }
+        let braces = |s: &str| {
+            if s.is_empty() {
+                String::new()
+            } else {
+                format!("{{{s}}}")
+            }
+        };
+        let _ = writeln!(
+            out,
+            "{name}_bucket{{{l}le=\"+Inf\"}} {}\n{name}_sum{} {}\n{name}_count{} {}",
+            self.count,
+            braces(labels),
+            self.sum_seconds,
+            braces(labels),
+            self.count
+        );
+    }
+}
+
 /// The request metrics of one router.
 #[derive(Debug, Default)]
 pub struct HttpMetrics {
-    series: Mutex<BTreeMap<(String, String, u16), Series>>,
+    /// The count and latency of each (method, route, status).
+    series: Mutex<BTreeMap<(String, String, u16), Histogram>>,
 }
 
 impl HttpMetrics {
@@ -47,15 +91,9 @@ impl HttpMetrics {
         let Ok(mut m) = self.series.lock() else {
             return;
         };
-        let s = m
-            .entry((method.to_string(), route.to_string(), status))
-            .or_default();
-        let secs = latency.as_secs_f64();
-        s.count += 1;
-        s.sum_seconds += secs;
-        if let Some(i) = BUCKETS.iter().position(|b| secs <= *b) {
-            s.buckets[i] += 1;
-        }
+        m.entry((method.to_string(), route.to_string(), status))
+            .or_default()
+            .observe(latency);
     }
 
     /// The build info and request metrics in Prometheus text format.
@@ -88,22 +126,59 @@ impl HttpMetrics {
              # TYPE filament_http_request_duration_seconds histogram\n",
         );
         for ((method, route, status), s) in &series {
-            let l = labels(method, route, *status);
-            let mut cumulative = 0;
-            for (b, n) in BUCKETS.iter().zip(s.buckets) {
-                cumulative += n;
-                let _ = writeln!(
-                    out,
-                    "filament_http_request_duration_seconds_bucket{{{l},le=\"{b}\"}} {cumulative}"
-                );
-            }
-            let _ = writeln!(
-                out,
-                "filament_http_request_duration_seconds_bucket{{{l},le=\"+Inf\"}} {}\n\
-                 filament_http_request_duration_seconds_sum{{{l}}} {}\n\
-                 filament_http_request_duration_seconds_count{{{l}}} {}",
-                s.count, s.sum_seconds, s.count
+            s.render(
+                &mut out,
+                "filament_http_request_duration_seconds",
+                &labels(method, route, *status),
             );
+        }
+        out
+    }
+}
+
+/// How long the store's writes take, for `/metrics`: each commit (redb:
+/// one group commit, from applying its batch to the end of its fsync;
+/// PostgreSQL: the COMMIT's round trip, the server's WAL flush included),
+/// and each write as its caller waits for it (redb: its wait for the
+/// committer and the commit that holds it; PostgreSQL: the whole
+/// transaction). A submission's answer waits for one write.
+#[derive(Debug, Default)]
+pub struct StoreTimings {
+    commit: Mutex<Histogram>,
+    write: Mutex<Histogram>,
+}
+
+impl StoreTimings {
+    pub fn commit(&self, took: Duration) {
+        if let Ok(mut h) = self.commit.lock() {
+            h.observe(took);
+        }
+    }
+
+    pub fn write(&self, took: Duration) {
+        if let Ok(mut h) = self.write.lock() {
+            h.observe(took);
+        }
+    }
+
+    /// Both histograms in Prometheus text format.
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        for (name, help, h) in [
+            (
+                "filament_store_commit_seconds",
+                "Time of one commit of the store, its fsync included.",
+                &self.commit,
+            ),
+            (
+                "filament_store_write_seconds",
+                "Time a caller waits for one write of the store: its wait for the commit and the commit.",
+                &self.write,
+            ),
+        ] {
+            let _ = writeln!(out, "# HELP {name} {help}\n# TYPE {name} histogram");
+            let h = h.lock().map(|h| h.clone()).unwrap_or_default();
+            h.render(&mut out, name, "");
         }
         out
     }
@@ -224,5 +299,31 @@ mod tests {
             assert_eq!(found, Some(expected), "{line} in\n{text}");
         }
         assert!(text.contains("filament_build_info{version=\""), "{text}");
+    }
+
+    #[test]
+    fn store_timings_render_two_unlabelled_histograms() {
+        let t = StoreTimings::default();
+        t.commit(Duration::from_micros(800));
+        t.write(Duration::from_micros(800));
+        t.write(Duration::from_millis(40));
+        let text = t.render();
+        for (line, expected) in [
+            ("filament_store_commit_seconds_bucket{le=\"0.001\"}", "1"),
+            ("filament_store_commit_seconds_count", "1"),
+            ("filament_store_write_seconds_bucket{le=\"0.001\"}", "1"),
+            ("filament_store_write_seconds_bucket{le=\"0.05\"}", "2"),
+            ("filament_store_write_seconds_bucket{le=\"+Inf\"}", "2"),
+            ("filament_store_write_seconds_count", "2"),
+        ] {
+            let found = text
+                .lines()
+                .find_map(|t| t.strip_prefix(line).map(str::trim));
+            assert_eq!(found, Some(expected), "{line} in\n{text}");
+        }
+        assert!(
+            text.contains("# TYPE filament_store_commit_seconds histogram"),
+            "{text}"
+        );
     }
 }

@@ -4,7 +4,11 @@
 //! raw path: two ids make one series) and status, with a latency histogram
 //! whose `+Inf` bucket equals the count, and names the build in
 //! `filament_build_info`; `/healthz` gives the same version. With
-//! `--log-format json` each request line is one JSON object.
+//! `--log-format json` each request line is one JSON object. The store's
+//! commits and writes are timed there too: after a submission, the
+//! `filament_store_commit_seconds` and `filament_store_write_seconds`
+//! histograms count at least one each, their `+Inf` bucket equal to
+//! their count.
 
 use crate::helpers::*;
 
@@ -92,6 +96,41 @@ fn requests_are_logged_and_counted_by_route() {
         server.log(),
         "one INFO line with method=GET, path=/v1/jobs/job-b, status=404 and latency_ms",
     );
+}
+
+#[test]
+fn store_commits_and_writes_are_timed() {
+    let dir = TempDir::new("telemetry-store");
+    let server = spawn_server(dir.path(), &[]);
+    submit_job(
+        &server,
+        r#"{"drive": {"kind": "heave", "amplitude": 0.1}, "sp": 4.0, "beads": 20, "steps_per_cycle": 50, "cycles": 5, "error_estimate": false}"#,
+    );
+    let text = server.get("/metrics").text();
+    for name in [
+        "filament_store_commit_seconds",
+        "filament_store_write_seconds",
+    ] {
+        let count = metric(&text, &format!("{name}_count"));
+        check(
+            count.is_some_and(|n| n >= 1.0),
+            &format!("{name}_count after one submission"),
+            count,
+            "at least 1",
+        );
+        check_eq(
+            &format!("{name}_bucket{{le=\"+Inf\"}}"),
+            metric(&text, &format!("{name}_bucket{{le=\"+Inf\"}}")),
+            count,
+        );
+        let sum = metric(&text, &format!("{name}_sum"));
+        check(
+            sum.is_some_and(|s| s >= 0.0),
+            &format!("{name}_sum"),
+            sum,
+            "a number of seconds, not below 0",
+        );
+    }
 }
 
 /// With `--log-format json` every request line is one JSON object naming

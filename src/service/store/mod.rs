@@ -270,6 +270,8 @@ pub trait Store: Send + Sync {
     fn signals(&self) -> &Arc<Signals>;
     /// A short name for logs ("redb /path", "postgres host:port/db").
     fn describe(&self) -> String;
+    /// How long its commits and writes have taken, for `/metrics`.
+    fn timings(&self) -> &crate::service::telemetry::StoreTimings;
 }
 
 /// A job this process is running: its cancel flag and latest progress.

@@ -132,6 +132,7 @@ pub struct PgStore {
     pool: Pool,
     signals: Arc<Signals>,
     name: String,
+    timings: crate::service::telemetry::StoreTimings,
 }
 
 /// A backend error with its causes: tokio-postgres says only "db error",
@@ -247,6 +248,7 @@ impl PgStore {
             pool,
             signals: Arc::new(Signals::default()),
             name,
+            timings: Default::default(),
         };
         store.run(migrate(store.pool.clone()))?;
         let signals = Arc::clone(&store.signals);
@@ -306,7 +308,11 @@ impl PgStore {
         >,
     ) -> Result<T, StoreError> {
         let pool = self.pool.clone();
-        self.run(async move {
+        let timings = &self.timings;
+        let began = std::time::Instant::now();
+        // One write as its caller waits for it: the pool, the transaction,
+        // the commit and the notifications.
+        let out = self.run(async move {
             let mut client = pool.get().await.map_err(pg)?;
             let (out, notes) = {
                 let tx = Tx {
@@ -315,7 +321,9 @@ impl PgStore {
                 };
                 let out = f(&tx).await?;
                 let Tx { tx, notes } = tx;
+                let committing = std::time::Instant::now();
                 tx.commit().await.map_err(pg)?;
+                timings.commit(committing.elapsed());
                 (out, notes.into_inner().unwrap_or_else(|p| p.into_inner()))
             };
             for payload in notes {
@@ -325,7 +333,9 @@ impl PgStore {
                     .await;
             }
             Ok(out)
-        })
+        });
+        self.timings.write(began.elapsed());
+        out
     }
 }
 
@@ -979,5 +989,9 @@ impl Store for PgStore {
 
     fn describe(&self) -> String {
         self.name.clone()
+    }
+
+    fn timings(&self) -> &crate::service::telemetry::StoreTimings {
+        &self.timings
     }
 }

@@ -25,11 +25,12 @@ use super::{
     Keyed, ListOrder, NewWork, Row, Signals, Store, StoreError, Submitted, SweepEntry,
 };
 use crate::service::model::{JobRecord, JobStatus, Progress, SweepRecord, SweepTally};
+use crate::service::telemetry::StoreTimings;
 use redb::{Database, ReadableTable, TableDefinition, WriteTransaction};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 const JOBS: TableDefinition<&str, &[u8]> = TableDefinition::new("jobs");
 const RESULTS: TableDefinition<&str, &[u8]> = TableDefinition::new("results");
@@ -78,6 +79,7 @@ pub struct RedbStore {
     ops: mpsc::Sender<Op>,
     signals: Arc<Signals>,
     path: PathBuf,
+    timings: Arc<StoreTimings>,
 }
 
 fn decode<T: serde::de::DeserializeOwned>(key: &str, bytes: &[u8]) -> Result<T, StoreError> {
@@ -121,15 +123,18 @@ impl RedbStore {
         tx.commit().map_err(backend)?;
         let (ops, rx) = mpsc::channel::<Op>();
         let committer_db = Arc::clone(&db);
+        let timings = Arc::new(StoreTimings::default());
+        let committer_timings = Arc::clone(&timings);
         std::thread::Builder::new()
             .name("filament-redb-commit".into())
-            .spawn(move || committer(&committer_db, &rx))
+            .spawn(move || committer(&committer_db, &rx, &committer_timings))
             .map_err(backend)?;
         Ok(RedbStore {
             db,
             ops,
             signals: Arc::new(Signals::default()),
             path,
+            timings,
         })
     }
 
@@ -172,11 +177,15 @@ impl RedbStore {
             });
             (failed, reply)
         });
+        let sent = Instant::now();
         self.ops
             .send(Op { run, durable })
             .map_err(|_| StoreError::Backend("the committer has stopped".into()))?;
-        rx.recv()
-            .map_err(|_| StoreError::Backend("the committer dropped a write".into()))?
+        let out = rx
+            .recv()
+            .map_err(|_| StoreError::Backend("the committer dropped a write".into()))?;
+        self.timings.write(sent.elapsed());
+        out
     }
 
     fn read<T>(
@@ -189,9 +198,11 @@ impl RedbStore {
 }
 
 /// The committer thread: one transaction and one fsync per batch of the
-/// writes waiting, until every sender is gone.
-fn committer(db: &Database, rx: &mpsc::Receiver<Op>) {
+/// writes waiting, until every sender is gone; each batch's time from
+/// its first write to its commit's end goes to `timings`.
+fn committer(db: &Database, rx: &mpsc::Receiver<Op>, timings: &StoreTimings) {
     while let Ok(first) = rx.recv() {
+        let began = Instant::now();
         let mut batch = vec![first];
         while batch.len() < MAX_BATCH {
             match rx.try_recv() {
@@ -223,6 +234,7 @@ fn committer(db: &Database, rx: &mpsc::Receiver<Op>) {
             }
             Ok(w) => w.commit().map_err(|e| backend(format!("commit: {e}"))),
         };
+        timings.commit(began.elapsed());
         for reply in replies {
             reply(commit.clone());
         }
@@ -848,5 +860,9 @@ impl Store for RedbStore {
 
     fn describe(&self) -> String {
         format!("redb {}", self.path.display())
+    }
+
+    fn timings(&self) -> &StoreTimings {
+        &self.timings
     }
 }
