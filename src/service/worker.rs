@@ -15,7 +15,11 @@
 //! - once [`Workers::begin_drain`] has returned no worker claims again;
 //!   [`Workers::release_all`] gives the running jobs back to the queue.
 //!
-//! Simulation runs only on the rayon pool, never on tokio's threads.
+//! Simulation runs only on the rayon pool, never on tokio's threads. The
+//! pool's threads run below every other thread of the process
+//! ([`SIM_PRIORITY`]): while every worker is busy, a request, a commit or
+//! a heartbeat still gets a core at once. Priority changes when a thread
+//! runs, never what it computes: results are the same bits.
 
 use crate::provenance::now_rfc3339;
 use crate::service::model::{JobError, JobRecord, JobStatus, Progress};
@@ -40,6 +44,34 @@ const RETRY: Duration = Duration::from_secs(1);
 /// The default lease: a worker that dies loses its jobs to others after
 /// this long.
 pub const DEFAULT_LEASE: Duration = Duration::from_secs(5);
+
+/// How the simulation threads are scheduled, for the logs and the docs.
+pub const SIM_PRIORITY: &str = "SCHED_BATCH, niceness 19";
+
+/// Puts the calling thread, a simulation thread, at [`SIM_PRIORITY`]:
+/// below every thread at the default priority (the HTTP runtime, the
+/// store's committer, the heartbeat), whose wake-ups then preempt it at
+/// once, and treated as CPU-bound (SCHED_BATCH: it never preempts another
+/// thread on waking). On Linux only (elsewhere nothing is changed); a
+/// failure is logged and the thread runs at the priority it has.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    {
+        use thread_priority::{
+            set_thread_priority_and_policy, thread_native_id, NormalThreadSchedulePolicy,
+            ThreadPriority, ThreadSchedulePolicy,
+        };
+        // Min is niceness 19 for the normal policies; a thread may always
+        // lower itself, so no privilege is needed.
+        if let Err(e) = set_thread_priority_and_policy(
+            thread_native_id(),
+            ThreadPriority::Min,
+            ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Batch),
+        ) {
+            tracing::warn!(error = ?e, "could not lower the simulation thread's priority ({SIM_PRIORITY}); it runs at the default");
+        }
+    }
+}
 
 /// What `filament worker` is given.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,6 +139,7 @@ impl Workers {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .thread_name(|i| format!("filament-sim-{i}"))
+            .start_handler(|_| lower_priority())
             .build()
             .map_err(|e| StoreError::Backend(e.to_string()))?;
         for i in 0..n {

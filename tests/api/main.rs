@@ -25,6 +25,7 @@ mod limits;
 mod numerical;
 mod pg_access;
 mod plots;
+mod priority;
 mod restart;
 mod scale;
 mod shutdown;
