@@ -121,7 +121,7 @@ def read_loadavg():
 
 
 def cpu_by_process():
-    """{(pid, command): CPU seconds so far} of every process readable."""
+    """{pid: (name, command, CPU seconds so far)} of every process readable."""
     tick = os.sysconf("SC_CLK_TCK")
     out = {}
     for pid in os.listdir("/proc"):
@@ -135,24 +135,37 @@ def cpu_by_process():
         except OSError:
             continue
         fields = stat[stat.rfind(")") + 2:].split()
-        comm = stat[stat.find("(") + 1:stat.rfind(")")]
+        name = stat[stat.find("(") + 1:stat.rfind(")")]
         cpu = (int(fields[11]) + int(fields[12])) / tick
-        out[(int(pid), cmd or comm)] = cpu
+        out[int(pid)] = (name, cmd or name, cpu)
     return out
 
 
 def what_ran(before, after, seconds, top=8):
-    """The processes that used most CPU between two `cpu_by_process`."""
-    used = []
-    for key, cpu in after.items():
-        d = cpu - before.get(key, 0.0)
-        if d > 0.01 * seconds:
-            used.append((d, key))
-    used.sort(reverse=True)
+    """The programs that used most CPU between two `cpu_by_process`, by
+    process name (the many backends of a PostgreSQL count as one line),
+    each with the start of its busiest process's command line."""
+    groups = defaultdict(lambda: [0.0, 0, 0.0, ""])
+    for pid, (name, cmd, cpu) in after.items():
+        b = before.get(pid)
+        d = cpu - (b[2] if b and b[0] == name else 0.0)
+        if d <= 0:
+            continue
+        g = groups[name]
+        g[0] += d
+        g[1] += 1
+        if d > g[2]:
+            g[2], g[3] = d, cmd
+    used = sorted(groups.items(), key=lambda kv: -kv[1][0])
     lines = []
-    for d, (pid, cmd) in used[:top]:
-        short = cmd if len(cmd) <= 90 else cmd[:87] + "..."
-        lines.append(f"  {d / seconds * 100:5.0f}% of a core  pid {pid:<7d} {short}")
+    for name, (d, n, _, cmd) in used[:top]:
+        if d < 0.01 * seconds:
+            break
+        # The program and its first words only: a command line may carry
+        # more than a reader needs (settings, paths, tokens).
+        short = " ".join(cmd.split()[:4])
+        short = short if len(short) <= 70 else short[:67] + "..."
+        lines.append(f"  {d / seconds * 100:5.0f}% of a core  {n:3d} x {name:16s} {short}")
     return lines
 
 
