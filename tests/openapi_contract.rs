@@ -873,5 +873,5 @@ async fn access_and_limit_answers_match_the_contract() {
         (503, Some("unavailable")),
         "{v}"
     );
-    assert_eq!(h.checked.len(), 9);
+    assert_eq!(h.checked.len(), 10);
 }
